@@ -1,0 +1,48 @@
+from common.api import Healthz, Me, ObtainToken, Readyz
+from django.contrib import admin
+from django.contrib.auth import views as auth_views
+from django.urls import include, path
+from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
+from learning.api import JobViewSet, TrainedModelViewSet
+from motions.api import (
+    CaptureSessionViewSet,
+    PerformerViewSet,
+    SegmentViewSet,
+    SkeletonViewSet,
+    TakeViewSet,
+)
+from pages import views as pages
+from rest_framework.routers import DefaultRouter
+
+router = DefaultRouter(trailing_slash=True)
+router.include_root_view = False
+router.register("takes", TakeViewSet, basename="take")
+router.register("performers", PerformerViewSet, basename="performer")
+router.register("sessions", CaptureSessionViewSet, basename="session")
+router.register("skeletons", SkeletonViewSet, basename="skeleton")
+router.register("segments", SegmentViewSet, basename="segment")
+router.register("jobs", JobViewSet, basename="job")
+router.register("models", TrainedModelViewSet, basename="trainedmodel")
+
+api = [
+    path("auth/token/", ObtainToken.as_view(), name="api-token"),
+    path("me/", Me.as_view(), name="api-me"),
+    path("schema/", SpectacularAPIView.as_view(), name="api-schema"),
+    path("docs/", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
+    path("", include(router.urls)),
+]
+
+urlpatterns = [
+    path("api/", include(api)),
+    path("healthz", Healthz.as_view(), name="healthz"),
+    path("readyz", Readyz.as_view(), name="readyz"),
+    path("admin/", admin.site.urls),
+    path("login/", auth_views.LoginView.as_view(), name="login"),
+    path("logout/", auth_views.LogoutView.as_view(), name="logout"),
+    path("", pages.home, name="home"),
+    path("takes/", pages.takes, name="takes"),
+    path("viewer/", pages.viewer, name="viewer"),
+]
+
+handler404 = "pages.views.not_found"
+handler500 = "pages.views.server_error"

@@ -1,0 +1,63 @@
+"""Jobs API: submit (202), poll, cancel, retry."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from drf_spectacular.utils import extend_schema
+from rest_framework import mixins, status, viewsets
+from rest_framework.decorators import action
+from rest_framework.request import Request
+from rest_framework.response import Response
+
+from . import services
+from .models import Job, TrainedModel
+from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer
+
+
+class JobViewSet(
+    mixins.ListModelMixin,
+    mixins.RetrieveModelMixin,
+    mixins.CreateModelMixin,
+    viewsets.GenericViewSet,
+):
+    serializer_class = JobSerializer
+    ordering_fields = ["created_at", "id", "state", "type"]
+
+    def get_queryset(self) -> Any:
+        qs = Job.objects.select_related("created_by")
+        for key in ("state", "type"):
+            value = self.request.query_params.get(key)
+            if value:
+                qs = qs.filter(**{key: value})
+        return qs
+
+    @extend_schema(request=JobSubmitSerializer, responses={202: JobSerializer})
+    def create(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        form = JobSubmitSerializer(data=request.data)
+        form.is_valid(raise_exception=True)
+        job = services.submit_job(
+            job_type=form.validated_data["type"],
+            params=form.validated_data.get("params") or {},
+            user=request.user,
+        )
+        return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+
+    @extend_schema(request=None, responses=JobSerializer)
+    @action(detail=True, methods=["post"])
+    def cancel(self, request: Request, pk: str | None = None) -> Response:
+        job = services.cancel_job(job=self.get_object())
+        return Response(JobSerializer(job).data)
+
+    @extend_schema(request=None, responses={202: JobSerializer})
+    @action(detail=True, methods=["post"])
+    def retry(self, request: Request, pk: str | None = None) -> Response:
+        job = services.retry_job(job=self.get_object(), user=request.user)
+        return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+
+
+class TrainedModelViewSet(
+    mixins.ListModelMixin, mixins.RetrieveModelMixin, viewsets.GenericViewSet
+):
+    queryset = TrainedModel.objects.all()
+    serializer_class = TrainedModelSerializer

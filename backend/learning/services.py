@@ -1,0 +1,131 @@
+"""Job lifecycle: submit, start, progress, finish, cancel, retry.
+
+State changes are single conditional UPDATEs, so a worker and a user cancelling at the same
+moment cannot both win: whoever's WHERE clause still matches does.
+"""
+
+from __future__ import annotations
+
+import logging
+import traceback
+from typing import Any
+
+from common.errors import ServiceError, ServiceUnavailable
+from django.db import transaction
+from django.utils import timezone
+
+from .job_types import validate_params
+from .models import Job
+
+log = logging.getLogger(__name__)
+
+
+class JobCancelled(Exception):
+    """Raised inside a running handler when its job was cancelled."""
+
+
+def _publish(job: Job) -> None:
+    from jobs.celery_app import app  # the enqueueing side of the Celery wiring
+
+    result = app.send_task("jobs.run_job", args=[job.pk], retry=True)
+    Job.objects.filter(pk=job.pk).update(celery_task_id=result.id or "")
+
+
+def submit_job(*, job_type: str, params: dict[str, Any], user: Any = None) -> Job:
+    """Validate, store and enqueue a job. If the broker is unreachable nothing is kept (503)."""
+    clean = validate_params(job_type, params)
+    with transaction.atomic():
+        job = Job.objects.create(type=job_type, params=clean, created_by=user)
+    try:
+        _publish(job)
+    except Exception as exc:  # kombu raises many connection error types
+        log.warning("broker unavailable, job %s withdrawn: %s", job.pk, exc)
+        job.delete()
+        raise ServiceUnavailable(
+            "The job queue is unavailable right now; nothing was submitted. Try again shortly."
+        ) from exc
+    job.refresh_from_db()
+    return job
+
+
+def enqueue_on_commit(job: Job) -> None:
+    """For services that create a job inside their own transaction."""
+    transaction.on_commit(lambda: _publish(job))
+
+
+def start_job(job_id: int) -> Job | None:
+    """Mark a queued (or re-delivered running) job as running; None if it should not run."""
+    now = timezone.now()
+    updated = Job.objects.filter(pk=job_id, state__in=[Job.State.QUEUED, Job.State.RUNNING]).update(
+        state=Job.State.RUNNING, started_at=now, message="started", error=""
+    )
+    if not updated:
+        return None
+    job = Job.objects.get(pk=job_id)
+    Job.objects.filter(pk=job_id).update(attempts=job.attempts + 1)
+    return job
+
+
+def set_progress(job_id: int, fraction: float, message: str = "") -> None:
+    fraction = min(max(float(fraction), 0.0), 1.0)
+    updated = Job.objects.filter(pk=job_id, state=Job.State.RUNNING).update(
+        progress=fraction, message=message[:500]
+    )
+    if not updated:
+        raise JobCancelled(f"job {job_id} is no longer running")
+
+
+def succeed_job(job_id: int, result: dict[str, Any]) -> bool:
+    return bool(
+        Job.objects.filter(pk=job_id, state=Job.State.RUNNING).update(
+            state=Job.State.SUCCEEDED,
+            progress=1.0,
+            message="done",
+            result=result,
+            finished_at=timezone.now(),
+        )
+    )
+
+
+def fail_job(job_id: int, *, error: str, detail: str = "") -> None:
+    text = error if not detail else f"{error}\n\n{detail}"
+    Job.objects.filter(pk=job_id).exclude(state__in=Job.FINISHED).update(
+        state=Job.State.FAILED, error=text[:20000], message="failed", finished_at=timezone.now()
+    )
+
+
+def describe_exception(exc: BaseException) -> tuple[str, str]:
+    """A one-line error for the user, and the traceback for the admin."""
+    message = str(exc) or exc.__class__.__name__
+    if not isinstance(exc, ValueError | ServiceError):
+        message = f"{exc.__class__.__name__}: {message}"
+    return message, "".join(traceback.format_exception(exc))
+
+
+def cancel_job(*, job: Job) -> Job:
+    updated = (
+        Job.objects.filter(pk=job.pk)
+        .exclude(state__in=Job.FINISHED)
+        .update(state=Job.State.CANCELLED, message="cancelled", finished_at=timezone.now())
+    )
+    if not updated:
+        raise ServiceError(
+            f"job {job.pk} has already {job.state}", code="conflict", status_code=409
+        )
+    if job.celery_task_id:
+        try:
+            from jobs.celery_app import app
+
+            app.control.revoke(job.celery_task_id)
+        except Exception as exc:  # the state change above already stops the handler
+            log.info("could not revoke task %s: %s", job.celery_task_id, exc)
+    job.refresh_from_db()
+    return job
+
+
+def retry_job(*, job: Job, user: Any = None) -> Job:
+    if job.state not in (Job.State.FAILED, Job.State.CANCELLED):
+        raise ServiceError(
+            "only failed or cancelled jobs can be retried", code="conflict", status_code=409
+        )
+    return submit_job(job_type=job.type, params=job.params, user=user or job.created_by)

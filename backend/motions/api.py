@@ -1,0 +1,207 @@
+"""REST API of the motion database. Views validate, call a service, serialize."""
+
+from __future__ import annotations
+
+import uuid
+from typing import Any
+
+from common.errors import PayloadTooLarge, ServiceError
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
+from django.conf import settings
+from django.http import FileResponse, HttpResponse, StreamingHttpResponse
+from drf_spectacular.types import OpenApiTypes
+from drf_spectacular.utils import OpenApiParameter, OpenApiResponse, extend_schema
+from learning import services as job_services
+from learning.serializers import JobSerializer
+from rest_framework import mixins, status, viewsets
+from rest_framework.decorators import action
+from rest_framework.parsers import FormParser, JSONParser, MultiPartParser
+from rest_framework.request import Request
+from rest_framework.response import Response
+
+from . import selectors, services, storage
+from .models import CaptureSession, Performer, Segment, Skeleton, Take
+from .serializers import (
+    CaptureSessionSerializer,
+    PerformerSerializer,
+    SegmentSerializer,
+    SkeletonSerializer,
+    TakeSerializer,
+    TakeUpdateSerializer,
+    TakeUploadSerializer,
+)
+
+
+def _reject(exc: services.ImportRejected) -> ServiceError:
+    return ServiceError(
+        str(exc),
+        code="invalid_file" if exc.field == "file" else "invalid",
+        fields={exc.field: [str(exc)]},
+    )
+
+
+def check_upload_size(request: Request) -> None:
+    """Refuse an oversized body from its Content-Length, before Django reads it."""
+    try:
+        length = int(request.META.get("CONTENT_LENGTH") or 0)
+    except ValueError:
+        length = 0
+    if length > settings.MAX_UPLOAD_BYTES:
+        raise PayloadTooLarge(
+            f"the upload is {length} bytes; the limit is {settings.MAX_UPLOAD_BYTES} bytes"
+        )
+
+
+class TakeViewSet(viewsets.ModelViewSet):
+    """Takes: captured, generated or synthetic motion clips."""
+
+    serializer_class = TakeSerializer
+    parser_classes = [MultiPartParser, FormParser, JSONParser]
+    ordering_fields = ["id", "name", "created_at", "frame_count", "fps", "content", "style"]
+    ordering = ["-created_at", "-id"]
+    http_method_names = ["get", "post", "patch", "delete", "head", "options"]
+
+    def get_queryset(self) -> Any:
+        return selectors.takes(self.request.query_params)
+
+    @extend_schema(
+        parameters=[
+            OpenApiParameter(name, str, description=f"filter by {name}")
+            for name in ("content", "style", "intensity", "performer", "source", "skeleton", "kind")
+        ]
+    )
+    def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        return super().list(request, *args, **kwargs)
+
+    @extend_schema(
+        request={"multipart/form-data": TakeUploadSerializer},
+        responses={201: TakeSerializer, 202: OpenApiResponse(description='{"job": id}')},
+    )
+    def create(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        check_upload_size(request)
+        form = TakeUploadSerializer(data=request.data)
+        form.is_valid(raise_exception=True)
+        data = dict(form.validated_data)
+        upload = data.pop("file")
+        if upload.size > settings.MAX_UPLOAD_BYTES:
+            raise PayloadTooLarge(
+                f"the file is {upload.size} bytes; the limit is {settings.MAX_UPLOAD_BYTES} bytes"
+            )
+        ext = "." + upload.name.rsplit(".", 1)[-1].lower() if "." in upload.name else ""
+        if ext not in settings.ALLOWED_UPLOAD_EXTENSIONS:
+            raise ServiceError(
+                f"unsupported file type {ext or '(none)'}; upload .bvh or .c3d",
+                code="unsupported_file_type",
+                fields={"file": ["must be a .bvh or .c3d file"]},
+                status_code=415,
+            )
+        meta = services.TakeMeta(**{k: v for k, v in data.items() if v not in (None, "")})
+        try:
+            meta.validate()
+        except services.ImportRejected as exc:
+            raise _reject(exc) from exc
+        if upload.size > settings.SYNC_IMPORT_MAX_BYTES:
+            return self._import_later(request, upload, meta)
+        try:
+            take = services.import_motion_bytes(
+                data=upload.read(), filename=upload.name, meta=meta, created_by=request.user
+            )
+        except services.ImportRejected as exc:
+            raise _reject(exc) from exc
+        return Response(TakeSerializer(take).data, status=status.HTTP_201_CREATED)
+
+    def _import_later(self, request: Request, upload: Any, meta: services.TakeMeta) -> Response:
+        relpath = f"uploads/{uuid.uuid4().hex}{upload.name[upload.name.rfind('.') :].lower()}"
+        target = storage.media_path(relpath)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        with open(target, "wb") as fh:
+            for chunk in upload.chunks():
+                fh.write(chunk)
+        try:
+            job = job_services.submit_job(
+                job_type="import",
+                params={"upload": relpath, "filename": upload.name, "meta": meta.__dict__},
+                user=request.user,
+            )
+        except BaseException:
+            target.unlink(missing_ok=True)
+            raise
+        return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+
+    @extend_schema(request=TakeUpdateSerializer, responses=TakeSerializer)
+    def partial_update(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        take = self.get_object()
+        form = TakeUpdateSerializer(take, data=request.data, partial=True)
+        form.is_valid(raise_exception=True)
+        form.save()
+        return Response(TakeSerializer(take).data)
+
+    def destroy(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        services.delete_take(take=self.get_object())
+        return Response(status=status.HTTP_204_NO_CONTENT)
+
+    @extend_schema(
+        responses={(200, "application/octet-stream"): OpenApiTypes.BINARY},
+        description="World positions as an EMSF v1 stream; see motions/frames.py.",
+    )
+    @action(detail=True, methods=["get"])
+    def frames(self, request: Request, pk: str | None = None) -> FileResponse:
+        take = self.get_object()
+        path = services.ensure_frames(take=take)
+        response = FileResponse(open(path, "rb"), content_type="application/octet-stream")
+        response["Cache-Control"] = "private, max-age=3600"
+        return response
+
+    @extend_schema(
+        parameters=[OpenApiParameter("format", str, enum=["bvh", "csv"])],
+        responses={(200, "text/plain"): OpenApiTypes.STR},
+    )
+    @action(detail=True, methods=["get"])
+    def export(self, request: Request, pk: str | None = None) -> Any:
+        take = self.get_object()
+        fmt = request.query_params.get("format", "bvh")
+        stem = take.name.replace('"', "").replace("/", "_") or f"take-{take.pk}"
+        if fmt == "bvh":
+            if take.kind != Take.Kind.SKELETON:
+                raise ServiceError("this take holds markers only; export it as csv", code="invalid")
+            response = HttpResponse(services.export_bvh(take=take), content_type="text/plain")
+            response["Content-Disposition"] = f'attachment; filename="{stem}.bvh"'
+            return response
+        if fmt == "csv":
+            streaming = StreamingHttpResponse(
+                services.export_csv(take=take), content_type="text/csv"
+            )
+            streaming["Content-Disposition"] = f'attachment; filename="{stem}.csv"'
+            return streaming
+        raise ServiceError(
+            "format must be bvh or csv", code="invalid", fields={"format": ["bvh or csv"]}
+        )
+
+
+class PerformerViewSet(viewsets.ModelViewSet):
+    queryset = Performer.objects.all()
+    serializer_class = PerformerSerializer
+    ordering_fields = ["name", "created_at"]
+
+
+class CaptureSessionViewSet(viewsets.ModelViewSet):
+    queryset = CaptureSession.objects.select_related("performer")
+    serializer_class = CaptureSessionSerializer
+
+
+class SkeletonViewSet(mixins.ListModelMixin, mixins.RetrieveModelMixin, viewsets.GenericViewSet):
+    queryset = Skeleton.objects.all()
+    serializer_class = SkeletonSerializer
+
+
+class SegmentViewSet(viewsets.ModelViewSet):
+    serializer_class = SegmentSerializer
+    write_roles = (RESEARCHER, LABAN_EXPERT, ADMIN)
+
+    def get_queryset(self) -> Any:
+        qs = Segment.objects.select_related("take")
+        take = self.request.query_params.get("take")
+        return qs.filter(take_id=take) if take and take.isdigit() else qs
+
+    def perform_create(self, serializer: Any) -> None:
+        serializer.save(created_by=self.request.user)

@@ -1,0 +1,90 @@
+"""Prepare the demo database: roles, an admin account, and demo takes.
+
+Idempotent: a second run reuses what the first built. The admin password is random and printed
+once (or taken from DJANGO_SUPERUSER_PASSWORD); it is never stored anywhere but the hash.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from pathlib import Path
+from typing import Any
+
+from django.contrib.auth import get_user_model
+from django.contrib.auth.models import Group
+from django.core.management.base import BaseCommand
+from motionlab import synthetic
+
+from motions import services
+from motions.models import Take
+
+
+class Command(BaseCommand):
+    help = "Create the demo admin and demo takes (synthetic, or real files from MOTION_DATA_DIR)."
+
+    def handle(self, *args: Any, **opts: Any) -> None:
+        self._admin()
+        data_dir = os.environ.get("MOTION_DATA_DIR", "")
+        if Take.objects.exists():
+            self.stdout.write(
+                f"Demo database already has {Take.objects.count()} take(s); reusing it."
+            )
+            return
+        self._synthetic()
+        if data_dir and Path(data_dir).is_dir():
+            report = services.import_folder(root=Path(data_dir), meta=services.TakeMeta())
+            self.stdout.write(
+                f"Imported {report['imported']} of {report['files']} file(s) from {data_dir}"
+                f" ({len(report['failed'])} failed)."
+            )
+
+    def _admin(self) -> None:
+        User = get_user_model()
+        username = os.environ.get("DJANGO_SUPERUSER_USERNAME") or "admin"
+        password = os.environ.get("DJANGO_SUPERUSER_PASSWORD")
+        user = User.objects.filter(username=username).first()
+        if user is not None and not password:
+            self.stdout.write(f"Admin account '{username}' exists; its password is unchanged.")
+            return
+        shown = password or secrets.token_urlsafe(12)
+        if user is None:
+            user = User.objects.create_superuser(username=username, email="", password=shown)
+        else:
+            user.set_password(shown)
+            user.save()
+        user.groups.add(Group.objects.get(name="admin"))
+        if password:
+            self.stdout.write(f"Admin account '{username}' uses DJANGO_SUPERUSER_PASSWORD.")
+        else:
+            self.stdout.write(
+                self.style.SUCCESS(
+                    f"Admin account created. Username: {username}  Password: {shown}\n"
+                    "  (shown once; set DJANGO_SUPERUSER_PASSWORD to choose your own)"
+                )
+            )
+
+    def _synthetic(self) -> None:
+        n = 0
+        for i, name in enumerate(synthetic.PHRASES):
+            for level, value in (("low", 0.5), ("high", 1.5)):
+                motion = synthetic.phrase(name, intensity=value, seed=i * 2 + (level == "high"))
+                services.create_take_from_motion(
+                    motion=motion,
+                    meta=services.TakeMeta(
+                        name=f"synthetic {name} ({level})",
+                        performer="Synthetic figure",
+                        content=name,
+                        style=level,
+                        intensity=level,
+                        labels={"synthetic": "true"},
+                    ),
+                    source=Take.Source.SYNTHETIC,
+                    provenance={
+                        "generator": "motionlab.synthetic.phrase",
+                        "phrase": name,
+                        "intensity": value,
+                    },
+                )
+                n += 1
+        self.stdout.write(f"Created {n} synthetic demo takes (labelled synthetic).")

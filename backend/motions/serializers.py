@@ -1,0 +1,131 @@
+from __future__ import annotations
+
+from typing import Any
+
+from rest_framework import serializers
+
+from .models import CaptureSession, Performer, Segment, Skeleton, Take
+
+
+class PerformerSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = Performer
+        fields = ["id", "name", "notes", "created_at"]
+
+
+class CaptureSessionSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = CaptureSession
+        fields = ["id", "name", "performer", "date", "location", "notes", "created_at"]
+
+
+class SkeletonSerializer(serializers.ModelSerializer):
+    joint_count = serializers.IntegerField(read_only=True)
+
+    class Meta:
+        model = Skeleton
+        fields = [
+            "id",
+            "name",
+            "rig",
+            "joint_count",
+            "joint_names",
+            "parents",
+            "offsets",
+            "channels",
+            "end_sites",
+            "end_site_parents",
+        ]
+
+
+class TakeSerializer(serializers.ModelSerializer):
+    joints = serializers.SerializerMethodField()
+    performer = serializers.SlugRelatedField(slug_field="name", read_only=True)
+    session = serializers.SlugRelatedField(slug_field="name", read_only=True)
+    duration = serializers.FloatField(read_only=True)
+    source_takes = serializers.PrimaryKeyRelatedField(many=True, read_only=True)
+    markers = serializers.SerializerMethodField()
+
+    class Meta:
+        model = Take
+        fields = [
+            "id",
+            "name",
+            "kind",
+            "fps",
+            "frame_count",
+            "joint_count",
+            "duration",
+            "joints",
+            "skeleton",
+            "content",
+            "style",
+            "intensity",
+            "labels",
+            "source",
+            "performer",
+            "session",
+            "provenance",
+            "source_takes",
+            "source_job",
+            "file_format",
+            "original_filename",
+            "markers",
+            "created_at",
+        ]
+        read_only_fields = fields
+
+    def get_joints(self, take: Take) -> list[str]:
+        if take.skeleton_id:
+            return list(take.skeleton.joint_names)
+        return list(take.markers.labels) if hasattr(take, "markers") else []
+
+    def get_markers(self, take: Take) -> dict[str, Any] | None:
+        if take.kind != Take.Kind.MARKERS or not hasattr(take, "markers"):
+            return None
+        m = take.markers
+        return {
+            "count": m.marker_count,
+            "rate": m.rate,
+            "units": m.units,
+            "gap_fraction": m.gap_fraction,
+        }
+
+
+class TakeUpdateSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = Take
+        fields = ["name", "content", "style", "intensity", "labels"]
+
+
+class TakeUploadSerializer(serializers.Serializer):
+    file = serializers.FileField()
+    name = serializers.CharField(required=False, allow_blank=True, max_length=255)
+    performer = serializers.CharField(required=False, allow_blank=True, max_length=200)
+    session = serializers.CharField(required=False, allow_blank=True, max_length=200)
+    content = serializers.CharField(required=False, allow_blank=True, max_length=100)
+    style = serializers.CharField(required=False, allow_blank=True, max_length=100)
+    intensity = serializers.ChoiceField(choices=Take.Intensity.choices, required=False)
+    labels = serializers.JSONField(required=False)
+
+    def validate_labels(self, value: Any) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise serializers.ValidationError("labels must be a JSON object")
+        return value
+
+
+class SegmentSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = Segment
+        fields = ["id", "take", "name", "start_frame", "end_frame", "notes", "created_at"]
+        read_only_fields = ["id", "created_at"]
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        take = attrs.get("take") or getattr(self.instance, "take", None)
+        start = attrs.get("start_frame", getattr(self.instance, "start_frame", 0))
+        end = attrs.get("end_frame", getattr(self.instance, "end_frame", 0))
+        if take is not None and not 0 <= start < end <= take.frame_count:
+            raise serializers.ValidationError(
+                {"end_frame": f"range must satisfy 0 <= start < end <= {take.frame_count}"}
+            )
+        return attrs

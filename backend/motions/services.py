@@ -1,0 +1,520 @@
+"""Writes to the motion database. Keyword-only, typed, atomic.
+
+The order of every write is: parse and validate everything in memory, write the arrays to
+media storage under a fresh folder, then create the rows in one transaction; if the transaction
+fails the folder is removed. So a bad file creates no row and no file, and a failing disk
+creates no row.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import logging
+import os
+import re
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from django.db import transaction
+from motionlab import io as mio
+from motionlab import kinematics
+
+from . import frames, storage
+from .models import CaptureSession, MarkerData, Performer, Segment, Skeleton, Take
+
+log = logging.getLogger(__name__)
+
+BVH_EXTENSIONS = (".bvh",)
+C3D_EXTENSIONS = (".c3d",)
+
+
+class ImportRejected(ValueError):
+    """A file that cannot become a take; the message says why, for the user."""
+
+    def __init__(self, message: str, *, field: str = "file") -> None:
+        super().__init__(message)
+        self.field = field
+
+
+@dataclass
+class TakeMeta:
+    """Descriptive fields a user (or a sidecar file) gives for a new take."""
+
+    name: str = ""
+    performer: str | None = None
+    session: str | None = None
+    content: str = ""
+    style: str = ""
+    intensity: str = Take.Intensity.NEUTRAL
+    labels: dict[str, Any] = field(default_factory=dict)
+
+    def validate(self) -> None:
+        if self.intensity not in Take.Intensity.values:
+            allowed = ", ".join(Take.Intensity.values)
+            raise ImportRejected(
+                f"intensity must be one of {allowed}, not {self.intensity!r}", field="intensity"
+            )
+
+
+# ---------------------------------------------------------------------------- skeletons
+
+
+def skeleton_signature(skel: kinematics.Skeleton) -> str:
+    h = hashlib.sha256()
+    h.update(json.dumps([list(skel.names), [int(p) for p in skel.parents]]).encode())
+    h.update(json.dumps([list(c) for c in skel.channels]).encode())
+    h.update(np.round(np.asarray(skel.offsets, dtype=np.float64), 9).tobytes())
+    h.update(np.round(np.asarray(skel.end_sites, dtype=np.float64), 9).tobytes())
+    h.update(np.asarray(skel.end_site_parents, dtype=np.int64).tobytes())
+    return h.hexdigest()
+
+
+def get_or_create_skeleton(*, skeleton: kinematics.Skeleton, name: str = "") -> Skeleton:
+    sig = skeleton_signature(skeleton)
+    existing = Skeleton.objects.filter(signature=sig).first()
+    if existing:
+        return existing
+    rig = ""
+    detect = getattr(kinematics, "detect_rig", None)
+    if detect is not None:
+        rig = detect(skeleton) or ""
+    row, _ = Skeleton.objects.get_or_create(
+        signature=sig,
+        defaults={
+            "name": name or (skeleton.names[0] if skeleton.names else "skeleton"),
+            "joint_names": list(skeleton.names),
+            "parents": [int(p) for p in skeleton.parents],
+            "offsets": np.asarray(skeleton.offsets, dtype=float).tolist(),
+            "channels": [list(c) for c in skeleton.channels],
+            "end_sites": np.asarray(skeleton.end_sites, dtype=float).reshape(-1, 3).tolist(),
+            "end_site_parents": [int(p) for p in skeleton.end_site_parents],
+            "rig": rig,
+        },
+    )
+    return row
+
+
+def skeleton_from_row(row: Skeleton) -> kinematics.Skeleton:
+    return kinematics.Skeleton(
+        names=tuple(row.joint_names),
+        parents=np.asarray(row.parents, dtype=np.int64),
+        offsets=np.asarray(row.offsets, dtype=np.float64).reshape(-1, 3),
+        channels=tuple(tuple(c) for c in row.channels),
+        end_sites=np.asarray(row.end_sites, dtype=np.float64).reshape(-1, 3),
+        end_site_parents=np.asarray(row.end_site_parents, dtype=np.int64),
+    )
+
+
+# ---------------------------------------------------------------------------- arrays
+
+
+def motion_arrays(motion: kinematics.Motion) -> dict[str, np.ndarray]:
+    """Rotations, plus translations only of joints whose translation varies (position channels)."""
+    moving = [
+        j for j, ch in enumerate(motion.skeleton.channels) if any("position" in c for c in ch)
+    ]
+    return {
+        "rotations": np.ascontiguousarray(motion.rotations, dtype=np.float64),
+        "translation_joints": np.asarray(moving, dtype=np.int64),
+        "translations": np.ascontiguousarray(motion.translations[:, moving], dtype=np.float64),
+    }
+
+
+def load_motion(take: Take) -> kinematics.Motion:
+    if take.kind != Take.Kind.SKELETON or take.skeleton is None:
+        raise ValueError(f"take {take.pk} has no skeleton (it holds markers only)")
+    skel = skeleton_from_row(take.skeleton)
+    arrays = storage.read_arrays(take.data_path)
+    rotations = arrays["rotations"]
+    translations = np.broadcast_to(skel.offsets, (rotations.shape[0], skel.n_joints, 3)).copy()
+    moving = arrays["translation_joints"]
+    if moving.size:
+        translations[:, moving] = arrays["translations"]
+    return kinematics.Motion(
+        skeleton=skel, frame_time=1.0 / take.fps, rotations=rotations, translations=translations
+    )
+
+
+def load_markers(take: Take) -> np.ndarray:
+    return storage.read_arrays(take.data_path)["markers"]
+
+
+# ---------------------------------------------------------------------------- parsing
+
+
+def _read_sidecar(path: Path) -> dict[str, Any]:
+    """The Bandai Namco layout: ``x.json`` beside ``x.bvh`` with label indices into cfg/*.txt."""
+    sidecar = path.with_suffix(".json")
+    if not sidecar.is_file():
+        return {}
+    try:
+        data = json.loads(sidecar.read_text())
+    except (OSError, ValueError) as exc:
+        log.warning("ignoring unreadable sidecar %s: %s", sidecar, exc)
+        return {}
+    if not isinstance(data, dict):
+        return {}
+    out: dict[str, Any] = {}
+    for key in ("content", "style"):
+        value = data.get(key)
+        if isinstance(value, int):
+            value = _label_from_cfg(path, key, value)
+        if isinstance(value, str) and value:
+            out[key] = value
+    return out
+
+
+def _label_from_cfg(path: Path, key: str, index: int) -> str | None:
+    for folder in (path.parent, path.parent.parent):
+        cfg = folder / "cfg" / f"{key}_label.txt"
+        if cfg.is_file():
+            lines = [ln.strip() for ln in cfg.read_text().splitlines() if ln.strip()]
+            if 0 <= index < len(lines):
+                return re.sub(r"^dataset-\d+_", "", lines[index])
+    return None
+
+
+def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
+    """Parse an uploaded file by its extension; raise ImportRejected with a readable reason."""
+    ext = Path(filename).suffix.lower()
+    if not data:
+        raise ImportRejected("the file is empty")
+    try:
+        if ext in BVH_EXTENSIONS:
+            return "bvh", mio.read_bvh(data)
+        if ext in C3D_EXTENSIONS:
+            return "c3d", _read_c3d_bytes(data)
+    except ImportRejected:
+        raise
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ImportRejected(f"{filename}: {exc}") from exc
+    raise ImportRejected(f"{filename}: unsupported file type {ext or '(none)'}; use .bvh or .c3d")
+
+
+def _read_c3d_bytes(data: bytes) -> Any:
+    reader = getattr(mio, "read_c3d_bytes", None)
+    if reader is not None:
+        return reader(data)
+    fd, name = tempfile.mkstemp(suffix=".c3d")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        return mio.read_c3d(name)
+    finally:
+        os.unlink(name)
+
+
+# ---------------------------------------------------------------------------- creation
+
+
+def _performer(name: str | None) -> Performer | None:
+    if not name:
+        return None
+    performer, _ = Performer.objects.get_or_create(name=name.strip())
+    return performer
+
+
+def _session(name: str | None, performer: Performer | None) -> CaptureSession | None:
+    if not name:
+        return None
+    session, _ = CaptureSession.objects.get_or_create(name=name.strip(), performer=performer)
+    return session
+
+
+def _store_then_create(arrays: dict[str, np.ndarray], create: Any) -> Take:
+    take_dir = storage.new_take_dir()
+    try:
+        nbytes = storage.write_arrays(take_dir, arrays)
+        with transaction.atomic():
+            take = create(take_dir, nbytes)
+    except BaseException:
+        storage.remove_take_dir(take_dir)
+        raise
+    return take
+
+
+def create_take_from_motion(
+    *,
+    motion: kinematics.Motion,
+    meta: TakeMeta,
+    source: str = Take.Source.CAPTURED,
+    provenance: dict[str, Any] | None = None,
+    file_format: str = "",
+    original_filename: str = "",
+    file_sha256: str = "",
+    source_takes: list[Take] | None = None,
+    source_job: Any = None,
+    created_by: Any = None,
+) -> Take:
+    meta.validate()
+    if motion.n_frames < 1:
+        raise ImportRejected("the motion has no frames")
+    arrays = motion_arrays(motion)
+
+    def create(take_dir: str, nbytes: int) -> Take:
+        performer = _performer(meta.performer)
+        take = Take.objects.create(
+            name=meta.name or original_filename or "take",
+            kind=Take.Kind.SKELETON,
+            skeleton=get_or_create_skeleton(skeleton=motion.skeleton, name=meta.name),
+            performer=performer,
+            session=_session(meta.session, performer),
+            fps=float(motion.fps),
+            frame_count=motion.n_frames,
+            joint_count=motion.n_joints,
+            content=meta.content,
+            style=meta.style,
+            intensity=meta.intensity,
+            labels=meta.labels,
+            source=source,
+            provenance=provenance or {},
+            source_job=source_job,
+            file_format=file_format,
+            original_filename=original_filename,
+            file_sha256=file_sha256,
+            data_path=take_dir,
+            data_bytes=nbytes,
+            created_by=created_by,
+        )
+        if source_takes:
+            take.source_takes.set(source_takes)
+        return take
+
+    take = _store_then_create(arrays, create)
+    ensure_frames(take=take, motion=motion)
+    return take
+
+
+def create_take_from_markers(
+    *,
+    markers: Any,
+    meta: TakeMeta,
+    original_filename: str = "",
+    file_sha256: str = "",
+    created_by: Any = None,
+) -> Take:
+    meta.validate()
+    positions = np.asarray(markers.positions, dtype=np.float64)
+    if positions.ndim != 3 or positions.shape[0] < 1:
+        raise ImportRejected("the C3D file holds no marker frames")
+    gap_fraction = float(np.isnan(positions[..., 0]).mean()) if positions.size else 0.0
+
+    def create(take_dir: str, nbytes: int) -> Take:
+        performer = _performer(meta.performer)
+        take = Take.objects.create(
+            name=meta.name or original_filename or "markers",
+            kind=Take.Kind.MARKERS,
+            performer=performer,
+            session=_session(meta.session, performer),
+            fps=float(markers.rate),
+            frame_count=positions.shape[0],
+            joint_count=positions.shape[1],
+            content=meta.content,
+            style=meta.style,
+            intensity=meta.intensity,
+            labels=meta.labels,
+            source=Take.Source.CAPTURED,
+            file_format="c3d",
+            original_filename=original_filename,
+            file_sha256=file_sha256,
+            data_path=take_dir,
+            data_bytes=nbytes,
+            created_by=created_by,
+        )
+        MarkerData.objects.create(
+            take=take,
+            labels=list(markers.labels),
+            rate=float(markers.rate),
+            units=str(getattr(markers, "units", "mm") or "mm"),
+            marker_count=positions.shape[1],
+            gap_fraction=gap_fraction,
+        )
+        return take
+
+    take = _store_then_create({"markers": positions}, create)
+    ensure_frames(take=take)
+    return take
+
+
+def import_motion_bytes(
+    *,
+    data: bytes,
+    filename: str,
+    meta: TakeMeta,
+    sidecar_from: Path | None = None,
+    created_by: Any = None,
+) -> Take:
+    """Parse and store one BVH or C3D file. Raises ImportRejected for a file that is not valid."""
+    meta.validate()
+    kind, parsed = parse_motion_bytes(data, filename)
+    if sidecar_from is not None and kind == "bvh":
+        for key, value in _read_sidecar(sidecar_from).items():
+            if not getattr(meta, key):
+                setattr(meta, key, value)
+    if not meta.name:
+        meta.name = Path(filename).stem
+    digest = hashlib.sha256(data).hexdigest()
+    if kind == "bvh":
+        return create_take_from_motion(
+            motion=parsed,
+            meta=meta,
+            file_format="bvh",
+            original_filename=Path(filename).name,
+            file_sha256=digest,
+            created_by=created_by,
+        )
+    return create_take_from_markers(
+        markers=parsed,
+        meta=meta,
+        original_filename=Path(filename).name,
+        file_sha256=digest,
+        created_by=created_by,
+    )
+
+
+def import_motion_path(*, path: Path, meta: TakeMeta, created_by: Any = None) -> Take:
+    return import_motion_bytes(
+        data=path.read_bytes(),
+        filename=path.name,
+        meta=meta,
+        sidecar_from=path,
+        created_by=created_by,
+    )
+
+
+# ---------------------------------------------------------------------------- frames
+
+
+def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[dict, np.ndarray]:
+    """World positions of all drawable points (joints then End Sites) and their description."""
+    if take.kind == Take.Kind.MARKERS:
+        positions = load_markers(take)
+        labels = list(take.markers.labels)
+        meta = {
+            "names": labels,
+            "parents": [-1] * len(labels),
+            "end_site": [False] * len(labels),
+            "units": take.markers.units,
+        }
+        return meta, positions
+    motion = motion or load_motion(take)
+    positions = kinematics.motion_world_positions(motion, include_end_sites=True)
+    skel = motion.skeleton
+    n_end = len(skel.end_site_parents)
+    meta = {
+        "names": list(skel.names) + [f"{skel.names[p]}_end" for p in skel.end_site_parents],
+        "parents": [int(p) for p in skel.parents] + [int(p) for p in skel.end_site_parents],
+        "end_site": [False] * skel.n_joints + [True] * n_end,
+        "units": "unknown",
+    }
+    return meta, positions
+
+
+def ensure_frames(
+    *, take: Take, motion: kinematics.Motion | None = None, force: bool = False
+) -> Path:
+    """Precompute the viewer's frame stream for a take (the ``positions`` job does this too)."""
+    path = storage.frames_path(take.data_path)
+    if path.exists() and not force:
+        return path
+    meta, positions = world_points(take, motion)
+    meta.update(
+        frames=int(positions.shape[0]),
+        points=int(positions.shape[1]),
+        fps=float(take.fps),
+        up="y",
+        source=take.source,
+        layout="positions",
+    )
+    storage.write_frames(take.data_path, frames.encode_header(meta), positions)
+    size = storage.folder_bytes(take.data_path)
+    Take.objects.filter(pk=take.pk).update(data_bytes=size)
+    return path
+
+
+# ---------------------------------------------------------------------------- export
+
+
+def export_bvh(*, take: Take) -> str:
+    return mio.write_bvh(load_motion(take))
+
+
+def export_csv(*, take: Take) -> Iterator[str]:
+    """World joint positions, one row per frame: frame, time, then name_x, name_y, name_z..."""
+    meta, positions = world_points(take)
+    names = meta["names"]
+    yield ",".join(["frame", "time"] + [f"{n}_{a}" for n in names for a in "xyz"]) + "\n"
+    flat = positions.reshape(positions.shape[0], -1)
+    step = 2000
+    for start in range(0, flat.shape[0], step):
+        block = flat[start : start + step]
+        idx = np.arange(start, start + block.shape[0])
+        table = np.column_stack([idx, idx / take.fps, block])
+        buf = io.StringIO()
+        fmt = ["%d", "%.6f"] + ["%.6f"] * block.shape[1]
+        np.savetxt(buf, table, fmt=fmt, delimiter=",")
+        yield buf.getvalue().replace("nan", "")
+
+
+# ---------------------------------------------------------------------------- other writes
+
+
+def delete_take(*, take: Take) -> None:
+    take_dir = take.data_path
+    with transaction.atomic():
+        take.delete()
+    transaction.on_commit(lambda: storage.remove_take_dir(take_dir))
+
+
+def create_segment(
+    *, take: Take, name: str, start_frame: int, end_frame: int, created_by: Any = None
+) -> Segment:
+    if not 0 <= start_frame < end_frame <= take.frame_count:
+        raise ImportRejected(
+            f"segment range [{start_frame}, {end_frame}) must lie within [0, {take.frame_count})",
+            field="end_frame",
+        )
+    return Segment.objects.create(
+        take=take, name=name, start_frame=start_frame, end_frame=end_frame, created_by=created_by
+    )
+
+
+def motion_files(root: Path) -> list[Path]:
+    """BVH and C3D files under ``root`` (or ``root`` itself), sorted, extensions case-blind."""
+    if root.is_file():
+        return [root]
+    exts = BVH_EXTENSIONS + C3D_EXTENSIONS
+    return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in exts)
+
+
+def import_folder(
+    *,
+    root: Path,
+    meta: TakeMeta,
+    created_by: Any = None,
+    progress: Any = None,
+) -> dict[str, Any]:
+    """Import every motion file under ``root``; a bad file is reported and skipped.
+
+    Each file is its own transaction, so one failure never undoes the others.
+    """
+    files = motion_files(root)
+    imported: list[int] = []
+    failed: list[dict[str, str]] = []
+    for i, path in enumerate(files):
+        if progress is not None:
+            progress(i / max(len(files), 1), f"importing {path.name} ({i + 1}/{len(files)})")
+        file_meta = TakeMeta(**{**meta.__dict__, "labels": dict(meta.labels)})
+        try:
+            take = import_motion_path(path=path, meta=file_meta, created_by=created_by)
+        except (ImportRejected, OSError) as exc:
+            failed.append({"file": str(path), "error": str(exc)})
+            continue
+        imported.append(take.pk)
+    return {"takes": imported, "imported": len(imported), "failed": failed, "files": len(files)}

@@ -1,0 +1,42 @@
+"""Browser pages. Each renders a template whose script (built by Vite) talks to the API."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from common import errors
+from common.roles import can_read
+from django.contrib.auth.decorators import login_required
+from django.http import HttpRequest, HttpResponse
+from django.shortcuts import redirect, render
+
+
+def _page(template: str) -> Any:
+    @login_required
+    def view(request: HttpRequest) -> HttpResponse:
+        if not can_read(request.user):
+            return render(request, "pages/no_role.html", status=403)
+        return render(request, template)
+
+    view.__name__ = template.rsplit("/", 1)[-1].split(".")[0]
+    return view
+
+
+takes = _page("pages/takes.html")
+viewer = _page("pages/viewer.html")
+
+
+def home(request: HttpRequest) -> HttpResponse:
+    return redirect("takes")
+
+
+def not_found(request: HttpRequest, exception: Exception | None = None) -> HttpResponse:
+    if request.path.startswith("/api/"):
+        return errors.json_not_found(request, exception)
+    return render(request, "404.html", status=404)
+
+
+def server_error(request: HttpRequest) -> HttpResponse:
+    if request.path.startswith("/api/"):
+        return errors.json_server_error(request)
+    return render(request, "500.html", status=500)

@@ -1,0 +1,362 @@
+#!/usr/bin/env python3
+"""Stand-in for the Django site, for working on the frontend without the backend.
+
+Serves frontend/dist at /static/, renders /viewer/ and /takes/ from the real Django
+templates (template tags stripped, {% static %} resolved), and answers the take API with
+procedurally generated stick figures in the EMSF binary frames format.
+
+    cd frontend && npm run build && python3 dev/mock_server.py --port 8765
+    open http://127.0.0.1:8765/viewer/?takes=1,2
+
+Standard library only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import struct
+import sys
+from functools import lru_cache
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from urllib.parse import parse_qs, urlencode, urlparse
+
+FRONTEND = Path(__file__).resolve().parent.parent
+DIST = FRONTEND / "dist"
+TEMPLATES = FRONTEND.parent / "backend" / "templates" / "pages"
+
+# name, parent, end site
+SKELETON = [
+    ("Hips", -1, False),
+    ("Spine", 0, False),
+    ("Chest", 1, False),
+    ("Neck", 2, False),
+    ("Head", 3, False),
+    ("HeadEnd", 4, True),
+    ("LeftArm", 2, False),
+    ("LeftForeArm", 6, False),
+    ("LeftHand", 7, False),
+    ("LeftHandEnd", 8, True),
+    ("RightArm", 2, False),
+    ("RightForeArm", 10, False),
+    ("RightHand", 11, False),
+    ("RightHandEnd", 12, True),
+    ("LeftUpLeg", 0, False),
+    ("LeftLeg", 14, False),
+    ("LeftFoot", 15, False),
+    ("LeftToe", 16, True),
+    ("RightUpLeg", 0, False),
+    ("RightLeg", 18, False),
+    ("RightFoot", 19, False),
+    ("RightToe", 20, True),
+]
+
+TAKES = [
+    {
+        "id": 1,
+        "name": "March in place",
+        "fps": 30.0,
+        "frame_count": 240,
+        "content": "walk",
+        "style": "neutral",
+        "intensity": "neutral",
+        "source": "synthetic",
+        "performer": "stick-figure",
+        "_gen": {"units": "cm", "up": "y", "tempo": 0.9, "lift": 0.55, "arms": 0.45, "drift": 0.0},
+    },
+    {
+        "id": 2,
+        "name": "Energetic march, circling",
+        "fps": 60.0,
+        "frame_count": 420,
+        "content": "walk",
+        "style": "happy",
+        "intensity": "high",
+        "source": "synthetic",
+        "performer": "stick-figure",
+        # metres and z-up on purpose: the viewer must normalise both.
+        "_gen": {"units": "m", "up": "z", "tempo": 1.4, "lift": 0.9, "arms": 0.9, "drift": 0.6},
+    },
+    {
+        "id": 3,
+        "name": "Long session (100k frames)",
+        "fps": 120.0,
+        "frame_count": 100_000,
+        "content": "walk",
+        "style": "tired",
+        "intensity": "low",
+        "source": "synthetic",
+        "performer": "stick-figure",
+        "_gen": {"units": "cm", "up": "y", "tempo": 0.7, "lift": 0.35, "arms": 0.25, "drift": 0.3},
+    },
+    {
+        "id": 4,
+        "name": "Generated knock (frames missing)",
+        "fps": 30.0,
+        "frame_count": 90,
+        "content": "knock",
+        "style": "angry",
+        "intensity": "high",
+        "source": "generated",
+        "performer": None,
+        "_gen": None,  # its frames endpoint answers 404, to exercise the viewer's error path
+    },
+]
+
+
+def public(take: dict) -> dict:
+    out = {k: v for k, v in take.items() if not k.startswith("_")}
+    out["joint_count"] = len(SKELETON)
+    out["joints"] = [name for name, _, _ in SKELETON]
+    out["duration"] = take["frame_count"] / take["fps"]
+    out["provenance"] = {"generator": "frontend/dev/mock_server.py"}
+    return out
+
+
+def _rot(angle: float, length: float) -> tuple[float, float]:
+    """Segment hanging down, rotated forward by `angle` in the sagittal (y, z) plane."""
+    return -length * math.cos(angle), length * math.sin(angle)
+
+
+def figure(t: float, g: dict) -> list[tuple[float, float, float]]:
+    """One pose in metres, y up, facing +z: a march in place, optionally circling."""
+    w = 2 * math.pi * g["tempo"]
+    pts: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)] * len(SKELETON)
+    bob = 0.025 * math.cos(2 * w * t) * g["lift"]
+    hips = (0.0, 0.98 + bob, 0.0)
+    pts[0] = hips
+    sway = 0.03 * math.sin(w * t)
+    spine = (hips[0] + sway * 0.3, hips[1] + 0.12, hips[2])
+    chest = (spine[0] + sway * 0.5, spine[1] + 0.2, spine[2] + 0.01)
+    neck = (chest[0] + sway * 0.2, chest[1] + 0.17, chest[2])
+    head = (neck[0], neck[1] + 0.1, neck[2] + 0.02)
+    head_end = (head[0], head[1] + 0.16, head[2])
+    pts[1:6] = [spine, chest, neck, head, head_end]
+
+    for side, (arm, fore, hand, hand_end) in ((1, (6, 7, 8, 9)), (-1, (10, 11, 12, 13))):
+        phase = w * t + (math.pi if side == 1 else 0.0)  # arms swing opposite the legs
+        shoulder = (chest[0] + side * 0.19, chest[1] + 0.12, chest[2])
+        a = g["arms"] * 0.6 * math.sin(phase)
+        dy, dz = _rot(a, 0.28)
+        elbow = (shoulder[0] + side * 0.02, shoulder[1] + dy, shoulder[2] + dz)
+        e = a + 0.35 + 0.35 * g["arms"] * max(0.0, math.sin(phase))
+        dy, dz = _rot(e, 0.25)
+        wrist = (elbow[0], elbow[1] + dy, elbow[2] + dz)
+        dy, dz = _rot(e, 0.08)
+        tip = (wrist[0], wrist[1] + dy, wrist[2] + dz)
+        pts[arm], pts[fore], pts[hand] = shoulder, elbow, wrist
+        pts[hand_end] = (tip[0], tip[1] + dy * 0.2, tip[2] + dz * 0.2)
+
+    for side, (up, leg, foot, toe) in ((1, (14, 15, 16, 17)), (-1, (18, 19, 20, 21))):
+        phase = w * t + (0.0 if side == 1 else math.pi)
+        hip = (hips[0] + side * 0.09, hips[1] - 0.05, hips[2])
+        lift = g["lift"] * max(0.0, math.sin(phase))
+        a = 1.2 * lift
+        dy, dz = _rot(a, 0.43)
+        knee = (hip[0], hip[1] + dy, hip[2] + dz)
+        s = a - 2.0 * lift
+        dy, dz = _rot(s, 0.42)
+        ankle = (knee[0], knee[1] + dy, knee[2] + dz)
+        pts[up], pts[leg], pts[foot] = hip, knee, ankle
+        pts[toe] = (ankle[0], ankle[1] - 0.06 + 0.05 * lift, ankle[2] + 0.14)
+
+    if g["drift"]:
+        # Walk a slow circle of radius `drift` metres, turning to face along it.
+        theta = 0.25 * t
+        cx, cz = g["drift"] * math.sin(theta), g["drift"] * (1 - math.cos(theta))
+        c, s_ = math.cos(theta), math.sin(theta)
+        pts = [(x * c + z * s_ + cx, y, -x * s_ + z * c + cz) for x, y, z in pts]
+    return pts
+
+
+@lru_cache(maxsize=8)
+def frames_blob(take_id: int) -> bytes:
+    take = next(t for t in TAKES if t["id"] == take_id)
+    g = take["_gen"]
+    scale = {"m": 1.0, "cm": 100.0, "mm": 1000.0}[g["units"]]
+    header = {
+        "frames": take["frame_count"],
+        "points": len(SKELETON),
+        "fps": take["fps"],
+        "names": [n for n, _, _ in SKELETON],
+        "parents": [p for _, p, _ in SKELETON],
+        "end_site": [e for _, _, e in SKELETON],
+        "units": g["units"],
+        "up": g["up"],
+        "source": take["source"],
+        "layout": "positions",
+    }
+    text = json.dumps(header, separators=(",", ":")).encode()
+    text += b" " * ((-(12 + len(text))) % 4)
+    values: list[float] = []
+    for f in range(take["frame_count"]):
+        for x, y, z in figure(f / take["fps"], g):
+            if g["up"] == "z":
+                values.extend((x * scale, -z * scale, y * scale))
+            else:
+                values.extend((x * scale, y * scale, z * scale))
+    body = struct.pack(f"<{len(values)}f", *values)
+    return b"EMSF" + struct.pack("<II", 1, len(text)) + text + body
+
+
+def render_page(name: str) -> bytes:
+    """The Django template with its tags resolved the simple way, inside a base-like shell."""
+    src = (TEMPLATES / f"{name}.html").read_text(encoding="utf-8")
+
+    def block(block_name: str) -> str:
+        m = re.search(r"{%\s*block " + block_name + r"\s*%}(.*?){%\s*endblock\s*%}", src, re.S)
+        return m.group(1) if m else ""
+
+    def resolve(text: str) -> str:
+        text = re.sub(r"""{%\s*static\s+['"]([^'"]+)['"]\s*%}""", r"/static/\1", text)
+        return re.sub(r"{%.*?%}", "", text, flags=re.S)
+
+    html = f"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>{resolve(block("title"))} (mock)</title>
+<style>
+  body {{ margin: 0; font-family: system-ui, sans-serif; background: #f5f6f8; }}
+  .ems-nav {{ display: flex; align-items: center; gap: 1.25rem; padding: 0 1rem; height: 44px;
+             background: #1d2330; color: #e8ebf2; font-size: 14px; }}
+  .ems-nav a {{ color: #c9d2e3; text-decoration: none; }} .ems-nav .brand {{ font-weight: 600; color: #fff; }}
+</style>
+{resolve(block("head"))}
+</head><body>
+<nav class="ems-nav"><span class="brand">Expressive Motion Studio</span>
+<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><span style="flex:1"></span>
+<span style="color:#8f9bb3;font-size:12px">mock server</span></nav>
+<main class="ems-main">{resolve(block("content"))}</main>
+{resolve(block("scripts"))}
+</body></html>"""
+    return html.encode()
+
+
+class Handler(BaseHTTPRequestHandler):
+    server_version = "EMSMock/1"
+
+    def log_message(self, fmt: str, *args: object) -> None:
+        if not self.server.quiet:  # type: ignore[attr-defined]
+            sys.stderr.write("%s - %s\n" % (self.address_string(), fmt % args))
+
+    def send(self, status: int, body: bytes, content_type: str, extra: dict | None = None) -> None:
+        self.send_response(status)
+        self.send_header("Content-Type", content_type)
+        self.send_header("Content-Length", str(len(body)))
+        self.send_header("Cache-Control", "no-store")
+        for k, v in (extra or {}).items():
+            self.send_header(k, v)
+        self.end_headers()
+        if self.command != "HEAD":
+            self.wfile.write(body)
+
+    def json(self, status: int, data: object) -> None:
+        self.send(status, json.dumps(data).encode(), "application/json")
+
+    def error(self, status: int, code: str, message: str, fields: dict | None = None) -> None:
+        self.json(status, {"error": {"code": code, "message": message, "fields": fields or {}}})
+
+    def do_HEAD(self) -> None:
+        self.do_GET()
+
+    def do_GET(self) -> None:
+        url = urlparse(self.path)
+        path = url.path
+        query = {k: v[-1] for k, v in parse_qs(url.query).items()}
+        if path in ("/", ""):
+            self.send(302, b"", "text/plain", {"Location": "/takes/"})
+        elif path in ("/viewer/", "/takes/"):
+            self.send(200, render_page(path.strip("/")), "text/html; charset=utf-8",
+                      {"Set-Cookie": "csrftoken=mock-csrf-token; Path=/; SameSite=Lax"})
+        elif path.startswith("/static/"):
+            self.static(path[len("/static/"):])
+        elif path == "/api/takes/":
+            self.list_takes(query, url.query)
+        elif m := re.fullmatch(r"/api/takes/(\d+)/", path):
+            take = self.find(int(m.group(1)))
+            if take:
+                self.json(200, public(take))
+        elif m := re.fullmatch(r"/api/takes/(\d+)/frames/", path):
+            take = self.find(int(m.group(1)))
+            if take is None:
+                return
+            if take["_gen"] is None:
+                self.error(404, "not_found", "This take has no frame data yet.")
+                return
+            self.send(200, frames_blob(take["id"]), "application/octet-stream")
+        elif path.startswith("/api/"):
+            self.error(404, "not_found", f"No API endpoint at {path}.")
+        else:
+            self.send(404, b"not found", "text/plain")
+
+    def find(self, take_id: int) -> dict | None:
+        take = next((t for t in TAKES if t["id"] == take_id), None)
+        if take is None:
+            self.error(404, "not_found", f"Take {take_id} does not exist.")
+        return take
+
+    def list_takes(self, query: dict, raw: str) -> None:
+        rows = [t for t in TAKES if all(not query.get(k) or str(t.get(k)) == query[k]
+                                        for k in ("content", "style", "intensity", "source"))]
+        ordering = query.get("ordering", "")
+        if ordering:
+            key = ordering.lstrip("-")
+            if key not in {"id", "name", "fps", "frame_count", "content", "style"}:
+                self.error(400, "invalid", f"Cannot order by {key}.", {"ordering": ["unknown field"]})
+                return
+            rows.sort(key=lambda t: (t.get(key) is None, t.get(key)), reverse=ordering.startswith("-"))
+        try:
+            page = int(query.get("page", "1"))
+            size = int(query.get("page_size", self.server.page_size))  # type: ignore[attr-defined]
+        except ValueError:
+            self.error(400, "invalid", "page must be an integer", {"page": ["not an integer"]})
+            return
+        pages = max(1, math.ceil(len(rows) / size))
+        if page < 1 or page > pages:
+            self.error(404, "not_found", "Invalid page.")
+            return
+
+        def link(n: int) -> str:
+            q = {k: v for k, v in query.items() if k != "page"}
+            q["page"] = str(n)
+            return f"http://{self.headers.get('Host')}/api/takes/?{urlencode(q)}"
+
+        self.json(200, {
+            "count": len(rows),
+            "next": link(page + 1) if page < pages else None,
+            "previous": link(page - 1) if page > 1 else None,
+            "results": [public(t) for t in rows[(page - 1) * size: page * size]],
+        })
+
+    def static(self, rel: str) -> None:
+        target = (DIST / rel).resolve()
+        if DIST.resolve() not in target.parents or not target.is_file():
+            self.send(404, b"not found (did you run npm run build?)", "text/plain")
+            return
+        types = {".js": "text/javascript", ".css": "text/css", ".map": "application/json",
+                 ".svg": "image/svg+xml", ".png": "image/png", ".woff2": "font/woff2"}
+        self.send(200, target.read_bytes(), types.get(target.suffix, "application/octet-stream"))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--host", default="127.0.0.1")
+    parser.add_argument("--port", type=int, default=8765)
+    parser.add_argument("--page-size", type=int, default=3, help="takes per list page")
+    parser.add_argument("--quiet", action="store_true")
+    args = parser.parse_args()
+    server = ThreadingHTTPServer((args.host, args.port), Handler)
+    server.page_size = args.page_size  # type: ignore[attr-defined]
+    server.quiet = args.quiet  # type: ignore[attr-defined]
+    print(f"mock server on http://{args.host}:{args.port}/  (viewer: /viewer/?takes=1,2)", flush=True)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,3 @@
+export { ApiError, getCookie, request, toQuery } from './http.js';
+export { FramesFormatError, encodeFrames, parseFrames } from './frames.js';
+export { getFrames, getTake, listTakes } from './takes.js';

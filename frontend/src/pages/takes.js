@@ -1,0 +1,300 @@
+import '../styles/takes.css';
+import { listTakes } from '../api/index.js';
+import { badge, el } from '../ui/dom.js';
+import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
+
+/**
+ * Take list page: filterable, sortable, paged table from GET /api/takes/, with a
+ * selection that survives paging and opens in the viewer. Filters, ordering and page live
+ * in the URL so a view can be bookmarked and the back button works.
+ */
+
+const FILTERS = ['content', 'style', 'intensity', 'source'];
+
+const COLUMNS = [
+  { key: 'name', label: 'Name', ordering: 'name' },
+  { key: 'performer', label: 'Performer' },
+  { key: 'content', label: 'Content', ordering: 'content' },
+  { key: 'style', label: 'Style', ordering: 'style' },
+  { key: 'intensity', label: 'Intensity' },
+  { key: 'fps', label: 'FPS', ordering: 'fps', numeric: true },
+  { key: 'frame_count', label: 'Frames', ordering: 'frame_count', numeric: true },
+  { key: 'duration', label: 'Duration', numeric: true },
+  { key: 'source', label: 'Source' },
+];
+
+const ui = {
+  filters: { content: '', style: '', intensity: '', source: '' },
+  ordering: '',
+  page: 1,
+  pageSize: 0, // learnt from the first full page
+  loading: false,
+  error: null,
+  count: 0,
+  next: null,
+  previous: null,
+  results: [],
+  selected: new Map(), // id -> name, kept across pages
+  seen: { content: new Set(), style: new Set() },
+};
+
+const $ = (id) => document.getElementById(id);
+let requestSerial = 0;
+
+function readUrl() {
+  const q = new URLSearchParams(window.location.search);
+  for (const f of FILTERS) ui.filters[f] = q.get(f) ?? '';
+  ui.ordering = q.get('ordering') ?? '';
+  ui.page = Math.max(1, Number.parseInt(q.get('page') ?? '1', 10) || 1);
+}
+
+function writeUrl() {
+  const q = new URLSearchParams();
+  for (const f of FILTERS) if (ui.filters[f]) q.set(f, ui.filters[f]);
+  if (ui.ordering) q.set('ordering', ui.ordering);
+  if (ui.page > 1) q.set('page', String(ui.page));
+  const search = q.toString();
+  const url = `${window.location.pathname}${search ? `?${search}` : ''}`;
+  if (url !== `${window.location.pathname}${window.location.search}`) window.history.pushState(null, '', url);
+}
+
+function performerName(p) {
+  if (p === null || p === undefined) return '';
+  if (typeof p === 'object') return p.name ?? p.code ?? String(p.id ?? '');
+  return String(p);
+}
+
+function cellValue(take, key) {
+  switch (key) {
+    case 'performer':
+      return performerName(take.performer);
+    case 'fps':
+      return formatFps(take.fps);
+    case 'frame_count':
+      return formatCount(take.frame_count);
+    case 'duration':
+      if (Number.isFinite(take.duration)) return formatClock(take.duration);
+      return take.fps > 0 && Number.isFinite(take.frame_count) ? formatClock(take.frame_count / take.fps) : '—';
+    default:
+      return take[key] === null || take[key] === undefined ? '' : String(take[key]);
+  }
+}
+
+async function load() {
+  const serial = ++requestSerial;
+  ui.loading = true;
+  ui.error = null;
+  render();
+  const params = { page: ui.page > 1 ? ui.page : undefined, ordering: ui.ordering, ...ui.filters };
+  try {
+    const data = await listTakes(params);
+    if (serial !== requestSerial) return; // a newer request superseded this one
+    ui.count = data.count ?? data.results?.length ?? 0;
+    ui.next = data.next;
+    ui.previous = data.previous;
+    ui.results = Array.isArray(data.results) ? data.results : [];
+    if (ui.next && ui.results.length) ui.pageSize = ui.results.length;
+    for (const t of ui.results) {
+      for (const k of ['content', 'style']) if (t[k] !== null && t[k] !== undefined && t[k] !== '') ui.seen[k].add(String(t[k]));
+    }
+  } catch (err) {
+    if (serial !== requestSerial) return;
+    ui.error = err;
+    ui.results = [];
+    ui.count = 0;
+    ui.next = null;
+    ui.previous = null;
+  } finally {
+    if (serial === requestSerial) {
+      ui.loading = false;
+      render();
+    }
+  }
+}
+
+function renderHead() {
+  const current = ui.ordering.replace(/^-/, '');
+  const desc = ui.ordering.startsWith('-');
+  const all = ui.results.length > 0 && ui.results.every((t) => ui.selected.has(String(t.id)));
+  const selectAll = el('input', {
+    type: 'checkbox',
+    'aria-label': 'Select all takes on this page',
+    checked: all,
+    disabled: ui.results.length === 0,
+    onchange: (e) => {
+      for (const t of ui.results) {
+        if (e.target.checked) ui.selected.set(String(t.id), t.name);
+        else ui.selected.delete(String(t.id));
+      }
+      render();
+    },
+  });
+  $('takes-head').replaceChildren(
+    el(
+      'tr',
+      {},
+      el('th', { class: 'col-select' }, selectAll),
+      ...COLUMNS.map((c) => {
+        if (!c.ordering) return el('th', { class: c.numeric ? 'num' : '', text: c.label });
+        const active = current === c.ordering;
+        const arrow = active ? (desc ? ' ▼' : ' ▲') : '';
+        return el(
+          'th',
+          { class: c.numeric ? 'num' : '', 'aria-sort': active ? (desc ? 'descending' : 'ascending') : 'none' },
+          el('button', {
+            type: 'button',
+            class: `sort${active ? ' is-active' : ''}`,
+            text: `${c.label}${arrow}`,
+            onclick: () => {
+              ui.ordering = active && !desc ? `-${c.ordering}` : active && desc ? '' : c.ordering;
+              ui.page = 1;
+              writeUrl();
+              load();
+            },
+          }),
+        );
+      }),
+    ),
+  );
+}
+
+function renderBody() {
+  const body = $('takes-body');
+  if (ui.error) {
+    body.replaceChildren(el('tr', {}, el('td', { colspan: COLUMNS.length + 1, class: 'table-message is-error', text: `Could not load takes: ${ui.error.message}` })));
+    return;
+  }
+  if (!ui.loading && ui.results.length === 0) {
+    const filtered = FILTERS.some((f) => ui.filters[f]);
+    body.replaceChildren(el('tr', {}, el('td', { colspan: COLUMNS.length + 1, class: 'table-message', text: filtered ? 'No takes match these filters.' : 'No takes yet.' })));
+    return;
+  }
+  body.replaceChildren(
+    ...ui.results.map((t) => {
+      const id = String(t.id);
+      const checked = ui.selected.has(id);
+      return el(
+        'tr',
+        { class: checked ? 'is-selected' : '', dataset: { take: id } },
+        el(
+          'td',
+          { class: 'col-select' },
+          el('input', {
+            type: 'checkbox',
+            'aria-label': `Select ${t.name}`,
+            checked,
+            onchange: (e) => {
+              if (e.target.checked) ui.selected.set(id, t.name);
+              else ui.selected.delete(id);
+              render();
+            },
+          }),
+        ),
+        ...COLUMNS.map((c) => {
+          if (c.key === 'name') return el('td', { class: 'col-name' }, el('a', { href: viewerUrl([id]), text: t.name || `Take ${id}` }));
+          if (c.key === 'source') return el('td', {}, badge(sourceBadge(t.source)) ?? el('span', { class: 'muted', text: t.source || 'captured' }));
+          return el('td', { class: c.numeric ? 'num' : '', text: cellValue(t, c.key) });
+        }),
+      );
+    }),
+  );
+}
+
+function renderPager() {
+  const size = ui.pageSize || ui.results.length || 1;
+  const pages = Math.max(1, Math.ceil(ui.count / size));
+  const first = ui.results.length ? (ui.page - 1) * size + 1 : 0;
+  const last = ui.results.length ? first + ui.results.length - 1 : 0;
+  $('pager-info').textContent = ui.loading
+    ? 'Loading…'
+    : ui.count
+      ? `${formatCount(first)}–${formatCount(last)} of ${formatCount(ui.count)} takes · page ${ui.page} of ${pages}`
+      : '';
+  $('page-prev').disabled = ui.loading || !ui.previous;
+  $('page-next').disabled = ui.loading || !ui.next;
+}
+
+function renderSelection() {
+  const n = ui.selected.size;
+  const open = $('open-viewer');
+  open.disabled = n === 0;
+  open.textContent = n ? `Open ${n} in viewer` : 'Open in viewer';
+  $('selection-info').textContent = n ? [...ui.selected.values()].join(', ') : 'Select takes to compare them side by side.';
+  $('clear-selection').hidden = n === 0;
+}
+
+function renderFilters() {
+  const form = $('take-filters');
+  for (const f of FILTERS) {
+    const input = form.elements.namedItem(f);
+    if (input && document.activeElement !== input) input.value = ui.filters[f];
+  }
+  for (const k of ['content', 'style']) {
+    const list = $(`options-${k}`);
+    if (list) list.replaceChildren(...[...ui.seen[k]].sort().map((v) => el('option', { value: v })));
+  }
+}
+
+function render() {
+  renderFilters();
+  renderHead();
+  renderBody();
+  renderPager();
+  renderSelection();
+  $('takes-table').setAttribute('aria-busy', String(ui.loading));
+}
+
+function bind() {
+  const form = $('take-filters');
+  let debounce = null;
+  const apply = () => {
+    const before = JSON.stringify(ui.filters);
+    for (const f of FILTERS) ui.filters[f] = (form.elements.namedItem(f)?.value ?? '').trim();
+    if (JSON.stringify(ui.filters) === before) return;
+    ui.page = 1;
+    writeUrl();
+    load();
+  };
+  form.addEventListener('submit', (e) => {
+    e.preventDefault();
+    clearTimeout(debounce);
+    apply();
+  });
+  form.addEventListener('input', (e) => {
+    clearTimeout(debounce);
+    debounce = setTimeout(apply, e.target.tagName === 'SELECT' ? 0 : 350);
+  });
+  $('reset-filters').addEventListener('click', () => {
+    for (const f of FILTERS) {
+      const input = form.elements.namedItem(f);
+      if (input) input.value = '';
+    }
+    apply();
+  });
+  $('page-prev').addEventListener('click', () => {
+    ui.page = Math.max(1, ui.page - 1);
+    writeUrl();
+    load();
+  });
+  $('page-next').addEventListener('click', () => {
+    ui.page += 1;
+    writeUrl();
+    load();
+  });
+  $('open-viewer').addEventListener('click', () => {
+    if (ui.selected.size) window.location.assign(viewerUrl([...ui.selected.keys()]));
+  });
+  $('clear-selection').addEventListener('click', () => {
+    ui.selected.clear();
+    render();
+  });
+  window.addEventListener('popstate', () => {
+    readUrl();
+    load();
+  });
+}
+
+readUrl();
+bind();
+load();
+window.__takes = ui;

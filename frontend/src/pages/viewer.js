@@ -1,0 +1,334 @@
+import '../styles/viewer.css';
+import { getFrames, getTake } from '../api/index.js';
+import { badge, el } from '../ui/dom.js';
+import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
+import { MotionViewer } from '../viewer/MotionViewer.js';
+
+/**
+ * Viewer page controller: reads ?takes=1,2 (and optional &layout=overlay), loads each
+ * take's metadata and binary frames, hands them to MotionViewer and wires the controls.
+ */
+
+const SPEEDS = [0.1, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 3, 4];
+
+const ui = {
+  ids: [],
+  takes: [], // {id, take, frames, color}
+  errors: [], // {id, message}
+  loading: true,
+  ready: false,
+  playing: false,
+  frame: 0,
+  frameCount: 0,
+  time: 0,
+  duration: 0,
+  speed: 1,
+  loop: true,
+  layout: 'side',
+  followRoot: false,
+  picked: null,
+};
+
+const $ = (id) => document.getElementById(id);
+
+function describeError(err) {
+  const code = err?.code && err.code !== 'error' ? ` (${err.code})` : '';
+  return `${err?.message || String(err)}${code}`;
+}
+
+async function loadTake(id) {
+  const [take, frames] = await Promise.all([getTake(id), getFrames(id)]);
+  return { id, take, frames };
+}
+
+function showMessage(kind, title, lines = []) {
+  const box = $('viewer-message');
+  box.replaceChildren(
+    el('div', { class: 'viewer-message-title', text: title }),
+    ...lines.map((line) => (line instanceof Node ? line : el('div', { text: line }))),
+  );
+  box.className = `viewer-message viewer-message-${kind}${ui.takes.length ? ' has-content' : ''}`;
+  box.hidden = false;
+}
+
+function hideMessage() {
+  $('viewer-message').hidden = true;
+}
+
+function renderLegend() {
+  const legend = $('take-legend');
+  legend.replaceChildren(
+    ...ui.takes.map(({ id, take, frames, color }) => {
+      const duration = frames.frames / frames.fps;
+      const meta = [take.performer, take.content, take.style, take.intensity]
+        .filter((v) => v !== undefined && v !== null && v !== '')
+        .join(' · ');
+      return el(
+        'li',
+        { class: 'legend-item', dataset: { take: id } },
+        el('span', { class: 'legend-swatch', style: `background:${color}` }),
+        el(
+          'div',
+          { class: 'legend-body' },
+          el('div', { class: 'legend-name' }, el('span', { text: take.name || `Take ${id}` }), ' ', badge(sourceBadge(frames.source || take.source))),
+          el('div', {
+            class: 'legend-meta',
+            text: `${formatFps(frames.fps)} fps · ${formatCount(frames.frames)} frames · ${formatClock(duration)} · ${frames.points} points`,
+          }),
+          meta ? el('div', { class: 'legend-meta', text: meta }) : null,
+        ),
+      );
+    }),
+  );
+  legend.hidden = ui.takes.length === 0;
+}
+
+function renderControls() {
+  const playBtn = $('btn-play');
+  playBtn.querySelector('.label').textContent = ui.playing ? 'Pause' : 'Play';
+  // SVG elements have no .hidden property; toggle the attribute.
+  playBtn.querySelector('.icon-play').toggleAttribute('hidden', ui.playing);
+  playBtn.querySelector('.icon-pause').toggleAttribute('hidden', !ui.playing);
+  playBtn.setAttribute('aria-pressed', String(ui.playing));
+  playBtn.classList.toggle('is-playing', ui.playing);
+  const scrub = $('scrubber');
+  scrub.max = String(Math.max(ui.frameCount - 1, 0));
+  if (document.activeElement !== scrub || !scrub.dataset.dragging) scrub.value = String(ui.frame);
+  const pct = ui.frameCount > 1 ? (ui.frame / (ui.frameCount - 1)) * 100 : 0;
+  scrub.style.setProperty('--progress', `${pct}%`);
+  const digits = String(Math.max(ui.frameCount - 1, 0)).length;
+  $('frame-readout').textContent = `${String(ui.frame).padStart(digits, '\u2007')} / ${Math.max(ui.frameCount - 1, 0)}`;
+  $('time-readout').textContent = `${formatClock(ui.time, 2)} / ${formatClock(ui.duration, 2)}`;
+  $('speed').value = String(ui.speed);
+  $('loop').checked = ui.loop;
+  $('overlay').checked = ui.layout === 'overlay';
+  $('follow').checked = ui.followRoot;
+  for (const id of ['btn-play', 'btn-back', 'btn-fwd', 'scrubber', 'speed', 'loop', 'overlay', 'follow', 'btn-camera']) {
+    $(id).disabled = ui.takes.length === 0;
+  }
+}
+
+function renderPick(viewer) {
+  const panel = $('pick-panel');
+  const p = ui.picked;
+  if (!p) {
+    panel.hidden = true;
+    return;
+  }
+  const units = p.units ? ` ${p.units}` : '';
+  const fmt = (v) => (Math.abs(v) >= 100 ? v.toFixed(1) : v.toFixed(3));
+  panel.replaceChildren(
+    el('button', { class: 'pick-close', type: 'button', 'aria-label': 'Clear selection', text: '×', onclick: () => viewer.setPicked(null) }),
+    el('div', { class: 'pick-joint' }, el('span', { class: 'legend-swatch', style: `background:${p.color}` }), p.name),
+    el('div', { class: 'pick-row', text: `Take: ${p.takeName}` }),
+    el('div', { class: 'pick-row', text: `${p.endSite ? 'End site' : 'Joint'} #${p.point}${p.parent ? ` · parent ${p.parent}` : ' · root'}` }),
+    el('div', {
+      class: 'pick-row pick-pos',
+      text: p.missing ? `frame ${p.frame}: missing` : `frame ${p.frame}: (${p.position.map(fmt).join(', ')})${units}`,
+    }),
+  );
+  panel.hidden = false;
+}
+
+function fitPageHeight() {
+  const page = $('viewer-page');
+  const top = page.getBoundingClientRect().top + window.scrollY;
+  page.style.height = `${Math.max(window.innerHeight - top, 420)}px`;
+}
+
+function exposeTestHooks(viewer) {
+  // Stable surface for e2e tests; getters so values are always current.
+  window.__viewer = {
+    get ready() {
+      return ui.ready;
+    },
+    get frame() {
+      return viewer.frame;
+    },
+    get playing() {
+      return viewer.playing;
+    },
+    get time() {
+      return viewer.time;
+    },
+    get frameCount() {
+      return viewer.frameCount;
+    },
+    get takes() {
+      return ui.takes.map(({ id, frames }) => ({ id, frames: frames.frames, fps: frames.fps, points: frames.points }));
+    },
+    get errors() {
+      return ui.errors.slice();
+    },
+    get layout() {
+      return viewer.layout;
+    },
+    setFrame: (n) => viewer.setFrame(n),
+    play: () => viewer.play(),
+    pause: () => viewer.pause(),
+    setLayout: (mode) => viewer.setLayout(mode),
+    pickAt: (x, y) => {
+      viewer.setPicked(viewer.pick(x, y));
+      return ui.picked;
+    },
+    get picked() {
+      return ui.picked;
+    },
+    viewer,
+  };
+}
+
+function bindControls(viewer) {
+  $('btn-play').addEventListener('click', () => viewer.toggle());
+  $('btn-back').addEventListener('click', () => viewer.step(-1));
+  $('btn-fwd').addEventListener('click', () => viewer.step(1));
+  $('btn-camera').addEventListener('click', () => viewer.frameCamera());
+  const scrub = $('scrubber');
+  let resumeAfterScrub = false;
+  scrub.addEventListener('pointerdown', () => {
+    scrub.dataset.dragging = '1';
+    resumeAfterScrub = viewer.playing;
+    viewer.pause();
+  });
+  const endDrag = () => {
+    if (!scrub.dataset.dragging) return;
+    delete scrub.dataset.dragging;
+    if (resumeAfterScrub) viewer.play();
+    resumeAfterScrub = false;
+  };
+  scrub.addEventListener('pointerup', endDrag);
+  scrub.addEventListener('pointercancel', endDrag);
+  scrub.addEventListener('input', () => viewer.setFrame(Number(scrub.value)));
+  const speed = $('speed');
+  speed.replaceChildren(...SPEEDS.map((s) => el('option', { value: String(s), text: `${s}×` })));
+  speed.addEventListener('change', () => viewer.setSpeed(Number(speed.value)));
+  $('loop').addEventListener('change', (e) => viewer.setLoop(e.target.checked));
+  $('overlay').addEventListener('change', (e) => viewer.setLayout(e.target.checked ? 'overlay' : 'side'));
+  $('follow').addEventListener('change', (e) => viewer.setFollowRoot(e.target.checked));
+
+  window.addEventListener('keydown', (e) => {
+    if (e.defaultPrevented || e.altKey || e.ctrlKey || e.metaKey) return;
+    const t = e.target;
+    const typing = t instanceof HTMLElement && (t.isContentEditable || t.tagName === 'TEXTAREA' || (t.tagName === 'INPUT' && !['range', 'checkbox'].includes(t.type)) || t.tagName === 'SELECT');
+    if (typing || ui.takes.length === 0) return;
+    if (e.code === 'Space') {
+      e.preventDefault();
+      viewer.toggle();
+    } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+      e.preventDefault();
+      viewer.step((e.key === 'ArrowLeft' ? -1 : 1) * (e.shiftKey ? 10 : 1));
+    } else if (e.key === 'Home') {
+      e.preventDefault();
+      viewer.setFrame(0);
+    } else if (e.key === 'End') {
+      e.preventDefault();
+      viewer.setFrame(viewer.frameCount - 1);
+    } else if (e.key === 'Escape') {
+      viewer.setPicked(null);
+    }
+  });
+  // A focused button would otherwise also "click" on the space keyup.
+  window.addEventListener('keyup', (e) => {
+    if (e.code === 'Space' && e.target instanceof HTMLButtonElement) e.preventDefault();
+  });
+}
+
+function syncFromViewer(viewer) {
+  const s = viewer.state();
+  Object.assign(ui, {
+    playing: s.playing,
+    frame: s.frame,
+    frameCount: s.frameCount,
+    time: s.time,
+    duration: s.duration,
+    speed: s.speed,
+    loop: s.loop,
+    layout: s.layout,
+    followRoot: s.followRoot,
+  });
+  renderControls();
+}
+
+function updateHud(viewer) {
+  const g = viewer.gridInfo;
+  $('viewer-hud').textContent = ui.takes.length
+    ? `grid ${g.cell < 1 && g.units === 'm' ? `${Math.round(g.cell * 100)} cm` : `${g.cell} ${g.units}`} · ${ui.layout === 'overlay' ? 'overlaid' : 'side by side'} · drag to orbit, right-drag to pan, click a joint`
+    : '';
+}
+
+async function main() {
+  fitPageHeight();
+  window.addEventListener('resize', fitPageHeight);
+  const params = new URLSearchParams(window.location.search);
+  ui.ids = parseIdList(params.get('takes') ?? params.get('take') ?? '');
+  ui.layout = params.get('layout') === 'overlay' ? 'overlay' : 'side';
+
+  const viewer = new MotionViewer($('viewer-stage'));
+  // The viewer is the source of truth for playback state; seed it before listening.
+  viewer.setLayout(ui.layout);
+  exposeTestHooks(viewer);
+  bindControls(viewer);
+  viewer.on('state', () => {
+    syncFromViewer(viewer);
+    updateHud(viewer);
+  });
+  viewer.on('frame', () => syncFromViewer(viewer));
+  viewer.on('pick', (p) => {
+    ui.picked = p;
+    renderPick(viewer);
+  });
+  viewer.on('pickmove', (p) => {
+    ui.picked = p;
+    renderPick(viewer);
+  });
+  renderControls();
+
+  if (ui.ids.length === 0) {
+    ui.loading = false;
+    showMessage('info', 'No takes selected', [
+      el('div', {}, 'Open the viewer with ', el('code', { text: '?takes=1,2' }), ' or pick takes in the ', el('a', { href: '/takes/', text: 'take list' }), '.'),
+    ]);
+    return;
+  }
+
+  showMessage('loading', `Loading ${ui.ids.length === 1 ? 'take' : `${ui.ids.length} takes`}…`, [ui.ids.map((id) => `#${id}`).join(', ')]);
+  const results = await Promise.allSettled(ui.ids.map(loadTake));
+  results.forEach((r, i) => {
+    if (r.status === 'fulfilled') ui.takes.push(r.value);
+    else ui.errors.push({ id: ui.ids[i], message: describeError(r.reason) });
+  });
+  ui.loading = false;
+
+  for (const t of ui.takes) {
+    // The floating tag only identifies the figure; the legend carries the details.
+    const actor = viewer.addTake(t.frames, {
+      name: t.take.name || `Take ${t.id}`,
+      badge: sourceBadge(t.frames.source || t.take.source),
+    });
+    t.color = actor.info.color;
+  }
+  renderLegend();
+  syncFromViewer(viewer);
+  updateHud(viewer);
+
+  if (ui.errors.length) {
+    showMessage(
+      'error',
+      ui.errors.length === 1 ? 'A take failed to load' : `${ui.errors.length} takes failed to load`,
+      ui.errors.map((e) => `Take #${e.id}: ${e.message}`),
+    );
+  } else {
+    hideMessage();
+  }
+
+  viewer.setFrame(0);
+  viewer.render();
+  // Ready means every requested take is loaded and drawn; a failure leaves it false.
+  ui.ready = ui.errors.length === 0 && ui.takes.length > 0;
+  document.body.dataset.viewerReady = String(ui.ready);
+}
+
+main().catch((err) => {
+  console.error(err);
+  showMessage('error', 'The viewer failed to start', [describeError(err)]);
+});

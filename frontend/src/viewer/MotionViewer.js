@@ -1,0 +1,572 @@
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { buildGrid, majorEveryFor } from './grid.js';
+import { arrange, niceStep } from './layout.js';
+import { SkeletonActor } from './SkeletonActor.js';
+import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './timing.js';
+
+/**
+ * MotionViewer owns the renderer, scene, camera, orbit controls, the playback clock and the
+ * animation loop for any number of takes. It takes parsed frame data, never URLs: loading
+ * is the page's job. Call dispose() to release the GPU resources and listeners.
+ */
+
+export const TAKE_COLORS = ['#4cc2ff', '#ffa94d', '#69db7c', '#f783ac', '#b197fc', '#ffe066', '#63e6be', '#ff8787'];
+
+const BACKGROUND = '#16191f';
+const VIEW_DIRECTION = new THREE.Vector3(0.42, 0.4, 1).normalize();
+const PICK_RADIUS_PX = 14;
+const CLICK_SLOP_PX = 5;
+
+export class MotionViewer {
+  /**
+   * @param {HTMLElement} container element the canvas fills (should be position: relative)
+   */
+  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1 } = {}) {
+    this.container = container;
+    this.actors = [];
+    this.listeners = new Map();
+    this.layout = 'side';
+    this.time = 0;
+    this.speed = 1;
+    this.loop = true;
+    this.playing = false;
+    this.followRoot = false;
+    this.picked = null;
+    this.gridInfo = { cell: 1, units: 'm' };
+    this._lastTick = null;
+    this._lastFrame = -1;
+    this._followLast = null;
+    this._disposed = false;
+
+    // preserveDrawingBuffer keeps the last frame readable for screenshots and readPixels.
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(Math.min(pixelRatio, 2));
+    this.renderer.outputColorSpace = THREE.SRGBColorSpace;
+    this.renderer.domElement.className = 'mv-canvas';
+    this.renderer.domElement.tabIndex = 0;
+    container.appendChild(this.renderer.domElement);
+
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(background);
+    this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 1000);
+    this.camera.position.set(1.5, 1.6, 5);
+
+    this.scene.add(new THREE.HemisphereLight(0xdfe8ff, 0x2a2420, 1.6));
+    this.keyLight = new THREE.DirectionalLight(0xffffff, 2.2);
+    this.keyLight.position.set(3, 6, 4);
+    this.scene.add(this.keyLight);
+    const rim = new THREE.DirectionalLight(0x9fb8ff, 0.8);
+    rim.position.set(-4, 3, -5);
+    this.scene.add(rim);
+
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.enableDamping = true;
+    this.controls.dampingFactor = 0.12;
+    this.controls.screenSpacePanning = true;
+
+    this.grid = null;
+
+    const markerGeometry = new THREE.SphereGeometry(1, 20, 12);
+    this.marker = new THREE.Mesh(
+      markerGeometry,
+      new THREE.MeshBasicMaterial({ color: 0xffffff, wireframe: true, transparent: true, opacity: 0.9 }),
+    );
+    this.marker.visible = false;
+    this.scene.add(this.marker);
+
+    this.labelLayer = document.createElement('div');
+    this.labelLayer.className = 'mv-labels';
+    container.appendChild(this.labelLayer);
+
+    this.raycaster = new THREE.Raycaster();
+    this._pointerDown = null;
+    this._onPointerDown = (e) => {
+      this._pointerDown = { x: e.clientX, y: e.clientY, button: e.button };
+    };
+    this._onPointerUp = (e) => {
+      const down = this._pointerDown;
+      this._pointerDown = null;
+      if (!down || down.button !== 0) return;
+      if (Math.hypot(e.clientX - down.x, e.clientY - down.y) > CLICK_SLOP_PX) return;
+      this.setPicked(this.pick(e.clientX, e.clientY));
+    };
+    this.renderer.domElement.addEventListener('pointerdown', this._onPointerDown);
+    this.renderer.domElement.addEventListener('pointerup', this._onPointerUp);
+
+    this._resizeObserver = new ResizeObserver(() => this.resize());
+    this._resizeObserver.observe(container);
+    this.resize();
+
+    this.renderer.setAnimationLoop((now) => this._tick(now));
+  }
+
+  // ---- events -------------------------------------------------------------------------
+
+  on(type, fn) {
+    if (!this.listeners.has(type)) this.listeners.set(type, new Set());
+    this.listeners.get(type).add(fn);
+    return () => this.listeners.get(type)?.delete(fn);
+  }
+
+  _emit(type, payload) {
+    for (const fn of this.listeners.get(type) ?? []) fn(payload);
+  }
+
+  // ---- content ------------------------------------------------------------------------
+
+  /**
+   * @param {object} frames parsed EMSF frames (names, parents, endSite, positions, ...)
+   * @param {{name?: string, subtitle?: string, badge?: string, color?: string}} info
+   * @returns {SkeletonActor}
+   */
+  addTake(frames, info = {}) {
+    const color = info.color ?? TAKE_COLORS[this.actors.length % TAKE_COLORS.length];
+    const actor = new SkeletonActor(frames, { color, info: { ...info, color } });
+    actor.label = this._makeLabel(actor);
+    this.actors.push(actor);
+    this.scene.add(actor.group);
+    this._relayout();
+    this.frameCamera();
+    this._applyTime(true);
+    return actor;
+  }
+
+  _makeLabel(actor) {
+    const el = document.createElement('div');
+    el.className = 'mv-label';
+    el.style.setProperty('--take-color', actor.info.color);
+    const title = document.createElement('div');
+    title.className = 'mv-label-title';
+    title.textContent = actor.info.name ?? 'take';
+    if (actor.info.badge) {
+      const badge = document.createElement('span');
+      badge.className = `badge badge-${actor.info.badge}`;
+      badge.textContent = actor.info.badge;
+      title.append(' ', badge);
+    }
+    el.appendChild(title);
+    if (actor.info.subtitle) {
+      const sub = document.createElement('div');
+      sub.className = 'mv-label-sub';
+      sub.textContent = actor.info.subtitle;
+      el.appendChild(sub);
+    }
+    this.labelLayer.appendChild(el);
+    return el;
+  }
+
+  setLayout(mode) {
+    this.layout = mode === 'overlay' ? 'overlay' : 'side';
+    this._relayout();
+    this.frameCamera();
+    this._applyTime(true);
+    this._emit('state', this.state());
+  }
+
+  _relayout() {
+    const bounds = this.actors.map((a) => a.bounds);
+    const offsets = arrange(bounds, this.layout);
+    this.actors.forEach((a, i) => a.setOffset(...offsets[i]));
+    const floor = this.actors.length ? Math.min(...this.actors.map((a) => a.bounds.min[1])) : 0;
+    this.actors.forEach((a) => a.setFloor(floor));
+    this._rebuildGrid(floor);
+    this._followLast = null;
+  }
+
+  /** World-space box around every take over its whole motion, with current offsets. */
+  sceneBounds() {
+    const box = new THREE.Box3();
+    for (const a of this.actors) {
+      box.expandByPoint(new THREE.Vector3(...a.bounds.min).add(a.offset));
+      box.expandByPoint(new THREE.Vector3(...a.bounds.max).add(a.offset));
+    }
+    return box;
+  }
+
+  _characterHeight() {
+    return this.actors.length ? Math.max(...this.actors.map((a) => a.bounds.height)) : 1.7;
+  }
+
+  _rebuildGrid(floor) {
+    if (this.grid) {
+      this.grid.removeFromParent();
+      this.grid.geometry.dispose();
+      this.grid.material.dispose();
+    }
+    const height = this._characterHeight();
+    const cell = niceStep(height / 4);
+    const box = this.sceneBounds();
+    const size = new THREE.Vector3();
+    const centre = new THREE.Vector3();
+    box.getSize(size);
+    box.getCenter(centre);
+    const span = Math.max(size.x, size.z, 0) + height * 6;
+    const major = majorEveryFor(cell);
+    // Even number of major blocks so the axes land on the centre line.
+    const divisions = Math.min(300, Math.max(4 * major, 2 * major * Math.ceil(span / cell / (2 * major))));
+    this.grid = buildGrid({ cell, divisions, majorEvery: major });
+    // Snap to whole major blocks so the lines stay put when the layout changes.
+    const snap = cell * major;
+    this.grid.position.set(Math.round(centre.x / snap) * snap, floor, Math.round(centre.z / snap) * snap);
+    this.scene.add(this.grid);
+    const metres = this.actors.length > 0 && this.actors.every((a) => a.unitToWorld !== 1 || /^m/.test(a.units));
+    this.gridInfo = { cell, units: metres ? 'm' : this.actors[0]?.units || 'units' };
+    this.camera.near = height * 0.01;
+    this.camera.far = Math.max(height * 2000, span * 10);
+    this.camera.updateProjectionMatrix();
+    this.controls.minDistance = height * 0.1;
+    this.controls.maxDistance = Math.max(height * 200, span * 4);
+  }
+
+  /** Point the camera at the whole arrangement from a front three-quarter view. */
+  frameCamera() {
+    if (this.actors.length === 0) return;
+    const box = this.sceneBounds();
+    const size = new THREE.Vector3();
+    const centre = new THREE.Vector3();
+    box.getSize(size);
+    box.getCenter(centre);
+    const height = Math.max(size.y, this._characterHeight());
+    const vfov = THREE.MathUtils.degToRad(this.camera.fov);
+    const hfov = 2 * Math.atan(Math.tan(vfov / 2) * this.camera.aspect);
+    const dist =
+      1.3 * Math.max(height / 2 / Math.tan(vfov / 2), Math.max(size.x, size.z * 0.6) / 2 / Math.tan(hfov / 2)) +
+      size.z / 2;
+    const target = new THREE.Vector3(centre.x, box.min.y + height * 0.52, centre.z);
+    this.controls.target.copy(target);
+    this.camera.position.copy(target).addScaledVector(VIEW_DIRECTION, dist);
+    this.camera.lookAt(target);
+    this.controls.update();
+    this._followLast = null;
+    this._emit('camera', null);
+  }
+
+  // ---- playback -----------------------------------------------------------------------
+
+  get reference() {
+    return referenceTrack(this.actors);
+  }
+
+  /** Loop length in seconds: the longest take. */
+  get duration() {
+    const ref = this.reference;
+    return ref ? takeDuration(ref.frames, ref.fps) : 0;
+  }
+
+  get fps() {
+    return this.reference?.fps ?? 30;
+  }
+
+  /** Number of frames of the reference (longest) take; the scrubber's range. */
+  get frameCount() {
+    return this.reference?.frames ?? 0;
+  }
+
+  /** Frame of the reference take at the current time. */
+  get frame() {
+    const ref = this.reference;
+    return ref ? frameAt(this.time, ref.frames, ref.fps) : 0;
+  }
+
+  get _lastFrameTime() {
+    const ref = this.reference;
+    return ref ? timeOfFrame(Math.max(ref.frames - 1, 0), ref.fps) : 0;
+  }
+
+  play() {
+    if (this.actors.length === 0) return;
+    // Pressing play at the end of a non-looping take starts it again, like any media player.
+    if (!this.loop && this.time >= this._lastFrameTime) this.time = 0;
+    this.playing = true;
+    this._lastTick = null;
+    this._emit('state', this.state());
+  }
+
+  pause() {
+    this.playing = false;
+    this._emit('state', this.state());
+  }
+
+  toggle() {
+    if (this.playing) this.pause();
+    else this.play();
+  }
+
+  setSpeed(speed) {
+    this.speed = Math.min(Math.max(Number(speed) || 1, 0.1), 4);
+    this._emit('state', this.state());
+  }
+
+  setLoop(loop) {
+    this.loop = Boolean(loop);
+    this._emit('state', this.state());
+  }
+
+  setTime(seconds) {
+    const t = Number(seconds) || 0;
+    this.time = Math.min(Math.max(t, 0), this.loop ? Math.max(this.duration - 1e-9, 0) : this._lastFrameTime);
+    this._applyTime(true);
+    this.render();
+  }
+
+  /** Jump to a frame of the reference take. */
+  setFrame(n) {
+    const ref = this.reference;
+    if (!ref) return;
+    const f = Math.min(Math.max(Math.round(Number(n) || 0), 0), ref.frames - 1);
+    this.time = timeOfFrame(f, ref.fps);
+    this._applyTime(true);
+    this.render();
+  }
+
+  step(delta) {
+    const ref = this.reference;
+    if (!ref) return;
+    this.pause();
+    let f = this.frame + delta;
+    if (this.loop) f = ((f % ref.frames) + ref.frames) % ref.frames;
+    this.setFrame(f);
+  }
+
+  setFollowRoot(on) {
+    this.followRoot = Boolean(on);
+    this._followLast = null;
+    if (this.followRoot) this._follow(true);
+    this._emit('state', this.state());
+  }
+
+  state() {
+    return {
+      playing: this.playing,
+      time: this.time,
+      duration: this.duration,
+      frame: this.frame,
+      frameCount: this.frameCount,
+      fps: this.fps,
+      speed: this.speed,
+      loop: this.loop,
+      layout: this.layout,
+      followRoot: this.followRoot,
+    };
+  }
+
+  _applyTime(force = false) {
+    let changed = false;
+    for (const a of this.actors) {
+      if (a.showFrame(frameAt(this.time, a.frames, a.fps))) changed = true;
+    }
+    const frame = this.frame;
+    if (changed || force || frame !== this._lastFrame) {
+      this._lastFrame = frame;
+      if (this.followRoot) this._follow(false);
+      this._updateMarker();
+      this._emit('frame', { frame, time: this.time, frames: this.actors.map((a) => a.frame) });
+    }
+    return changed;
+  }
+
+  /** Mean root of all takes, on the floor plane (height is ignored to avoid bobbing). */
+  _meanRoot() {
+    const sum = new THREE.Vector3();
+    const v = new THREE.Vector3();
+    for (const a of this.actors) sum.add(a.rootWorld(v));
+    return sum.divideScalar(Math.max(this.actors.length, 1));
+  }
+
+  _follow(snap) {
+    if (this.actors.length === 0) return;
+    const mean = this._meanRoot();
+    if (snap || !this._followLast) {
+      const dx = mean.x - this.controls.target.x;
+      const dz = mean.z - this.controls.target.z;
+      if (snap) {
+        this.controls.target.x += dx;
+        this.controls.target.z += dz;
+        this.camera.position.x += dx;
+        this.camera.position.z += dz;
+      }
+      this._followLast = mean;
+      return;
+    }
+    const dx = mean.x - this._followLast.x;
+    const dz = mean.z - this._followLast.z;
+    this.controls.target.x += dx;
+    this.controls.target.z += dz;
+    this.camera.position.x += dx;
+    this.camera.position.z += dz;
+    this._followLast = mean;
+  }
+
+  _tick(now) {
+    if (this._disposed) return;
+    if (this.playing) {
+      const last = this._lastTick ?? now;
+      // Cap the step so a backgrounded tab does not jump ahead on return.
+      const dt = Math.min((now - last) / 1000, 0.1);
+      const { time, ended } = advance(this.time, dt * this.speed, this.duration, this._lastFrameTime, this.loop);
+      this.time = time;
+      if (ended) {
+        this.playing = false;
+        this._emit('state', this.state());
+      }
+    }
+    this._lastTick = now;
+    this._applyTime(false);
+    this.controls.update();
+    this.render();
+  }
+
+  render() {
+    this.renderer.render(this.scene, this.camera);
+    this._updateLabels();
+  }
+
+  // ---- picking ------------------------------------------------------------------------
+
+  /**
+   * The joint under a viewport point: a ray hit on a joint sphere, else the nearest
+   * projected joint within a few pixels (joints are small on a zoomed-out view).
+   * @returns {null | {take:number, point:number, name:string, takeName:string, endSite:boolean}}
+   */
+  pick(clientX, clientY) {
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    if (rect.width === 0 || rect.height === 0) return null;
+    const ndc = new THREE.Vector2(
+      ((clientX - rect.left) / rect.width) * 2 - 1,
+      -((clientY - rect.top) / rect.height) * 2 + 1,
+    );
+    this.camera.updateMatrixWorld();
+    this.raycaster.setFromCamera(ndc, this.camera);
+    const hits = this.raycaster.intersectObjects(
+      this.actors.map((a) => a.joints),
+      false,
+    );
+    const hit = hits.find((h) => h.instanceId !== undefined);
+    if (hit) return this._pickResult(this.actors.indexOf(hit.object.userData.actor), hit.instanceId);
+
+    let best = null;
+    const v = new THREE.Vector3();
+    const px = clientX - rect.left;
+    const py = clientY - rect.top;
+    this.actors.forEach((a, t) => {
+      for (let p = 0; p < a.points; p += 1) {
+        a.worldPoint(p, v).project(this.camera);
+        if (v.z < -1 || v.z > 1) continue;
+        const sx = ((v.x + 1) / 2) * rect.width;
+        const sy = ((1 - v.y) / 2) * rect.height;
+        const d = Math.hypot(sx - px, sy - py);
+        if (d <= PICK_RADIUS_PX && (!best || d < best.d)) best = { d, t, p };
+      }
+    });
+    return best ? this._pickResult(best.t, best.p) : null;
+  }
+
+  _pickResult(t, p) {
+    const a = this.actors[t];
+    const parent = a.parents[p];
+    return {
+      take: t,
+      point: p,
+      name: a.names[p],
+      parent: parent >= 0 ? a.names[parent] : null,
+      endSite: Boolean(a.endSite[p]),
+      takeName: a.info.name ?? `take ${t + 1}`,
+      color: a.info.color,
+    };
+  }
+
+  /** Select a joint (or null); the marker follows it during playback. */
+  setPicked(picked) {
+    this.picked = picked;
+    this._updateMarker();
+    this.render();
+    this._emit('pick', picked ? this.describePicked() : null);
+  }
+
+  /** The picked joint with its current position in the take's own units. */
+  describePicked() {
+    if (!this.picked) return null;
+    const a = this.actors[this.picked.take];
+    if (!a) return null;
+    const i = (a.frame * a.points + this.picked.point) * 3;
+    const k = 1 / a.unitToWorld;
+    const position = [a.positions[i] * k, a.positions[i + 1] * k, a.positions[i + 2] * k];
+    return {
+      ...this.picked,
+      frame: a.frame,
+      units: a.units,
+      missing: !position.every(Number.isFinite),
+      position,
+    };
+  }
+
+  _updateMarker() {
+    const a = this.picked ? this.actors[this.picked.take] : null;
+    if (!a) {
+      this.marker.visible = false;
+      return;
+    }
+    a.worldPoint(this.picked.point, this.marker.position);
+    this.marker.scale.setScalar(a.jointRadius * 2.2);
+    const p = this.marker.position;
+    this.marker.visible = Number.isFinite(p.x) && Number.isFinite(p.y) && Number.isFinite(p.z);
+    this._emit('pickmove', this.describePicked());
+  }
+
+  // ---- labels & layout ----------------------------------------------------------------
+
+  _updateLabels() {
+    const w = this.container.clientWidth;
+    const h = this.container.clientHeight;
+    const v = new THREE.Vector3();
+    const placed = [];
+    for (const a of this.actors) {
+      if (!a.label) continue;
+      a.headWorld(v);
+      v.y += a.bounds.height * 0.07;
+      v.project(this.camera);
+      const visible = v.z > -1 && v.z < 1;
+      let x = ((v.x + 1) / 2) * w;
+      let y = ((1 - v.y) / 2) * h;
+      // Overlaid takes share a head position: stack their labels instead of piling them up.
+      for (const q of placed) if (Math.abs(q.x - x) < 120 && Math.abs(q.y - y) < 34) y = q.y - 38;
+      x = Math.min(Math.max(x, 70), w - 70);
+      y = Math.min(Math.max(y, 24), h - 10);
+      placed.push({ x, y });
+      a.label.style.display = visible ? '' : 'none';
+      a.label.style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px) translate(-50%, -100%)`;
+    }
+  }
+
+  resize() {
+    const w = Math.max(this.container.clientWidth, 1);
+    const h = Math.max(this.container.clientHeight, 1);
+    this.renderer.setSize(w, h, false);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    if (!this._disposed) this.render();
+  }
+
+  dispose() {
+    if (this._disposed) return;
+    this._disposed = true;
+    this.renderer.setAnimationLoop(null);
+    this._resizeObserver.disconnect();
+    this.renderer.domElement.removeEventListener('pointerdown', this._onPointerDown);
+    this.renderer.domElement.removeEventListener('pointerup', this._onPointerUp);
+    this.controls.dispose();
+    for (const a of this.actors) a.dispose();
+    this.actors = [];
+    if (this.grid) {
+      this.grid.geometry.dispose();
+      this.grid.material.dispose();
+    }
+    this.marker.geometry.dispose();
+    this.marker.material.dispose();
+    this.labelLayer.remove();
+    this.renderer.dispose();
+    this.renderer.domElement.remove();
+    this.listeners.clear();
+  }
+}

@@ -1,0 +1,245 @@
+import * as THREE from 'three';
+import { computeBounds, unitScale } from './layout.js';
+
+/**
+ * One take in the scene: two InstancedMeshes (joints, bones) whose instance matrices are
+ * rewritten only when the shown frame changes, so take length never affects frame cost.
+ */
+
+const UP = new THREE.Vector3(0, 1, 0);
+
+function isFiniteVec(v) {
+  return Number.isFinite(v.x) && Number.isFinite(v.y) && Number.isFinite(v.z);
+}
+
+/**
+ * Positions in viewer space: metres when the unit is known, y up. Copies only when a
+ * conversion is needed (the parsed array is otherwise used in place).
+ */
+export function toViewerSpace(frames) {
+  const scale = unitScale(frames.units);
+  const s = scale ?? 1;
+  const zUp = frames.up === 'z';
+  if (s === 1 && !zUp) return { positions: frames.positions, metres: scale !== null, scale: s };
+  const src = frames.positions;
+  const out = new Float32Array(src.length);
+  for (let i = 0; i < src.length; i += 3) {
+    if (zUp) {
+      out[i] = src[i] * s;
+      out[i + 1] = src[i + 2] * s;
+      out[i + 2] = -src[i + 1] * s;
+    } else {
+      out[i] = src[i] * s;
+      out[i + 1] = src[i + 1] * s;
+      out[i + 2] = src[i + 2] * s;
+    }
+  }
+  return { positions: out, metres: scale !== null, scale: s };
+}
+
+export class SkeletonActor {
+  /**
+   * @param {object} frames parsed EMSF data (see api/frames.js)
+   * @param {{color: THREE.ColorRepresentation, info?: object}} options
+   */
+  constructor(frames, { color, info = {} }) {
+    this.info = info;
+    this.names = frames.names;
+    this.parents = frames.parents;
+    this.endSite = frames.endSite;
+    this.frames = frames.frames;
+    this.points = frames.points;
+    this.fps = frames.fps;
+    this.units = frames.units;
+    const world = toViewerSpace(frames);
+    this.positions = world.positions;
+    this.unitToWorld = world.scale;
+    this.bounds = computeBounds(this.positions, this.frames, this.points);
+    this.roots = [];
+    this.bones = [];
+    for (let p = 0; p < this.points; p += 1) {
+      if (this.parents[p] < 0) this.roots.push(p);
+      else this.bones.push([this.parents[p], p]);
+    }
+    this.offset = new THREE.Vector3();
+    this.frame = -1;
+    this.color = new THREE.Color(color);
+
+    const h = this.bounds.height;
+    this.jointRadius = h * 0.017;
+    this.boneRadius = h * 0.009;
+
+    this.group = new THREE.Group();
+    this.group.name = `take:${info.name ?? ''}`;
+
+    const jointGeometry = new THREE.SphereGeometry(this.jointRadius, 16, 10);
+    this.jointMaterial = new THREE.MeshStandardMaterial({
+      color: this.color.clone().lerp(new THREE.Color('#ffffff'), 0.35),
+      roughness: 0.45,
+      metalness: 0.05,
+    });
+    this.joints = new THREE.InstancedMesh(jointGeometry, this.jointMaterial, Math.max(this.points, 1));
+    this.joints.count = this.points;
+    this.joints.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    // Bounds move with the motion; computing them per frame is cheaper than culling bugs.
+    this.joints.frustumCulled = false;
+    this.joints.userData.actor = this;
+
+    const boneGeometry = new THREE.CylinderGeometry(this.boneRadius, this.boneRadius, 1, 10, 1);
+    this.boneMaterial = new THREE.MeshStandardMaterial({ color: this.color, roughness: 0.55, metalness: 0.05 });
+    this.boneMesh = new THREE.InstancedMesh(boneGeometry, this.boneMaterial, Math.max(this.bones.length, 1));
+    this.boneMesh.count = this.bones.length;
+    this.boneMesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    this.boneMesh.frustumCulled = false;
+
+    // Soft contact shadow under the root: reads as "standing on the floor" at a glance.
+    const shadowGeometry = new THREE.CircleGeometry(h * 0.13, 32);
+    shadowGeometry.rotateX(-Math.PI / 2);
+    this.shadowMaterial = new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.22, depthWrite: false });
+    this.shadow = new THREE.Mesh(shadowGeometry, this.shadowMaterial);
+    this.shadow.renderOrder = -1;
+
+    this.group.add(this.joints, this.boneMesh, this.shadow);
+
+    this._m = new THREE.Matrix4();
+    this._a = new THREE.Vector3();
+    this._b = new THREE.Vector3();
+    this._d = new THREE.Vector3();
+    this._q = new THREE.Quaternion();
+    this._s = new THREE.Vector3();
+    this._floor = 0;
+  }
+
+  setOffset(x, y, z) {
+    this.offset.set(x, y, z);
+    this.group.position.copy(this.offset);
+    this.frame = -1;
+  }
+
+  setFloor(y) {
+    this._floor = y;
+  }
+
+  /** Point p at frame f, in the actor's local space (before the group offset). */
+  point(f, p, target = new THREE.Vector3()) {
+    const i = (f * this.points + p) * 3;
+    return target.set(this.positions[i], this.positions[i + 1], this.positions[i + 2]);
+  }
+
+  /** Point p of the shown frame in world space. */
+  worldPoint(p, target = new THREE.Vector3()) {
+    return this.point(Math.max(this.frame, 0), p, target).add(this.offset);
+  }
+
+  /**
+   * Root of frame f in local space: the single root joint, or for marker sets (every point
+   * its own root) the centroid of the markers present. NaN when nothing is present.
+   */
+  _rootLocal(f, target) {
+    if (this.roots.length === 1) return this.point(f, this.roots[0], target);
+    let n = 0;
+    let x = 0;
+    let y = 0;
+    let z = 0;
+    const v = this._d;
+    for (let p = 0; p < this.points; p += 1) {
+      this.point(f, p, v);
+      if (!isFiniteVec(v)) continue;
+      x += v.x;
+      y += v.y;
+      z += v.z;
+      n += 1;
+    }
+    return n ? target.set(x / n, y / n, z / n) : target.set(NaN, NaN, NaN);
+  }
+
+  /** Root of the shown frame in world space (the last known one while it is missing). */
+  rootWorld(target = new THREE.Vector3()) {
+    this._rootLocal(Math.max(this.frame, 0), target);
+    if (isFiniteVec(target)) {
+      this._lastRoot = (this._lastRoot ?? new THREE.Vector3()).copy(target);
+    } else {
+      target.copy(this._lastRoot ?? new THREE.Vector3((this.bounds.min[0] + this.bounds.max[0]) / 2, 0, (this.bounds.min[2] + this.bounds.max[2]) / 2));
+    }
+    return target.add(this.offset);
+  }
+
+  /** Highest point of the shown frame in world space: where the label sits. */
+  headWorld(target = new THREE.Vector3()) {
+    const f = Math.max(this.frame, 0);
+    let best = -Infinity;
+    for (let p = 0; p < this.points; p += 1) {
+      const y = this.positions[(f * this.points + p) * 3 + 1];
+      if (y > best) best = y;
+    }
+    if (!Number.isFinite(best)) best = this.bounds.max[1];
+    this.rootWorld(target);
+    target.y = (Number.isFinite(best) ? best : 0) + this.offset.y;
+    return target;
+  }
+
+  /** @returns {boolean} whether anything changed */
+  showFrame(frame) {
+    const f = Math.min(Math.max(frame, 0), Math.max(this.frames - 1, 0));
+    if (f === this.frame || this.frames === 0) return false;
+    this.frame = f;
+    const m = this._m;
+    const a = this._a;
+    const b = this._b;
+    const s = this._s;
+
+    const endScale = 0.6;
+    for (let p = 0; p < this.points; p += 1) {
+      this.point(f, p, a);
+      // Missing samples (NaN, e.g. an occluded marker) are collapsed rather than drawn.
+      const k = isFiniteVec(a) ? (this.endSite[p] ? endScale : 1) : 0;
+      if (k === 0) a.set(0, 0, 0);
+      s.set(k, k, k);
+      m.compose(a, this._q.identity(), s);
+      this.joints.setMatrixAt(p, m);
+    }
+    for (let i = 0; i < this.bones.length; i += 1) {
+      const [from, to] = this.bones[i];
+      this.point(f, from, a);
+      this.point(f, to, b);
+      const d = this._d.subVectors(b, a);
+      const len = d.length();
+      if (!(len > 1e-9)) {
+        a.set(0, 0, 0);
+        s.set(0, 0, 0);
+        m.compose(a, this._q.identity(), s);
+      } else {
+        this._q.setFromUnitVectors(UP, d.divideScalar(len));
+        a.add(b).multiplyScalar(0.5);
+        s.set(1, len, 1);
+        m.compose(a, this._q, s);
+      }
+      this.boneMesh.setMatrixAt(i, m);
+    }
+    this.joints.instanceMatrix.needsUpdate = true;
+    this.boneMesh.instanceMatrix.needsUpdate = true;
+    this.joints.computeBoundingSphere();
+
+    this._rootLocal(f, a);
+    this.shadow.visible = isFiniteVec(a);
+    if (this.shadow.visible) this.shadow.position.set(a.x, this._floor - this.offset.y + this.bounds.height * 0.001, a.z);
+    return true;
+  }
+
+  setHighlight(on) {
+    this.jointMaterial.emissive.set(on ? this.color : 0x000000);
+    this.jointMaterial.emissiveIntensity = on ? 0.25 : 0;
+  }
+
+  dispose() {
+    this.group.removeFromParent();
+    this.joints.geometry.dispose();
+    this.boneMesh.geometry.dispose();
+    this.shadow.geometry.dispose();
+    this.jointMaterial.dispose();
+    this.boneMaterial.dispose();
+    this.shadowMaterial.dispose();
+    this.joints.dispose();
+    this.boneMesh.dispose();
+  }
+}

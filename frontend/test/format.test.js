@@ -1,0 +1,28 @@
+import { describe, expect, it } from 'vitest';
+import { formatClock, formatFps, parseIdList, sourceBadge, viewerUrl } from '../src/ui/format.js';
+
+describe('format helpers', () => {
+  it('formats durations as m:ss.s', () => {
+    expect(formatClock(83.4)).toBe('1:23.4');
+    expect(formatClock(0)).toBe('0:00.0');
+    expect(formatClock(3723)).toBe('1:02:03.0');
+    expect(formatClock(4.1, 2)).toBe('0:04.10');
+  });
+
+  it('formats frame rates without trailing zeros', () => {
+    expect(formatFps(30)).toBe('30');
+    expect(formatFps(29.97)).toBe('29.97');
+    expect(formatFps(59.9400)).toBe('59.94');
+  });
+
+  it('badges only non-captured sources', () => {
+    expect(sourceBadge('captured')).toBe('');
+    expect(sourceBadge('synthetic')).toBe('synthetic');
+    expect(sourceBadge('generated')).toBe('generated');
+  });
+
+  it('parses the ?takes= list', () => {
+    expect(parseIdList('1, 2,,2,x y,3')).toEqual(['1', '2', '3']);
+    expect(viewerUrl(['1', '2'])).toBe('/viewer/?takes=1,2');
+  });
+});

@@ -1,0 +1,111 @@
+"""Jobs API: 202 on submit, validation, cancel, retry, and the broker-down answer."""
+
+from __future__ import annotations
+
+import pytest
+from learning import services
+from learning.models import Job
+from motionlab import synthetic
+from motions import services as motion_services
+from motions.models import Take
+
+from .conftest import assert_error_shape
+
+pytestmark = pytest.mark.django_db
+
+
+@pytest.fixture
+def take(db) -> Take:
+    return motion_services.create_take_from_motion(
+        motion=synthetic.phrase("wave", seconds=1.0),
+        meta=motion_services.TakeMeta(name="synthetic wave"),
+        source=Take.Source.SYNTHETIC,
+    )
+
+
+def test_submitting_a_job_answers_202_with_its_id(researcher, take):
+    response = researcher.post("/api/jobs/", {"type": "positions", "params": {"take": take.pk}})
+    assert response.status_code == 202, response.json()
+    body = response.json()
+    assert body["job"] == body["id"]
+    for key in ("id", "type", "state", "progress", "message", "error", "result"):
+        assert key in body
+    assert body["state"] == "queued" and body["progress"] == 0
+    polled = researcher.get(f"/api/jobs/{body['job']}/").json()
+    assert polled["type"] == "positions"
+
+
+def test_an_unknown_job_type_is_refused(researcher):
+    error = assert_error_shape(researcher.post("/api/jobs/", {"type": "teleport"}), 400)
+    assert "type" in error["fields"]
+    assert not Job.objects.exists()
+
+
+def test_bad_params_name_the_field(researcher):
+    error = assert_error_shape(
+        researcher.post("/api/jobs/", {"type": "positions", "params": {"take": 424242}}), 400
+    )
+    assert "params" in error["fields"]
+    assert not Job.objects.exists()
+
+
+def test_import_by_path_is_confined_to_the_import_roots(researcher, settings, tmp_path):
+    settings.EMS_IMPORT_ROOTS = [str(tmp_path)]
+    error = assert_error_shape(
+        researcher.post("/api/jobs/", {"type": "import", "params": {"path": "/etc"}}), 400
+    )
+    assert "params" in error["fields"]
+
+
+def test_a_queued_job_can_be_cancelled_once(researcher, take):
+    job_id = researcher.post(
+        "/api/jobs/", {"type": "positions", "params": {"take": take.pk}}
+    ).json()["job"]
+    response = researcher.post(f"/api/jobs/{job_id}/cancel/")
+    assert response.status_code == 200 and response.json()["state"] == "cancelled"
+    assert_error_shape(researcher.post(f"/api/jobs/{job_id}/cancel/"), 409, "conflict")
+
+
+def test_a_cancelled_job_is_never_started(take):
+    job = Job.objects.create(type="positions", params={"take": take.pk}, state="cancelled")
+    assert services.start_job(job.pk) is None
+
+
+def test_progress_on_a_cancelled_job_stops_the_handler(take):
+    job = Job.objects.create(type="positions", params={"take": take.pk})
+    assert services.start_job(job.pk) is not None
+    services.set_progress(job.pk, 0.5, "half")
+    Job.objects.filter(pk=job.pk).update(state="cancelled")
+    with pytest.raises(services.JobCancelled):
+        services.set_progress(job.pk, 0.6, "more")
+
+
+def test_a_failed_job_keeps_its_error_and_can_be_retried(researcher, take):
+    job = Job.objects.create(type="positions", params={"take": take.pk})
+    services.start_job(job.pk)
+    services.fail_job(job.pk, error="disk on fire")
+    job.refresh_from_db()
+    assert job.state == "failed" and job.error == "disk on fire"
+    response = researcher.post(f"/api/jobs/{job.pk}/retry/")
+    assert response.status_code == 202
+    assert response.json()["job"] != job.pk
+    job.refresh_from_db()
+    assert job.error == "disk on fire"
+
+
+def test_job_submission_answers_503_and_writes_nothing_when_the_broker_is_down(
+    researcher, take, monkeypatch
+):
+    import jobs.celery_app
+    from celery import Celery
+
+    # A real Celery client against a real closed port: the connection genuinely fails.
+    dead = Celery("dead-broker", broker="redis://127.0.0.1:1/0")
+    # broker_write_url, because Celery lets a CELERY_BROKER_URL variable override broker_url.
+    dead.conf.broker_write_url = dead.conf.broker_read_url = "redis://127.0.0.1:1/0"
+    dead.conf.broker_connection_timeout = 1
+    dead.conf.task_publish_retry_policy = {"max_retries": 1, "interval_start": 0}
+    monkeypatch.setattr(jobs.celery_app, "app", dead)
+    response = researcher.post("/api/jobs/", {"type": "positions", "params": {"take": take.pk}})
+    assert_error_shape(response, 503, "service_unavailable")
+    assert not Job.objects.exists()

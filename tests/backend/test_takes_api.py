@@ -1,0 +1,265 @@
+"""The takes API: upload, list, detail, frames, export, and every kind of bad upload."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from django.core.files.uploadedfile import SimpleUploadedFile
+from learning.models import Job
+from motionlab import io as mio
+from motionlab import kinematics
+from motions import frames as emsf
+from motions import services
+from motions.models import Skeleton, Take
+from numpy.testing import assert_allclose
+
+from .conftest import angle_between, assert_error_shape
+
+pytestmark = pytest.mark.django_db
+
+GOOD_HIERARCHY = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Chest
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 5 0
+    }
+  }
+}
+"""
+
+
+def bvh(rows: list[str], frames: int | None = None, hierarchy: str = GOOD_HIERARCHY) -> bytes:
+    n = len(rows) if frames is None else frames
+    return (
+        hierarchy + f"MOTION\nFrames: {n}\nFrame Time: 0.04\n" + "\n".join(rows) + "\n"
+    ).encode()
+
+
+GOOD_ROW = "0 90 0 0 0 0 10 20 30"
+
+
+def upload(client, data: bytes, name: str = "take.bvh", **fields):
+    return client.post(
+        "/api/takes/", {"file": SimpleUploadedFile(name, data), **fields}, format="multipart"
+    )
+
+
+def test_it_creates_a_take_from_an_uploaded_bvh(researcher, synthetic_bvh):
+    response = upload(
+        researcher,
+        synthetic_bvh,
+        "walk.bvh",
+        performer="Ann",
+        intensity="high",
+        content="walk",
+        style="brisk",
+    )
+    assert response.status_code == 201, response.json()
+    body = response.json()
+    for key in (
+        "id",
+        "name",
+        "fps",
+        "frame_count",
+        "joint_count",
+        "joints",
+        "content",
+        "style",
+        "intensity",
+        "source",
+        "performer",
+        "provenance",
+    ):
+        assert key in body
+    assert body["frame_count"] == 60
+    assert body["joint_count"] == 20
+    assert body["fps"] == pytest.approx(30.0)
+    assert body["performer"] == "Ann"
+    assert body["intensity"] == "high"
+    assert body["source"] == "captured"
+    assert body["joints"][0] == "Hips"
+    take = Take.objects.get(pk=body["id"])
+    assert take.skeleton.joint_count == 20
+
+
+def test_identical_hierarchies_share_one_skeleton(researcher, synthetic_bvh):
+    upload(researcher, synthetic_bvh, "a.bvh")
+    upload(researcher, synthetic_bvh, "b.bvh")
+    assert Take.objects.count() == 2
+    assert Skeleton.objects.count() == 1
+
+
+def test_the_take_list_is_paginated_and_filtered(researcher, synthetic_bvh):
+    for i, intensity in enumerate(["low", "high", "high"]):
+        upload(
+            researcher,
+            synthetic_bvh,
+            f"t{i}.bvh",
+            intensity=intensity,
+            content="walk",
+            performer=f"P{i}",
+        )
+    page = researcher.get("/api/takes/", {"page_size": 2}).json()
+    assert set(page) == {"count", "next", "previous", "results"}
+    assert page["count"] == 3 and len(page["results"]) == 2 and page["next"]
+    high = researcher.get("/api/takes/", {"intensity": "high"}).json()
+    assert high["count"] == 2
+    assert researcher.get("/api/takes/", {"performer": "P0"}).json()["count"] == 1
+    assert researcher.get("/api/takes/", {"content": "run"}).json()["count"] == 0
+    names = [
+        t["name"] for t in researcher.get("/api/takes/", {"ordering": "name"}).json()["results"]
+    ]
+    assert names == sorted(names)
+
+
+def test_frames_endpoint_sends_world_positions_in_the_documented_format(researcher, synthetic_bvh):
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    response = researcher.get(f"/api/takes/{take_id}/frames/")
+    assert response.status_code == 200
+    assert response["Content-Type"] == "application/octet-stream"
+    data = b"".join(response.streaming_content)
+    meta, positions = emsf.decode(data)
+    assert (12 + len(data[12:]) - positions.nbytes) % 4 == 0
+    motion = mio.read_bvh(synthetic_bvh)
+    expected = kinematics.motion_world_positions(motion, include_end_sites=True)
+    assert meta["frames"] == 60 and meta["points"] == expected.shape[1]
+    assert meta["names"][:20] == list(motion.skeleton.names)
+    assert meta["end_site"].count(True) == len(motion.skeleton.end_site_parents)
+    assert meta["source"] == "captured"
+    assert_allclose(positions, expected, atol=1e-3)
+
+
+def test_bvh_export_reimports_to_the_same_local_rotations(researcher, synthetic_bvh):
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "bvh"})
+    assert response.status_code == 200
+    assert "attachment" in response["Content-Disposition"]
+    again = mio.read_bvh(response.content)
+    original = services.load_motion(Take.objects.get(pk=take_id))
+    assert np.max(angle_between(again.rotations, original.rotations)) < 1e-6
+    assert_allclose(again.translations, original.translations, atol=1e-6)
+
+
+def test_csv_export_has_a_row_per_frame_and_xyz_per_point(researcher, synthetic_bvh):
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "csv"})
+    assert response.status_code == 200
+    lines = b"".join(response.streaming_content).decode().strip().splitlines()
+    header = lines[0].split(",")
+    assert header[:2] == ["frame", "time"] and header[2] == "Hips_x"
+    assert len(lines) == 61
+    assert len(lines[1].split(",")) == len(header)
+
+
+def test_an_unknown_export_format_is_a_400(researcher, synthetic_bvh):
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    assert_error_shape(researcher.get(f"/api/takes/{take_id}/export/", {"format": "fbx"}), 400)
+
+
+def test_a_missing_take_is_a_404_in_the_error_shape(researcher):
+    assert_error_shape(researcher.get("/api/takes/999999/"), 404, "not_found")
+    assert_error_shape(researcher.get("/api/takes/999999/frames/"), 404, "not_found")
+
+
+def test_deleting_a_take_removes_its_files_after_commit(
+    researcher, synthetic_bvh, no_new_files, django_capture_on_commit_callbacks
+):
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    with django_capture_on_commit_callbacks(execute=True):
+        assert researcher.delete(f"/api/takes/{take_id}/").status_code == 204
+    assert not Take.objects.exists()
+    no_new_files()
+
+
+def test_metadata_can_be_corrected_after_import(researcher, synthetic_bvh):
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    response = researcher.patch(f"/api/takes/{take_id}/", {"intensity": "low", "style": "tired"})
+    assert response.status_code == 200 and response.json()["intensity"] == "low"
+    assert_error_shape(researcher.patch(f"/api/takes/{take_id}/", {"intensity": "loud"}), 400)
+
+
+# ------------------------------------------------------------------ bad input: 4xx, no row, no file
+
+BAD_BVH = {
+    "empty file": b"",
+    "binary garbage": bytes(range(256)) * 8,
+    "no MOTION section": GOOD_HIERARCHY.encode(),
+    "row shorter than the channel count": bvh([GOOD_ROW, "0 90 0 0 0 0 10 20"]),
+    "row longer than the channel count": bvh([GOOD_ROW, GOOD_ROW + " 5"]),
+    "NaN value": bvh([GOOD_ROW, "0 90 0 nan 0 0 10 20 30"]),
+    "non-numeric value": bvh([GOOD_ROW, "0 90 0 abc 0 0 10 20 30"]),
+    "unknown channel": bvh(
+        [GOOD_ROW], hierarchy=GOOD_HIERARCHY.replace("Yrotation\n    End", "Wrotation\n    End")
+    ),
+    "Frames larger than the rows present": bvh([GOOD_ROW, GOOD_ROW], frames=5),
+    "empty hierarchy": b"HIERARCHY\nMOTION\nFrames: 1\nFrame Time: 0.04\n0\n",
+    "duplicate joint names (a cycle by name)": bvh(
+        ["0 90 0 0 0 0 10 20 30 1 2 3"],
+        hierarchy=GOOD_HIERARCHY.replace(
+            "    End Site\n    {\n      OFFSET 0 5 0\n    }",
+            "    JOINT Hips\n    {\n      OFFSET 0 5 0\n"
+            "      CHANNELS 3 Zrotation Xrotation Yrotation\n"
+            "      End Site\n      {\n        OFFSET 0 1 0\n      }\n    }",
+        ),
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_BVH))
+def test_a_bad_bvh_is_refused_with_no_take_and_no_file(case, researcher, no_new_files):
+    response = upload(researcher, BAD_BVH[case], "bad.bvh")
+    error = assert_error_shape(response, 400)
+    assert "file" in error.get("fields", {}), error
+    assert not Take.objects.exists() and not Skeleton.objects.exists()
+    no_new_files()
+
+
+def test_a_c3d_with_a_corrupt_header_is_refused(researcher, no_new_files):
+    data = b"\x02\x11" + b"\x00" * 700
+    assert_error_shape(upload(researcher, data, "broken.c3d"), 400)
+    assert not Take.objects.exists()
+    no_new_files()
+
+
+def test_an_upload_over_the_size_limit_is_a_413(researcher, settings, no_new_files):
+    settings.MAX_UPLOAD_BYTES = 1000
+    response = upload(researcher, b"x" * 5000, "big.bvh")
+    assert_error_shape(response, 413, "file_too_large")
+    assert not Take.objects.exists()
+    no_new_files()
+
+
+def test_a_wrong_intensity_is_refused(researcher, synthetic_bvh, no_new_files):
+    error = assert_error_shape(upload(researcher, synthetic_bvh, intensity="extreme"), 400)
+    assert "intensity" in error["fields"]
+    assert not Take.objects.exists()
+    no_new_files()
+
+
+def test_an_unsupported_file_type_is_a_415(researcher, no_new_files):
+    assert_error_shape(upload(researcher, b"hello", "notes.txt"), 415, "unsupported_file_type")
+    no_new_files()
+
+
+def test_an_upload_without_a_file_is_a_400(researcher):
+    error = assert_error_shape(
+        researcher.post("/api/takes/", {"name": "x"}, format="multipart"), 400
+    )
+    assert "file" in error["fields"]
+
+
+def test_a_large_upload_is_imported_by_a_job(researcher, synthetic_bvh, settings):
+    settings.SYNC_IMPORT_MAX_BYTES = 100
+    response = upload(researcher, synthetic_bvh, "walk.bvh")
+    assert response.status_code == 202, response.json()
+    job = Job.objects.get(pk=response.json()["job"])
+    assert job.type == "import" and job.state == "queued"
+    assert job.params["filename"] == "walk.bvh"
+    assert not Take.objects.exists()

@@ -1,0 +1,482 @@
+"""Specification of the BVH reader and writer (motionlab.io.bvh)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from motionlab import rotations as rot
+from motionlab.io import bvh as bvh_module
+from motionlab.io import parse_bvh_bytes, read_bvh, write_bvh
+from motionlab.kinematics import Motion
+from numpy.testing import assert_allclose
+
+from tests.conftest import data_files
+
+TWO_JOINTS = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Spine
+  {
+    OFFSET 0 10 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 5 0
+    }
+  }
+}
+"""
+
+
+def bvh_text(
+    hierarchy: str,
+    rows: np.ndarray | list[list[float]],
+    frames: int | None = None,
+    frame_time: str = "0.0333333",
+    newline: str = "\n",
+) -> str:
+    """A BVH file from a HIERARCHY section and frame rows, the way exporters lay it out."""
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
+    n = rows.shape[0] if frames is None else frames
+    body = "\n".join(" ".join(f"{v:.9g}" for v in row) for row in rows)
+    text = f"{hierarchy}MOTION\nFrames: {n}\nFrame Time: {frame_time}\n{body}\n"
+    return text.replace("\n", newline)
+
+
+def two_joint_rows(n: int = 4, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    rows = rng.uniform(-170, 170, (n, 9))
+    rows[:, :3] = rng.normal(0, 50, (n, 3))
+    return np.round(rows, 4)  # exactly representable in the text, so tests compare exactly
+
+
+def assert_same_motion(a: Motion, b: Motion, tol: float = 1e-6) -> None:
+    assert a.skeleton.names == b.skeleton.names
+    assert a.skeleton.channels == b.skeleton.channels
+    assert_allclose(a.skeleton.parents, b.skeleton.parents)
+    assert_allclose(a.skeleton.offsets, b.skeleton.offsets, atol=1e-9)
+    assert_allclose(a.skeleton.end_sites, b.skeleton.end_sites, atol=1e-9)
+    assert_allclose(a.skeleton.end_site_parents, b.skeleton.end_site_parents)
+    assert a.frame_time == pytest.approx(b.frame_time, rel=1e-9)
+    assert a.n_frames == b.n_frames
+    assert rot.distance(a.rotations, b.rotations).max(initial=0.0) < tol
+    assert_allclose(a.translations, b.translations, atol=tol)
+
+
+# ------------------------------------------------------------------------------ reading
+
+
+def test_it_reads_joints_channels_offsets_end_sites_and_frame_time() -> None:
+    m = read_bvh(bvh_text(TWO_JOINTS, two_joint_rows()))
+    s = m.skeleton
+    assert s.names == ("Hips", "Spine")
+    assert s.parents.tolist() == [-1, 0]
+    assert_allclose(s.offsets, [[0, 0, 0], [0, 10, 0]])
+    assert s.channels[1] == ("Zrotation", "Xrotation", "Yrotation")
+    assert_allclose(s.end_sites, [[0, 5, 0]])
+    assert s.end_site_parents.tolist() == [1]
+    assert m.frame_time == pytest.approx(0.0333333)
+    assert m.rotations.shape == (4, 2, 4)
+    assert m.translations.shape == (4, 2, 3)
+
+
+def test_it_reads_rotation_channels_as_intrinsic_rotations_in_file_order() -> None:
+    rows = two_joint_rows(3)
+    m = read_bvh(bvh_text(TWO_JOINTS, rows))
+    expected = rot.from_euler(rows[:, 6:9], "ZXY", degrees=True)
+    assert rot.distance(m.rotations[:, 1], expected).max() < 1e-12
+    quarter_turn_z = read_bvh(bvh_text(TWO_JOINTS, [[0, 0, 0, 90, 0, 0, 0, 0, 0]]))
+    assert_allclose(quarter_turn_z.rotations[0, 0], [np.sqrt(0.5), 0, 0, np.sqrt(0.5)], atol=1e-12)
+
+
+def test_position_channels_replace_the_offset_and_other_joints_keep_it() -> None:
+    rows = two_joint_rows(5)
+    m = read_bvh(bvh_text(TWO_JOINTS, rows))
+    assert_allclose(m.translations[:, 0], rows[:, :3])
+    assert_allclose(m.translations[:, 1], np.tile([0, 10, 0], (5, 1)))
+
+
+AXIS_ORDERS = ["".join(p) for p in itertools.permutations("XYZ")]
+
+
+@pytest.mark.parametrize("n_rot", [3, 2, 1])
+@pytest.mark.parametrize("order", AXIS_ORDERS)
+@pytest.mark.parametrize("positions_first", [True, False])
+def test_every_axis_order_reads_and_round_trips(
+    order: str, n_rot: int, positions_first: bool
+) -> None:
+    axes = order[:n_rot]
+    rot_ch = [f"{a}rotation" for a in axes]
+    pos_ch = ["Xposition", "Yposition", "Zposition"]
+    chans = pos_ch + rot_ch if positions_first else rot_ch + pos_ch
+    hierarchy = (
+        "HIERARCHY\nROOT A\n{\n OFFSET 1 2 3\n"
+        f" CHANNELS {len(chans)} {' '.join(chans)}\n"
+        f" JOINT B\n {{\n  OFFSET 0 1 0\n  CHANNELS {n_rot} {' '.join(rot_ch)}\n"
+        "  End Site\n  {\n   OFFSET 0 1 0\n  }\n }\n}\n"
+    )
+    rng = np.random.default_rng(len(order) * 7 + n_rot)
+    rows = np.round(rng.uniform(-89, 89, (6, len(chans) + n_rot)), 4)
+    m = read_bvh(bvh_text(hierarchy, rows))
+    rot_cols = [chans.index(c) for c in rot_ch]
+    angles = np.zeros((6, 3))
+    angles[:, :n_rot] = rows[:, rot_cols]
+    padded = axes + "".join(a for a in "XYZ" if a not in axes)
+    expected = rot.from_euler(angles, padded, degrees=True)
+    assert rot.distance(m.rotations[:, 0], expected).max() < 1e-12
+    pos_cols = [chans.index(c) for c in pos_ch]
+    assert_allclose(m.translations[:, 0], rows[:, pos_cols])
+    again = read_bvh(write_bvh(m))
+    assert_same_motion(m, again)
+    assert write_bvh(again) == write_bvh(m)
+
+
+def test_non_root_joints_may_have_six_channels_as_in_bandai_namco_files() -> None:
+    hierarchy = TWO_JOINTS.replace(
+        "CHANNELS 3 Zrotation Xrotation Yrotation",
+        "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+    )
+    rows = np.random.default_rng(1).uniform(-90, 90, (4, 12))
+    m = read_bvh(bvh_text(hierarchy, rows))
+    assert_allclose(m.translations[:, 1], rows[:, 6:9])
+    assert_same_motion(m, read_bvh(write_bvh(m)))
+
+
+def test_joints_may_have_position_only_or_partial_channels() -> None:
+    hierarchy = (
+        "HIERARCHY\nROOT A\n{\n OFFSET 1 2 3\n CHANNELS 3 Xposition Yposition Zposition\n"
+        " JOINT B\n {\n  OFFSET 4 5 6\n  CHANNELS 2 Yposition Xrotation\n"
+        "  End Site\n  {\n   OFFSET 0 1 0\n  }\n }\n}\n"
+    )
+    m = read_bvh(bvh_text(hierarchy, [[7, 8, 9, 50, 30]]))
+    assert_allclose(m.rotations[0, 0], [1, 0, 0, 0])
+    assert_allclose(m.translations[0], [[7, 8, 9], [4, 50, 6]])
+    assert_allclose(m.rotations[0, 1], rot.from_euler([30, 0, 0], "XYZ", degrees=True))
+    assert_same_motion(m, read_bvh(write_bvh(m)))
+
+
+def test_it_reads_several_root_hierarchies() -> None:
+    second = TWO_JOINTS.replace("HIERARCHY\n", "").replace("Hips", "Prop").replace("Spine", "Lid")
+    rows = np.random.default_rng(2).uniform(-90, 90, (3, 18))
+    m = read_bvh(bvh_text(TWO_JOINTS + second, rows))
+    assert m.skeleton.names == ("Hips", "Spine", "Prop", "Lid")
+    assert m.skeleton.parents.tolist() == [-1, 0, -1, 2]
+    assert m.skeleton.end_site_parents.tolist() == [1, 3]
+    assert_allclose(m.translations[:, 2], rows[:, 9:12])
+    text = write_bvh(m)
+    assert text.count("ROOT") == 2
+    assert_same_motion(m, read_bvh(text))
+
+
+def test_it_accepts_crlf_tabs_blank_lines_a_bom_and_odd_spacing() -> None:
+    rows = two_joint_rows(3)
+    plain = read_bvh(bvh_text(TWO_JOINTS, rows))
+    messy = bvh_text(TWO_JOINTS.replace("  ", "\t \t"), rows, newline="\r\n")
+    messy = messy.replace("Frames: 3", "Frames:\t3").replace(" -", "   -")
+    messy = "\ufeff" + messy + "\r\n\r\n  \r\n"
+    assert_same_motion(plain, read_bvh(messy.encode()), tol=1e-12)
+
+
+def test_it_accepts_any_frame_time() -> None:
+    for ft in ["0.008333", "1", "2.5e-3", "0.041667"]:
+        m = read_bvh(bvh_text(TWO_JOINTS, two_joint_rows(2), frame_time=ft))
+        assert m.frame_time == pytest.approx(float(ft))
+
+
+def test_it_reads_paths_strings_text_and_bytes_alike(tmp_path: Path) -> None:
+    text = bvh_text(TWO_JOINTS, two_joint_rows())
+    path = tmp_path / "take.bvh"
+    path.write_text(text)
+    reference = read_bvh(text)
+    for source in (path, str(path), text, text.encode(), bytearray(text.encode())):
+        assert_same_motion(reference, read_bvh(source), tol=1e-12)
+
+
+def test_a_missing_path_raises_file_not_found(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError):
+        read_bvh(tmp_path / "nope.bvh")
+
+
+def test_the_numpy_fallback_and_the_parallel_path_give_the_same_values(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Big enough (> 2 MB of rows) to be split across threads.
+    rows = np.random.default_rng(3).uniform(-180, 180, (30_000, 9))
+    data = bvh_text(TWO_JOINTS, rows).encode()
+    fast = parse_bvh_bytes(data)
+    monkeypatch.setattr(bvh_module, "_pandas_reader", lambda: None)
+    fallback = parse_bvh_bytes(data)
+    monkeypatch.setattr(bvh_module, "_fast_values", lambda block, n: None)
+    slow = parse_bvh_bytes(data)
+    assert_same_motion(fast, fallback, tol=1e-12)
+    assert_same_motion(fast, slow, tol=1e-12)
+
+
+# ------------------------------------------------------------------------------ writing
+
+
+def test_write_then_read_reproduces_rotations_and_translations(tmp_path: Path) -> None:
+    rows = two_joint_rows(50, seed=4)
+    m = read_bvh(bvh_text(TWO_JOINTS, rows))
+    text = write_bvh(m)
+    assert_same_motion(m, read_bvh(text))
+    path = tmp_path / "out.bvh"
+    assert write_bvh(m, path) == text
+    assert path.read_text() == text
+    buf = io.StringIO()
+    write_bvh(m, buf)
+    assert buf.getvalue() == text
+
+
+def test_written_text_keeps_the_skeleton_channel_order_and_end_sites() -> None:
+    text = write_bvh(read_bvh(bvh_text(TWO_JOINTS, two_joint_rows())))
+    assert "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation" in text
+    assert "CHANNELS 3 Zrotation Xrotation Yrotation" in text
+    assert "End Site" in text
+    assert "Frames: 4" in text
+
+
+def test_write_round_trips_rotations_near_gimbal_lock() -> None:
+    rows = two_joint_rows(4)
+    rows[:, 7] = [90, -90, 89.9999999, -90]  # middle (X) angle of the ZXY joint
+    m = read_bvh(bvh_text(TWO_JOINTS, rows))
+    assert_same_motion(m, read_bvh(write_bvh(m)))
+
+
+def test_write_bvh_rejects_something_that_is_not_a_motion() -> None:
+    with pytest.raises(ValueError, match="needs a Motion"):
+        write_bvh("HIERARCHY")  # type: ignore[arg-type]
+
+
+# ------------------------------------------------------------------------------ bad input
+
+GOOD = bvh_text(TWO_JOINTS, two_joint_rows(3))
+
+
+def rejects(text: str | bytes, *patterns: str) -> str:
+    with pytest.raises(ValueError) as info:
+        read_bvh(text.encode() if isinstance(text, str) else text)
+    message = str(info.value)
+    for p in patterns:
+        assert p in message, message
+    return message
+
+
+def test_it_rejects_empty_input() -> None:
+    rejects(b"", "empty")
+    rejects(b"  \n\t\r\n", "empty")
+    rejects("", "empty")
+
+
+def test_it_rejects_binary_garbage_and_non_utf8_text() -> None:
+    rejects(bytes(range(256)) * 4, "binary")
+    rejects("HIERARCHY\nROOT H\xe9".encode("latin-1") + GOOD.encode()[18:], "line 2", "UTF-8")
+
+
+def test_it_rejects_a_bvh_without_hierarchy() -> None:
+    rejects(GOOD.replace("HIERARCHY", "HIERARCH"), "line 1", "HIERARCHY")
+    rejects("hello world\n", "HIERARCHY")
+
+
+def test_it_rejects_a_bvh_with_missing_motion_section() -> None:
+    rejects(GOOD.split("MOTION")[0], "no MOTION section")
+
+
+def test_it_rejects_a_bvh_with_missing_frames_or_frame_time() -> None:
+    rejects(GOOD.replace("Frames: 3\n", ""), "line 16", "Frames:")
+    rejects(GOOD.replace("Frame Time: 0.0333333\n", ""), "line 18", "Frame Time")
+    rejects(GOOD.replace("Frames: 3", "Frames: three"), "line 17", "whole number")
+    rejects(GOOD.replace("Frames: 3", "Frames: 0"), "at least one frame")
+
+
+@pytest.mark.parametrize("ft", ["0", "-0.01", "nan", "inf", "fast"])
+def test_it_rejects_a_non_positive_or_non_numeric_frame_time(ft: str) -> None:
+    rejects(GOOD.replace("0.0333333", ft), "line 18", "Frame Time")
+
+
+def test_it_rejects_rows_shorter_or_longer_than_the_channel_count() -> None:
+    lines = GOOD.split("\n")
+    short = lines.copy()
+    short[19] = " ".join(short[19].split()[:-1])
+    rejects("\n".join(short), "line 20", "frame row 2", "8 values", "expected 9")
+    long = lines.copy()
+    long[20] += " 1.5"
+    rejects("\n".join(long), "line 21", "frame row 3", "10 values", "expected 9")
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf", "-inf", "1e999", "abc", "1,5", "0x10", "1_0"])
+def test_it_rejects_non_finite_or_non_numeric_values(bad: str) -> None:
+    lines = GOOD.split("\n")
+    vals = lines[19].split()
+    vals[4] = bad
+    lines[19] = " ".join(vals)
+    rejects("\n".join(lines), "line 20", "frame row 2", "value 5", "Hips Xrotation")
+
+
+def test_it_rejects_an_unknown_channel_name() -> None:
+    rejects(
+        GOOD.replace("Zrotation Xrotation Yrotation\n  JOINT", "Zrotation Xrot Yrotation\n  JOINT"),
+        "line 5",
+        "unknown channel 'Xrot'",
+    )
+
+
+def test_it_rejects_a_channel_listed_twice() -> None:
+    rejects(
+        GOOD.replace("3 Zrotation Xrotation Yrotation", "3 Zrotation Xrotation Zrotation"),
+        "line 9",
+        "appears twice",
+    )
+
+
+def test_it_rejects_a_frames_count_larger_or_smaller_than_the_rows_present() -> None:
+    rejects(GOOD.replace("Frames: 3", "Frames: 5"), "'Frames: 5' but only 3", "truncated")
+    rejects(GOOD.replace("Frames: 3", "Frames: 2"), "line 21", "more frame rows")
+    rejects(GOOD.replace("Frames: 3", "Frames: 999999999999"), "only 3")
+
+
+def test_it_rejects_an_empty_hierarchy() -> None:
+    rejects("HIERARCHY\nMOTION\nFrames: 1\nFrame Time: 0.1\n1 2 3\n", "empty", "no ROOT")
+
+
+def test_it_rejects_unbalanced_braces() -> None:
+    rejects(GOOD.replace("    }\n  }\n}\n", "    }\n  }\n"), "line 2", "unbalanced", "'Hips'")
+    rejects(GOOD.replace("}\nMOTION", "}\n}\nMOTION"), "line 16", "unbalanced")
+    rejects(GOOD.replace("JOINT Spine\n  {", "JOINT Spine\n"), "line 6", "expected '{'")
+
+
+def test_it_rejects_duplicate_joint_names() -> None:
+    rejects(GOOD.replace("JOINT Spine", "JOINT Hips"), "line 6", "'Hips' is used twice")
+
+
+def test_it_rejects_a_joint_or_end_site_without_offset() -> None:
+    rejects(GOOD.replace("    OFFSET 0 10 0\n", ""), "line 6", "'Spine' has no OFFSET")
+    rejects(GOOD.replace("      OFFSET 0 5 0\n", ""), "line 10", "End Site has no OFFSET")
+    rejects(GOOD.replace("OFFSET 0 10 0", "OFFSET 0 ten 0"), "line 8", "not a number")
+
+
+def test_it_rejects_a_hierarchy_with_no_channels_at_all() -> None:
+    text = "HIERARCHY\nROOT A\n{\n OFFSET 0 0 0\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n\n"
+    rejects(text, "no CHANNELS")
+
+
+def test_it_rejects_misplaced_keywords_with_their_line() -> None:
+    rejects(GOOD.replace("JOINT Spine", "ROOT Spine"), "line 6", "ROOT inside")
+    rejects(GOOD.replace("CHANNELS 3", "CHANNELS x"), "line 9", "count")
+    rejects(GOOD.replace("CHANNELS 3 Z", "CHANNELS 7 Z"), "at most 6")
+    rejects(
+        GOOD.replace("      OFFSET 0 5 0", "      OFFSET 0 5 0\n CHANNELS 1 Xrotation"),
+        "line 13",
+        "End Site cannot have CHANNELS",
+    )
+
+
+# ------------------------------------------------------------------------------ fuzzing
+
+_FUZZ_BASE = bvh_text(TWO_JOINTS, two_joint_rows(3))
+_GARBAGE = st.sampled_from(
+    [
+        "{",
+        "}",
+        "nan",
+        "-",
+        "1e",
+        "\x00",
+        "\xff",
+        "JOINT",
+        "End Site",
+        "\n",
+        "OFFSET",
+        "CHANNELS 2",
+        "ROOT X",
+        "MOTION",
+        "Frames: 2",
+        "\t",
+        "9" * 400,
+        "é",
+        "\r",
+    ]
+)
+
+
+@st.composite
+def mutated_bvh(draw: st.DrawFn) -> bytes:
+    text = _FUZZ_BASE
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["truncate", "delete", "insert", "swap"]))
+        toks = text.split(" ")
+        if kind == "truncate":
+            text = text[: draw(st.integers(0, len(text)))]
+        elif kind == "delete" and len(toks) > 1:
+            i = draw(st.integers(0, len(toks) - 1))
+            text = " ".join(toks[:i] + toks[i + 1 :])
+        elif kind == "insert":
+            pos = draw(st.integers(0, len(text)))
+            text = text[:pos] + draw(_GARBAGE | st.text(max_size=5)) + text[pos:]
+        elif len(toks) > 1:
+            i = draw(st.integers(0, len(toks) - 2))
+            toks[i], toks[i + 1] = toks[i + 1], toks[i]
+            text = " ".join(toks)
+    return text.encode("utf-8", errors="surrogatepass")
+
+
+@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(mutated_bvh())
+def test_mutated_bvh_text_is_either_a_valid_motion_or_a_value_error(data: bytes) -> None:
+    try:
+        m = parse_bvh_bytes(data)
+    except ValueError as exc:
+        assert str(exc)
+        return
+    assert isinstance(m, Motion)
+    assert m.n_frames >= 1
+    assert np.isfinite(m.rotations).all() and np.isfinite(m.translations).all()
+    assert m.rotations.shape == (m.n_frames, m.n_joints, 4)
+
+
+# ------------------------------------------------------------------------------ real data
+
+
+@cache
+def _manifest_rows() -> dict[Path, dict[str, str]]:
+    rows: dict[Path, dict[str, str]] = {}
+    for manifest in data_files("**/MANIFEST.tsv"):
+        with manifest.open(newline="") as fh:
+            for row in csv.DictReader(fh, delimiter="\t"):
+                name = row.get("local_path") or row.get("file")
+                if name:
+                    rows[(manifest.parent / name).resolve()] = row
+    return rows
+
+
+BVH_FILES = data_files("**/*.bvh")
+
+
+def test_the_data_folder_has_bvh_takes(motion_data_dir: Path) -> None:
+    assert BVH_FILES, f"no .bvh files under {motion_data_dir}"
+
+
+@pytest.mark.data
+@pytest.mark.parametrize("path", BVH_FILES, ids=lambda p: p.name)
+def test_every_real_bvh_reads_with_manifest_counts_and_round_trips(
+    path: Path, motion_data_dir: Path
+) -> None:
+    m = read_bvh(path)
+    row = _manifest_rows().get(path.resolve(), {})
+    if row.get("bvh_joints"):
+        assert m.n_joints == int(row["bvh_joints"])
+    if row.get("bvh_frames"):
+        assert m.n_frames == int(row["bvh_frames"])
+    if row.get("bvh_frame_time_s"):
+        assert m.frame_time == pytest.approx(float(row["bvh_frame_time_s"]), rel=1e-4)
+    assert_same_motion(m, read_bvh(write_bvh(m)))

@@ -1,0 +1,161 @@
+"""Specification of the C3D marker reader (motionlab.io.c3d)."""
+
+from __future__ import annotations
+
+import csv
+from functools import cache
+from pathlib import Path
+
+import ezc3d
+import numpy as np
+import pytest
+from motionlab.io import MarkerData, read_c3d, read_c3d_bytes
+from numpy.testing import assert_allclose
+
+from tests.conftest import data_files
+
+
+def write_synthetic_c3d(path: Path) -> np.ndarray:
+    """A 5-frame, 2-marker C3D written by ezc3d; marker B is lost (0, 0, 0) in frame 2."""
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [100]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = ("Sub:A", "Sub:B")
+    c3d["parameters"]["POINT"]["UNITS"]["value"] = ["m"]
+    points = np.ones((4, 2, 5))
+    points[:3] = np.arange(30, dtype=float).reshape(3, 2, 5) + 1.0
+    points[:3, 1, 2] = 0.0
+    c3d["data"]["points"] = points
+    c3d.write(str(path))
+    return points
+
+
+def test_it_reads_labels_rate_units_and_positions_with_gaps_as_nan(tmp_path: Path) -> None:
+    path = tmp_path / "synthetic.c3d"
+    points = write_synthetic_c3d(path)
+    data = read_c3d(path)
+    assert isinstance(data, MarkerData)
+    assert data.labels == ("A", "B")
+    assert data.raw_labels == ("Sub:A", "Sub:B")
+    assert data.rate == 100.0
+    assert data.units == "m"
+    assert data.first_frame == 1
+    assert data.positions.shape == (5, 2, 3)
+    assert np.isnan(data.positions[2, 1]).all()
+    assert_allclose(data.positions[:, 0], points[:3, 0].T)
+    assert data.gap_fraction == pytest.approx(0.1)
+    assert_allclose(data.marker("Sub:A"), data.marker("A"))
+
+
+def test_it_reads_c3d_bytes_like_a_file(tmp_path: Path) -> None:
+    path = tmp_path / "synthetic.c3d"
+    write_synthetic_c3d(path)
+    from_bytes = read_c3d_bytes(path.read_bytes())
+    assert_allclose(from_bytes.positions, read_c3d(path).positions, equal_nan=True)
+
+
+def test_asking_for_an_unknown_marker_names_the_labels(tmp_path: Path) -> None:
+    path = tmp_path / "synthetic.c3d"
+    write_synthetic_c3d(path)
+    with pytest.raises(ValueError, match="no marker labelled 'C7'"):
+        read_c3d(path).marker("C7")
+
+
+def _corruptions(good: bytes) -> dict[str, bytes]:
+    proc = (good[0] - 1) * 512 + 3  # processor-type byte of the parameter section
+    return {
+        "empty": b"",
+        "tiny": b"\x02\x50abc",
+        "text": b"HIERARCHY\nROOT Hips\n{\n" * 100,
+        "wrong signature": good[:1] + b"\x51" + good[2:],
+        "parameter pointer zero": b"\x00" + good[1:],
+        "parameter pointer past the end": b"\xff" + good[1:],
+        "bad processor byte": good[:proc] + b"\x01" + good[proc + 1 :],
+        "truncated": good[: len(good) // 2],
+        "random": np.random.default_rng(0).integers(0, 256, 4096, dtype=np.uint8).tobytes(),
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "empty",
+        "tiny",
+        "text",
+        "wrong signature",
+        "parameter pointer zero",
+        "parameter pointer past the end",
+        "bad processor byte",
+        "truncated",
+        "random",
+    ],
+)
+def test_it_rejects_a_corrupt_or_non_c3d_file_with_value_error(case: str, tmp_path: Path) -> None:
+    good_path = tmp_path / "good.c3d"
+    write_synthetic_c3d(good_path)
+    good = good_path.read_bytes()
+    bad = _corruptions(good)[case]
+    path = tmp_path / "bad.c3d"
+    path.write_bytes(bad)
+    with pytest.raises(ValueError, match="C3D"):
+        read_c3d(path)
+    with pytest.raises(ValueError, match="C3D"):
+        read_c3d_bytes(bad)
+
+
+# ------------------------------------------------------------------------------ real data
+
+
+@cache
+def _manifest_rows() -> dict[Path, dict[str, str]]:
+    rows: dict[Path, dict[str, str]] = {}
+    for manifest in data_files("**/MANIFEST.tsv"):
+        with manifest.open(newline="") as fh:
+            for row in csv.DictReader(fh, delimiter="\t"):
+                name = row.get("file") or row.get("local_path")
+                if name:
+                    rows[(manifest.parent / name).resolve()] = row
+    return rows
+
+
+C3D_FILES = data_files("**/*.c3d")
+
+
+def test_the_data_folder_has_c3d_takes(motion_data_dir: Path) -> None:
+    assert C3D_FILES, f"no .c3d files under {motion_data_dir}"
+
+
+@pytest.mark.data
+@pytest.mark.parametrize("path", C3D_FILES, ids=lambda p: p.name)
+def test_every_real_c3d_reads_and_matches_its_manifest(path: Path, motion_data_dir: Path) -> None:
+    data = read_c3d(path)
+    assert data.positions.ndim == 3 and data.positions.shape[2] == 3
+    assert data.n_markers == len(data.labels)
+    assert np.isfinite(data.positions[~np.isnan(data.positions)]).all()
+    row = _manifest_rows().get(path.resolve(), {})
+    if row.get("frames"):
+        assert data.n_frames == int(row["frames"])
+    if row.get("rate_hz"):
+        assert data.rate == pytest.approx(float(row["rate_hz"]))
+    if row.get("n_point_labels"):
+        assert data.n_markers == int(row["n_point_labels"])
+    if row.get("point_labels"):
+        assert " ".join(data.labels) == row["point_labels"]
+    if row.get("units"):
+        assert data.units == row["units"]
+    if row.get("all_marker_gap_fraction"):
+        assert data.gap_fraction == pytest.approx(float(row["all_marker_gap_fraction"]), abs=6e-5)
+
+
+@pytest.mark.data
+def test_a_real_c3d_with_a_corrupt_header_is_rejected(
+    motion_data_dir: Path, tmp_path: Path
+) -> None:
+    assert C3D_FILES, f"no .c3d files under {motion_data_dir}"
+    good = C3D_FILES[0].read_bytes()
+    for name, bad in _corruptions(good).items():
+        with pytest.raises(ValueError, match="C3D"):
+            read_c3d_bytes(bad)
+        path = tmp_path / f"{name.replace(' ', '_')}.c3d"
+        path.write_bytes(bad)
+        with pytest.raises(ValueError, match="C3D"):
+            read_c3d(path)

@@ -1,0 +1,108 @@
+"""A real Redis broker, a real Celery worker process and PostgreSQL.
+
+The worker is started as a subprocess pointed at the test database that pytest-django created,
+the test's media folder and the Redis broker; tests use ``transactional_db`` so what they write
+is committed and visible to it.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from django.conf import settings
+from django.db import connection
+
+from tests.conftest import REPO_ROOT, skip_or_fail
+
+
+def _require_services() -> None:
+    if connection.vendor != "postgresql":
+        skip_or_fail(
+            "integration tests need PostgreSQL: run them with DATABASE_URL set (make test does)"
+        )
+    if not settings.CELERY_BROKER_URL.startswith("redis://"):
+        skip_or_fail(
+            "integration tests need a Redis broker: set CELERY_BROKER_URL (make test does)"
+        )
+    import redis
+
+    try:
+        redis.Redis.from_url(settings.CELERY_BROKER_URL, socket_timeout=2).ping()
+    except redis.RedisError as exc:
+        skip_or_fail(f"Redis at {settings.CELERY_BROKER_URL} is not reachable: {exc}")
+
+
+@pytest.fixture(scope="session")
+def worker(django_db_setup, django_db_blocker, tmp_path_factory):
+    with django_db_blocker.unblock():
+        _require_services()
+        db = connection.settings_dict
+    import redis
+
+    redis.Redis.from_url(settings.CELERY_BROKER_URL).flushdb()  # no stale messages from before
+    log_path = tmp_path_factory.mktemp("worker") / "worker.log"
+    url = f"postgres://{db['USER']}@{db['HOST'] or '127.0.0.1'}:{db['PORT'] or 5432}/{db['NAME']}"
+    env = {
+        **os.environ,
+        "DJANGO_SETTINGS_MODULE": "config.settings.test",
+        "DATABASE_URL": url,
+        "CELERY_BROKER_URL": settings.CELERY_BROKER_URL,
+        "MEDIA_ROOT": str(settings.MEDIA_ROOT),
+        "PYTHONPATH": os.pathsep.join([str(REPO_ROOT / "backend"), str(REPO_ROOT / "workers")]),
+    }
+    log = open(log_path, "wb")
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "celery",
+            "-A",
+            "jobs.celery_app",
+            "worker",
+            "--pool=prefork",
+            "--concurrency=1",
+            "--loglevel=INFO",
+            "--hostname=itest@%h",
+            "--without-gossip",
+            "--without-mingle",
+        ],
+        cwd=REPO_ROOT / "workers",
+        env=env,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+    )
+    from jobs.celery_app import app
+
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            pytest.fail(f"the worker exited early:\n{Path(log_path).read_text()[-3000:]}")
+        if app.control.ping(timeout=1.0):
+            break
+    else:
+        proc.terminate()
+        pytest.fail(
+            f"the worker did not answer a ping in 60 s:\n{Path(log_path).read_text()[-3000:]}"
+        )
+    yield proc
+    proc.terminate()
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+    log.close()
+
+
+def wait_for_job(client, job_id: int, timeout: float = 90.0) -> dict:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        body = client.get(f"/api/jobs/{job_id}/").json()
+        if body["state"] in ("succeeded", "failed", "cancelled"):
+            return body
+        time.sleep(0.2)
+    raise AssertionError(f"job {job_id} did not finish in {timeout} s: {body}")

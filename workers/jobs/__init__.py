@@ -1,0 +1,1 @@
+"""Celery side: the app (``jobs.celery_app``), thin tasks and one handler per job type."""

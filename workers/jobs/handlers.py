@@ -1,0 +1,58 @@
+"""One handler per job type: load by id, call the engine through services, return a summary.
+
+A handler receives the job and a ``progress(fraction, message)`` callback (which raises
+``JobCancelled`` once the job was cancelled) and returns the JSON result. Anything it writes goes
+through services that are atomic, so a failure leaves earlier results intact.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from learning.models import Job
+from motions import services as motion_services
+from motions import storage
+from motions.models import Take
+
+Progress = Callable[[float, str], None]
+
+
+def handle_import(job: Job, progress: Progress) -> dict[str, Any]:
+    params = job.params
+    meta_fields = params.get("meta") or {}
+    if params.get("upload"):
+        staged = storage.media_path(params["upload"])
+        try:
+            progress(0.1, "parsing")
+            take = motion_services.import_motion_bytes(
+                data=staged.read_bytes(),
+                filename=params.get("filename") or staged.name,
+                meta=motion_services.TakeMeta(**meta_fields),
+                created_by=job.created_by,
+            )
+        finally:
+            staged.unlink(missing_ok=True)
+        Take.objects.filter(pk=take.pk).update(source_job=job)
+        return {"takes": [take.pk], "imported": 1, "failed": []}
+    report = motion_services.import_folder(
+        root=Path(params["path"]),
+        meta=motion_services.TakeMeta(**meta_fields),
+        created_by=job.created_by,
+        progress=progress,
+    )
+    return report
+
+
+def handle_positions(job: Job, progress: Progress) -> dict[str, Any]:
+    take = Take.objects.get(pk=job.params["take"])
+    progress(0.2, "forward kinematics")
+    path = motion_services.ensure_frames(take=take, force=bool(job.params.get("force")))
+    return {"take": take.pk, "frames": take.frame_count, "bytes": path.stat().st_size}
+
+
+HANDLERS: dict[str, Callable[[Job, Progress], dict[str, Any]]] = {
+    "import": handle_import,
+    "positions": handle_positions,
+}

@@ -1,0 +1,36 @@
+"""Thin Celery tasks: take an id, run the job's handler, record the outcome."""
+
+from __future__ import annotations
+
+import django
+
+django.setup()
+
+from celery.exceptions import SoftTimeLimitExceeded  # noqa: E402
+from learning import services  # noqa: E402
+
+from .celery_app import app  # noqa: E402
+from .handlers import HANDLERS  # noqa: E402
+
+
+@app.task(name="jobs.run_job", acks_late=True, reject_on_worker_lost=True)
+def run_job(job_id: int) -> None:
+    job = services.start_job(job_id)
+    if job is None:
+        return  # cancelled, finished or deleted before a worker got to it
+
+    def progress(fraction: float, message: str = "") -> None:
+        services.set_progress(job_id, fraction, message)
+
+    try:
+        result = HANDLERS[job.type](job, progress)
+    except services.JobCancelled:
+        return
+    except SoftTimeLimitExceeded:
+        services.fail_job(job_id, error="the job ran past its time limit and was stopped")
+        return
+    except Exception as exc:
+        message, detail = services.describe_exception(exc)
+        services.fail_job(job_id, error=message, detail=detail)
+        return
+    services.succeed_job(job_id, result)

@@ -1,0 +1,233 @@
+"""C3D marker-capture reader (raw optical motion capture, dissertation 5.1.1) via ``ezc3d``.
+
+The result is a :class:`MarkerData`: marker positions ``(T, M, 3)`` with every gap as NaN, so
+later steps (gap filling, frame fitting) see missing data explicitly instead of markers sitting
+at the lab origin. A point is a gap when C3D marks it invalid (negative residual) or when it is
+exactly ``(0, 0, 0)``, which many exporters write for a lost marker.
+
+The header is checked here before ``ezc3d`` sees the file: ezc3d raises assorted exception types
+on bad input and can crash the process on some garbage, and a user deserves "not a C3D file"
+rather than a traceback. Any remaining failure inside ezc3d is turned into ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["MarkerData", "read_c3d", "read_c3d_bytes", "validate_c3d_header"]
+
+FloatArray = NDArray[np.float64]
+
+_BLOCK = 512
+_PARAM_SIGNATURE = 0x50  # byte 2 of every C3D file
+# Parameter-section byte 4 is 83 + processor type: 1 Intel, 2 DEC (both little-endian
+# integers), 3 MIPS (big-endian).
+_PROCESSORS = {84: "<", 85: "<", 86: ">"}
+
+
+@dataclass(frozen=True, eq=False)
+class MarkerData:
+    """Marker trajectories of one C3D take.
+
+    ``positions[t, m]`` is marker ``m`` at frame ``t`` in ``units``; NaN marks a gap.
+    ``labels`` drop a ``Subject:`` prefix when that keeps them unique (Vicon writes
+    ``"Nick01:LFHD"``); ``raw_labels`` are exactly as stored. ``first_frame`` is the 1-based
+    frame number of row 0, as the C3D header and capture software number frames.
+    """
+
+    labels: tuple[str, ...]
+    rate: float
+    units: str
+    positions: FloatArray
+    first_frame: int
+    raw_labels: tuple[str, ...] = ()
+    analog_labels: tuple[str, ...] = ()
+    analog_rate: float = 0.0
+    analogs: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_markers(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def gap_fraction(self) -> float:
+        """Share of marker samples that are gaps (NaN)."""
+        if self.positions.size == 0:
+            return 0.0
+        return float(np.isnan(self.positions[..., 0]).mean())
+
+    def marker(self, label: str) -> FloatArray:
+        """The ``(T, 3)`` trajectory of the marker called ``label`` (short or raw label)."""
+        for names in (self.labels, self.raw_labels):
+            if label in names:
+                return self.positions[:, names.index(label)]
+        raise ValueError(f"no marker labelled {label!r}; labels are {list(self.labels)}")
+
+
+def validate_c3d_header(data: bytes, size: int | None = None) -> None:
+    """Raise ``ValueError`` unless ``data`` (the file's first bytes) starts like a C3D file.
+
+    ``data`` must cover the header block and the parameter-section start it points to;
+    ``size`` is the whole file's length when ``data`` is only its beginning.
+    """
+    total = len(data) if size is None else size
+    if total < 2 * _BLOCK:
+        raise ValueError(
+            f"not a C3D file: {total} bytes, but a C3D file has at least a 512-byte header "
+            "and a 512-byte parameter block"
+        )
+    if data[1] != _PARAM_SIGNATURE:
+        raise ValueError(
+            f"not a C3D file: byte 2 is 0x{data[1]:02x}, a C3D file has 0x50 there; "
+            "check that the right file was uploaded"
+        )
+    param_block = data[0]
+    if param_block < 2 or (param_block - 1) * _BLOCK + 4 > total:
+        raise ValueError(
+            f"corrupt C3D header: the parameter section is said to start at block {param_block}, "
+            f"outside the {total}-byte file"
+        )
+    start = (param_block - 1) * _BLOCK
+    if len(data) < start + 4:
+        raise ValueError("corrupt C3D header: the parameter section could not be read")
+    processor = data[start + 3]
+    if processor not in _PROCESSORS:
+        raise ValueError(
+            f"corrupt C3D file: processor type byte is {processor}, expected 84, 85 or 86 "
+            "(Intel, DEC, MIPS)"
+        )
+    endian = _PROCESSORS[processor]
+    points, analog_per_frame, first, last = struct.unpack_from(endian + "4H", data, 2)
+    data_block = struct.unpack_from(endian + "H", data, 16)[0]
+    if first == 0 or last + 1 < first:
+        raise ValueError(
+            f"corrupt C3D header: frames run from {first} to {last}; the first frame is 1-based"
+        )
+    if data_block < param_block + 1 or (data_block - 1) * _BLOCK > total:
+        raise ValueError(
+            f"corrupt C3D header: point data is said to start at block {data_block}, outside "
+            f"the {total}-byte file or before the parameters"
+        )
+    if processor == 85:
+        scale_is_float = True  # DEC floats differ from IEEE; skip the size check below
+    else:
+        scale = struct.unpack_from(endian + "f", data, 12)[0]
+        scale_is_float = not scale >= 0  # negative (or NaN) scale: 4-byte float samples
+        bytes_per = 4 if scale_is_float else 2
+        per_frame = (4 * points + analog_per_frame) * bytes_per
+        needed = (data_block - 1) * _BLOCK + (last - first + 1) * per_frame
+        # The header counts frames in 16 bits, so long takes may under-report, never over.
+        if needed > total:
+            raise ValueError(
+                f"truncated C3D file: the header promises {last - first + 1} frames "
+                f"({needed} bytes) but the file has {total} bytes"
+            )
+
+
+def read_c3d(path: str | os.PathLike[str]) -> MarkerData:
+    """Read marker positions (and analog channels) of a C3D file."""
+    p = Path(path)
+    with p.open("rb") as fh:
+        head = fh.read(256 * _BLOCK)  # the parameter pointer is one byte: block <= 255
+        size = os.fstat(fh.fileno()).st_size
+    validate_c3d_header(head, size)
+    return _read_validated(p)
+
+
+def read_c3d_bytes(data: bytes) -> MarkerData:
+    """Read a C3D file held in memory (e.g. an upload); ezc3d needs a path, so via a temp file."""
+    validate_c3d_header(data)
+    with tempfile.TemporaryDirectory(prefix="motionlab-c3d-") as tmp:
+        path = Path(tmp) / "upload.c3d"
+        path.write_bytes(data)
+        return _read_validated(path)
+
+
+def _read_validated(path: Path) -> MarkerData:
+    import ezc3d  # imported late: importing it loads a C++ library the BVH path never needs
+
+    try:
+        c3d = ezc3d.c3d(str(path), extract_forceplat_data=False)
+    except Exception as exc:  # ezc3d raises RuntimeError, IndexError, ... on bad content
+        raise ValueError(f"corrupt C3D file: ezc3d could not read it ({exc})") from None
+    try:
+        return _to_marker_data(c3d)
+    except (KeyError, IndexError, TypeError) as exc:
+        raise ValueError(f"corrupt C3D file: missing or malformed parameter ({exc})") from None
+
+
+def _param(params: dict[str, Any], group: str, name: str, default: Any = None) -> Any:
+    try:
+        return params[group][name]["value"]
+    except KeyError:
+        return default
+
+
+def _labels(params: dict[str, Any], group: str, count: int) -> tuple[str, ...]:
+    """LABELS, then LABELS2, LABELS3... (files with more than 255 points split them)."""
+    out: list[str] = []
+    names = ["LABELS"] + [f"LABELS{k}" for k in range(2, 100)]
+    for name in names:
+        if len(out) >= count:
+            break
+        value = _param(params, group, name)
+        if value is None:
+            break
+        out.extend(str(v).strip() for v in value)
+    out = out[:count]
+    out += [f"{group.lower()}_{k}" for k in range(len(out), count)]  # unlabelled channels
+    return tuple(out)
+
+
+def _short_labels(raw: tuple[str, ...]) -> tuple[str, ...]:
+    short = tuple(label.rsplit(":", 1)[-1] for label in raw)
+    return short if len(set(short)) == len(short) else raw
+
+
+def _to_marker_data(c3d: Any) -> MarkerData:
+    params = c3d["parameters"]
+    header = c3d["header"]
+    points = np.asarray(c3d["data"]["points"], dtype=np.float64)  # (4, M, T)
+    n_markers = points.shape[1]
+    xyz = np.ascontiguousarray(points[:3].transpose(2, 1, 0))  # (T, M, 3)
+    residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
+    gap = ~np.isfinite(xyz).all(axis=-1) | np.all(xyz == 0.0, axis=-1)
+    if residuals.size == xyz.shape[0] * n_markers:
+        gap |= residuals.reshape(n_markers, -1).T < 0
+    xyz[gap] = np.nan
+    rate = float(header["points"]["frame_rate"])
+    if not (np.isfinite(rate) and rate > 0):
+        raise ValueError(f"corrupt C3D file: point rate is {rate}, expected a positive number")
+    units_v = _param(params, "POINT", "UNITS", ["mm"])
+    units = str(units_v[0]).strip() if len(units_v) else "mm"
+    raw = _labels(params, "POINT", n_markers)
+    analogs = np.asarray(c3d["data"]["analogs"], dtype=np.float64)
+    if analogs.ndim == 3 and analogs.shape[1] > 0:
+        analog_data = np.ascontiguousarray(analogs[0].T)  # (samples, channels)
+        analog_labels = _labels(params, "ANALOG", analog_data.shape[1])
+        analog_rate = float(header["analogs"]["frame_rate"])
+    else:
+        analog_data, analog_labels, analog_rate = np.zeros((0, 0)), (), 0.0
+    return MarkerData(
+        labels=_short_labels(raw),
+        rate=rate,
+        units=units or "mm",
+        positions=xyz,
+        first_frame=int(header["points"]["first_frame"]) + 1,  # ezc3d reports it 0-based
+        raw_labels=raw,
+        analog_labels=analog_labels,
+        analog_rate=analog_rate,
+        analogs=analog_data,
+    )
