@@ -19,7 +19,7 @@ from rest_framework.views import exception_handler
 class ServiceError(exceptions.APIException):
     """A refusal raised by a service; views let it propagate to the handler."""
 
-    status_code = status.HTTP_400_BAD_REQUEST
+    status_code: int = status.HTTP_400_BAD_REQUEST
     default_code = "invalid"
     default_detail = "The request could not be processed."
 

@@ -1,8 +1,10 @@
-from common.api import Healthz, Me, ObtainToken, Readyz
 from django.contrib import admin
 from django.contrib.auth import views as auth_views
 from django.urls import include, path
 from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
+from rest_framework.routers import DefaultRouter
+
+from common.api import Healthz, Me, ObtainToken, Readyz
 from learning.api import JobViewSet, TrainedModelViewSet
 from motions.api import (
     CaptureSessionViewSet,
@@ -12,7 +14,6 @@ from motions.api import (
     TakeViewSet,
 )
 from pages import views as pages
-from rest_framework.routers import DefaultRouter
 
 router = DefaultRouter(trailing_slash=True)
 router.include_root_view = False
@@ -24,7 +25,7 @@ router.register("segments", SegmentViewSet, basename="segment")
 router.register("jobs", JobViewSet, basename="job")
 router.register("models", TrainedModelViewSet, basename="trainedmodel")
 
-api = [
+api: list = [
     path("auth/token/", ObtainToken.as_view(), name="api-token"),
     path("me/", Me.as_view(), name="api-me"),
     path("schema/", SpectacularAPIView.as_view(), name="api-schema"),

@@ -10,8 +10,9 @@ from pathlib import Path
 from typing import Any
 
 from django.conf import settings
-from motions.models import Take
 from rest_framework import serializers
+
+from motions.models import Take
 
 
 class ImportParams(serializers.Serializer):

@@ -10,9 +10,10 @@ import logging
 import traceback
 from typing import Any
 
-from common.errors import ServiceError, ServiceUnavailable
 from django.db import transaction
 from django.utils import timezone
+
+from common.errors import ServiceError, ServiceUnavailable
 
 from .job_types import validate_params
 from .models import Job

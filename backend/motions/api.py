@@ -5,19 +5,20 @@ from __future__ import annotations
 import uuid
 from typing import Any
 
-from common.errors import PayloadTooLarge, ServiceError
-from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
 from django.conf import settings
 from django.http import FileResponse, HttpResponse, StreamingHttpResponse
 from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, OpenApiResponse, extend_schema
-from learning import services as job_services
-from learning.serializers import JobSerializer
 from rest_framework import mixins, status, viewsets
 from rest_framework.decorators import action
 from rest_framework.parsers import FormParser, JSONParser, MultiPartParser
 from rest_framework.request import Request
 from rest_framework.response import Response
+
+from common.errors import PayloadTooLarge, ServiceError
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
+from learning import services as job_services
+from learning.serializers import JobSerializer
 
 from . import selectors, services, storage
 from .models import CaptureSession, Performer, Segment, Skeleton, Take

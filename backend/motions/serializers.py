@@ -40,10 +40,14 @@ class SkeletonSerializer(serializers.ModelSerializer):
 
 class TakeSerializer(serializers.ModelSerializer):
     joints = serializers.SerializerMethodField()
-    performer = serializers.SlugRelatedField(slug_field="name", read_only=True)
-    session = serializers.SlugRelatedField(slug_field="name", read_only=True)
+    performer: serializers.SlugRelatedField = serializers.SlugRelatedField(
+        slug_field="name", read_only=True
+    )
+    session: serializers.SlugRelatedField = serializers.SlugRelatedField(
+        slug_field="name", read_only=True
+    )
     duration = serializers.FloatField(read_only=True)
-    source_takes = serializers.PrimaryKeyRelatedField(many=True, read_only=True)
+    source_takes: serializers.Field = serializers.PrimaryKeyRelatedField(many=True, read_only=True)
     markers = serializers.SerializerMethodField()
 
     class Meta:
@@ -76,7 +80,7 @@ class TakeSerializer(serializers.ModelSerializer):
         read_only_fields = fields
 
     def get_joints(self, take: Take) -> list[str]:
-        if take.skeleton_id:
+        if take.skeleton is not None:
             return list(take.skeleton.joint_names)
         return list(take.markers.labels) if hasattr(take, "markers") else []
 
@@ -104,7 +108,7 @@ class TakeUploadSerializer(serializers.Serializer):
     performer = serializers.CharField(required=False, allow_blank=True, max_length=200)
     session = serializers.CharField(required=False, allow_blank=True, max_length=200)
     content = serializers.CharField(required=False, allow_blank=True, max_length=100)
-    style = serializers.CharField(required=False, allow_blank=True, max_length=100)
+    style = serializers.CharField(required=False, allow_blank=True, max_length=100)  # type: ignore[assignment]
     intensity = serializers.ChoiceField(choices=Take.Intensity.choices, required=False)
     labels = serializers.JSONField(required=False)
 

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 from django.db import transaction
+
 from motionlab import io as mio
 from motionlab import kinematics
 

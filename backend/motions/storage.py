@@ -58,7 +58,7 @@ def _atomic_write(path: Path, payload: bytes | None = None, chunks: Any = None) 
 def write_arrays(take_dir: str, arrays: dict[str, np.ndarray]) -> int:
     """Store named arrays as ``motion.npz``; returns the byte size."""
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    np.savez(buf, **arrays)  # type: ignore[arg-type]  # numpy stubs type **kwds as bool
     return _atomic_write(media_path(f"{take_dir}/{MOTION_FILE}"), buf.getvalue())
 
 
@@ -70,7 +70,7 @@ def read_arrays(take_dir: str) -> dict[str, np.ndarray]:
 
 def write_frames(take_dir: str, header: bytes, positions: np.ndarray) -> int:
     body = np.ascontiguousarray(positions, dtype="<f4")
-    return _atomic_write(media_path(f"{take_dir}/{FRAMES_FILE}"), header, [memoryview(body)])
+    return _atomic_write(media_path(f"{take_dir}/{FRAMES_FILE}"), header, [body.data])
 
 
 def frames_path(take_dir: str) -> Path:

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from common import errors
-from common.roles import can_read
 from django.contrib.auth.decorators import login_required
 from django.http import HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
+
+from common import errors
+from common.roles import can_read
 
 
 def _page(template: str) -> Any:

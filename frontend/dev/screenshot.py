@@ -31,8 +31,6 @@ ARGS = [
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
-    "--enable-unsafe-swiftshader",
-    "--use-angle=swiftshader",
 ]
 
 

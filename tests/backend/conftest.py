@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 from django.conf import settings
 from django.contrib.auth.models import Group, User
+from rest_framework.test import APIClient
+
 from motionlab import io as mio
 from motionlab import synthetic
-from rest_framework.test import APIClient
 
 ROLES = ("viewer", "laban_expert", "researcher", "admin")
 

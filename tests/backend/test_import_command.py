@@ -7,6 +7,7 @@ import json
 
 import pytest
 from django.core.management import CommandError, call_command
+
 from motionlab import io as mio
 from motionlab import synthetic
 from motions.models import Take

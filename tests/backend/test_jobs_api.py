@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from learning import services
 from learning.models import Job
 from motionlab import synthetic
@@ -96,8 +97,9 @@ def test_a_failed_job_keeps_its_error_and_can_be_retried(researcher, take):
 def test_job_submission_answers_503_and_writes_nothing_when_the_broker_is_down(
     researcher, take, monkeypatch
 ):
-    import jobs.celery_app
     from celery import Celery
+
+    import jobs.celery_app
 
     # A real Celery client against a real closed port: the connection genuinely fails.
     dead = Celery("dead-broker", broker="redis://127.0.0.1:1/0")

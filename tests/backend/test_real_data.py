@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
 from django.core.management import call_command
+
 from motionlab import io as mio
 from motions import services
 from motions.models import Take
-
 from tests.conftest import data_files
 
 from .conftest import angle_between

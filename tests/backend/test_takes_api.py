@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
+from numpy.testing import assert_allclose
+
 from learning.models import Job
 from motionlab import io as mio
 from motionlab import kinematics
 from motions import frames as emsf
 from motions import services
 from motions.models import Skeleton, Take
-from numpy.testing import assert_allclose
 
 from .conftest import angle_between, assert_error_shape
 
@@ -121,7 +122,9 @@ def test_the_take_list_is_paginated_and_filtered(researcher, synthetic_bvh):
 
 def test_frames_endpoint_sends_world_positions_in_the_documented_format(researcher, synthetic_bvh):
     take_id = upload(researcher, synthetic_bvh).json()["id"]
-    response = researcher.get(f"/api/takes/{take_id}/frames/")
+    response = researcher.get(
+        f"/api/takes/{take_id}/frames/", HTTP_ACCEPT="application/octet-stream"
+    )
     assert response.status_code == 200
     assert response["Content-Type"] == "application/octet-stream"
     data = b"".join(response.streaming_content)
@@ -165,7 +168,8 @@ def test_an_unknown_export_format_is_a_400(researcher, synthetic_bvh):
 
 def test_a_missing_take_is_a_404_in_the_error_shape(researcher):
     assert_error_shape(researcher.get("/api/takes/999999/"), 404, "not_found")
-    assert_error_shape(researcher.get("/api/takes/999999/frames/"), 404, "not_found")
+    missing = researcher.get("/api/takes/999999/frames/", HTTP_ACCEPT="application/octet-stream")
+    assert_error_shape(missing, 404, "not_found")
 
 
 def test_deleting_a_take_removes_its_files_after_commit(

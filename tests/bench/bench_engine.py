@@ -16,8 +16,9 @@ import tracemalloc
 from collections.abc import Callable
 
 import numpy as np
-from motionlab import kinematics, rotations
 from scipy.spatial.transform import Rotation
+
+from motionlab import kinematics, rotations
 
 
 def best_of(fn: Callable[[], object], repeats: int = 5) -> float:

@@ -33,7 +33,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "workers"))
 
-from motionlab.io import read_bvh  # noqa: E402
+from motionlab.io import read_bvh, write_bvh  # noqa: E402
 
 BIG_FRAMES = 100_000
 PROBE_FRAMES = 20_000
@@ -188,6 +188,14 @@ def main() -> None:
             else:
                 t_big[name], extrapolated[name] = best_time(fn, big, 1), False
         rows.append(table_row("synthetic, 22 joints x 6 ch", BIG_FRAMES, t_big, extrapolated, big))
+        motion = read_bvh(big)
+        t0 = time.perf_counter()
+        write_bvh(motion, Path(tmp) / "written.bvh")
+        notes.append(
+            f"Writing the 100,000-frame synthetic take with `write_bvh`: "
+            f"{time.perf_counter() - t0:.2f} s ({BIG_FRAMES / (time.perf_counter() - t0):,.0f} "
+            "frames/s)."
+        )
 
     print("### BVH parse throughput (motionlab.io.read_bvh vs PyPI `bvh` 0.3 and `bvhio`)\n")
     print(

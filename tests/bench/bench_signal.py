@@ -24,6 +24,7 @@ import tracemalloc
 from collections.abc import Callable
 
 import numpy as np
+
 from motionlab import rotations
 from motionlab.signal import dtw as sdtw
 
@@ -101,10 +102,10 @@ def main() -> None:
         )
     )
     rows.append(("&nbsp;&nbsp;of which geodesic cost matrix", f"{t_cost * 1e3:.0f}", "", ""))
+    rows.append(("&nbsp;&nbsp;of which accumulation + backtracking", f"{t_acc * 1e3:.0f}", "", ""))
     rows.append(
         (f"motionlab total with `workers={threads}` threads", f"{t_threads * 1e3:.0f}", "", "")
     )
-    rows.append(("&nbsp;&nbsp;of which accumulation + backtracking", f"{t_acc * 1e3:.0f}", "", ""))
     rows.append(("motionlab accumulation, 7.3 weighted pattern", f"{t_weighted * 1e3:.0f}", "", ""))
 
     notes: list[str] = []

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
 from motionlab import rotations as rot
 from motionlab.io import bvh as bvh_module
 from motionlab.io import parse_bvh_bytes, read_bvh, write_bvh
 from motionlab.kinematics import Motion
-from numpy.testing import assert_allclose
-
 from tests.conftest import data_files
 
 TWO_JOINTS = """HIERARCHY
@@ -216,7 +216,7 @@ def test_the_numpy_fallback_and_the_parallel_path_give_the_same_values(
     fast = parse_bvh_bytes(data)
     monkeypatch.setattr(bvh_module, "_pandas_reader", lambda: None)
     fallback = parse_bvh_bytes(data)
-    monkeypatch.setattr(bvh_module, "_fast_values", lambda block, n: None)
+    monkeypatch.setattr(bvh_module, "_fast_chunks", lambda data, start, n: None)
     slow = parse_bvh_bytes(data)
     assert_same_motion(fast, fallback, tol=1e-12)
     assert_same_motion(fast, slow, tol=1e-12)

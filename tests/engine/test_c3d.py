@@ -9,9 +9,9 @@ from pathlib import Path
 import ezc3d
 import numpy as np
 import pytest
-from motionlab.io import MarkerData, read_c3d, read_c3d_bytes
 from numpy.testing import assert_allclose
 
+from motionlab.io import MarkerData, read_c3d, read_c3d_bytes
 from tests.conftest import data_files
 
 

@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from motionlab import kinematics as kin
-from motionlab import rotations as rot
-from motionlab.kinematics import Motion, Skeleton
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
+from motionlab import kinematics as kin
+from motionlab import rotations as rot
+from motionlab.kinematics import Motion, Skeleton
 from tests.conftest import data_files
 
 ROT3 = ("Zrotation", "Xrotation", "Yrotation")

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from motionlab import rotations as rot
 from numpy.testing import assert_allclose
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation, Slerp
+
+from motionlab import rotations as rot
 
 TAIT_BRYAN = ["".join(p) for p in itertools.permutations("XYZ")]
 PROPER_EULER = [a + b + a for a in "XYZ" for b in "XYZ" if a != b]

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
 from motionlab import rotations
 from motionlab.signal import bands
-from numpy.testing import assert_allclose
 
 
 def band_count_by_definition(m: int) -> int:

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from motionlab.signal import cleaning
 from numpy.testing import assert_allclose
+
+from motionlab.signal import cleaning
 
 FS = 120.0
 DT = 1.0 / FS

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numpy.testing import assert_allclose, assert_array_equal
+
 from motionlab import rotations
 from motionlab.signal import dtw as sdtw
-from numpy.testing import assert_allclose, assert_array_equal
 
 
 def random_quats(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:

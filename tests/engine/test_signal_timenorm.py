@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numpy.testing import assert_allclose
+
 from motionlab import rotations
 from motionlab.signal import timenorm
-from numpy.testing import assert_allclose
 
 DT = 1.0 / 120.0
 

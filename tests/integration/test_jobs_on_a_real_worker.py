@@ -5,10 +5,11 @@ from __future__ import annotations
 import pytest
 from django.contrib.auth.models import Group, User
 from django.core.files.uploadedfile import SimpleUploadedFile
+from rest_framework.test import APIClient
+
 from motionlab import io as mio
 from motionlab import synthetic
 from motions.models import Take
-from rest_framework.test import APIClient
 
 from .conftest import wait_for_job
 

@@ -7,6 +7,7 @@ import django
 django.setup()
 
 from celery.exceptions import SoftTimeLimitExceeded  # noqa: E402
+
 from learning import services  # noqa: E402
 
 from .celery_app import app  # noqa: E402

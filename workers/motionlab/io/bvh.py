@@ -21,9 +21,10 @@ Conventions:
 Every problem raises ``ValueError`` with the line number, so a user can fix the file; a
 half-valid ``Motion`` is never returned.
 
-Speed: the MOTION section is parsed in one shot by a C tokenizer (pandas' CSV reader, split
-into one chunk per core because it releases the GIL; plain ``np.fromstring`` when pandas is
-missing), then Euler angles are converted per group of joints sharing an axis order. Only when
+Speed: the MOTION section is parsed by a C tokenizer (pandas' CSV reader, which the project
+already installs through tslearn/statsmodels, on ~4 MB chunks in a thread per core since it
+releases the GIL; plain ``np.fromstring`` when pandas is missing), then Euler angles are
+converted per group of joints sharing an axis order, in cache-sized blocks of frames. Only when
 that fast path fails or its result does not have the expected shape is the slow line-by-line
 parser run, and its only job is to say exactly which row or value is wrong.
 """
@@ -31,7 +32,6 @@ parser run, and its only job is to say exactly which row or value is wrong.
 from __future__ import annotations
 
 import io
-import itertools
 import os
 import re
 import warnings
@@ -57,8 +57,10 @@ _AXES = "XYZ"
 _MOTION_RE = re.compile(rb"^[ \t]*MOTION[ \t]*\r?$", re.MULTILINE)
 _COUNT_RE = re.compile(r"[0-9]{1,12}")
 _NUMBER_RE = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-# Below this size a single call beats starting threads.
-_PARALLEL_MIN_BYTES = 2_000_000
+# Bytes of rows per tokenizer call and frames per conversion block: big enough to amortise the
+# per-call cost, small enough to stay in cache (measured on 20k- and 100k-frame takes).
+_CHUNK_BYTES = 4_000_000
+_CONVERT_ROWS = 4096
 # Formats for writing: enough digits that a write-then-read reproduces rotations to ~1e-8 rad
 # (angles are in degrees, |a| <= 180) and translations to better than 1e-6 up to 1e5 units.
 _ANGLE_FMT = "%.10g"
@@ -126,8 +128,9 @@ def parse_bvh_bytes(data: bytes) -> Motion:
     n_channels = sum(len(c) for c in skeleton.channels)
     if n_channels == 0:
         raise ValueError("the hierarchy declares no CHANNELS, so the MOTION rows carry nothing")
-    values = _parse_frames(data[data_start:], frames, n_channels, data_line, skeleton)
-    rotations, translations = _channels_to_local(skeleton, values)
+    rotations, translations = _frames_to_local(
+        data, data_start, frames, n_channels, data_line, skeleton
+    )
     return Motion(
         skeleton=skeleton, frame_time=frame_time, rotations=rotations, translations=translations
     )
@@ -382,14 +385,47 @@ def _parse_motion_header(data: bytes, pos: int, motion_line: int) -> tuple[int, 
 # ----------------------------------------------------------------------------- frame values
 
 
-def _parse_frames(
-    block: bytes, frames: int, n_channels: int, first_line: int, skeleton: Skeleton
-) -> FloatArray:
-    """The ``(frames, n_channels)`` channel values; fast path first, exact diagnosis if not."""
-    values = _fast_values(block, n_channels)
-    if values is not None and values.shape == (frames, n_channels) and np.isfinite(values).all():
-        return values
-    return _checked_values(block, frames, n_channels, first_line, skeleton)
+def _frames_to_local(
+    data: bytes, start: int, frames: int, n_channels: int, first_line: int, skeleton: Skeleton
+) -> tuple[FloatArray, FloatArray]:
+    """Parse the rows from ``data[start:]`` and convert them to local rotations/translations.
+
+    Rows are parsed in chunks of a few MB and converted in blocks of a few thousand frames, on
+    a thread per core (the C tokenizer and numpy release the GIL). Small pieces keep every
+    temporary in cache; converting a 100,000-frame take in one piece was several times slower.
+    """
+    chunks = _fast_chunks(data, start, n_channels)
+    if chunks is None or sum(c.shape[0] for c in chunks) != frames:
+        chunks = [_checked_values(data[start:], frames, n_channels, first_line, skeleton)]
+    J = skeleton.n_joints
+    lay = _layout(skeleton)
+    rotations = np.empty((frames, J, 4))
+    translations = np.empty((frames, J, 3))
+    tasks: list[tuple[FloatArray, int]] = []
+    row = 0
+    for values in chunks:
+        for s in range(0, values.shape[0], _CONVERT_ROWS):
+            tasks.append((values[s : s + _CONVERT_ROWS], row + s))
+        row += values.shape[0]
+
+    def convert(task: tuple[FloatArray, int]) -> None:
+        values, at = task
+        n = values.shape[0]
+        _convert_into(skeleton, lay, values, rotations[at : at + n], translations[at : at + n])
+
+    _run(convert, tasks)
+    return rotations, translations
+
+
+def _workers(n_tasks: int) -> int:
+    return max(1, min(os.cpu_count() or 1, 8, n_tasks))
+
+
+def _run(fn: Callable[[Any], Any], tasks: list[Any]) -> list[Any]:
+    if _workers(len(tasks)) == 1:
+        return [fn(t) for t in tasks]
+    with ThreadPoolExecutor(_workers(len(tasks))) as pool:
+        return list(pool.map(fn, tasks))
 
 
 @cache
@@ -401,43 +437,50 @@ def _pandas_reader() -> Callable[[bytes], FloatArray] | None:
 
     def read(chunk: bytes) -> FloatArray:
         frame = pd.read_csv(
-            io.BytesIO(chunk), sep=r"\s+", header=None, engine="c", dtype=np.float64
+            io.BytesIO(chunk),
+            sep=r"\s+",
+            header=None,
+            engine="c",
+            dtype=np.float64,
+            na_filter=False,  # "NA" etc. must fail (and reach the slow path), not become NaN
         )
         return frame.to_numpy(dtype=np.float64)
 
     return read
 
 
-def _split_at_lines(block: bytes, parts: int) -> list[bytes]:
-    cuts = [0]
-    for k in range(1, parts):
-        nl = block.find(b"\n", max(cuts[-1], len(block) * k // parts))
-        if nl < 0:
-            break
-        cuts.append(nl + 1)
-    cuts.append(len(block))
-    return [block[a:b] for a, b in itertools.pairwise(cuts) if b > a]
+def _chunk_bounds(data: bytes, start: int) -> list[tuple[int, int]]:
+    """Split ``data[start:]`` at line ends into pieces of about ``_CHUNK_BYTES``."""
+    bounds = []
+    pos = start
+    while pos < len(data):
+        nl = data.find(b"\n", pos + _CHUNK_BYTES)
+        end = len(data) if nl < 0 else nl + 1
+        bounds.append((pos, end))
+        pos = end
+    return bounds
 
 
-def _fast_values(block: bytes, n_channels: int) -> FloatArray | None:
-    """Parse all rows in C; ``None`` (or a wrong shape) sends the caller to the slow path."""
+def _fast_chunks(data: bytes, start: int, n_channels: int) -> list[FloatArray] | None:
+    """Rows parsed in C, per chunk; ``None`` sends the caller to the exact slow path."""
     reader = _pandas_reader()
+
+    def parse(bounds: tuple[int, int]) -> FloatArray | None:
+        chunk = data[bounds[0] : bounds[1]]
+        if not chunk.strip():
+            return np.empty((0, n_channels))
+        values = _numpy_values(chunk, n_channels) if reader is None else reader(chunk)
+        if values is None or values.ndim != 2 or values.shape[1] != n_channels:
+            return None
+        return values if np.isfinite(values).all() else None
+
     try:
-        if reader is None:
-            return _numpy_values(block, n_channels)
-        parts = min(os.cpu_count() or 1, 8, max(1, len(block) // _PARALLEL_MIN_BYTES))
-        chunks = _split_at_lines(block, parts)
-        if not chunks:
-            return None
-        if len(chunks) == 1:
-            return reader(chunks[0])
-        with ThreadPoolExecutor(len(chunks)) as pool:
-            arrays = list(pool.map(reader, chunks))
-        if any(a.ndim != 2 or a.shape[1] != n_channels for a in arrays):
-            return None
-        return np.concatenate(arrays)
+        chunks = _run(parse, _chunk_bounds(data, start))
     except Exception:  # any tokenizer complaint: the slow path names the exact problem
         return None
+    if not chunks or any(c is None for c in chunks):
+        return None
+    return chunks
 
 
 def _numpy_values(block: bytes, n_channels: int) -> FloatArray | None:
@@ -561,14 +604,18 @@ def _layout(skeleton: Skeleton) -> _Layout:
     )
 
 
-def _channels_to_local(skeleton: Skeleton, values: FloatArray) -> tuple[FloatArray, FloatArray]:
-    T, J = values.shape[0], skeleton.n_joints
-    lay = _layout(skeleton)
-    translations = np.empty((T, J, 3))
+def _convert_into(
+    skeleton: Skeleton,
+    lay: _Layout,
+    values: FloatArray,
+    rotations: FloatArray,
+    translations: FloatArray,
+) -> None:
+    """Fill ``rotations`` (n, J, 4) and ``translations`` (n, J, 3) from channel rows (n, C)."""
+    n = values.shape[0]
     translations[:] = skeleton.offsets
     translations[:, lay.pos_joint, lay.pos_axis] = values[:, lay.pos_col]
-    rotations = np.zeros((T, J, 4))
-    rotations[..., 0] = 1.0  # joints without rotation channels stay at identity
+    rotations[:] = (1.0, 0.0, 0.0, 0.0)  # joints without rotation channels stay at identity
     for order, (joints, cols) in lay.rot_groups.items():
         half: list[FloatArray | None] = []
         for k in range(3):
@@ -576,13 +623,12 @@ def _channels_to_local(skeleton: Skeleton, values: FloatArray) -> tuple[FloatArr
             if not present.any():
                 half.append(None)
                 continue
-            h = np.zeros((T, joints.size))
+            h = np.zeros((n, joints.size))
             h[:, present] = values[:, cols[present, k]]
             half.append(np.multiply(h, np.pi / 360.0, out=h))  # degrees -> half-angle radians
         quat = _euler_half_angles_to_quat(half, order)
         for comp in range(4):
             rotations[:, joints, comp] = quat[comp]
-    return rotations, translations
 
 
 def _euler_half_angles_to_quat(half: list[FloatArray | None], order: str) -> list[FloatArray]:

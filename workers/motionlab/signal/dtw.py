@@ -27,9 +27,9 @@ Two step patterns are offered (``step_pattern``):
 
 The accumulation runs row by row; within a row the horizontal dependency is a min-plus prefix
 scan, solved exactly with a cumulative sum and ``np.minimum.accumulate``, so each row is a
-handful of vectorised numpy calls (about 0.1 s for 2,000 x 2,000 frames). tslearn's numba
-loop accumulates about three times faster but offers only the symmetric pattern and drags numba
-in; the accumulation is not the bottleneck next to the geodesic cost matrix (see
+handful of vectorised numpy calls (about 0.05-0.1 s for 2,000 x 2,000 frames, the same order
+as tslearn's numba loop, which offers only the symmetric pattern and needs a JIT compilation on
+first use). The geodesic cost matrix, not the accumulation, dominates the total (see
 ``tests/bench/bench_signal.py``).
 """
 

@@ -14,8 +14,8 @@ from typing import Any
 from django.contrib.auth import get_user_model
 from django.contrib.auth.models import Group
 from django.core.management.base import BaseCommand
-from motionlab import synthetic
 
+from motionlab import synthetic
 from motions import services
 from motions.models import Take
 
