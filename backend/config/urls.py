@@ -5,7 +5,7 @@ from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
 from rest_framework.routers import DefaultRouter
 
 from common.api import Healthz, Me, ObtainToken, Readyz
-from learning.api import JobViewSet, TrainedModelViewSet
+from learning.api import JobTypesView, JobViewSet, TrainedModelViewSet
 from motions.api import (
     CaptureSessionViewSet,
     PerformerViewSet,
@@ -28,6 +28,7 @@ router.register("models", TrainedModelViewSet, basename="trainedmodel")
 api: list = [
     path("auth/token/", ObtainToken.as_view(), name="api-token"),
     path("me/", Me.as_view(), name="api-me"),
+    path("job-types/", JobTypesView.as_view(), name="api-job-types"),
     path("schema/", SpectacularAPIView.as_view(), name="api-schema"),
     path("docs/", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
     path("", include(router.urls)),
@@ -43,6 +44,9 @@ urlpatterns = [
     path("", pages.home, name="home"),
     path("takes/", pages.takes, name="takes"),
     path("viewer/", pages.viewer, name="viewer"),
+    path("jobs/", pages.jobs, name="jobs"),
+    path("jobs/new/", pages.job_new, name="job-new"),
+    path("jobs/<int:pk>/", pages.job, name="job"),
 ]
 
 handler404 = "pages.views.not_found"

@@ -9,8 +9,10 @@ from rest_framework import mixins, status, viewsets
 from rest_framework.decorators import action
 from rest_framework.request import Request
 from rest_framework.response import Response
+from rest_framework.views import APIView
 
 from . import services
+from .job_types import describe_job_types
 from .models import Job, TrainedModel
 from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer
 
@@ -54,6 +56,20 @@ class JobViewSet(
     def retry(self, request: Request, pk: str | None = None) -> Response:
         job = services.retry_job(job=self.get_object(), user=request.user)
         return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+
+
+    @extend_schema(responses={200: dict})
+    @action(detail=True, methods=["get"])
+    def plots(self, request: Request, pk: str | None = None) -> Response:
+        """Plot data of a finished job (empty until it succeeds)."""
+        return Response(services.read_plots(self.get_object()))
+
+
+class JobTypesView(APIView):
+    @extend_schema(responses={200: dict})
+    def get(self, request: Request) -> Response:
+        """The job types and their parameters."""
+        return Response({"types": describe_job_types()})
 
 
 class TrainedModelViewSet(

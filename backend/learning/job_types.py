@@ -18,6 +18,8 @@ from motions.models import Take
 class ImportParams(serializers.Serializer):
     """Import a staged upload (``upload``, made by ``POST /api/takes/``) or a server folder."""
 
+    title = "Import motion files"
+
     upload = serializers.CharField(required=False, help_text="Media-relative staged upload")
     path = serializers.CharField(required=False, help_text="File or folder under an import root")
     filename = serializers.CharField(required=False)
@@ -39,7 +41,7 @@ class ImportParams(serializers.Serializer):
 
 
 class TakeParam(serializers.Serializer):
-    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all())
+    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all(), help_text="the take")
 
     def to_internal_value(self, data: Any) -> Any:
         value = super().to_internal_value(data)
@@ -48,7 +50,10 @@ class TakeParam(serializers.Serializer):
 
 
 class PositionsParams(TakeParam):
-    force = serializers.BooleanField(default=False)
+    """Precompute the world positions the viewer streams for a take."""
+
+    title = "Precompute viewer positions"
+    force = serializers.BooleanField(default=False, help_text="recompute even if cached")
 
 
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {
@@ -69,3 +74,47 @@ def validate_params(job_type: str, params: Any) -> dict[str, Any]:
     if not ser.is_valid():
         raise serializers.ValidationError({"params": ser.errors})
     return dict(ser.validated_data)
+
+
+def _field_kind(field: serializers.Field) -> str:
+    if isinstance(field, serializers.ManyRelatedField):
+        return "takes" if field.child_relation.queryset.model is Take else "models"
+    if isinstance(field, serializers.PrimaryKeyRelatedField):
+        return "take" if field.queryset.model is Take else "model"
+    if isinstance(field, serializers.ListField):
+        child = field.child
+        if isinstance(child, serializers.PrimaryKeyRelatedField):
+            return "takes"
+        return "numbers" if isinstance(child, serializers.FloatField | serializers.IntegerField) else "object"
+    if isinstance(field, serializers.BooleanField):
+        return "boolean"
+    if isinstance(field, serializers.ChoiceField):
+        return "choice"
+    if isinstance(field, serializers.FloatField | serializers.IntegerField):
+        return "number"
+    if isinstance(field, serializers.DictField | serializers.JSONField):
+        return "object"
+    return "string"
+
+
+def describe_job_types() -> list[dict[str, Any]]:
+    """Each job type's parameters, derived from its serializer, for forms and integrators."""
+    out = []
+    for name, cls in JOB_TYPES.items():
+        fields = []
+        for fname, field in cls().fields.items():
+            entry: dict[str, Any] = {
+                "name": fname,
+                "kind": _field_kind(field),
+                "required": bool(field.required),
+                "help": str(field.help_text or ""),
+            }
+            if field.default is not serializers.empty:
+                entry["default"] = field.default() if callable(field.default) else field.default
+            if isinstance(field, serializers.ChoiceField):
+                entry["choices"] = [str(c) for c in field.choices]
+            fields.append(entry)
+        doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+        out.append({"type": name, "title": getattr(cls, "title", name), "description": doc,
+                    "fields": fields})
+    return out

@@ -6,14 +6,17 @@ moment cannot both win: whoever's WHERE clause still matches does.
 
 from __future__ import annotations
 
+import json
 import logging
 import traceback
+from pathlib import Path
 from typing import Any
 
 from django.db import transaction
 from django.utils import timezone
 
 from common.errors import ServiceError, ServiceUnavailable
+from motions.storage import atomic_write, media_path
 
 from .job_types import validate_params
 from .models import Job
@@ -76,8 +79,11 @@ def set_progress(job_id: int, fraction: float, message: str = "") -> None:
         raise JobCancelled(f"job {job_id} is no longer running")
 
 
-def succeed_job(job_id: int, result: dict[str, Any]) -> bool:
-    return bool(
+def succeed_job(job_id: int, result: dict[str, Any], plots: list[dict[str, Any]] | None = None) -> bool:
+    """Record success; plots are written first and removed again if the job was cancelled."""
+    if plots:
+        write_plots(job_id, plots)
+    done = bool(
         Job.objects.filter(pk=job_id, state=Job.State.RUNNING).update(
             state=Job.State.SUCCEEDED,
             progress=1.0,
@@ -86,6 +92,24 @@ def succeed_job(job_id: int, result: dict[str, Any]) -> bool:
             finished_at=timezone.now(),
         )
     )
+    if not done and plots:
+        plots_path(job_id).unlink(missing_ok=True)
+    return done
+
+
+def plots_path(job_id: int) -> Path:
+    return media_path(f"jobs/{job_id}/plots.json")
+
+
+def write_plots(job_id: int, plots: list[dict[str, Any]]) -> None:
+    atomic_write(plots_path(job_id), json.dumps({"plots": plots}, allow_nan=False).encode())
+
+
+def read_plots(job: Job) -> dict[str, Any]:
+    path = plots_path(job.pk)
+    if job.state != Job.State.SUCCEEDED or not path.is_file():
+        return {"plots": []}
+    return json.loads(path.read_text())
 
 
 def fail_job(job_id: int, *, error: str, detail: str = "") -> None:

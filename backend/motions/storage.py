@@ -37,7 +37,7 @@ def new_take_dir() -> str:
     return f"takes/{uuid.uuid4().hex}"
 
 
-def _atomic_write(path: Path, payload: bytes | None = None, chunks: Any = None) -> int:
+def atomic_write(path: Path, payload: bytes | None = None, chunks: Any = None) -> int:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}.tmp")
     try:
@@ -59,7 +59,7 @@ def write_arrays(take_dir: str, arrays: dict[str, np.ndarray]) -> int:
     """Store named arrays as ``motion.npz``; returns the byte size."""
     buf = io.BytesIO()
     np.savez(buf, **arrays)  # type: ignore[arg-type]  # numpy stubs type **kwds as bool
-    return _atomic_write(media_path(f"{take_dir}/{MOTION_FILE}"), buf.getvalue())
+    return atomic_write(media_path(f"{take_dir}/{MOTION_FILE}"), buf.getvalue())
 
 
 def read_arrays(take_dir: str) -> dict[str, np.ndarray]:
@@ -70,7 +70,7 @@ def read_arrays(take_dir: str) -> dict[str, np.ndarray]:
 
 def write_frames(take_dir: str, header: bytes, positions: np.ndarray) -> int:
     body = np.ascontiguousarray(positions, dtype="<f4")
-    return _atomic_write(media_path(f"{take_dir}/{FRAMES_FILE}"), header, [body.data])
+    return atomic_write(media_path(f"{take_dir}/{FRAMES_FILE}"), header, [body.data])
 
 
 def frames_path(take_dir: str) -> Path:

@@ -14,7 +14,7 @@ from common.roles import can_read
 
 def _page(template: str) -> Any:
     @login_required
-    def view(request: HttpRequest) -> HttpResponse:
+    def view(request: HttpRequest, **kwargs: Any) -> HttpResponse:
         if not can_read(request.user):
             return render(request, "pages/no_role.html", status=403)
         return render(request, template)
@@ -25,6 +25,9 @@ def _page(template: str) -> Any:
 
 takes = _page("pages/takes.html")
 viewer = _page("pages/viewer.html")
+jobs = _page("pages/jobs.html")
+job = _page("pages/job.html")
+job_new = _page("pages/job_new.html")
 
 
 def home(request: HttpRequest) -> HttpResponse:

@@ -1,7 +1,8 @@
 """One handler per job type: load by id, call the engine through services, return a summary.
 
-A handler receives the job and a ``progress(fraction, message)`` callback (which raises
-``JobCancelled`` once the job was cancelled) and returns the JSON result. Anything it writes goes
+A handler receives the job and a :class:`JobContext` (``ctx.progress(fraction, message)``
+raises ``JobCancelled`` once the job was cancelled; ``ctx.plots`` collects plot data for the
+job's result page) and returns the JSON result. Anything it writes goes
 through services that are atomic, so a failure leaves earlier results intact.
 """
 
@@ -11,21 +12,33 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from learning import services as job_services
 from learning.models import Job
 from motions import services as motion_services
 from motions import storage
 from motions.models import Take
 
-Progress = Callable[[float, str], None]
 
 
-def handle_import(job: Job, progress: Progress) -> dict[str, Any]:
+class JobContext:
+    """What a running handler may do besides computing: report progress, attach plots."""
+
+    def __init__(self, job_id: int) -> None:
+        self.job_id = job_id
+        self.plots: list[dict[str, Any]] = []
+
+    def progress(self, fraction: float, message: str = "") -> None:
+        job_services.set_progress(self.job_id, fraction, message)
+
+
+
+def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
     params = job.params
     meta_fields = params.get("meta") or {}
     if params.get("upload"):
         staged = storage.media_path(params["upload"])
         try:
-            progress(0.1, "parsing")
+            ctx.progress(0.1, "parsing")
             take = motion_services.import_motion_bytes(
                 data=staged.read_bytes(),
                 filename=params.get("filename") or staged.name,
@@ -40,19 +53,19 @@ def handle_import(job: Job, progress: Progress) -> dict[str, Any]:
         root=Path(params["path"]),
         meta=motion_services.TakeMeta(**meta_fields),
         created_by=job.created_by,
-        progress=progress,
+        progress=ctx.progress,
     )
     return report
 
 
-def handle_positions(job: Job, progress: Progress) -> dict[str, Any]:
+def handle_positions(job: Job, ctx: JobContext) -> dict[str, Any]:
     take = Take.objects.get(pk=job.params["take"])
-    progress(0.2, "forward kinematics")
+    ctx.progress(0.2, "forward kinematics")
     path = motion_services.ensure_frames(take=take, force=bool(job.params.get("force")))
     return {"take": take.pk, "frames": take.frame_count, "bytes": path.stat().st_size}
 
 
-HANDLERS: dict[str, Callable[[Job, Progress], dict[str, Any]]] = {
+HANDLERS: dict[str, Callable[[Job, JobContext], dict[str, Any]]] = {
     "import": handle_import,
     "positions": handle_positions,
 }

@@ -11,7 +11,7 @@ from celery.exceptions import SoftTimeLimitExceeded  # noqa: E402
 from learning import services  # noqa: E402
 
 from .celery_app import app  # noqa: E402
-from .handlers import HANDLERS  # noqa: E402
+from .handlers import HANDLERS, JobContext  # noqa: E402
 
 
 @app.task(name="jobs.run_job", acks_late=True, reject_on_worker_lost=True)
@@ -20,11 +20,9 @@ def run_job(job_id: int) -> None:
     if job is None:
         return  # cancelled, finished or deleted before a worker got to it
 
-    def progress(fraction: float, message: str = "") -> None:
-        services.set_progress(job_id, fraction, message)
-
+    ctx = JobContext(job_id)
     try:
-        result = HANDLERS[job.type](job, progress)
+        result = HANDLERS[job.type](job, ctx)
     except services.JobCancelled:
         return
     except SoftTimeLimitExceeded:
@@ -34,4 +32,4 @@ def run_job(job_id: int) -> None:
         message, detail = services.describe_exception(exc)
         services.fail_job(job_id, error=message, detail=detail)
         return
-    services.succeed_job(job_id, result)
+    services.succeed_job(job_id, result, plots=ctx.plots)

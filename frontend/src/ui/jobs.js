@@ -1,0 +1,159 @@
+/** DOM-free helpers for the job pages: states, times, error text, result shapes, URLs. */
+
+export const JOB_STATES = ['queued', 'running', 'succeeded', 'failed', 'cancelled'];
+const ACTIVE = new Set(['queued', 'running']);
+
+export function isActive(state) {
+  return ACTIVE.has(String(state));
+}
+
+export function isFinished(state) {
+  return JOB_STATES.includes(String(state)) && !isActive(state);
+}
+
+export function canCancel(job) {
+  return isActive(job?.state);
+}
+
+export function canRetry(job) {
+  return job?.state === 'failed' || job?.state === 'cancelled';
+}
+
+/** 0..1 (clamped, NaN -> 0) to "42%"; one decimal below 10% so slow starts still move. */
+export function formatProgress(p) {
+  const v = Math.min(Math.max(Number(p) || 0, 0), 1) * 100;
+  if (v > 0 && v < 10) return `${v.toFixed(1)}%`;
+  return `${Math.floor(v)}%`;
+}
+
+/**
+ * A job's error text: the first non-empty line is the user-facing message, the rest (a
+ * traceback, usually) is detail for a collapsed block.
+ */
+export function splitError(text) {
+  const lines = String(text ?? '').replace(/\r\n?/g, '\n').split('\n');
+  const first = lines.findIndex((l) => l.trim() !== '');
+  if (first < 0) return { headline: '', detail: '' };
+  const detail = lines.slice(first + 1).join('\n').replace(/^\n+|\s+$/g, '');
+  return { headline: lines[first].trim(), detail };
+}
+
+/** 75 -> "1m 15s"; 3725 -> "1h 2m"; under a minute with one decimal below 10 s. */
+export function formatSeconds(seconds) {
+  const s = Number(seconds);
+  if (!Number.isFinite(s) || s < 0) return '—';
+  if (s < 10) return `${s.toFixed(1)}s`;
+  if (s < 60) return `${Math.round(s)}s`;
+  const m = Math.floor(s / 60);
+  if (m < 60) return `${m}m ${Math.round(s - m * 60)}s`;
+  const h = Math.floor(m / 60);
+  return `${h}h ${m - h * 60}m`;
+}
+
+function toMs(iso) {
+  if (!iso) return NaN;
+  const t = Date.parse(iso);
+  return Number.isFinite(t) ? t : NaN;
+}
+
+/** Run time: started -> finished, or started -> now while running; '' before it starts. */
+export function jobDuration(job, now = Date.now()) {
+  const start = toMs(job?.started_at);
+  if (!Number.isFinite(start)) return '';
+  const end = Number.isFinite(toMs(job?.finished_at)) ? toMs(job.finished_at) : now;
+  return formatSeconds(Math.max(0, (end - start) / 1000));
+}
+
+/** "just now", "5 min ago", "3 h ago", else a short date. */
+export function formatRelative(iso, now = Date.now()) {
+  const t = toMs(iso);
+  if (!Number.isFinite(t)) return '—';
+  const s = (now - t) / 1000;
+  if (s < 45) return 'just now';
+  if (s < 3600) return `${Math.round(s / 60)} min ago`;
+  if (s < 86400) return `${Math.round(s / 3600)} h ago`;
+  return formatDateTime(iso);
+}
+
+/** "2024-05-03 14:07:09" in local time (sortable, unambiguous). */
+export function formatDateTime(iso) {
+  const t = toMs(iso);
+  if (!Number.isFinite(t)) return '—';
+  const d = new Date(t);
+  const p = (n) => String(n).padStart(2, '0');
+  return `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}:${p(d.getSeconds())}`;
+}
+
+/** Shortest faithful text for a number: 0.30000000000000004 -> "0.3", 1234567 -> "1,234,567". */
+export function formatNumber(n, digits = 4) {
+  const v = Number(n);
+  if (!Number.isFinite(v)) return String(n);
+  if (Number.isInteger(v)) return Math.abs(v) >= 1e15 ? v.toExponential(3) : v.toLocaleString('en-US');
+  const a = Math.abs(v);
+  if (a !== 0 && (a < 1e-4 || a >= 1e9)) return v.toExponential(3);
+  return String(Number(v.toPrecision(digits)));
+}
+
+/** -1.5 -> "-1.5", 0.25 -> "0.25": alphas as typed, without float noise. */
+export function formatAlpha(a) {
+  return String(Number(Number(a).toPrecision(6)));
+}
+
+export function alphaLabel(a) {
+  return `α = ${formatAlpha(a)}`;
+}
+
+/** Job type "lle_embedding" -> "Lle embedding" when the catalogue has no title for it. */
+export function typeTitle(type, types = []) {
+  const known = types.find((t) => t.type === type);
+  if (known?.title) return known.title;
+  const s = String(type || 'job').replace(/[_-]+/g, ' ');
+  return s.charAt(0).toUpperCase() + s.slice(1);
+}
+
+export const jobPageUrl = (id) => `/jobs/${encodeURIComponent(id)}/`;
+export const familyUrl = (jobId) => `/viewer/?family=${encodeURIComponent(jobId)}`;
+export const takeExportUrl = (id, format = 'bvh') => `/api/takes/${encodeURIComponent(id)}/export/?format=${encodeURIComponent(format)}`;
+
+const isNum = (v) => typeof v === 'number' && Number.isFinite(v);
+const isPlain = (v) => v !== null && typeof v === 'object' && !Array.isArray(v);
+
+/**
+ * What shape a result value has, to pick a renderer:
+ * 'empty' | 'scalar' | 'vector' (numbers) | 'matrix' (rectangular numbers) |
+ * 'records' (list of flat objects) | 'list' (anything else in a list) | 'object'.
+ */
+export function classifyValue(v) {
+  if (v === null || v === undefined || v === '') return 'empty';
+  if (Array.isArray(v)) {
+    if (v.length === 0) return 'empty';
+    if (v.every(isNum)) return 'vector';
+    if (v.every((row) => Array.isArray(row) && row.length === v[0].length && row.length > 0 && row.every((x) => isNum(x) || x === null))) {
+      return 'matrix';
+    }
+    if (v.every((r) => isPlain(r) && Object.values(r).every((x) => !isPlain(x) && !Array.isArray(x)))) return 'records';
+    return 'list';
+  }
+  if (isPlain(v)) return Object.keys(v).length ? 'object' : 'empty';
+  return 'scalar';
+}
+
+/**
+ * Class labels for a matrix's rows/columns: `classes` when its length matches, else indices.
+ * @returns {{rows: string[], cols: string[]}}
+ */
+export function matrixLabels(matrix, classes) {
+  const n = matrix.length;
+  const m = matrix[0]?.length ?? 0;
+  const names = Array.isArray(classes) ? classes.map(String) : [];
+  return {
+    rows: names.length === n ? names : Array.from({ length: n }, (_, i) => String(i)),
+    cols: names.length === m ? names : Array.from({ length: m }, (_, i) => String(i)),
+  };
+}
+
+/** "mean_abs_error" -> "Mean abs error" for result keys. */
+export function humanizeKey(key) {
+  const s = String(key).replace(/[_-]+/g, ' ').trim();
+  return s ? s.charAt(0).toUpperCase() + s.slice(1) : s;
+}

@@ -1,0 +1,176 @@
+import { parseIdList } from './format.js';
+
+/**
+ * Job parameter forms without the DOM: raw form values <-> typed params, query-string
+ * prefill, and the API's field errors. A field is {name, kind, required, default?, choices?, help}
+ * with kind one of take|takes|model|models|number|numbers|string|choice|boolean|object.
+ */
+
+export const LIST_KINDS = new Set(['takes', 'models']);
+const ID_KINDS = new Set(['take', 'model']);
+
+/** "1, 2.5  -3;4e-1" -> {value: [1, 2.5, -3, 0.4]}; the first bad token -> {error}. */
+export function parseNumbers(text) {
+  const tokens = String(text ?? '')
+    .split(/[\s,;]+/)
+    .filter((t) => t !== '');
+  const value = [];
+  for (const t of tokens) {
+    const n = Number(t);
+    if (!Number.isFinite(n)) return { error: `"${t}" is not a number.` };
+    value.push(n);
+  }
+  return { value };
+}
+
+/** Ids stay numbers when they look like numbers (the API's primary keys). */
+function idValue(id) {
+  const s = String(id).trim();
+  return /^\d+$/.test(s) ? Number(s) : s;
+}
+
+/** A field's initial raw (form) value from a typed value, e.g. its default. */
+export function toRaw(field, value) {
+  if (value === undefined || value === null) {
+    if (field.kind === 'boolean') return false;
+    return LIST_KINDS.has(field.kind) ? [] : '';
+  }
+  switch (field.kind) {
+    case 'boolean':
+      return value === true || value === 'true';
+    case 'takes':
+    case 'models':
+      return (Array.isArray(value) ? value : parseIdList(String(value))).map(String);
+    case 'numbers':
+      return Array.isArray(value) ? value.join(', ') : String(value);
+    case 'object':
+      return typeof value === 'string' ? value : JSON.stringify(value, null, 2);
+    default:
+      return String(value);
+  }
+}
+
+/** A raw value from the query string (?low_take=3&takes=1,2&alphas=-1,0.5&standardize=true). */
+export function rawFromQuery(field, text) {
+  if (text === null || text === undefined) return undefined;
+  switch (field.kind) {
+    case 'boolean':
+      return ['1', 'true', 'yes', 'on'].includes(String(text).toLowerCase());
+    case 'takes':
+    case 'models':
+      return parseIdList(text);
+    default:
+      return String(text);
+  }
+}
+
+/** Initial raw values for a type's fields: query string first, then defaults. */
+export function initialRaw(fields, search = new URLSearchParams()) {
+  const out = {};
+  for (const f of fields) {
+    const q = rawFromQuery(f, search.get(f.name));
+    out[f.name] = q !== undefined ? q : toRaw(f, f.default);
+  }
+  return out;
+}
+
+/**
+ * One raw form value -> {value} (typed), {omit: true} (blank optional field) or {error}.
+ */
+export function parseField(field, raw) {
+  const blank = raw === undefined || raw === null || (typeof raw === 'string' && raw.trim() === '') || (Array.isArray(raw) && raw.length === 0);
+  if (field.kind === 'boolean') return { value: Boolean(raw) };
+  if (blank) return field.required ? { error: 'This field is required.' } : { omit: true };
+  switch (field.kind) {
+    case 'take':
+    case 'model':
+      return { value: idValue(raw) };
+    case 'takes':
+    case 'models':
+      return { value: (Array.isArray(raw) ? raw : parseIdList(raw)).map(idValue) };
+    case 'number': {
+      const n = Number(String(raw).trim());
+      return Number.isFinite(n) ? { value: n } : { error: 'Enter a number.' };
+    }
+    case 'numbers': {
+      const r = parseNumbers(raw);
+      if (r.error) return r;
+      if (r.value.length === 0) return field.required ? { error: 'This field is required.' } : { omit: true };
+      return r;
+    }
+    case 'object':
+      try {
+        return { value: JSON.parse(String(raw)) };
+      } catch (err) {
+        return { error: `Invalid JSON: ${err.message}` };
+      }
+    case 'choice': {
+      const s = String(raw);
+      if (Array.isArray(field.choices) && field.choices.length && !field.choices.includes(s)) {
+        return { error: `Choose one of ${field.choices.join(', ')}.` };
+      }
+      return { value: s };
+    }
+    default:
+      return { value: String(raw).trim() };
+  }
+}
+
+/** All fields -> {params, errors: {name: [msg]}, ok}. */
+export function collectParams(fields, raw) {
+  const params = {};
+  const errors = {};
+  for (const f of fields) {
+    const r = parseField(f, raw[f.name]);
+    if (r.error) errors[f.name] = [r.error];
+    else if (!r.omit) params[f.name] = r.value;
+  }
+  return { params, errors, ok: Object.keys(errors).length === 0 };
+}
+
+/** Typed params -> launcher query string, to relaunch a job with the same settings. */
+export function paramsToQuery(type, params = {}) {
+  const q = new URLSearchParams();
+  if (type) q.set('type', type);
+  for (const [key, value] of Object.entries(params || {})) {
+    if (value === undefined || value === null) continue;
+    if (Array.isArray(value) && value.every((v) => typeof v !== 'object' || v === null)) q.set(key, value.join(','));
+    else if (typeof value === 'object') q.set(key, JSON.stringify(value));
+    else q.set(key, String(value));
+  }
+  const s = q.toString();
+  return s ? `?${s}` : '';
+}
+
+function messages(value, prefix = '') {
+  if (value === null || value === undefined) return [];
+  if (typeof value === 'string') return [prefix + value];
+  if (Array.isArray(value)) return value.flatMap((v) => messages(v, prefix));
+  if (typeof value === 'object') {
+    return Object.entries(value).flatMap(([k, v]) => messages(v, /^\d+$/.test(k) ? `${prefix}item ${Number(k) + 1}: ` : `${prefix}${k}: `));
+  }
+  return [prefix + String(value)];
+}
+
+/**
+ * The API's error fields ({"params": {"alphas": ["..."]}, "type": ["..."]}) split into
+ * messages per parameter and general ones (non-field errors, unknown type, bad params shape).
+ */
+export function apiFieldErrors(fields, known = []) {
+  const byField = {};
+  const general = [];
+  const names = new Set(known);
+  for (const [key, value] of Object.entries(fields || {})) {
+    if (key === 'params' && value && typeof value === 'object' && !Array.isArray(value)) {
+      for (const [name, v] of Object.entries(value)) {
+        if (names.has(name)) byField[name] = messages(v);
+        else general.push(...messages(v, name === 'non_field_errors' ? '' : `${name}: `));
+      }
+    } else if (names.has(key)) {
+      byField[key] = messages(value);
+    } else {
+      general.push(...messages(value, key === 'non_field_errors' || key === 'params' ? '' : `${key}: `));
+    }
+  }
+  return { byField, general };
+}

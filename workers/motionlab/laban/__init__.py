@@ -1,0 +1,1 @@
+"""Laban Movement Analysis: intensity features, classification, interpolation (dissertation ch. 7)."""
