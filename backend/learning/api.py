@@ -57,7 +57,6 @@ class JobViewSet(
         job = services.retry_job(job=self.get_object(), user=request.user)
         return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
 
-
     @extend_schema(responses={200: dict})
     @action(detail=True, methods=["get"])
     def plots(self, request: Request, pk: str | None = None) -> Response:

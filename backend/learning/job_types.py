@@ -85,7 +85,11 @@ def _field_kind(field: serializers.Field) -> str:
         child = field.child
         if isinstance(child, serializers.PrimaryKeyRelatedField):
             return "takes"
-        return "numbers" if isinstance(child, serializers.FloatField | serializers.IntegerField) else "object"
+        return (
+            "numbers"
+            if isinstance(child, serializers.FloatField | serializers.IntegerField)
+            else "object"
+        )
     if isinstance(field, serializers.BooleanField):
         return "boolean"
     if isinstance(field, serializers.ChoiceField):
@@ -115,6 +119,12 @@ def describe_job_types() -> list[dict[str, Any]]:
                 entry["choices"] = [str(c) for c in field.choices]
             fields.append(entry)
         doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
-        out.append({"type": name, "title": getattr(cls, "title", name), "description": doc,
-                    "fields": fields})
+        out.append(
+            {
+                "type": name,
+                "title": getattr(cls, "title", name),
+                "description": doc,
+                "fields": fields,
+            }
+        )
     return out

@@ -79,7 +79,9 @@ def set_progress(job_id: int, fraction: float, message: str = "") -> None:
         raise JobCancelled(f"job {job_id} is no longer running")
 
 
-def succeed_job(job_id: int, result: dict[str, Any], plots: list[dict[str, Any]] | None = None) -> bool:
+def succeed_job(
+    job_id: int, result: dict[str, Any], plots: list[dict[str, Any]] | None = None
+) -> bool:
     """Record success; plots are written first and removed again if the job was cancelled."""
     if plots:
         write_plots(job_id, plots)

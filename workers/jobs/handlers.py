@@ -19,7 +19,6 @@ from motions import storage
 from motions.models import Take
 
 
-
 class JobContext:
     """What a running handler may do besides computing: report progress, attach plots."""
 
@@ -29,7 +28,6 @@ class JobContext:
 
     def progress(self, fraction: float, message: str = "") -> None:
         job_services.set_progress(self.job_id, fraction, message)
-
 
 
 def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:

@@ -1,1 +1,0 @@
-"""Laban Movement Analysis: intensity features, classification, interpolation (dissertation ch. 7)."""
