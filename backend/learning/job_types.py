@@ -76,11 +76,16 @@ def validate_params(job_type: str, params: Any) -> dict[str, Any]:
     return dict(ser.validated_data)
 
 
+def _related_model(field: serializers.RelatedField) -> Any:
+    queryset = field.queryset
+    return getattr(queryset, "model", None)
+
+
 def _field_kind(field: serializers.Field) -> str:
     if isinstance(field, serializers.ManyRelatedField):
-        return "takes" if field.child_relation.queryset.model is Take else "models"
+        return "takes" if _related_model(field.child_relation) is Take else "models"
     if isinstance(field, serializers.PrimaryKeyRelatedField):
-        return "take" if field.queryset.model is Take else "model"
+        return "take" if _related_model(field) is Take else "model"
     if isinstance(field, serializers.ListField):
         child = field.child
         if isinstance(child, serializers.PrimaryKeyRelatedField):

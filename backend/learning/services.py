@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import logging
 import traceback
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ from common.errors import ServiceError, ServiceUnavailable
 from motions.storage import atomic_write, media_path
 
 from .job_types import validate_params
-from .models import Job
+from .models import Job, TrainedModel
 
 log = logging.getLogger(__name__)
 
@@ -156,3 +157,44 @@ def retry_job(*, job: Job, user: Any = None) -> Job:
             "only failed or cancelled jobs can be retried", code="conflict", status_code=409
         )
     return submit_job(job_type=job.type, params=job.params, user=user or job.created_by)
+
+
+# ---------------------------------------------------------------------------- trained models
+
+
+def create_trained_model(
+    *,
+    algorithm: str,
+    artifact: dict[str, Any],
+    params: dict[str, Any] | None = None,
+    metrics: dict[str, Any] | None = None,
+    training_takes: list[Any] | None = None,
+    job: Job | None = None,
+    name: str = "",
+    user: Any = None,
+) -> TrainedModel:
+    """Store a model: its JSON artifact first (atomically), then the row; no pickle anywhere."""
+    relpath = f"models/{uuid.uuid4().hex}.json"
+    path = media_path(relpath)
+    atomic_write(path, json.dumps(artifact, allow_nan=False).encode())
+    try:
+        with transaction.atomic():
+            model = TrainedModel.objects.create(
+                algorithm=algorithm,
+                name=name or algorithm,
+                params=params or {},
+                metrics=metrics or {},
+                artifact_path=relpath,
+                job=job,
+                created_by=user,
+            )
+            if training_takes:
+                model.training_takes.set(training_takes)
+    except BaseException:
+        path.unlink(missing_ok=True)
+        raise
+    return model
+
+
+def load_model_artifact(model: TrainedModel) -> dict[str, Any]:
+    return json.loads(media_path(model.artifact_path).read_text())

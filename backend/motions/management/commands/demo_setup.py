@@ -81,6 +81,7 @@ class Command(BaseCommand):
                     ),
                     source=Take.Source.SYNTHETIC,
                     provenance={
+                        "units": "cm",
                         "generator": "motionlab.synthetic.phrase",
                         "phrase": name,
                         "intensity": value,
