@@ -10,9 +10,12 @@ from pathlib import Path
 from typing import Any
 
 from django.conf import settings
+from django.db import models
 from rest_framework import serializers
 
 from motions.models import Take
+
+from .models import TrainedModel
 
 
 class ImportParams(serializers.Serializer):
@@ -40,13 +43,41 @@ class ImportParams(serializers.Serializer):
         return attrs
 
 
+class SkeletonTake(serializers.PrimaryKeyRelatedField):
+    """A take with joint rotations (not a markers-only C3D take)."""
+
+    default_error_messages = {
+        "does_not_exist": "take {pk_value} does not exist or holds markers only (no skeleton)",
+        "incorrect_type": "expected a take id, got {data_type}",
+    }
+
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("queryset", Take.objects.filter(kind=Take.Kind.SKELETON))
+        super().__init__(**kwargs)
+
+
+def take_list(**kwargs: Any) -> serializers.ManyRelatedField:
+    kwargs.setdefault("allow_empty", False)
+    return SkeletonTake(many=True, **kwargs)  # type: ignore[return-value]  # many=True builds a ManyRelatedField
+
+
+class ModelRef(serializers.PrimaryKeyRelatedField):
+    default_error_messages = {
+        "does_not_exist": "model {pk_value} does not exist or is not a {algorithm} model",
+        "incorrect_type": "expected a model id, got {data_type}",
+    }
+
+    def __init__(self, algorithm: str, **kwargs: Any) -> None:
+        self.algorithm = algorithm
+        kwargs.setdefault("queryset", TrainedModel.objects.filter(algorithm=algorithm))
+        super().__init__(**kwargs)
+
+    def fail(self, key: str, **kwargs: Any) -> Any:
+        return super().fail(key, algorithm=self.algorithm, **kwargs)
+
+
 class TakeParam(serializers.Serializer):
     take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all(), help_text="the take")
-
-    def to_internal_value(self, data: Any) -> Any:
-        value = super().to_internal_value(data)
-        value["take"] = value["take"].pk
-        return value
 
 
 class PositionsParams(TakeParam):
@@ -56,10 +87,63 @@ class PositionsParams(TakeParam):
     force = serializers.BooleanField(default=False, help_text="recompute even if cached")
 
 
+SIDES = ("right", "left", "both")
+
+
+class IntensityTrainParams(serializers.Serializer):
+    """Learn to tell high from low intensity (7.4): LDA/Fisher on arm features, grouped CV."""
+
+    title = "Train an intensity classifier"
+    high_takes = take_list(help_text="high-intensity takes")
+    low_takes = take_list(help_text="low-intensity takes")
+    side = serializers.ChoiceField(choices=SIDES, default="both", help_text="which arm(s)")
+    features = serializers.CharField(
+        required=False, help_text="feature set (default: the one that transfers best)"
+    )
+    discriminant = serializers.ChoiceField(choices=("lda", "fisher"), default="lda")
+
+    def validate_features(self, value: str) -> str:
+        from motionlab.laban.features import FEATURE_SETS
+
+        if value not in FEATURE_SETS:
+            raise serializers.ValidationError(f"one of {', '.join(sorted(FEATURE_SETS))}")
+        return value
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        high = {t.pk for t in attrs["high_takes"]}
+        low = {t.pk for t in attrs["low_takes"]}
+        if high & low:
+            raise serializers.ValidationError("a take cannot be both high and low")
+        if len(high) + len(low) < 3:
+            raise serializers.ValidationError("cross-validation needs at least 3 takes")
+        return attrs
+
+
+class IntensityClassifyParams(serializers.Serializer):
+    """Label takes high or low intensity with a trained intensity model."""
+
+    title = "Classify intensity"
+    model = ModelRef("intensity", help_text="a model from intensity_train")
+    takes = take_list(help_text="takes to classify")
+
+
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     "import": ImportParams,
     "positions": PositionsParams,
+    "intensity_train": IntensityTrainParams,
+    "intensity_classify": IntensityClassifyParams,
 }
+
+
+def _plain(value: Any) -> Any:
+    """Validated data as JSON: model instances become their ids."""
+    if isinstance(value, models.Model):
+        return value.pk
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
 
 
 def validate_params(job_type: str, params: Any) -> dict[str, Any]:
@@ -73,7 +157,7 @@ def validate_params(job_type: str, params: Any) -> dict[str, Any]:
     ser = JOB_TYPES[job_type](data=params)
     if not ser.is_valid():
         raise serializers.ValidationError({"params": ser.errors})
-    return dict(ser.validated_data)
+    return _plain(dict(ser.validated_data))
 
 
 def _related_model(field: serializers.RelatedField) -> Any:

@@ -12,22 +12,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from learning import services as job_services
 from learning.models import Job
 from motions import services as motion_services
 from motions import storage
 from motions.models import Take
 
-
-class JobContext:
-    """What a running handler may do besides computing: report progress, attach plots."""
-
-    def __init__(self, job_id: int) -> None:
-        self.job_id = job_id
-        self.plots: list[dict[str, Any]] = []
-
-    def progress(self, fraction: float, message: str = "") -> None:
-        job_services.set_progress(self.job_id, fraction, message)
+from . import laban
+from .context import JobContext
 
 
 def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
@@ -66,4 +57,5 @@ def handle_positions(job: Job, ctx: JobContext) -> dict[str, Any]:
 HANDLERS: dict[str, Callable[[Job, JobContext], dict[str, Any]]] = {
     "import": handle_import,
     "positions": handle_positions,
+    **laban.HANDLERS,
 }

@@ -11,7 +11,8 @@ from celery.exceptions import SoftTimeLimitExceeded  # noqa: E402
 from learning import services  # noqa: E402
 
 from .celery_app import app  # noqa: E402
-from .handlers import HANDLERS, JobContext  # noqa: E402
+from .context import JobContext  # noqa: E402
+from .handlers import HANDLERS  # noqa: E402
 
 
 @app.task(name="jobs.run_job", acks_late=True, reject_on_worker_lost=True)

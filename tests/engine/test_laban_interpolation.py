@@ -1,0 +1,212 @@
+"""Interpolation / extrapolation between low and high takes (dissertation 7.5)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from motionlab import rotations, synthetic
+from motionlab.io import read_bvh
+from motionlab.kinematics import Motion, Skeleton
+from motionlab.laban.interpolation import (
+    align_takes,
+    blend_durations,
+    interpolate,
+)
+from tests.conftest import data_files
+
+SYNTH_ARMS = [f"{s}{p}" for s in ("Left", "Right") for p in ("Shoulder", "Arm", "ForeArm", "Hand")]
+BANDAI_ARMS = [f"{p}_{s}" for s in "LR" for p in ("Shoulder", "UpperArm", "LowerArm", "Hand")]
+
+
+def mean_arm_speed(motion: Motion, arms: list[str]) -> float:
+    idx = [motion.skeleton.index(n) for n in arms]
+    w = rotations.angular_velocity(motion.rotations[:, idx], motion.frame_time)
+    return float(np.linalg.norm(w, axis=-1).mean())
+
+
+@pytest.fixture(scope="module")
+def pair() -> tuple[Motion, Motion]:
+    low = synthetic.phrase("wave", intensity=0.5, seconds=4.0, seed=1)
+    high = synthetic.phrase("wave", intensity=1.5, seconds=3.0, seed=2)
+    return low, high
+
+
+def test_alpha_zero_and_one_reproduce_the_aligned_inputs(pair: tuple[Motion, Motion]) -> None:
+    low, high = pair
+    al = align_takes(low, high)
+    m0, m1 = interpolate(low, high, [0.0, 1.0], timing="aligned", alignment=al)
+    p = al.path
+    assert m0.n_frames == m1.n_frames == al.n_steps
+    assert rotations.distance(m0.rotations, low.rotations[p[:, 0]]).max() < 1e-6
+    assert rotations.distance(m1.rotations, high.rotations[p[:, 1]]).max() < 1e-6
+    assert_allclose(m0.translations, low.translations[p[:, 0]], atol=1e-9)
+    assert_allclose(m1.translations, high.translations[p[:, 1]], atol=1e-9)
+
+
+def test_low_timing_at_alpha_zero_reproduces_the_low_take_on_every_frame(
+    pair: tuple[Motion, Motion],
+) -> None:
+    # Every warped frame matched to a low frame carries that low rotation, so even frames the
+    # path repeats average back to themselves.
+    low, high = pair
+    (m0,) = interpolate(low, high, 0.0, timing="low")
+    assert m0.n_frames == low.n_frames and m0.frame_time == low.frame_time
+    assert rotations.distance(m0.rotations, low.rotations).max() < 1e-12
+    assert_allclose(m0.translations, low.translations, atol=1e-9)
+
+
+def test_high_timing_at_alpha_one_reproduces_the_high_take_on_every_frame(
+    pair: tuple[Motion, Motion],
+) -> None:
+    low, high = pair
+    (m1,) = interpolate(low, high, 1.0, timing="high")
+    assert m1.n_frames == high.n_frames
+    assert rotations.distance(m1.rotations, high.rotations).max() < 1e-12
+    assert_allclose(m1.translations, high.translations, atol=1e-9)
+
+
+def test_low_timing_at_alpha_one_gives_high_frames_exactly_where_the_path_is_one_to_one(
+    pair: tuple[Motion, Motion],
+) -> None:
+    low, high = pair
+    al = align_takes(low, high)
+    (m1,) = interpolate(low, high, 1.0, timing="low", alignment=al)
+    once = np.bincount(al.path[:, 0], minlength=low.n_frames) == 1
+    assert 0 < once.sum() < low.n_frames  # both kinds of frames occur in this pair
+    step_of = {int(i): h for h, i in enumerate(al.path[:, 0]) if once[i]}
+    rows = np.array(sorted(step_of))
+    matched = al.path[[step_of[r] for r in rows], 1]
+    assert rotations.distance(m1.rotations[rows], high.rotations[matched]).max() < 1e-12
+    # Elsewhere the frame is a tangent-space average of several high frames, not the first one.
+    many = np.flatnonzero(~once)
+    first = al.path[np.searchsorted(al.path[:, 0], many), 1]
+    assert rotations.distance(m1.rotations[many], high.rotations[first]).max() > 1e-3
+
+
+def test_blend_timing_gives_the_low_clock_at_zero_and_the_high_clock_at_one(
+    pair: tuple[Motion, Motion],
+) -> None:
+    low, high = pair
+    m0, m1 = interpolate(low, high, [0.0, 1.0], timing="blend")
+    assert (m0.n_frames, m1.n_frames) == (low.n_frames, high.n_frames)
+    assert rotations.distance(m0.rotations, low.rotations).max() < 1e-6
+    assert rotations.distance(m1.rotations, high.rotations).max() < 1e-6
+
+
+def test_blend_timing_interpolates_the_duration_between_the_takes(
+    pair: tuple[Motion, Motion],
+) -> None:
+    low, high = pair  # 4 s and 3 s
+    half, beyond = interpolate(low, high, [0.5, 2.0], timing="blend")
+    assert high.n_frames < half.n_frames < low.n_frames
+    assert beyond.n_frames < high.n_frames
+
+
+def test_blend_durations_stay_positive_when_extrapolating() -> None:
+    rng = np.random.default_rng(3)
+    steps = rng.choice(3, size=400)
+    moves = np.array([[1, 1], [1, 0], [0, 1]])[steps]
+    path = np.vstack([[0, 0], np.cumsum(moves, axis=0)])
+    for alpha in (-2.0, -0.5, 1.5, 2.0):
+        d = blend_durations(path, 1 / 30, 1 / 30, alpha, 0.25)
+        assert (d >= 0).all() and d.sum() > 0
+    assert_allclose(blend_durations(path, 1 / 30, 1 / 30, 0.0, 0.25), moves[:, 0] / 30)
+
+
+def test_alpha_one_half_is_the_geodesic_midpoint_of_the_aligned_frames(
+    pair: tuple[Motion, Motion],
+) -> None:
+    low, high = pair
+    al = align_takes(low, high)
+    (mid,) = interpolate(low, high, 0.5, timing="aligned", alignment=al)
+    d_low = rotations.distance(mid.rotations, low.rotations[al.path[:, 0]])
+    d_high = rotations.distance(mid.rotations, high.rotations[al.path[:, 1]])
+    assert_allclose(d_low, d_high, atol=1e-9)
+
+
+def test_extrapolated_root_starts_at_the_high_start_and_travels_twice_the_excess() -> None:
+    low = synthetic.phrase("walk", intensity=0.5, seconds=3.0, seed=1)
+    high = synthetic.phrase("walk", intensity=1.5, seconds=3.0, seed=2)
+    al = align_takes(low, high)
+    (m2,) = interpolate(low, high, 2.0, timing="aligned", alignment=al)
+    tl, th = low.translations[al.path[:, 0], 0], high.translations[al.path[:, 1], 0]
+    assert_allclose(m2.translations[0, 0], th[0])
+    travel = m2.translations[-1, 0] - m2.translations[0, 0]
+    assert_allclose(travel, 2 * (th[-1] - th[0]) - (tl[-1] - tl[0]), atol=1e-9)
+
+
+def test_extrapolating_synthetic_low_and_high_to_alpha_two_moves_the_arms_faster(
+    pair: tuple[Motion, Motion],
+) -> None:
+    low, high = pair
+    for timing in ("high", "blend"):
+        (m2,) = interpolate(low, high, 2.0, timing=timing)
+        assert mean_arm_speed(m2, SYNTH_ARMS) > 1.2 * mean_arm_speed(high, SYNTH_ARMS)
+
+
+def test_it_rejects_takes_on_different_skeletons(pair: tuple[Motion, Motion]) -> None:
+    low, high = pair
+    sk = high.skeleton
+    names = ("Root", *sk.names[1:])
+    other = Skeleton(names, sk.parents, sk.offsets, sk.channels, sk.end_sites, sk.end_site_parents)
+    renamed = Motion(other, high.frame_time, high.rotations, high.translations)
+    with pytest.raises(ValueError, match="share a skeleton"):
+        interpolate(low, renamed, 0.5)
+
+
+@pytest.mark.parametrize("alphas", [[2.5], [-2.1], [np.nan], []])
+def test_it_rejects_alphas_outside_minus_two_to_two(
+    pair: tuple[Motion, Motion], alphas: list[float]
+) -> None:
+    with pytest.raises(ValueError, match="alphas"):
+        interpolate(*pair, alphas)
+
+
+def test_it_rejects_an_unknown_timing_and_a_foreign_alignment(pair: tuple[Motion, Motion]) -> None:
+    low, high = pair
+    with pytest.raises(ValueError, match="timing"):
+        interpolate(low, high, 0.5, timing="fast")  # type: ignore[arg-type]
+    al = align_takes(high, low)
+    with pytest.raises(ValueError, match="alignment"):
+        interpolate(low, high, 0.5, alignment=al)
+
+
+def test_alignment_summary_reports_lengths_and_cost(pair: tuple[Motion, Motion]) -> None:
+    al = align_takes(*pair)
+    s = al.summary()
+    assert s["low_frames"] == 120 and s["high_frames"] == 90
+    assert s["path_length"] == al.n_steps >= 120
+    assert 0 < s["diagonal_fraction"] <= 1 and s["distance"] > 0
+
+
+def test_five_alphas_on_two_1000_frame_takes_take_under_two_seconds() -> None:
+    low = synthetic.phrase("reach", intensity=0.5, seconds=1000 / 30, seed=1)
+    high = synthetic.phrase("reach", intensity=1.5, seconds=1000 / 30, seed=2)
+    t0 = time.perf_counter()
+    out = interpolate(low, high, [-2, -1, 0, 1, 2], timing="blend")
+    assert time.perf_counter() - t0 < 2.0
+    assert len(out) == 5
+
+
+# ------------------------------------------------------------------------------ real data
+
+RAISE = "bandai-namco-motiondataset-2/data/dataset-2_raise-up-both-hands_{}_*.bvh"
+
+
+@pytest.mark.data
+def test_alpha_two_on_exhausted_and_active_raise_up_both_hands_beats_the_active_arm_speed(
+    motion_data_dir: Path,
+) -> None:
+    active, exhausted = data_files(RAISE.format("active")), data_files(RAISE.format("exhausted"))
+    assert len(active) >= 3 and len(exhausted) >= 3, f"no raise-up takes under {motion_data_dir}"
+    for a_path, e_path in list(zip(active, exhausted, strict=False))[:3]:
+        high, low = read_bvh(a_path), read_bvh(e_path)
+        m2_high, m2_blend = (interpolate(low, high, 2.0, timing=t)[0] for t in ("high", "blend"))
+        reference = mean_arm_speed(high, BANDAI_ARMS)
+        assert mean_arm_speed(m2_high, BANDAI_ARMS) > 1.3 * reference
+        assert mean_arm_speed(m2_blend, BANDAI_ARMS) > 1.3 * reference

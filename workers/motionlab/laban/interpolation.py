@@ -1,0 +1,323 @@
+"""Interpolating and extrapolating between a low- and a high-intensity take (dissertation 7.5).
+
+7.5: "The two example motion segments were aligned using dynamic time warping. Then the low and
+high were interpolated and extrapolated for values alpha = -2, ..., 2. Since the interpolation and
+extrapolation was performed on adjoining angles, spherical interpolation was employed." The
+extrapolations (``alpha > 1``) looked "much 'stronger' in appearance than any of the original motion
+capture recordings", which is the knob the platform exposes.
+
+Steps, each a documented choice:
+
+1. **Alignment** (:func:`align_takes`). DTW (3.1, 7.3) with the geodesic cost summed over all
+   joints' *local* rotations (``motionlab.signal.dtw``, ``metric="geodesic"``). The path runs
+   ``(low frame, high frame)`` and defines the common warped time axis: one frame per path step.
+2. **Rotations.** Per warped frame and joint, ``slerp(q_low, q_high, alpha)`` (6.1.2):
+   ``alpha = 0`` is the low take, ``alpha = 1`` the high take, values outside ``[0, 1]``
+   continue along the same geodesic at constant angular rate.
+3. **Translations** (the root's travel, and any other position channels). Interpolating root
+   *positions* and root *velocities* on the warped axis is the same thing (the per-step
+   displacements telescope), so the only real choice is where the result starts. Extrapolating
+   the start point as well would put an ``alpha = 2`` character at ``2 p_high(0) - p_low(0)``, a
+   meaningless place. So the displacement from each take's first frame is interpolated and
+   extrapolated, ``(1 - alpha) (p_low - p_low(0)) + alpha (p_high - p_high(0))``, and added to a
+   start point interpolated with ``alpha`` clamped to ``[0, 1]``. ``alpha = 0, 1`` give the takes
+   exactly;
+   ``alpha = 2`` starts where the high take starts and travels (and bobs) twice the high take's
+   excess over the low one. Displacements are in the world frame: the two takes are assumed
+   to face the same way, as repeated captures of one phrase in one session do.
+4. **Timing.** DTW discards timing, which 7.3 suspected "may be a crucial difference between
+   high and low intensity performances". ``timing`` chooses the output clock:
+
+   * ``"low"`` / ``"high"`` - the result is resampled onto that take's own frames, the idea of
+     :func:`~motionlab.signal.dtw.warp_to_reference`: every frame of the reference take receives
+     the mean of the warped frames the path matched to it (for rotations the mean is taken in
+     the tangent space at the first of those frames, since quaternions cannot be averaged
+     component-wise). Consequence: ``alpha = 0`` with ``timing="low"`` reproduces the low take
+     exactly on *every* frame, because all warped frames matched to one low frame carry that
+     same low rotation; likewise ``alpha = 1`` with ``timing="high"``. Across (``alpha = 1`` on
+     the low clock) a frame is reproduced exactly only where the path maps it one-to-one; where the
+     other take advances while this one dwells, the frame gets their tangent-space average.
+   * ``"blend"`` - frame durations are interpolated. A path step advancing the low take by
+     ``a`` frames and the high take by ``b`` frames (``a, b ∈ {0, 1}``) lasts
+     ``d_low = a dt_low`` on the low clock and ``d_high = b dt_high`` on the high one. For
+     ``alpha ∈ [0, 1]`` the step lasts ``(1 - alpha) d_low + alpha d_high``, which is never
+     negative. Beyond, the extrapolation continues from the nearer take with the *local* rate
+     difference, ``d_high + (alpha - 1) S(d_high - d_low)`` for ``alpha > 1``
+     (``d_low + alpha S(d_high - d_low)`` for ``alpha < 0``), where ``S`` is a moving average
+     over ``2 * BLEND_SMOOTH_STEPS + 1`` path steps:
+     single DTW steps alternate between "only low advances" and "only high advances", and
+     extrapolating them one by one would clamp the negative ones and so lengthen the result
+     even for two takes of equal tempo. The duration is clamped to stay positive: at least
+     ``min_duration_fraction`` of the nearer take's own step (so an ``alpha = 2`` take plays at most
+     ``1 / min_duration_fraction`` times faster than the high take, and never backwards).
+     Steps that last zero (the nearer take dwells) collapse onto one frame by the tangent
+     averaging above. The warped axis is then resampled uniformly (slerp between neighbours)
+     at the interpolated frame time. ``alpha = 0`` and ``alpha = 1`` give the low and high clocks
+     exactly.
+   * ``"aligned"`` - no resampling: the warped axis itself (one frame per path step), on which
+     ``alpha = 0`` and ``alpha = 1`` are the aligned inputs ``warp(low)``, ``warp(high)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from motionlab import rotations
+from motionlab.kinematics import Motion
+from motionlab.signal import dtw as sdtw
+
+__all__ = [
+    "ALPHA_RANGE",
+    "BLEND_SMOOTH_STEPS",
+    "Alignment",
+    "align_takes",
+    "blend_durations",
+    "check_compatible",
+    "collapse",
+    "interpolate",
+    "interpolate_aligned",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+Timing = Literal["low", "high", "blend", "aligned"]
+
+#: The range 7.5 explored, ``alpha = -2 ... 2``.
+ALPHA_RANGE = (-2.0, 2.0)
+#: Half width, in path steps, of the moving average of the rate difference in ``"blend"``.
+BLEND_SMOOTH_STEPS = 7
+
+
+def check_compatible(a: Motion, b: Motion, names: tuple[str, str] = ("low", "high")) -> None:
+    """Raise ``ValueError`` unless ``a`` and ``b`` are Motions on the same joint hierarchy.
+
+    Joint names and parents must match; rest offsets may differ slightly between captures and
+    are carried by the translations anyway.
+    """
+    for m, name in zip((a, b), names, strict=True):
+        if not isinstance(m, Motion):
+            raise ValueError(f"{name} must be a Motion; got {type(m).__name__}")
+    sa, sb = a.skeleton, b.skeleton
+    if sa.names != sb.names or not np.array_equal(sa.parents, sb.parents):
+        raise ValueError(
+            f"{names[0]} and {names[1]} must share a skeleton (same joint names and parents); "
+            f"got {sa.n_joints} joints {sa.names[:3]}... and {sb.n_joints} joints "
+            f"{sb.names[:3]}...; reduce both to the standard skeleton first"
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class Alignment:
+    """The DTW alignment of a low and a high take, as :func:`align_takes` returns it.
+
+    ``path[h] = (i, j)`` pairs low frame ``i`` with high frame ``j`` on warped frame ``h``.
+    """
+
+    low: Motion
+    high: Motion
+    path: IntArray
+    distance: float
+
+    @property
+    def n_steps(self) -> int:
+        """Frames of the common warped axis (path length)."""
+        return int(self.path.shape[0])
+
+    @property
+    def one_to_one(self) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """Masks over low and high frames that the path matches to exactly one warped frame."""
+        n, m = self.low.n_frames, self.high.n_frames
+        return (
+            np.bincount(self.path[:, 0], minlength=n) == 1,
+            np.bincount(self.path[:, 1], minlength=m) == 1,
+        )
+
+    def summary(self) -> dict[str, float | int]:
+        """JSON-ready figures for job reports: lengths, path length, cost, stretch."""
+        steps = np.diff(self.path, axis=0)
+        diag = int(np.sum(steps.sum(axis=1) == 2))
+        return {
+            "low_frames": self.low.n_frames,
+            "high_frames": self.high.n_frames,
+            "path_length": self.n_steps,
+            "distance": self.distance,
+            "mean_cost_per_step": self.distance / self.n_steps,
+            "diagonal_fraction": diag / max(len(steps), 1),
+        }
+
+
+def align_takes(
+    low: Motion,
+    high: Motion,
+    window: int | None = None,
+    step_pattern: sdtw.StepPattern = "symmetric",
+) -> Alignment:
+    """DTW-align two takes of one phrase on their local rotations (7.3, 7.5).
+
+    The cost is the geodesic angle summed over all joints (6.1.1); ``window`` is a Sakoe-Chiba
+    radius in frames and ``step_pattern`` either unit or 7.3 weights (``motionlab.signal.dtw``).
+    Raises ``ValueError`` if the skeletons differ.
+    """
+    check_compatible(low, high)
+    distance, path = sdtw.dtw(
+        low.rotations, high.rotations, metric="geodesic", window=window, step_pattern=step_pattern
+    )
+    return Alignment(low=low, high=high, path=path, distance=float(distance))
+
+
+def _check_alphas(alphas: ArrayLike) -> FloatArray:
+    a = np.atleast_1d(np.asarray(alphas, dtype=np.float64))
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"alphas must be a number or a 1-d sequence; got shape {a.shape}")
+    lo, hi = ALPHA_RANGE
+    if not np.isfinite(a).all() or (a < lo).any() or (a > hi).any():
+        raise ValueError(f"alphas must lie in [{lo}, {hi}] (7.5); got {a.tolist()}")
+    return a
+
+
+def interpolate_aligned(alignment: Alignment, alpha: float) -> tuple[FloatArray, FloatArray]:
+    """Rotations ``(p, J, 4)`` and translations ``(p, J, 3)`` at ``alpha`` on the warped axis.
+
+    Rotations are slerped per joint; translations follow the start-anchored rule of the module
+    docstring (step 3).
+    """
+    a = float(_check_alphas(alpha)[0])
+    p = alignment.path
+    ql = alignment.low.rotations[p[:, 0]]
+    qh = alignment.high.rotations[p[:, 1]]
+    q = rotations.normalize(rotations.slerp(ql, qh, a))
+    tl = alignment.low.translations[p[:, 0]]
+    th = alignment.high.translations[p[:, 1]]
+    start = tl[0] + min(max(a, 0.0), 1.0) * (th[0] - tl[0])
+    t = start + (1.0 - a) * (tl - tl[0]) + a * (th - th[0])
+    return q, t
+
+
+def collapse(quats: FloatArray, trans: FloatArray, keys: IntArray) -> tuple[FloatArray, FloatArray]:
+    """Merge consecutive frames sharing a key: tangent-space mean of rotations, mean translation.
+
+    ``keys`` (p,) is non-decreasing, starting at 0 and rising by 0 or 1 per frame (a DTW path
+    column). Each group's rotations are averaged in the tangent space at the group's first
+    frame, so a group of identical rotations returns that rotation exactly. The averaging itself
+    is :func:`~motionlab.signal.dtw.warp_to_reference` along the path (warped frame, key).
+    """
+    k = np.asarray(keys, dtype=np.intp)
+    n_groups = int(k[-1]) + 1
+    first = np.searchsorted(k, np.arange(n_groups))
+    ref = quats[first]
+    v = rotations.log_at(ref[k], quats)
+    walk = np.column_stack([np.arange(k.shape[0]), k])
+    v_mean = sdtw.warp_to_reference(v, walk, side=0)
+    t_mean = sdtw.warp_to_reference(trans, walk, side=0)
+    q = rotations.normalize(rotations.multiply(ref, rotations.exp(v_mean)))
+    return q, t_mean
+
+
+def _moving_average(x: FloatArray, half: int) -> FloatArray:
+    kernel = np.ones(2 * half + 1)
+    # Dividing by the in-range count keeps the ends unbiased (no zero padding leaks in).
+    return np.convolve(x, kernel, mode="same") / np.convolve(np.ones_like(x), kernel, mode="same")
+
+
+def blend_durations(
+    path: IntArray, dt_low: float, dt_high: float, alpha: float, min_duration_fraction: float
+) -> FloatArray:
+    """Per-step durations (p - 1,) of the ``"blend"`` clock (module docstring, step 4)."""
+    steps = np.diff(path, axis=0).astype(np.float64)
+    d_low, d_high = steps[:, 0] * dt_low, steps[:, 1] * dt_high
+    if 0.0 <= alpha <= 1.0:
+        return (1.0 - alpha) * d_low + alpha * d_high
+    diff = _moving_average(d_high - d_low, BLEND_SMOOTH_STEPS)
+    if alpha > 1.0:
+        return np.maximum(d_high + (alpha - 1.0) * diff, min_duration_fraction * d_high)
+    return np.maximum(d_low + alpha * diff, min_duration_fraction * d_low)
+
+
+def _resample_blend(
+    q: FloatArray,
+    t: FloatArray,
+    path: IntArray,
+    dt_low: float,
+    dt_high: float,
+    alpha: float,
+    min_duration_fraction: float,
+) -> tuple[FloatArray, FloatArray, float]:
+    durations = blend_durations(path, dt_low, dt_high, alpha, min_duration_fraction)
+    keys = np.concatenate([[0], np.cumsum(durations > 0)])
+    times = np.concatenate([[0.0], np.cumsum(durations)])
+    first = np.searchsorted(keys, np.arange(int(keys[-1]) + 1))
+    qg, tg = collapse(q, t, keys)
+    times_g = times[first]
+    frame_time = max((1.0 - alpha) * dt_low + alpha * dt_high, 0.1 * min(dt_low, dt_high))
+    if qg.shape[0] == 1:
+        return qg, tg, frame_time
+    n_out = max(int(np.floor(times_g[-1] / frame_time + 1e-6)) + 1, 2)
+    pos = np.interp(np.arange(n_out) * frame_time, times_g, np.arange(times_g.shape[0]))
+    g0 = np.minimum(np.floor(pos).astype(np.intp), qg.shape[0] - 2)
+    f = pos - g0
+    q_out = rotations.slerp(qg[g0], qg[g0 + 1], f[:, None])
+    t_out = tg[g0] + f[:, None, None] * (tg[g0 + 1] - tg[g0])
+    return rotations.normalize(q_out), t_out, frame_time
+
+
+def interpolate(
+    low: Motion,
+    high: Motion,
+    alphas: float | Sequence[float] | ArrayLike,
+    timing: Timing = "low",
+    window: int | None = None,
+    alignment: Alignment | None = None,
+    min_duration_fraction: float = 0.25,
+) -> list[Motion]:
+    """Motions between (and beyond) a low and a high take, one per ``alpha`` (7.5).
+
+    Parameters
+    ----------
+    low, high : Motion
+        Two takes of one phrase on the same skeleton (else ``ValueError``).
+    alphas : float or sequence of floats in ``[-2, 2]``
+        ``0`` is ``low``, ``1`` is ``high``; outside ``[0, 1]`` extrapolates (7.5).
+    timing : "low", "high", "blend" or "aligned"
+        Output clock, see the module docstring (step 4).
+    window : int, optional
+        Sakoe-Chiba radius for the DTW, in frames.
+    alignment : Alignment, optional
+        A precomputed :func:`align_takes` result for these two takes (reuse it across calls;
+        report it with :meth:`Alignment.summary`).
+    min_duration_fraction : float in (0, 1]
+        ``"blend"`` only: the clamp that keeps extrapolated frame durations positive.
+
+    Returns
+    -------
+    list of Motion, in the order of ``alphas``, on ``low``'s skeleton.
+    """
+    a = _check_alphas(alphas)
+    if not 0.0 < min_duration_fraction <= 1.0:
+        raise ValueError(f"min_duration_fraction must be in (0, 1]; got {min_duration_fraction}")
+    if timing not in ("low", "high", "blend", "aligned"):
+        raise ValueError(f"timing must be 'low', 'high', 'blend' or 'aligned'; got {timing!r}")
+    if alignment is None:
+        alignment = align_takes(low, high, window=window)
+    elif alignment.low is not low or alignment.high is not high:
+        raise ValueError("alignment was computed for other takes; pass the same low and high")
+    path = alignment.path
+    out: list[Motion] = []
+    for alpha in a:
+        q, t = interpolate_aligned(alignment, float(alpha))
+        frame_time = low.frame_time
+        if timing == "low":
+            q, t = collapse(q, t, path[:, 0])
+        elif timing == "high":
+            q, t = collapse(q, t, path[:, 1])
+            frame_time = high.frame_time
+        elif timing == "blend":
+            q, t, frame_time = _resample_blend(
+                q, t, path, low.frame_time, high.frame_time, float(alpha), min_duration_fraction
+            )
+        out.append(Motion(low.skeleton, frame_time, q, t))
+    return out
