@@ -127,11 +127,117 @@ class IntensityClassifyParams(serializers.Serializer):
     takes = take_list(help_text="takes to classify")
 
 
+def numbers(**kwargs: Any) -> serializers.ListField:
+    return serializers.ListField(child=serializers.FloatField(), **kwargs)
+
+
+def joint_names(**kwargs: Any) -> serializers.ListField:
+    return serializers.ListField(child=serializers.CharField(), required=False, **kwargs)
+
+
+class BandsParams(serializers.Serializer):
+    """Laplacian pyramid of chosen joints (3.1, 7.3): band plots like figures 7.11-7.13."""
+
+    title = "Frequency bands of a take"
+    take = SkeletonTake(help_text="the take")
+    joints = joint_names(help_text="joint names (default: a few arm and trunk joints)")
+    levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
+
+
+class BandMixParams(serializers.Serializer):
+    """Mix two DTW-aligned takes band by band with the 7.3 formula into a generated take."""
+
+    title = "Band mixing of two takes"
+    take_a = SkeletonTake(help_text="take whose low bands and root are kept (e.g. low intensity)")
+    take_b = SkeletonTake(help_text="take mixed in (e.g. high intensity)")
+    deltas = numbers(help_text="per band, highest first: 0 keeps take_a, 1 takes take_b")
+    levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        if attrs["take_a"].skeleton_id != attrs["take_b"].skeleton_id:
+            raise serializers.ValidationError("take_a and take_b must share one skeleton")
+        return attrs
+
+
+class BandGainParams(serializers.Serializer):
+    """An equalizer: per-band gains on one take's joint rotations into a generated take."""
+
+    title = "Band equalizer"
+    take = SkeletonTake(help_text="the take")
+    gains = numbers(help_text="per band, highest first (missing bands keep gain 1)")
+    joints = joint_names(help_text="joints to equalise (default: all)")
+
+
+class TimenormParams(serializers.Serializer):
+    """Time-normalise takes by group (7.3): mean and spread per joint; band regression."""
+
+    title = "Time normalisation by intensity"
+    takes = take_list(help_text="takes (grouped by their intensity, and performer if asked)")
+    by_performer = serializers.BooleanField(default=False)
+    harmonics = serializers.IntegerField(default=7, min_value=1, max_value=50)
+    length = serializers.IntegerField(default=1000, min_value=10, max_value=10000)
+    joints = joint_names(help_text="joints to plot (default: arm and trunk joints)")
+
+
+class InterpolateParams(serializers.Serializer):
+    """Interpolate and extrapolate between a low and a high take (7.5): alpha in [-2, 2]."""
+
+    title = "Interpolate / extrapolate intensity"
+    low_take = SkeletonTake(help_text="low-intensity take (alpha 0)")
+    high_take = SkeletonTake(help_text="high-intensity take (alpha 1)")
+    alphas = numbers(
+        default=[-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0],
+        help_text="alphas in [-2, 2]",
+    )
+    timing = serializers.ChoiceField(choices=("low", "high", "blend"), default="blend")
+
+    def validate_alphas(self, value: list[float]) -> list[float]:
+        if not value or any(not -2.0 <= a <= 2.0 for a in value):
+            raise serializers.ValidationError("give one or more alphas within [-2, 2]")
+        return value
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        if attrs["low_take"].skeleton_id != attrs["high_take"].skeleton_id:
+            raise serializers.ValidationError("low_take and high_take must share one skeleton")
+        return attrs
+
+
+class PersonalityTrainParams(serializers.Serializer):
+    """Classify takes into personalities (7.6): states/drives from annotations, or style."""
+
+    title = "Train a personality classifier"
+    takes = take_list(help_text="labelled takes")
+    label = serializers.ChoiceField(choices=("style", "state_drive"), default="style")  # type: ignore[assignment]
+    method = serializers.ChoiceField(choices=("lda", "forest", "logistic"), default="lda")
+    group_by = serializers.ChoiceField(
+        choices=("content", "performer"),
+        default="content",
+        help_text="cross-validation leaves one of these out at a time",
+    )
+
+
+class PersonalityApplyParams(serializers.Serializer):
+    """Give a take the personality of a class (7.6, Pullen-style band transfer)."""
+
+    title = "Apply a personality"
+    model = ModelRef("personality", help_text="a model from personality_train")
+    take = SkeletonTake(help_text="the take to restyle")
+    target = serializers.CharField(help_text="class to move towards (e.g. a style name)")
+    amount = serializers.FloatField(default=1.0, min_value=0.0, max_value=2.0)
+
+
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     "import": ImportParams,
     "positions": PositionsParams,
     "intensity_train": IntensityTrainParams,
     "intensity_classify": IntensityClassifyParams,
+    "bands": BandsParams,
+    "band_mix": BandMixParams,
+    "band_gain": BandGainParams,
+    "timenorm": TimenormParams,
+    "interpolate": InterpolateParams,
+    "personality_train": PersonalityTrainParams,
+    "personality_apply": PersonalityApplyParams,
 }
 
 

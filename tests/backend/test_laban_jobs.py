@@ -6,6 +6,7 @@ runs synchronously so each job's params, results, plots and stored models are ch
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from learning import services as job_services
@@ -143,3 +144,128 @@ def test_a_job_whose_takes_vanished_fails_with_a_clear_error(researcher, intensi
     assert job.state == "failed"
     assert "no longer exist" in job.error
     assert not TrainedModel.objects.exists()
+
+
+def submit(client, job_type: str, **params) -> Job:
+    response = client.post("/api/jobs/", {"type": job_type, "params": params})
+    assert response.status_code == 202, response.json()
+    return run(response.json()["job"])
+
+
+def max_angle(a, b) -> float:
+    from motionlab import rotations
+
+    return float(np.max(rotations.distance(a, b)))
+
+
+def test_bands_plots_every_chosen_joint(researcher):
+    take = synthetic_take("punch", "high", 1)
+    job = submit(researcher, "bands", take=take.pk, joints=["RightForeArm", "Chest"])
+    assert job.state == "succeeded", job.error
+    assert job.result["joints"] == ["RightForeArm", "Chest"]
+    assert job.result["band_count"] == len(job.result["bands"]) >= 3
+    ids = {p["id"] for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert {"bands-RightForeArm", "bands-Chest", "band-energy"} <= ids
+
+
+def test_bands_names_an_unknown_joint(researcher):
+    job = submit(researcher, "bands", take=synthetic_take("wave", "low", 1).pk, joints=["Tail"])
+    assert job.state == "failed" and "Tail" in job.error
+
+
+def test_band_gain_of_one_reproduces_the_take(researcher):
+    take = synthetic_take("wave", "high", 2)
+    job = submit(researcher, "band_gain", take=take.pk, gains=[1, 1, 1, 1])
+    assert job.state == "succeeded", job.error
+    out = Take.objects.get(pk=job.result["takes"][0])
+    assert out.source == "generated" and out.provenance["job"] == job.pk
+    assert list(out.source_takes.values_list("pk", flat=True)) == [take.pk]
+    original = motion_services.load_motion(take)
+    assert max_angle(motion_services.load_motion(out).rotations, original.rotations) < 1e-6
+
+
+def test_band_mix_makes_a_generated_take_from_both_inputs(researcher):
+    a, b = synthetic_take("reach", "low", 3), synthetic_take("reach", "high", 4)
+    job = submit(researcher, "band_mix", take_a=a.pk, take_b=b.pk, deltas=[1, 1, 0, 0])
+    assert job.state == "succeeded", job.error
+    out = Take.objects.get(pk=job.result["takes"][0])
+    assert set(out.source_takes.values_list("pk", flat=True)) == {a.pk, b.pk}
+
+
+def test_interpolate_reproduces_the_inputs_at_alpha_0_and_1(researcher):
+    low, high = synthetic_take("wave", "low", 5), synthetic_take("wave", "high", 6)
+    job = submit(
+        researcher,
+        "interpolate",
+        low_take=low.pk,
+        high_take=high.pk,
+        alphas=[0.0, 1.0, 2.0],
+        timing="low",
+    )
+    assert job.state == "succeeded", job.error
+    assert job.result["alphas"] == [0.0, 1.0, 2.0] and len(job.result["takes"]) == 3
+    assert (job.result["low_take"], job.result["high_take"]) == (low.pk, high.pk)
+    at0 = motion_services.load_motion(Take.objects.get(pk=job.result["takes"][0]))
+    assert max_angle(at0.rotations, motion_services.load_motion(low).rotations) < 1e-6
+    high_job = submit(
+        researcher, "interpolate", low_take=low.pk, high_take=high.pk, alphas=[1.0], timing="high"
+    )
+    at1 = motion_services.load_motion(Take.objects.get(pk=high_job.result["takes"][0]))
+    assert max_angle(at1.rotations, motion_services.load_motion(high).rotations) < 1e-6
+    generated = Take.objects.get(pk=job.result["takes"][2])
+    assert generated.provenance["alpha"] == 2.0 and generated.source == "generated"
+
+
+def test_interpolate_refuses_alphas_outside_the_range(researcher):
+    low, high = synthetic_take("wave", "low", 5), synthetic_take("wave", "high", 6)
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {
+                "type": "interpolate",
+                "params": {"low_take": low.pk, "high_take": high.pk, "alphas": [3.0]},
+            },
+        ),
+        400,
+    )
+    assert "alphas" in str(error["fields"])
+
+
+def test_timenorm_groups_by_intensity_and_fits_the_band_regression(researcher):
+    takes = [
+        synthetic_take("punch", level, seed)
+        for seed, level in enumerate(["low", "high", "low", "high"])
+    ]
+    job = submit(
+        researcher, "timenorm", takes=[t.pk for t in takes], length=200, joints=["RightForeArm"]
+    )
+    assert job.state == "succeeded", job.error
+    assert sorted(job.result["groups"]) == ["high", "low"]
+    assert job.result["counts"] == {"low": 2, "high": 2}
+    assert len(job.result["band_regression"]["pairs"]) == 2
+    ids = {p["id"] for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert {"timenorm-RightForeArm", "band-regression"} <= ids
+
+
+def test_personality_train_and_apply_on_style_labels(researcher):
+    takes = []
+    for i, phrase in enumerate(("walk", "wave", "punch", "reach")):
+        for level in ("low", "high"):
+            t = synthetic_take(phrase, level, 20 + i * 2 + (level == "high"))
+            Take.objects.filter(pk=t.pk).update(style=f"{level}-energy")
+            takes.append(t)
+    job = submit(researcher, "personality_train", takes=[t.pk for t in takes], label="style")
+    assert job.state == "succeeded", job.error
+    assert job.result["chance"] == 0.5 and job.result["accuracy"] >= 0.75
+    assert sorted(job.result["classes"]) == ["high-energy", "low-energy"]
+    subject = synthetic_take("wave", "low", 99)
+    applied = submit(
+        researcher,
+        "personality_apply",
+        model=job.result["model"],
+        take=subject.pk,
+        target="high-energy",
+    )
+    assert applied.state == "succeeded", applied.error
+    assert applied.result["after"] >= applied.result["before"]
+    assert Take.objects.get(pk=applied.result["takes"][0]).source == "generated"

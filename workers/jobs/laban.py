@@ -180,3 +180,461 @@ HANDLERS = {
     "intensity_train": handle_intensity_train,
     "intensity_classify": handle_intensity_classify,
 }
+
+
+# ---------------------------------------------------------------------------- bands, timenorm
+
+BAND_COLORS = [
+    "#1b4965",
+    "#5fa8d3",
+    "#62b6cb",
+    "#cae9ff",
+    "#f4a259",
+    "#e76f51",
+    "#bc4749",
+    "#6a994e",
+    "#a7c957",
+    "#386641",
+    "#8d99ae",
+    "#2b2d42",
+]
+
+
+def most_active_joints(motion: Any, n: int = 4) -> list[str]:
+    """Joints whose local rotation moves most: a skeleton-agnostic default for plots."""
+    from motionlab import rotations
+
+    speed = np.linalg.norm(rotations.angular_velocity(motion.rotations, motion.frame_time), axis=-1)
+    order = np.argsort(-speed.mean(axis=0))
+    return [motion.skeleton.names[j] for j in order[:n]]
+
+
+def _check_joints(motion: Any, joints: list[str] | None) -> list[str]:
+    if not joints:
+        return most_active_joints(motion)
+    unknown = [j for j in joints if j not in motion.skeleton.names]
+    if unknown:
+        raise ValueError(
+            f"unknown joints {unknown}; this skeleton has {list(motion.skeleton.names)}"
+        )
+    return joints
+
+
+def save_generated(
+    job: Job, motion: Any, name: str, sources: list[Take], **provenance: Any
+) -> Take:
+    return motion_services.create_take_from_motion(
+        motion=motion,
+        meta=motion_services.TakeMeta(
+            name=name,
+            content=sources[0].content if sources else "",
+            performer=sources[0].performer.name if sources and sources[0].performer else None,
+            intensity=provenance.pop("intensity", Take.Intensity.NEUTRAL),
+        ),
+        source=Take.Source.GENERATED,
+        provenance={
+            "job": job.pk,
+            "type": job.type,
+            "params": job.params,
+            "source_takes": [t.pk for t in sources],
+            **provenance,
+        },
+        source_takes=sources,
+        source_job=job,
+        created_by=job.created_by,
+    )
+
+
+def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import style
+
+    ((take, motion),) = load_takes([job.params["take"]])
+    joints = _check_joints(motion, job.params.get("joints"))
+    ctx.progress(0.2, "Laplacian pyramid")
+    table = style.band_table(motion, joints, magnitude=True, levels=job.params.get("levels"))
+    energy = {}
+    for name in joints:
+        values = table.values[name]  # (bands, T) magnitudes
+        ctx.plots.append(
+            plots.plot(
+                f"bands-{name}",
+                f"{name}: log-map magnitude per band (figs. 7.11-7.13)",
+                "line",
+                "time (s)",
+                "|log map| (rad/2)",
+                [
+                    plots.series(
+                        label, table.time, values[b], color=BAND_COLORS[b % len(BAND_COLORS)]
+                    )
+                    for b, label in enumerate(table.band_labels)
+                ]
+                + [plots.series("signal", table.time, table.signal[name], color="#111111")],
+            )
+        )
+        energy[name] = [float(np.mean(values[b] ** 2)) for b in range(values.shape[0])]
+    ctx.plots.append(
+        plots.heatmap(
+            "band-energy",
+            "Mean squared magnitude per band",
+            [energy[j] for j in joints],
+            list(table.band_labels),
+            joints,
+            "band",
+            "joint",
+        )
+    )
+    return {
+        "take": take.pk,
+        "joints": joints,
+        "bands": list(table.band_labels),
+        "band_count": len(table.band_labels),
+        "energy": energy,
+    }
+
+
+def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import style
+
+    (a_take, a), (b_take, b) = load_takes([job.params["take_a"], job.params["take_b"]])
+    ctx.progress(0.2, "aligning and mixing bands")
+    mixed = style.band_mix(a, b, job.params["deltas"], levels=job.params.get("levels"))
+    take = save_generated(
+        job,
+        mixed,
+        f"band mix of {a_take.name} and {b_take.name}",
+        [a_take, b_take],
+        deltas=job.params["deltas"],
+    )
+    return {"takes": [take.pk], "frames": mixed.n_frames}
+
+
+def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import style
+
+    ((src, motion),) = load_takes([job.params["take"]])
+    joints = job.params.get("joints") or None
+    if joints:
+        _check_joints(motion, joints)
+    ctx.progress(0.2, "equalising bands")
+    out = style.band_gain(motion, job.params["gains"], joints=joints)
+    take = save_generated(job, out, f"{src.name} (band gains)", [src], gains=job.params["gains"])
+    return {"takes": [take.pk], "frames": out.n_frames}
+
+
+def handle_timenorm(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import style
+
+    p = job.params
+    items = load_takes(p["takes"])
+    takes = [t for t, _ in items]
+    motions = [m for _, m in items]
+    skeletons = {t.skeleton_id for t in takes}
+    if len(skeletons) != 1:
+        raise ValueError("time normalisation compares joint angles: all takes need one skeleton")
+
+    def group(t: Take) -> str:
+        who = t.performer.name if (p.get("by_performer") and t.performer) else ""
+        return f"{t.intensity} · {who}" if who else t.intensity
+
+    groups = [group(t) for t in takes]
+    joints = _check_joints(motions[0], p.get("joints"))
+    ctx.progress(0.2, "time-normalising every take")
+    tn = style.group_time_normalize(
+        motions,
+        groups,
+        n_harmonics=p.get("harmonics", 7),
+        length=p.get("length", 1000),
+        joints=joints,
+    )
+    x = np.linspace(0.0, 1.0, tn.mean.shape[1])
+    colors = ["#e4572e", "#2e86ab", "#76b041", "#ffc914", "#8e5572", "#17bebb"]
+    for j, name in enumerate(tn.joint_names):
+        series = []
+        for g, label in enumerate(tn.labels):
+            mean = np.linalg.norm(tn.mean[g, :, j], axis=-1)
+            sd = np.linalg.norm(tn.std[g, :, j], axis=-1)
+            series.append(
+                plots.series(
+                    f"{label} (n={tn.counts.get(label, 0)})",
+                    x,
+                    mean,
+                    band=(mean - sd, mean + sd),
+                    color=colors[g % len(colors)],
+                )
+            )
+        ctx.plots.append(
+            plots.plot(
+                f"timenorm-{name}",
+                f"{name}: mean ± sd after time normalisation",
+                "line",
+                "normalised time",
+                "|log map| about the pooled mean",
+                series,
+            )
+        )
+    result: dict[str, Any] = {
+        "groups": [str(g) for g in tn.labels],
+        "counts": {str(k): v for k, v in tn.counts.items()},
+        "joints": list(tn.joint_names),
+        "length": int(tn.mean.shape[1]),
+    }
+    highs = [(t, m) for t, m in items if t.intensity == Take.Intensity.HIGH]
+    lows = [(t, m) for t, m in items if t.intensity == Take.Intensity.LOW]
+    pairs = _pairs(highs, lows)
+    if pairs:
+        ctx.progress(0.6, "band regression high -> low")
+        reg = style.band_regression(
+            [h for (_, h), _ in pairs],
+            [lo for _, (_, lo) in pairs],
+            joints=joints,
+            performers=[(h.performer.name if h.performer else "") for (h, _), _ in pairs],
+        )
+        result["band_regression"] = {
+            "joints": list(reg.joint_names),
+            "bands": list(reg.band_labels),
+            "coefficients": np.round(reg.coefficients, 6).tolist(),
+            "residual_rms": np.round(reg.residual_rms, 6).tolist(),
+            "identity_rms": np.round(reg.identity_rms, 6).tolist(),
+            "pairs": [[h.pk, lo.pk] for (h, _), (lo, _) in pairs],
+        }
+        ctx.plots.append(
+            plots.heatmap(
+                "band-regression",
+                "Band coefficients mapping high to low",
+                reg.coefficients,
+                list(reg.band_labels),
+                list(reg.joint_names),
+                "band",
+                "joint",
+                note="1 keeps the band; < 1 damps it",
+            )
+        )
+    return result
+
+
+def _pairs(highs: list[tuple[Take, Any]], lows: list[tuple[Take, Any]]) -> list[tuple[Any, Any]]:
+    """High and low takes of the same performer and content, paired in upload order."""
+
+    def key(t: Take) -> tuple[Any, str]:
+        return (t.performer_id, t.content)
+
+    out: list[tuple[Any, Any]] = []
+    for k in {key(t) for t, _ in highs}:
+        hs = sorted((x for x in highs if key(x[0]) == k), key=lambda x: x[0].pk)
+        ls = sorted((x for x in lows if key(x[0]) == k), key=lambda x: x[0].pk)
+        out.extend(zip(hs, ls, strict=False))
+    return out
+
+
+# ---------------------------------------------------------------------------- interpolation
+
+
+def handle_interpolate(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import interpolation
+
+    p = job.params
+    (low_take, low), (high_take, high) = load_takes([p["low_take"], p["high_take"]])
+    ctx.progress(0.1, "DTW alignment")
+    alignment = interpolation.align_takes(low, high)
+    ctx.progress(0.4, f"slerp at {len(p['alphas'])} alphas")
+    motions = interpolation.interpolate(
+        low, high, p["alphas"], timing=p.get("timing", "blend"), alignment=alignment
+    )
+    ids = []
+    for i, (alpha, motion) in enumerate(zip(p["alphas"], motions, strict=True)):
+        ctx.progress(0.5 + 0.45 * i / len(motions), f"storing alpha {alpha:g}")
+        take = save_generated(
+            job,
+            motion,
+            f"{low_take.name} → {high_take.name} α={alpha:g}",
+            [low_take, high_take],
+            alpha=alpha,
+            timing=p.get("timing", "blend"),
+        )
+        ids.append(take.pk)
+    path = np.asarray(alignment.path)
+    ctx.plots.append(
+        plots.plot(
+            "dtw-path",
+            "DTW alignment path",
+            "line",
+            f"{low_take.name} frame",
+            f"{high_take.name} frame",
+            [plots.series("path", path[:, 0], path[:, 1])],
+        )
+    )
+    return {
+        "takes": ids,
+        "alphas": list(p["alphas"]),
+        "low_take": low_take.pk,
+        "high_take": high_take.pk,
+        "timing": p.get("timing", "blend"),
+        "alignment": alignment.summary(),
+    }
+
+
+# ---------------------------------------------------------------------------- personality
+
+
+def take_label(take: Take, label: str) -> str | None:
+    if label == "style":
+        return take.style or None
+    from laban.selectors import consensus_state_drive
+
+    return consensus_state_drive(take)
+
+
+def handle_personality_train(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import personality as lp
+
+    p = job.params
+    items = load_takes(p["takes"])
+    labelled = [(t, m, take_label(t, p["label"])) for t, m in items]
+    missing = [t.pk for t, _, lab in labelled if not lab]
+    if missing:
+        raise ValueError(f"takes {missing} have no {p['label']} label")
+    ctx.progress(0.2, "take features")
+    X = np.stack([lp.take_features(m) for _, m, _ in labelled])
+    labels = [lab for _, _, lab in labelled]
+    groups = [
+        (t.content if p.get("group_by", "content") == "content" else t.performer_id)
+        for t, _, _ in labelled
+    ]
+    if len(set(groups)) < 2:
+        raise ValueError(f"leave-one-{p.get('group_by', 'content')}-out needs at least 2 groups")
+    ctx.progress(0.4, "leave-one-group-out evaluation")
+    report = lp.evaluate_leave_one_group_out(
+        None, labels, groups, method=p.get("method", "lda"), features=X
+    )
+    classes = [str(c) for c in report["labels"]]
+    ctx.plots.append(
+        plots.heatmap(
+            "confusion",
+            "Confusion (leave one group out)",
+            report["confusion"],
+            classes,
+            classes,
+            "predicted",
+            "true",
+        )
+    )
+    per_group = {str(k): v for k, v in (report.get("per_group") or {}).items()}
+    if per_group:
+        ctx.plots.append(
+            plots.plot(
+                "per-group",
+                "Accuracy per held-out group",
+                "bar",
+                "group",
+                "accuracy",
+                [
+                    plots.series(
+                        "accuracy",
+                        list(range(len(per_group))),
+                        [
+                            float(v if not isinstance(v, dict) else v.get("accuracy", 0))
+                            for v in per_group.values()
+                        ],
+                    )
+                ],
+                x_ticks=list(per_group),
+            )
+        )
+    model = job_services.create_trained_model(
+        algorithm="personality",
+        name=f"personality ({p['label']}, {p.get('method', 'lda')})",
+        # The artifact holds the training features and labels: loading refits the same
+        # deterministic estimator, so no pickle is ever stored.
+        artifact={
+            "kind": "PersonalityClassifier",
+            "method": p.get("method", "lda"),
+            "features": np.round(X, 9).tolist(),
+            "labels": labels,
+            "takes": [t.pk for t, _, _ in labelled],
+        },
+        params={k: p.get(k) for k in ("label", "method", "group_by")},
+        metrics={k: v for k, v in report.items() if k != "per_group"} | {"per_group": per_group},
+        training_takes=[t for t, _, _ in labelled],
+        job=job,
+        user=job.created_by,
+    )
+    return {
+        "model": model.pk,
+        "accuracy": report["accuracy"],
+        "chance": report["chance"],
+        "majority": report["majority"],
+        "classes": classes,
+        "confusion": report["confusion"],
+        "n_takes": len(labelled),
+    }
+
+
+def _personality_model(model_row: TrainedModel) -> tuple[Any, dict[str, Any]]:
+    from motionlab.laban import personality as lp
+
+    art = job_services.load_model_artifact(model_row)
+    clf = lp.PersonalityClassifier(method=art["method"], random_state=0)
+    clf.fit(np.asarray(art["features"]), art["labels"])
+    return clf, art
+
+
+def handle_personality_apply(job: Job, ctx: JobContext) -> dict[str, Any]:
+    from motionlab.laban import personality as lp
+
+    p = job.params
+    model_row = TrainedModel.objects.get(pk=p["model"])
+    clf, art = _personality_model(model_row)
+    if p["target"] not in art["labels"]:
+        raise ValueError(
+            f"the model knows no class {p['target']!r}; it has {sorted(set(art['labels']))}"
+        )
+    ((take, motion),) = load_takes([p["take"]])
+    example_ids = [
+        t for t, lab in zip(art["takes"], art["labels"], strict=True) if lab == p["target"]
+    ]
+    examples = [
+        m
+        for t, m in load_takes(
+            [i for i in example_ids if Take.objects.filter(pk=i, skeleton=take.skeleton).exists()]
+        )
+    ]
+    if not examples:
+        raise ValueError(f"no example of {p['target']!r} shares this take's skeleton")
+    ctx.progress(0.3, f"transferring {p['target']} from {len(examples)} examples")
+    out = lp.apply_personality(motion, examples, amount=p.get("amount", 1.0))
+    classes = list(clf.classes_)
+    k = classes.index(p["target"])
+    before = float(clf.predict_proba(lp.take_features(motion)[None])[0, k])
+    after = float(clf.predict_proba(lp.take_features(out)[None])[0, k])
+    new = save_generated(job, out, f"{take.name} as {p['target']}", [take], target=p["target"])
+    ctx.plots.append(
+        plots.plot(
+            "target-probability",
+            f"P({p['target']}) before and after",
+            "bar",
+            "",
+            "probability",
+            [plots.series("P", [0, 1], [before, after])],
+            x_ticks=["before", "after"],
+        )
+    )
+    return {
+        "takes": [new.pk],
+        "target": p["target"],
+        "before": before,
+        "after": after,
+        "examples": len(examples),
+    }
+
+
+HANDLERS.update(
+    {
+        "bands": handle_bands,
+        "band_mix": handle_band_mix,
+        "band_gain": handle_band_gain,
+        "timenorm": handle_timenorm,
+        "interpolate": handle_interpolate,
+        "personality_train": handle_personality_train,
+        "personality_apply": handle_personality_apply,
+    }
+)
