@@ -2,7 +2,9 @@ from django.contrib import admin
 from django.contrib.auth import views as auth_views
 from django.urls import include, path
 from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
+from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView
 from rest_framework.routers import DefaultRouter
+from surveys.api import CampaignViewSet
 
 from common.api import Healthz, Me, ObtainToken, Readyz
 from learning.api import JobTypesView, JobViewSet, TrainedModelViewSet
@@ -24,11 +26,15 @@ router.register("skeletons", SkeletonViewSet, basename="skeleton")
 router.register("segments", SegmentViewSet, basename="segment")
 router.register("jobs", JobViewSet, basename="job")
 router.register("models", TrainedModelViewSet, basename="trainedmodel")
+router.register("annotations", EffortAnnotationViewSet, basename="annotation")
+router.register("panels", PanelViewSet, basename="panel")
+router.register("surveys", CampaignViewSet, basename="survey")
 
 api: list = [
     path("auth/token/", ObtainToken.as_view(), name="api-token"),
     path("me/", Me.as_view(), name="api-me"),
     path("job-types/", JobTypesView.as_view(), name="api-job-types"),
+    path("takes/<int:pk>/agreement/", TakeAgreementView.as_view(), name="take-agreement"),
     path("schema/", SpectacularAPIView.as_view(), name="api-schema"),
     path("docs/", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
     path("", include(router.urls)),

@@ -226,6 +226,20 @@ class PersonalityApplyParams(serializers.Serializer):
     amount = serializers.FloatField(default=1.0, min_value=0.0, max_value=2.0)
 
 
+class SurveyGenerateParams(serializers.Serializer):
+    """Generate a survey campaign's clips and questions (started by POST /api/surveys/)."""
+
+    title = "Generate survey clips"
+    campaign = serializers.IntegerField(help_text="campaign id")
+
+    def validate_campaign(self, value: int) -> int:
+        from surveys.models import Campaign
+
+        if not Campaign.objects.filter(pk=value).exists():
+            raise serializers.ValidationError(f"campaign {value} does not exist")
+        return value
+
+
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     "import": ImportParams,
     "positions": PositionsParams,
@@ -238,6 +252,7 @@ JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     "interpolate": InterpolateParams,
     "personality_train": PersonalityTrainParams,
     "personality_apply": PersonalityApplyParams,
+    "survey_generate": SurveyGenerateParams,
 }
 
 

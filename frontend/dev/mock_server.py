@@ -1,9 +1,13 @@
 #!/usr/bin/env python3
 """Stand-in for the Django site, for working on the frontend without the backend.
 
-Serves frontend/dist at /static/, renders /viewer/ and /takes/ from the real Django
-templates (template tags stripped, {% static %} resolved), and answers the take API with
-procedurally generated stick figures in the EMSF binary frames format.
+Serves frontend/dist at /static/, renders the pages (/viewer/, /takes/, /jobs/, /jobs/<id>/,
+/jobs/new/) from the real Django templates (template tags stripped, {% static %} resolved),
+answers the take API with procedurally generated stick figures in the EMSF binary frames
+format, and the jobs API with canned jobs whose state advances with wall-clock time (see
+JOBS below): a finished interpolation with a family of five generated takes and plots of
+every kind, a finished classifier, a long running job, a short one that finishes ~12 s
+after start, a failed job with a traceback, a queued and a cancelled one.
 
     cd frontend && npm run build && python3 dev/mock_server.py --port 8765
     open http://127.0.0.1:8765/viewer/?takes=1,2
@@ -19,10 +23,13 @@ import math
 import re
 import struct
 import sys
+import time
 from functools import lru_cache
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import parse_qs, urlencode, urlparse
+
+import mock_jobs
 
 FRONTEND = Path(__file__).resolve().parent.parent
 DIST = FRONTEND / "dist"
@@ -104,6 +111,8 @@ TAKES = [
         "performer": None,
         "_gen": None,  # its frames endpoint answers 404, to exercise the viewer's error path
     },
+    # The interpolation family of job 1: low (11), high (12) and five generated members.
+    *mock_jobs.family_takes(),
 ]
 
 
@@ -112,7 +121,7 @@ def public(take: dict) -> dict:
     out["joint_count"] = len(SKELETON)
     out["joints"] = [name for name, _, _ in SKELETON]
     out["duration"] = take["frame_count"] / take["fps"]
-    out["provenance"] = {"generator": "frontend/dev/mock_server.py"}
+    out["provenance"] = take.get("_provenance") or {"generator": "frontend/dev/mock_server.py"}
     return out
 
 
@@ -172,7 +181,7 @@ def figure(t: float, g: dict) -> list[tuple[float, float, float]]:
     return pts
 
 
-@lru_cache(maxsize=8)
+@lru_cache(maxsize=16)
 def frames_blob(take_id: int) -> bytes:
     take = next(t for t in TAKES if t["id"] == take_id)
     g = take["_gen"]
@@ -202,6 +211,9 @@ def frames_blob(take_id: int) -> bytes:
     return b"EMSF" + struct.pack("<II", 1, len(text)) + text + body
 
 
+PAGES = {"/viewer/": "viewer", "/takes/": "takes", "/jobs/": "jobs", "/jobs/new/": "job_new"}
+
+
 def render_page(name: str) -> bytes:
     """The Django template with its tags resolved the simple way, inside a base-like shell."""
     src = (TEMPLATES / f"{name}.html").read_text(encoding="utf-8")
@@ -227,7 +239,7 @@ def render_page(name: str) -> bytes:
 {resolve(block("head"))}
 </head><body>
 <nav class="ems-nav"><span class="brand">Expressive Motion Studio</span>
-<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><span style="flex:1"></span>
+<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><a href="/jobs/">Jobs</a><span style="flex:1"></span>
 <span style="color:#8f9bb3;font-size:12px">mock server</span></nav>
 <main class="ems-main">{resolve(block("content"))}</main>
 {resolve(block("scripts"))}
@@ -268,8 +280,8 @@ class Handler(BaseHTTPRequestHandler):
         query = {k: v[-1] for k, v in parse_qs(url.query).items()}
         if path in ("/", ""):
             self.send(302, b"", "text/plain", {"Location": "/takes/"})
-        elif path in ("/viewer/", "/takes/"):
-            self.send(200, render_page(path.strip("/")), "text/html; charset=utf-8",
+        elif page := PAGES.get(path) or ("job" if re.fullmatch(r"/jobs/\d+/", path) else None):
+            self.send(200, render_page(page), "text/html; charset=utf-8",
                       {"Set-Cookie": "csrftoken=mock-csrf-token; Path=/; SameSite=Lax"})
         elif path.startswith("/static/"):
             self.static(path[len("/static/"):])
@@ -287,30 +299,143 @@ class Handler(BaseHTTPRequestHandler):
                 self.error(404, "not_found", "This take has no frame data yet.")
                 return
             self.send(200, frames_blob(take["id"]), "application/octet-stream")
+        elif m := re.fullmatch(r"/api/takes/(\d+)/export/", path):
+            take = self.find(int(m.group(1)))
+            if take:
+                body = f"HIERARCHY\n# mock BVH export of take {take['id']} ({take['name']})\n".encode()
+                self.send(200, body, "text/plain; charset=utf-8",
+                          {"Content-Disposition": f'attachment; filename="take-{take["id"]}.bvh"'})
+        elif path == "/api/jobs/":
+            self.list_jobs(query)
+        elif m := re.fullmatch(r"/api/jobs/(\d+)/", path):
+            job = self.find_job(int(m.group(1)))
+            if job:
+                self.json(200, mock_jobs.public_job(job))
+        elif m := re.fullmatch(r"/api/jobs/(\d+)/plots/", path):
+            job = self.find_job(int(m.group(1)))
+            if job:
+                mock_jobs.advance(job)
+                self.json(200, {"plots": job.get("_plots", []) if job["state"] == "succeeded" else []})
+        elif path == "/api/job-types/":
+            self.json(200, {"types": mock_jobs.JOB_TYPES})
+        elif path == "/api/models/":
+            self.json(200, {"count": len(mock_jobs.MODELS), "next": None, "previous": None, "results": mock_jobs.MODELS})
         elif path.startswith("/api/"):
             self.error(404, "not_found", f"No API endpoint at {path}.")
         else:
             self.send(404, b"not found", "text/plain")
 
-    def find(self, take_id: int) -> dict | None:
-        take = next((t for t in TAKES if t["id"] == take_id), None)
-        if take is None:
-            self.error(404, "not_found", f"Take {take_id} does not exist.")
-        return take
+    # ---- jobs ---------------------------------------------------------------------------
 
-    def list_takes(self, query: dict, raw: str) -> None:
-        rows = [t for t in TAKES if all(not query.get(k) or str(t.get(k)) == query[k]
-                                        for k in ("content", "style", "intensity", "source"))]
-        ordering = query.get("ordering", "")
-        if ordering:
-            key = ordering.lstrip("-")
-            if key not in {"id", "name", "fps", "frame_count", "content", "style"}:
-                self.error(400, "invalid", f"Cannot order by {key}.", {"ordering": ["unknown field"]})
+    def find_job(self, job_id: int) -> dict | None:
+        job = self.server.jobs.get(job_id)  # type: ignore[attr-defined]
+        if job is None:
+            self.error(404, "not_found", f"Job {job_id} does not exist.")
+        return job
+
+    def list_jobs(self, query: dict) -> None:
+        jobs = [mock_jobs.advance(j) for j in self.server.jobs.values()]  # type: ignore[attr-defined]
+        rows = [j for j in jobs if all(not query.get(k) or j[k] == query[k] for k in ("state", "type"))]
+        ordering = query.get("ordering") or "-created_at"
+        key = ordering.lstrip("-")
+        if key not in {"created_at", "id", "state", "type"}:
+            self.error(400, "invalid", f"Cannot order by {key}.", {"ordering": ["unknown field"]})
+            return
+        rows.sort(key=lambda j: (j[key], j["id"]), reverse=ordering.startswith("-"))
+        self.paginate(rows, query, "/api/jobs/", mock_jobs.public_job, self.server.jobs_page_size)  # type: ignore[attr-defined]
+
+    def do_POST(self) -> None:
+        path = urlparse(self.path).path
+        length = int(self.headers.get("Content-Length") or 0)
+        raw = self.rfile.read(length) if length else b""
+        if self.headers.get("X-CSRFToken") != "mock-csrf-token":
+            self.error(403, "permission_denied", "CSRF Failed: CSRF token missing or incorrect.")
+            return
+        try:
+            body = json.loads(raw or b"{}")
+        except ValueError:
+            self.error(400, "parse_error", "JSON parse error.")
+            return
+        if path == "/api/jobs/":
+            self.create_job(body)
+        elif m := re.fullmatch(r"/api/jobs/(\d+)/cancel/", path):
+            job = self.find_job(int(m.group(1)))
+            if job is None:
                 return
-            rows.sort(key=lambda t: (t.get(key) is None, t.get(key)), reverse=ordering.startswith("-"))
+            mock_jobs.advance(job)
+            if job["state"] not in ("queued", "running"):
+                self.error(409, "conflict", f"Job {job['id']} has already finished ({job['state']}).")
+                return
+            job.pop("_run", None)
+            job.update(state="cancelled", message="Cancelled by ana", finished_at=mock_jobs.iso(time.time()))
+            self.json(200, mock_jobs.public_job(job))
+        elif m := re.fullmatch(r"/api/jobs/(\d+)/retry/", path):
+            job = self.find_job(int(m.group(1)))
+            if job is None:
+                return
+            mock_jobs.advance(job)
+            if job["state"] not in ("failed", "cancelled"):
+                self.error(409, "conflict", f"Only failed or cancelled jobs can be retried; job {job['id']} is {job['state']}.")
+                return
+            new = self.new_job(job["type"], job["params"])
+            new["_final"] = job.get("_retry_final", job.get("_final", {}))
+            new["_plots"] = job.get("_retry_plots", job.get("_plots", []))
+            self.json(202, {"job": new["id"], **mock_jobs.public_job(new)})
+        else:
+            self.error(404, "not_found", f"No API endpoint at {path}.")
+
+    def new_job(self, type_: str, params: dict) -> dict:
+        jobs = self.server.jobs  # type: ignore[attr-defined]
+        now = time.time()
+        jid = max(jobs) + 1
+        job = mock_jobs._job(jid, type_, params, "queued", now, _run=(now + 1.5, 5.0), _final={}, _plots=[])
+        jobs[jid] = job
+        return job
+
+    def create_job(self, body: dict) -> None:
+        type_ = body.get("type")
+        params = body.get("params", {})
+        spec = next((t for t in mock_jobs.JOB_TYPES if t["type"] == type_), None)
+        if spec is None:
+            known = ", ".join(t["type"] for t in mock_jobs.JOB_TYPES)
+            self.error(400, "invalid", "Invalid input.", {"type": [f"unknown job type {type_!r}; one of {known}"]})
+            return
+        if not isinstance(params, dict):
+            self.error(400, "invalid", "Invalid input.", {"params": ["must be an object"]})
+            return
+        errors: dict[str, list[str]] = {}
+        take_ids = {t["id"] for t in TAKES}
+        for f in spec["fields"]:
+            v = params.get(f["name"])
+            if v is None:
+                if f["required"]:
+                    errors[f["name"]] = ["This field is required."]
+                continue
+            if f["kind"] == "take" and v not in take_ids:
+                errors[f["name"]] = [f'Invalid pk "{v}" - object does not exist.']
+            if f["kind"] == "takes" and (not isinstance(v, list) or not v or any(i not in take_ids for i in v)):
+                errors[f["name"]] = ["Give at least one existing take."]
+            if f["kind"] == "number" and not isinstance(v, (int, float)):
+                errors[f["name"]] = ["A valid number is required."]
+            if f["kind"] == "numbers" and (not isinstance(v, list) or not v):
+                errors[f["name"]] = ["Give at least one number."]
+        if type_ == "interpolate" and params.get("low_take") is not None and params.get("low_take") == params.get("high_take"):
+            errors.setdefault("non_field_errors", []).append("low_take and high_take must be different takes.")
+        if type_ == "classify" and isinstance(params.get("test_fraction"), (int, float)) and not 0 < params["test_fraction"] < 1:
+            errors["test_fraction"] = ["Ensure this value is between 0 and 1."]
+        if errors:
+            self.error(400, "invalid", "Invalid job parameters.", {"params": errors})
+            return
+        job = self.new_job(type_, params)
+        if type_ == "interpolate":
+            job["_final"] = mock_jobs.INTERPOLATE_RESULT
+            job["_plots"] = mock_jobs.INTERPOLATE_PLOTS
+        self.json(202, {"job": job["id"], **mock_jobs.public_job(job)})
+
+    def paginate(self, rows: list, query: dict, base: str, render, default_size: int) -> None:
         try:
             page = int(query.get("page", "1"))
-            size = int(query.get("page_size", self.server.page_size))  # type: ignore[attr-defined]
+            size = int(query.get("page_size", default_size))
         except ValueError:
             self.error(400, "invalid", "page must be an integer", {"page": ["not an integer"]})
             return
@@ -322,14 +447,37 @@ class Handler(BaseHTTPRequestHandler):
         def link(n: int) -> str:
             q = {k: v for k, v in query.items() if k != "page"}
             q["page"] = str(n)
-            return f"http://{self.headers.get('Host')}/api/takes/?{urlencode(q)}"
+            return f"http://{self.headers.get('Host')}{base}?{urlencode(q)}"
 
         self.json(200, {
             "count": len(rows),
             "next": link(page + 1) if page < pages else None,
             "previous": link(page - 1) if page > 1 else None,
-            "results": [public(t) for t in rows[(page - 1) * size: page * size]],
+            "results": [render(r) for r in rows[(page - 1) * size: page * size]],
         })
+
+    # ---- takes --------------------------------------------------------------------------
+
+    def find(self, take_id: int) -> dict | None:
+        take = next((t for t in TAKES if t["id"] == take_id), None)
+        if take is None:
+            self.error(404, "not_found", f"Take {take_id} does not exist.")
+        return take
+
+    def list_takes(self, query: dict, raw: str) -> None:
+        rows = [t for t in TAKES if all(not query.get(k) or str(t.get(k)) == query[k]
+                                        for k in ("content", "style", "intensity", "source"))]
+        if search := query.get("search", "").strip().lower():
+            rows = [t for t in rows if any(search in str(t.get(k) or "").lower()
+                                           for k in ("name", "content", "style", "intensity"))]
+        ordering = query.get("ordering", "")
+        if ordering:
+            key = ordering.lstrip("-")
+            if key not in {"id", "name", "fps", "frame_count", "content", "style"}:
+                self.error(400, "invalid", f"Cannot order by {key}.", {"ordering": ["unknown field"]})
+                return
+            rows.sort(key=lambda t: (t.get(key) is None, t.get(key)), reverse=ordering.startswith("-"))
+        self.paginate(rows, query, "/api/takes/", public, self.server.page_size)  # type: ignore[attr-defined]
 
     def static(self, rel: str) -> None:
         target = (DIST / rel).resolve()
@@ -346,12 +494,15 @@ def main() -> None:
     parser.add_argument("--host", default="127.0.0.1")
     parser.add_argument("--port", type=int, default=8765)
     parser.add_argument("--page-size", type=int, default=3, help="takes per list page")
+    parser.add_argument("--jobs-page-size", type=int, default=10, help="jobs per list page")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args()
     server = ThreadingHTTPServer((args.host, args.port), Handler)
     server.page_size = args.page_size  # type: ignore[attr-defined]
     server.quiet = args.quiet  # type: ignore[attr-defined]
-    print(f"mock server on http://{args.host}:{args.port}/  (viewer: /viewer/?takes=1,2)", flush=True)
+    server.jobs_page_size = args.jobs_page_size  # type: ignore[attr-defined]
+    server.jobs = mock_jobs.initial_jobs()  # type: ignore[attr-defined]
+    print(f"mock server on http://{args.host}:{args.port}/  (viewer: /viewer/?takes=1,2, jobs: /jobs/)", flush=True)
     try:
         server.serve_forever()
     except KeyboardInterrupt:

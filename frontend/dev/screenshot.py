@@ -3,7 +3,9 @@
 
 Starts dev/mock_server.py on a free port (unless --base is given), opens the viewer and the
 take list, checks the test hooks, that two frames differ in pixels, joint picking, the
-error path, and writes PNGs to --out.
+error path; then the job pages (list with live refresh, cancel and retry; job detail with
+plots, error and polling; the launcher with prefill, field errors and the take picker) and
+the viewer's family mode with its alpha slider; and writes PNGs to --out.
 
     npm run build
     /work/main/.venv/bin/python dev/screenshot.py --out /tmp/ems-shots
@@ -55,6 +57,125 @@ def check(cond: bool, message: str, failures: list[str]) -> None:
     print(("ok   " if cond else "FAIL ") + message)
     if not cond:
         failures.append(message)
+
+
+def jobs_checks(page, base: str, out: Path, failures: list[str]) -> None:
+    """The job pages and the viewer's family mode against the mock's canned jobs."""
+    # Job list: live refresh while jobs run, cancel, retry.
+    page.goto(f"{base}/jobs/")
+    page.wait_for_selector("#jobs-body tr[data-job]", timeout=15000)
+    states = page.eval_on_selector_all("#jobs-body tr[data-job]", "rows => rows.map(r => r.dataset.state)")
+    check({"running", "failed", "succeeded"} <= set(states), f"job list shows running, failed and succeeded jobs ({states})", failures)
+    page.screenshot(path=str(out / "jobs.png"))
+    before = page.evaluate("window.__jobs.lastLoaded")
+    page.wait_for_timeout(2600)
+    after = page.evaluate("window.__jobs.lastLoaded")
+    check(after > before, f"list refreshes every 2 s while a job runs (+{after - before} ms)", failures)
+    page.click('#jobs-body tr[data-job="4"] button[data-action="cancel"]')
+    page.wait_for_selector('#jobs-body tr[data-job="4"][data-state="cancelled"]', timeout=5000)
+    check(True, "Cancel turns a queued job into cancelled", failures)
+    count = page.evaluate("window.__jobs.count")
+    page.click('#jobs-body tr[data-job="3"] button[data-action="retry"]')
+    page.wait_for_function(f"window.__jobs.count > {count}", timeout=5000)
+    check(True, "Retry adds a new job", failures)
+    page.select_option("#job-filters select[name=state]", "failed")
+    page.wait_for_function("location.search.includes('state=failed') && window.__jobs.results.every(j => j.state === 'failed') && !window.__jobs.loading", timeout=5000)
+    check(page.locator("#jobs-body tr[data-job]").count() >= 1, "state filter goes to the URL and the table", failures)
+    page.screenshot(path=str(out / "jobs-filtered.png"))
+
+    # Finished interpolation: params, result, generated takes, five plots.
+    page.goto(f"{base}/jobs/1/")
+    page.wait_for_function("window.__jobPage && window.__jobPage.ready", timeout=20000)
+    n = page.evaluate("window.__jobPage.plotsRendered")
+    check(n == 5 and page.locator("#job-plots svg").count() == 5, f"job 1 draws its 5 plots ({n})", failures)
+    kinds = page.evaluate("window.__jobPage.plots.map(p => p.kind)")
+    check({"line", "scatter", "bar", "heatmap"} <= set(kinds), f"every plot kind is drawn ({kinds})", failures)
+    check(page.locator("#job-takes tr[data-take]").count() == 5, "job 1 lists its 5 generated takes", failures)
+    check(page.get_attribute("#open-family", "href") == "/viewer/?family=1", "Open family in viewer link", failures)
+    check("format=bvh" in (page.get_attribute("#job-takes a:has-text('Export BVH')", "href") or ""), "Export BVH links", failures)
+    page.screenshot(path=str(out / "job-interpolate.png"), full_page=True)
+    page.screenshot(path=str(out / "job-interpolate-top.png"))
+
+    page.goto(f"{base}/jobs/5/")
+    page.wait_for_function("window.__jobPage && window.__jobPage.ready", timeout=20000)
+    check(page.locator(".matrix-table").count() == 1, "classifier result shows the confusion matrix as a table", failures)
+    page.screenshot(path=str(out / "job-classify.png"), full_page=True)
+
+    page.goto(f"{base}/jobs/3/")
+    page.wait_for_function("window.__jobPage && window.__jobPage.ready", timeout=20000)
+    head = page.inner_text("#error-headline")
+    check(head.startswith("Not enough labelled takes") and not page.is_visible("#error-traceback"), "failed job: headline shown, traceback collapsed", failures)
+    page.click(".error-detail summary")
+    check(page.is_visible("#error-traceback"), "traceback expands", failures)
+    page.screenshot(path=str(out / "job-failed.png"), full_page=True)
+
+    page.goto(f"{base}/jobs/2/")
+    page.wait_for_function("window.__jobPage && window.__jobPage.job", timeout=10000)
+    p1 = page.evaluate("window.__jobPage.job.progress")
+    page.wait_for_timeout(2200)
+    p2 = page.evaluate("window.__jobPage.job.progress")
+    check(p2 > p1 and page.evaluate("window.__jobPage.ready") is False, f"running job polls ({p1:.3f} -> {p2:.3f}), not ready", failures)
+    page.screenshot(path=str(out / "job-running.png"))
+
+    page.goto(f"{base}/jobs/6/")  # finishes ~12 s after the mock starts
+    page.wait_for_function("window.__jobPage && window.__jobPage.ready", timeout=30000)
+    check(page.evaluate("window.__jobPage.job.state") == "succeeded", "polling follows a job to success", failures)
+
+    page.goto(f"{base}/jobs/999/")
+    page.wait_for_selector("#job-load-error:not([hidden])", timeout=10000)
+    check("does not exist" in page.inner_text("#job-load-error"), "missing job says so", failures)
+
+    # Family mode in the viewer.
+    page.goto(f"{base}/viewer/?family=1")
+    page.wait_for_function("window.__viewer && window.__viewer.ready", timeout=30000)
+    fam = page.evaluate("window.__viewer.family")
+    check(page.evaluate("window.__viewer.alpha") == 0.5 and fam["visible"] == "103", f"family starts at the middle alpha ({fam['visible']})", failures)
+    canvas = page.locator("canvas.mv-canvas")
+    a = canvas.screenshot()
+    page.screenshot(path=str(out / "viewer-family.png"))
+    shown = page.evaluate("window.__viewer.setAlpha(1.4)")
+    page.wait_for_timeout(100)
+    check(shown == 1.5 and page.evaluate("window.__viewer.family.visible") == "105", "setAlpha snaps to the nearest stop", failures)
+    labels = page.eval_on_selector_all(".mv-label", "els => els.filter(e => e.style.display !== 'none').map(e => e.querySelector('.mv-label-title').firstChild.textContent)")
+    check(labels == ["low · α=0", "α=1.5 (generated)", "high · α=1"], f"slot labels {labels}", failures)
+    b = canvas.screenshot()
+    check(a != b, "switching alpha changes the middle figure", failures)
+    page.focus("#alpha-slider")
+    page.keyboard.press("ArrowLeft")
+    check(page.evaluate("window.__viewer.alpha") == 0.75, "arrow keys walk the alpha stops", failures)
+    page.evaluate("window.__viewer.setAlpha(-0.5); window.__viewer.setFrame(40)")
+    page.wait_for_timeout(100)
+    check(page.evaluate("window.__viewer.frame") == 40, "setFrame still works in family mode", failures)
+    check(page.evaluate("Number(document.getElementById('alpha-slider').value)") == -0.5, "slider thumb follows setAlpha", failures)
+    page.screenshot(path=str(out / "viewer-family-extrapolated.png"))
+
+    # Launcher: prefill, server-side errors, take picker, submit.
+    page.goto(f"{base}/jobs/new/?type=interpolate&low_take=11&high_take=11")
+    page.wait_for_function("window.__jobNew && window.__jobNew.ready", timeout=10000)
+    page.wait_for_selector('[data-field="high_take"] .chip-text:has-text("Walk")', timeout=5000)
+    check(page.evaluate("window.__jobNew.raw.interpolate.low_take") == "11", "launcher prefills from the query string", failures)
+    page.click("#submit-job")
+    page.wait_for_selector("#form-error:not([hidden])", timeout=5000)
+    check("must be different" in page.inner_text("#form-error"), "non-field error shown", failures)
+    page.fill("#f-alphas", "0.5, nope")
+    page.click("#submit-job")
+    check(page.locator('[data-field="alphas"].has-error').count() == 1, "bad numbers flagged next to the field", failures)
+    page.fill("#f-alphas", "-0.5, 0.5, 1.5")
+    page.click("#f-high_take")
+    page.keyboard.type("proud")
+    page.wait_for_selector('#f-high_take-results li[data-take="12"]', timeout=5000)
+    page.screenshot(path=str(out / "job-new-picker.png"))
+    page.click('#f-high_take-results li[data-take="12"]')
+    page.click("#submit-job")
+    page.wait_for_url("**/jobs/*/", timeout=5000)
+    check(True, f"submitting goes to the new job ({page.url})", failures)
+
+    page.goto(f"{base}/jobs/new/?type=classify&takes=1,2&test_fraction=2")
+    page.wait_for_function("window.__jobNew && window.__jobNew.ready", timeout=10000)
+    page.click("#submit-job")
+    page.wait_for_selector('[data-field="test_fraction"].has-error', timeout=5000)
+    check("between 0 and 1" in page.inner_text('[data-field="test_fraction"] .field-errors'), "API field error next to its field", failures)
+    page.screenshot(path=str(out / "job-new-error.png"), full_page=True)
 
 
 def main() -> int:
@@ -185,10 +306,12 @@ def main() -> int:
             page.wait_for_url("**/viewer/?takes=*")
             check("takes=" in page.url, f"open in viewer goes to {page.url}", failures)
 
+            jobs_checks(page, base, out, failures)
+
             browser.close()
             errors = [line for line in logs if line.startswith(("error", "pageerror"))]
-            # the error-path page logs its 404s on purpose
-            unexpected = [e for e in errors if "404" not in e]
+            # the error paths log their 404s (missing take/job) and 400s (rejected params) on purpose
+            unexpected = [e for e in errors if "404" not in e and "400" not in e]
             check(not unexpected, f"no unexpected console errors {unexpected}", failures)
     finally:
         if server:

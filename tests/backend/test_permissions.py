@@ -18,6 +18,29 @@ from .conftest import make_user
 pytestmark = pytest.mark.django_db
 
 PUBLIC = {"/api/auth/token/", "/api/schema/", "/api/docs/", "/healthz", "/readyz"}
+# Reads that only some roles may make (every other read is open to every role).
+RESTRICTED_READS = {
+    "/api/surveys/1/next/": {"laban_expert", "admin"},
+    "/api/surveys/1/analysis/": {"researcher", "admin"},
+    "/api/surveys/1/export/": {"researcher", "admin"},
+}
+# Writes by role (admin may write everything): full-path patterns.
+WRITES = {
+    "laban_expert": (
+        r"/api/annotations/(1/|import/)?",
+        r"/api/segments/(1/)?",
+        r"/api/surveys/1/responses/",
+    ),
+    "researcher": (
+        r"/api/takes/(1/)?",
+        r"/api/jobs/(1/(cancel|retry)/)?",
+        r"/api/performers/(1/)?",
+        r"/api/sessions/(1/)?",
+        r"/api/segments/(1/)?",
+        r"/api/panels/(1/(close/)?)?",
+        r"/api/surveys/",
+    ),
+}
 UNSAFE = ("post", "put", "patch", "delete")
 
 
@@ -97,10 +120,30 @@ def test_viewers_can_read_but_never_write(path, callback):
     client.force_authenticate(make_user("viewer"))
     for method in allowed_methods(callback):
         status = getattr(client, method)(path).status_code
-        if method in UNSAFE:
+        if method in UNSAFE or "viewer" not in RESTRICTED_READS.get(path, {"viewer"}):
             assert status == 403, (method, path, status)
         else:
             assert status not in (401, 403), (method, path, status)
+
+
+def _may_write(role: str, path: str) -> bool:
+    return any(re.fullmatch(p, path) for p in WRITES.get(role, ()))
+
+
+@pytest.mark.parametrize("role", ["laban_expert", "researcher"])
+@pytest.mark.parametrize(("path", "callback"), ROUTES, ids=[p for p, _ in ROUTES])
+def test_each_role_reaches_exactly_its_endpoints(role, path, callback):
+    if path in PUBLIC or path == "/api/me/":
+        return
+    client = APIClient()
+    client.force_authenticate(make_user(role))
+    for method in allowed_methods(callback):
+        status = getattr(client, method)(path).status_code
+        if method in UNSAFE:
+            expected_ok = _may_write(role, path)
+        else:
+            expected_ok = role in RESTRICTED_READS.get(path, {role})
+        assert (status != 403) == expected_ok, (role, method, path, status)
 
 
 def test_laban_experts_cannot_upload_or_run_jobs():

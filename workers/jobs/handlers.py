@@ -17,7 +17,7 @@ from motions import services as motion_services
 from motions import storage
 from motions.models import Take
 
-from . import laban
+from . import laban, surveys
 from .context import JobContext
 
 
@@ -58,4 +58,5 @@ HANDLERS: dict[str, Callable[[Job, JobContext], dict[str, Any]]] = {
     "import": handle_import,
     "positions": handle_positions,
     **laban.HANDLERS,
+    **surveys.HANDLERS,
 }

@@ -49,6 +49,8 @@ INSTALLED_APPS = [
     "common",
     "motions",
     "learning",
+    "laban",
+    "surveys",
     "pages",
 ]
 

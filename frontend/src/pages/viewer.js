@@ -1,13 +1,20 @@
 import '../styles/viewer.css';
-import { getFrames, getTake } from '../api/index.js';
+import { getFrames, getJob, getTake } from '../api/index.js';
 import { badge, el } from '../ui/dom.js';
+import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
+import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 
 /**
  * Viewer page controller: reads ?takes=1,2 (and optional &layout=overlay), loads each
  * take's metadata and binary frames, hands them to MotionViewer and wires the controls.
+ * Family mode (?family=<interpolate job id>[&alpha=a]) loads the low take, every generated
+ * take and the high take once, shows low | generated at α | high in sync, and switches the
+ * middle slot with the α slider.
  */
+
+const FAMILY_COLORS = { low: '#4cc2ff', generated: '#b197fc', high: '#ffa94d' };
 
 const SPEEDS = [0.1, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 3, 4];
 
@@ -27,6 +34,8 @@ const ui = {
   layout: 'side',
   followRoot: false,
   picked: null,
+  // family mode: {jobId, low, high, members: [{id, alpha, actor}], lowActor, highActor, index}
+  family: null,
 };
 
 const $ = (id) => document.getElementById(id);
@@ -55,10 +64,17 @@ function hideMessage() {
   $('viewer-message').hidden = true;
 }
 
+function legendEntries() {
+  if (!ui.family) return ui.takes;
+  const f = ui.family;
+  const current = f.members[f.index];
+  return [f.lowSlot, current?.slot, f.highSlot].filter(Boolean);
+}
+
 function renderLegend() {
   const legend = $('take-legend');
   legend.replaceChildren(
-    ...ui.takes.map(({ id, take, frames, color }) => {
+    ...legendEntries().map(({ id, take, frames, color, role }) => {
       const duration = frames.frames / frames.fps;
       const meta = [take.performer, take.content, take.style, take.intensity]
         .filter((v) => v !== undefined && v !== null && v !== '')
@@ -70,6 +86,7 @@ function renderLegend() {
         el(
           'div',
           { class: 'legend-body' },
+          role ? el('div', { class: 'legend-role', text: role }) : null,
           el('div', { class: 'legend-name' }, el('span', { text: take.name || `Take ${id}` }), ' ', badge(sourceBadge(frames.source || take.source))),
           el('div', {
             class: 'legend-meta',
@@ -175,7 +192,205 @@ function exposeTestHooks(viewer) {
       return ui.picked;
     },
     viewer,
+    /** Family mode: the α of the generated take in the middle slot (null otherwise). */
+    get alpha() {
+      return ui.family ? (ui.family.members[ui.family.index]?.alpha ?? null) : null;
+    },
+    get alphas() {
+      return ui.family ? ui.family.members.map((m) => m.alpha) : [];
+    },
+    /** Switch the middle slot to the generated take nearest to α; returns the α shown. */
+    setAlpha: (a) => setAlpha(viewer, a),
+    get family() {
+      if (!ui.family) return null;
+      const f = ui.family;
+      return { job: f.jobId, low: f.low, high: f.high, visible: f.members[f.index]?.id ?? null, members: f.members.map((m) => ({ id: m.id, alpha: m.alpha })) };
+    },
   };
+}
+
+// ---- family mode ----------------------------------------------------------------------
+
+function setAlpha(viewer, a, { updateUrl = true } = {}) {
+  const f = ui.family;
+  if (!f) return null;
+  const loaded = f.members.filter((m) => m.actor !== null);
+  if (loaded.length === 0) return null;
+  const target = loaded[nearestIndex(loaded.map((m) => m.alpha), a)];
+  f.index = f.members.indexOf(target);
+  for (const m of f.members) if (m.actor !== null && m !== target) viewer.setTakeVisible(m.actor, false);
+  viewer.setTakeVisible(target.actor, true);
+  renderAlpha();
+  renderLegend();
+  if (updateUrl) {
+    const q = new URLSearchParams(window.location.search);
+    q.set('alpha', formatAlpha(target.alpha));
+    window.history.replaceState(null, '', `${window.location.pathname}?${q.toString()}`);
+  }
+  return target.alpha;
+}
+
+function renderAlpha() {
+  const f = ui.family;
+  const current = f.members[f.index];
+  const slider = $('alpha-slider');
+  // While dragging, the thumb follows the pointer; otherwise it sits on the shown stop.
+  if (current && !slider.dataset.dragging) slider.value = String(current.alpha);
+  if (current) {
+    const scale = alphaScale(f.members.map((m) => m.alpha));
+    slider.style.setProperty('--alpha-pos', `${scale.pct(current.alpha)}%`);
+  }
+  $('alpha-value').textContent = current ? alphaLabel(current.alpha) : 'α = —';
+  for (const stop of document.querySelectorAll('#alpha-scale .alpha-stop')) {
+    stop.classList.toggle('is-current', current !== undefined && Number(stop.dataset.alpha) === current.alpha);
+  }
+}
+
+function buildAlphaControl(viewer) {
+  const f = ui.family;
+  const alphas = f.members.map((m) => m.alpha);
+  const scale = alphaScale(alphas);
+  const slider = $('alpha-slider');
+  slider.min = String(scale.min);
+  slider.max = String(scale.max);
+  const marks = [
+    el('div', { class: 'alpha-mark alpha-mark-low', style: `left:${scale.low}%`, title: 'the low take (α = 0)' }, el('span', { text: 'low' })),
+    el('div', { class: 'alpha-mark alpha-mark-high', style: `left:${scale.high}%`, title: 'the high take (α = 1)' }, el('span', { text: 'high' })),
+    ...scale.stops.map((s, i) =>
+      el(
+        'button',
+        {
+          type: 'button',
+          tabindex: '-1',
+          class: `alpha-stop${f.members[i].actor === null ? ' is-missing' : ''}`,
+          style: `left:${s.pct}%`,
+          dataset: { alpha: String(s.alpha) },
+          title: `${alphaLabel(s.alpha)}${f.members[i].actor === null ? ' (failed to load)' : ''}`,
+          onclick: () => setAlpha(viewer, s.alpha),
+        },
+        el('span', { class: 'alpha-tick' }),
+        el('span', { class: 'alpha-stop-label', text: s.label }),
+      ),
+    ),
+  ];
+  $('alpha-scale').replaceChildren(...marks);
+  $('alpha-scale').removeAttribute('aria-hidden');
+  slider.setAttribute('aria-valuetext', '');
+  slider.addEventListener('input', () => {
+    const shown = setAlpha(viewer, Number(slider.value));
+    slider.setAttribute('aria-valuetext', shown === null ? '' : alphaLabel(shown));
+  });
+  slider.addEventListener('pointerdown', () => {
+    slider.dataset.dragging = '1';
+  });
+  const endDrag = () => {
+    delete slider.dataset.dragging;
+    renderAlpha();
+  };
+  slider.addEventListener('pointerup', endDrag);
+  slider.addEventListener('pointercancel', endDrag);
+  slider.addEventListener('change', () => renderAlpha());
+  slider.addEventListener('blur', () => renderAlpha());
+  // Arrow keys walk the discrete stops (a free range input would crawl in tiny steps).
+  slider.addEventListener('keydown', (e) => {
+    const loaded = f.members.filter((m) => m.actor !== null);
+    const pos = loaded.indexOf(f.members[f.index]);
+    let next = null;
+    if (e.key === 'ArrowRight' || e.key === 'ArrowUp') next = Math.min(pos + 1, loaded.length - 1);
+    else if (e.key === 'ArrowLeft' || e.key === 'ArrowDown') next = Math.max(pos - 1, 0);
+    else if (e.key === 'Home') next = 0;
+    else if (e.key === 'End') next = loaded.length - 1;
+    if (next === null) return;
+    e.preventDefault();
+    setAlpha(viewer, loaded[next].alpha);
+    slider.value = String(loaded[next].alpha);
+  });
+  $('alpha-job').textContent = `job #${f.jobId}`;
+  $('alpha-job').href = jobPageUrl(f.jobId);
+  $('alpha-control').hidden = false;
+  $('control-bar').classList.add('has-family');
+}
+
+async function runFamily(viewer, jobId, params) {
+  showMessage('loading', `Loading the interpolation family of job #${jobId}…`);
+  let job;
+  try {
+    job = await getJob(jobId);
+  } catch (err) {
+    ui.loading = false;
+    ui.errors.push({ id: `job ${jobId}`, message: describeError(err) });
+    showMessage('error', `Job #${jobId} could not be loaded`, [describeError(err)]);
+    return;
+  }
+  const { family, error } = familyFromJob(job);
+  if (!family) {
+    ui.loading = false;
+    ui.errors.push({ id: `job ${jobId}`, message: error });
+    showMessage('error', 'No interpolation family to show', [
+      el('div', {}, `${error.charAt(0).toUpperCase()}${error.slice(1)}. `, el('a', { href: jobPageUrl(jobId), text: `Open job #${jobId}` }), '.'),
+    ]);
+    return;
+  }
+  const ids = [...new Set([family.low, ...family.members.map((m) => m.id), family.high])];
+  showMessage('loading', `Loading ${ids.length} takes of job #${jobId}…`, [`low #${family.low} · ${family.members.length} generated · high #${family.high}`]);
+  const results = await Promise.allSettled(ids.map(loadTake));
+  const byId = new Map();
+  results.forEach((r, i) => {
+    if (r.status === 'fulfilled') byId.set(ids[i], r.value);
+    else ui.errors.push({ id: ids[i], message: describeError(r.reason) });
+  });
+  ui.loading = false;
+
+  // Actor order = slot order: low, every generated take (only one visible), high.
+  const add = (loaded, role, alpha) => {
+    const actor = viewer.addTake(loaded.frames, {
+      name: slotLabel(role, alpha),
+      subtitle: loaded.take.name || `Take ${loaded.id}`,
+      badge: sourceBadge(loaded.frames.source || loaded.take.source),
+      color: FAMILY_COLORS[role],
+    });
+    const slot = { ...loaded, color: actor.info.color, role: slotLabel(role, alpha) };
+    ui.takes.push(slot);
+    return { index: viewer.actors.length - 1, slot };
+  };
+  const f = { ...family, index: 0, lowSlot: null, highSlot: null };
+  ui.family = f;
+  const low = byId.get(family.low);
+  if (low) {
+    const r = add(low, 'low', 0);
+    f.lowSlot = r.slot;
+  }
+  f.members = family.members.map((m) => {
+    const loaded = byId.get(m.id);
+    if (!loaded) return { ...m, actor: null, slot: null };
+    const r = add(loaded, 'generated', m.alpha);
+    viewer.setTakeVisible(r.index, false);
+    return { ...m, actor: r.index, slot: r.slot };
+  });
+  const high = byId.get(family.high);
+  if (high) {
+    const r = add(high, 'high', 1);
+    f.highSlot = r.slot;
+  }
+
+  buildAlphaControl(viewer);
+  const requested = params.get('alpha');
+  const initial = requested !== null && Number.isFinite(Number(requested)) ? Number(requested) : f.members[Math.floor((f.members.length - 1) / 2)].alpha;
+  setAlpha(viewer, initial, { updateUrl: false });
+  viewer.frameCamera();
+  renderLegend();
+  syncFromViewer(viewer);
+  updateHud(viewer);
+
+  if (ui.errors.length) {
+    showMessage('error', ui.errors.length === 1 ? 'A take of the family failed to load' : `${ui.errors.length} takes of the family failed to load`, ui.errors.map((e) => `Take #${e.id}: ${e.message}`));
+  } else {
+    hideMessage();
+  }
+  viewer.setFrame(0);
+  viewer.render();
+  ui.ready = ui.errors.length === 0 && ui.takes.length > 0;
+  document.body.dataset.viewerReady = String(ui.ready);
 }
 
 function bindControls(viewer) {
@@ -282,6 +497,17 @@ async function main() {
     renderPick(viewer);
   });
   renderControls();
+
+  const familyId = (params.get('family') ?? '').trim();
+  if (familyId) {
+    if (!/^\d+$/.test(familyId)) {
+      ui.loading = false;
+      showMessage('error', 'Invalid family', [`"${familyId}" is not a job id.`]);
+      return;
+    }
+    await runFamily(viewer, familyId, params);
+    return;
+  }
 
   if (ui.ids.length === 0) {
     ui.loading = false;

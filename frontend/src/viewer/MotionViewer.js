@@ -165,9 +165,9 @@ export class MotionViewer {
   }
 
   _relayout() {
-    const bounds = this.actors.map((a) => a.bounds);
-    const offsets = arrange(bounds, this.layout);
-    this.actors.forEach((a, i) => a.setOffset(...offsets[i]));
+    const shown = this.visibleActors;
+    const offsets = arrange(shown.map((a) => a.bounds), this.layout);
+    shown.forEach((a, i) => a.setOffset(...offsets[i]));
     const floor = this.actors.length ? Math.min(...this.actors.map((a) => a.bounds.min[1])) : 0;
     this.actors.forEach((a) => a.setFloor(floor));
     this._rebuildGrid(floor);
@@ -177,7 +177,7 @@ export class MotionViewer {
   /** World-space box around every take over its whole motion, with current offsets. */
   sceneBounds() {
     const box = new THREE.Box3();
-    for (const a of this.actors) {
+    for (const a of this.visibleActors) {
       box.expandByPoint(new THREE.Vector3(...a.bounds.min).add(a.offset));
       box.expandByPoint(new THREE.Vector3(...a.bounds.max).add(a.offset));
     }
@@ -245,7 +245,30 @@ export class MotionViewer {
   // ---- playback -----------------------------------------------------------------------
 
   get reference() {
-    return referenceTrack(this.actors);
+    return referenceTrack(this.visibleActors);
+  }
+
+  /** Actors currently drawn (all of them unless some were hidden with setTakeVisible). */
+  get visibleActors() {
+    return this.actors.filter((a) => !a.hidden);
+  }
+
+  /**
+   * Show or hide one take (by index in `actors`) without unloading it. Hidden takes leave
+   * the layout, the clock's reference, picking and labels; the camera stays where it is.
+   */
+  setTakeVisible(index, visible) {
+    const a = this.actors[index];
+    if (!a || a.hidden === !visible) return;
+    a.hidden = !visible;
+    a.group.visible = Boolean(visible);
+    if (a.label) a.label.style.display = visible ? '' : 'none';
+    if (!visible && this.picked?.take === index) this.setPicked(null);
+    this._relayout();
+    a.frame = -1;
+    this._applyTime(true);
+    this.render();
+    this._emit('state', this.state());
   }
 
   /** Loop length in seconds: the longest take. */
@@ -354,6 +377,7 @@ export class MotionViewer {
   _applyTime(force = false) {
     let changed = false;
     for (const a of this.actors) {
+      if (a.hidden) continue;
       if (a.showFrame(frameAt(this.time, a.frames, a.fps))) changed = true;
     }
     const frame = this.frame;
@@ -370,8 +394,9 @@ export class MotionViewer {
   _meanRoot() {
     const sum = new THREE.Vector3();
     const v = new THREE.Vector3();
-    for (const a of this.actors) sum.add(a.rootWorld(v));
-    return sum.divideScalar(Math.max(this.actors.length, 1));
+    const shown = this.visibleActors;
+    for (const a of shown) sum.add(a.rootWorld(v));
+    return sum.divideScalar(Math.max(shown.length, 1));
   }
 
   _follow(snap) {
@@ -439,7 +464,7 @@ export class MotionViewer {
     this.camera.updateMatrixWorld();
     this.raycaster.setFromCamera(ndc, this.camera);
     const hits = this.raycaster.intersectObjects(
-      this.actors.map((a) => a.joints),
+      this.visibleActors.map((a) => a.joints),
       false,
     );
     const hit = hits.find((h) => h.instanceId !== undefined);
@@ -450,6 +475,7 @@ export class MotionViewer {
     const px = clientX - rect.left;
     const py = clientY - rect.top;
     this.actors.forEach((a, t) => {
+      if (a.hidden) return;
       for (let p = 0; p < a.points; p += 1) {
         a.worldPoint(p, v).project(this.camera);
         if (v.z < -1 || v.z > 1) continue;
@@ -522,7 +548,7 @@ export class MotionViewer {
     const v = new THREE.Vector3();
     const placed = [];
     for (const a of this.actors) {
-      if (!a.label) continue;
+      if (!a.label || a.hidden) continue;
       a.headWorld(v);
       v.y += a.bounds.height * 0.07;
       v.project(this.camera);

@@ -1,0 +1,132 @@
+"""Annotations, panels and agreement."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from django.http import HttpResponse
+from django.shortcuts import get_object_or_404
+from drf_spectacular.utils import OpenApiParameter, extend_schema
+from rest_framework import status, viewsets
+from rest_framework.decorators import action
+from rest_framework.parsers import JSONParser, MultiPartParser
+from rest_framework.request import Request
+from rest_framework.response import Response
+from rest_framework.views import APIView
+
+from common.errors import ServiceError
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
+from motions.models import Take
+
+from . import selectors, services
+from .models import EffortAnnotation, Panel
+from .serializers import AnnotationImportSerializer, EffortAnnotationSerializer, PanelSerializer
+
+
+class EffortAnnotationViewSet(viewsets.ModelViewSet):
+    """Effort annotations. Only Laban experts write, and only their own."""
+
+    serializer_class = EffortAnnotationSerializer
+    write_roles = (LABAN_EXPERT, ADMIN)
+    parser_classes = [JSONParser, MultiPartParser]
+    http_method_names = ["get", "post", "patch", "delete", "head", "options"]
+    ordering_fields = ["start_frame", "created_at", "id"]
+
+    def get_queryset(self) -> Any:
+        qs = selectors.visible_annotations(self.request.user)
+        params = self.request.query_params
+        for key in ("take", "body_region", "panel"):
+            if params.get(key):
+                qs = qs.filter(**{key: params[key]})
+        if params.get("annotator"):
+            qs = qs.filter(annotator__username=params["annotator"])
+        if params.get("mine") in ("1", "true"):
+            qs = qs.filter(annotator_id=self.request.user.pk)
+        return qs
+
+    def perform_create(self, serializer: Any) -> None:
+        data = dict(serializer.validated_data)
+        take = data.pop("take")
+        serializer.instance = services.create_annotation(
+            annotator=self.request.user, take=take, data=data
+        )
+
+    def perform_update(self, serializer: Any) -> None:
+        data = dict(serializer.validated_data)
+        if "take" in data and data.pop("take").pk != serializer.instance.take_id:
+            raise ServiceError(
+                "an annotation cannot move to another take",
+                fields={"take": ["read-only after creation"]},
+            )
+        serializer.instance = services.update_annotation(
+            annotation=serializer.instance, user=self.request.user, data=data
+        )
+
+    def perform_destroy(self, instance: EffortAnnotation) -> None:
+        services.delete_annotation(annotation=instance, user=self.request.user)
+
+    @extend_schema(parameters=[OpenApiParameter("format", str, enum=["csv", "json"])])
+    @action(detail=False, methods=["get"])
+    def export(self, request: Request) -> Any:
+        rows = self.filter_queryset(self.get_queryset())
+        if request.query_params.get("format", "json") == "csv":
+            response = HttpResponse(services.export_csv(rows), content_type="text/csv")
+            response["Content-Disposition"] = 'attachment; filename="annotations.csv"'
+            return response
+        return Response({"annotations": services.export_rows(rows)})
+
+    @extend_schema(request={"multipart/form-data": AnnotationImportSerializer})
+    @action(detail=False, methods=["post"], url_path="import")
+    def import_file(self, request: Request) -> Response:
+        form = AnnotationImportSerializer(data=request.data)
+        form.is_valid(raise_exception=True)
+        upload = form.validated_data["file"]
+        fmt = form.validated_data.get("format") or (
+            "json" if upload.name.lower().endswith(".json") else "csv"
+        )
+        try:
+            text = upload.read().decode("utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise ServiceError(
+                "the file is not UTF-8 text", fields={"file": ["not UTF-8"]}
+            ) from exc
+        created = services.import_annotations(
+            annotator=request.user, rows=services.parse_import(text, fmt)
+        )
+        return Response(
+            {"imported": len(created), "ids": [a.pk for a in created]},
+            status=status.HTTP_201_CREATED,
+        )
+
+
+class PanelViewSet(viewsets.ModelViewSet):
+    """Panels of experts assigned to takes (blind while open)."""
+
+    serializer_class = PanelSerializer
+    queryset = Panel.objects.prefetch_related("takes", "experts")
+    write_roles = (RESEARCHER, ADMIN)
+
+    def perform_create(self, serializer: Any) -> None:
+        data = serializer.validated_data
+        serializer.instance = services.create_panel(
+            name=data["name"],
+            takes=list(data["takes"]),
+            experts=list(data["experts"]),
+            user=self.request.user,
+        )
+
+    @extend_schema(request=None)
+    @action(detail=True, methods=["post"])
+    def close(self, request: Request, pk: str | None = None) -> Response:
+        panel = services.close_panel(panel=self.get_object())
+        return Response(PanelSerializer(panel).data)
+
+
+class TakeAgreementView(APIView):
+    """Consensus and agreement per segment and factor of one take."""
+
+    @extend_schema(parameters=[OpenApiParameter("body_region", str)], responses={200: dict})
+    def get(self, request: Request, pk: int) -> Response:
+        take = get_object_or_404(Take, pk=pk)
+        region = request.query_params.get("body_region", "whole_body")
+        return Response(selectors.take_agreement(take, request.user, region))

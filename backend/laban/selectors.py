@@ -1,0 +1,172 @@
+"""Reads of the annotation data: visibility (blind panels), consensus and agreement.
+
+Agreement is measured over frames as units, the usual reading for continuous annotation: each
+annotator's value of a factor at a frame is the value of their annotation covering it (the
+latest if several do), missing where none does. Krippendorff's alpha (interval metric, from the
+``krippendorff`` package) handles the missing values; Fleiss' kappa (statsmodels) for the
+categorical state/drive uses the frames every annotator labelled.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from django.db.models import Q, QuerySet
+
+from common.roles import RESEARCHER, has_role
+from motions.models import Take
+
+from .models import FACTORS, EffortAnnotation, Panel, StateDrive
+
+DISAGREEMENT_SPREAD = 0.5  # std across annotators above which a span is flagged
+
+
+def blind_take_ids() -> QuerySet[Any]:
+    return Panel.objects.filter(is_open=True).values_list("takes", flat=True)
+
+
+def visible_annotations(user: Any) -> QuerySet[EffortAnnotation]:
+    """Researchers and admins see everything; others see only their own on blind takes."""
+    qs = EffortAnnotation.objects.select_related("annotator", "take")
+    if has_role(user, RESEARCHER):
+        return qs
+    return qs.filter(Q(annotator=user) | ~Q(take_id__in=blind_take_ids()))
+
+
+def frame_matrix(
+    annotations: list[EffortAnnotation], n_frames: int, field: str, step: int = 1
+) -> tuple[list[str], np.ndarray]:
+    """(annotators, units) values of ``field`` at frames 0, step, 2*step, ...; NaN missing."""
+    frames = np.arange(0, n_frames, step)
+    annotators = sorted({a.annotator.username for a in annotations})
+    row = {name: i for i, name in enumerate(annotators)}
+    categorical = field == "state_drive"
+    data = np.full((len(annotators), frames.size), np.nan)
+    codes = {c: i for i, c in enumerate(StateDrive.values)}
+    for a in sorted(annotations, key=lambda x: (x.updated_at, x.pk)):
+        value = getattr(a, field)
+        if categorical:
+            if not value:
+                continue
+            value = codes[value]
+        covered = (frames >= a.start_frame) & (frames < a.end_frame)
+        data[row[a.annotator.username], covered] = float(value)
+    return annotators, data
+
+
+def krippendorff_alpha(
+    data: np.ndarray, level: Literal["nominal", "ordinal", "interval", "ratio"] = "interval"
+) -> float | None:
+    import krippendorff
+
+    pairable = np.sum(~np.isnan(data), axis=0) >= 2
+    if data.shape[0] < 2 or pairable.sum() < 2:
+        return None
+    values = data[:, pairable]
+    if np.nanmax(values) == np.nanmin(values):
+        return 1.0  # everyone gave one value everywhere: perfect, though alpha is 0/0
+    return float(krippendorff.alpha(reliability_data=values, level_of_measurement=level))
+
+
+def fleiss_kappa(data: np.ndarray) -> float | None:
+    from statsmodels.stats.inter_rater import aggregate_raters
+    from statsmodels.stats.inter_rater import fleiss_kappa as fk
+
+    complete = ~np.isnan(data).any(axis=0)
+    if data.shape[0] < 2 or complete.sum() < 2:
+        return None
+    table, _ = aggregate_raters(data[:, complete].T.astype(int))
+    if table.shape[1] < 2:
+        return 1.0
+    return float(fk(table, method="fleiss"))
+
+
+def _spans(mask: np.ndarray, frames: np.ndarray, step: int) -> list[tuple[int, int]]:
+    out = []
+    start = None
+    for i, flag in enumerate(mask):
+        if flag and start is None:
+            start = i
+        if not flag and start is not None:
+            out.append((int(frames[start]), int(frames[i - 1]) + step))
+            start = None
+    if start is not None:
+        out.append((int(frames[start]), int(frames[-1]) + step))
+    return out
+
+
+def take_agreement(take: Take, user: Any, body_region: str = "whole_body") -> dict[str, Any]:
+    """Consensus and agreement per segment and factor, with the disagreeing spans."""
+    annotations = list(visible_annotations(user).filter(take=take, body_region=body_region))
+    step = max(1, take.frame_count // 2000)
+    ranges = [("whole take", 0, take.frame_count)] + [
+        (s.name, s.start_frame, s.end_frame) for s in take.segments.all()
+    ]
+    matrices = {f: frame_matrix(annotations, take.frame_count, f, step) for f in FACTORS}
+    annotators = matrices["space"][0]
+    state_matrix = frame_matrix(annotations, take.frame_count, "state_drive", step)[1]
+    frames = np.arange(0, take.frame_count, step)
+    segments = []
+    for name, start, end in ranges:
+        inside = (frames >= start) & (frames < end)
+        entry: dict[str, Any] = {
+            "name": name,
+            "start_frame": start,
+            "end_frame": end,
+            "factors": {},
+        }
+        for factor in FACTORS:
+            data = matrices[factor][1][:, inside]
+            per_annotator = [float(np.nanmean(r)) for r in data if np.isfinite(r).any()]
+            entry["factors"][factor] = {
+                "mean": float(np.mean(per_annotator)) if per_annotator else None,
+                "median": float(np.median(per_annotator)) if per_annotator else None,
+                "annotators": len(per_annotator),
+                "alpha": krippendorff_alpha(data) if data.size else None,
+            }
+        states = state_matrix[:, inside]
+        entry["state_drive"] = {
+            "fleiss_kappa": fleiss_kappa(states),
+            "alpha_nominal": krippendorff_alpha(states, "nominal"),
+            "consensus": _mode(states),
+        }
+        segments.append(entry)
+    disagreements = []
+    for factor in FACTORS:
+        data = matrices[factor][1]
+        counts = np.sum(np.isfinite(data), axis=0)
+        with np.errstate(invalid="ignore"):
+            spread = np.where(counts >= 2, np.nanstd(np.where(counts >= 2, data, 0.0), axis=0), 0)
+        for s, e in _spans(spread > DISAGREEMENT_SPREAD, frames, step):
+            disagreements.append({"factor": factor, "start_frame": s, "end_frame": e})
+    return {
+        "take": take.pk,
+        "body_region": body_region,
+        "annotators": annotators,
+        "frame_step": step,
+        "segments": segments,
+        "disagreements": disagreements,
+    }
+
+
+def _mode(data: np.ndarray) -> str | None:
+    values = data[np.isfinite(data)].astype(int)
+    if values.size == 0:
+        return None
+    return StateDrive.values[int(np.bincount(values).argmax())]
+
+
+def consensus_state_drive(take: Take) -> str | None:
+    """The most frequent state/drive over a take's whole-body annotations (all annotators)."""
+    annotations = list(
+        EffortAnnotation.objects.filter(take=take)
+        .exclude(state_drive="")
+        .select_related("annotator")
+    )
+    if not annotations:
+        return None
+    _, data = frame_matrix(
+        annotations, take.frame_count, "state_drive", max(1, take.frame_count // 2000)
+    )
+    return _mode(data)

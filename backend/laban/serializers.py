@@ -1,0 +1,83 @@
+from __future__ import annotations
+
+from typing import Any
+
+from django.contrib.auth import get_user_model
+from rest_framework import serializers
+
+from motions.models import Segment, Take
+
+from .models import BodyRegion, EffortAnnotation, Panel, StateDrive
+
+
+class EffortAnnotationSerializer(serializers.ModelSerializer):
+    annotator = serializers.SlugRelatedField(slug_field="username", read_only=True)  # type: ignore[var-annotated]
+    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all())  # type: ignore[var-annotated]
+    segment = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+        queryset=Segment.objects.all(), required=False, allow_null=True
+    )
+    body_region = serializers.ChoiceField(choices=BodyRegion.choices, default="whole_body")
+    state_drive = serializers.ChoiceField(
+        choices=StateDrive.choices, required=False, allow_blank=True
+    )
+    space = serializers.FloatField(default=0.0, min_value=-1.0, max_value=1.0)
+    weight = serializers.FloatField(default=0.0, min_value=-1.0, max_value=1.0)
+    time = serializers.FloatField(default=0.0, min_value=-1.0, max_value=1.0)
+    flow = serializers.FloatField(default=0.0, min_value=-1.0, max_value=1.0)
+    confidence = serializers.FloatField(
+        required=False, allow_null=True, min_value=0.0, max_value=1.0
+    )
+
+    class Meta:
+        model = EffortAnnotation
+        fields = [
+            "id",
+            "take",
+            "segment",
+            "panel",
+            "annotator",
+            "start_frame",
+            "end_frame",
+            "body_region",
+            "space",
+            "weight",
+            "time",
+            "flow",
+            "state_drive",
+            "confidence",
+            "comment",
+            "created_at",
+            "updated_at",
+        ]
+        read_only_fields = ["id", "panel", "annotator", "created_at", "updated_at"]
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        take = attrs.get("take") or getattr(self.instance, "take", None)
+        start = attrs.get("start_frame", getattr(self.instance, "start_frame", None))
+        end = attrs.get("end_frame", getattr(self.instance, "end_frame", None))
+        if take is not None and (
+            start is None or end is None or not 0 <= start < end <= take.frame_count
+        ):
+            raise serializers.ValidationError(
+                {"end_frame": [f"range must satisfy 0 <= start < end <= {take.frame_count}"]}
+            )
+        segment = attrs.get("segment")
+        if segment is not None and take is not None and segment.take_id != take.pk:
+            raise serializers.ValidationError({"segment": ["belongs to another take"]})
+        return attrs
+
+
+class PanelSerializer(serializers.ModelSerializer):
+    experts = serializers.SlugRelatedField(  # type: ignore[var-annotated]
+        slug_field="username", many=True, queryset=get_user_model().objects.all()
+    )
+
+    class Meta:
+        model = Panel
+        fields = ["id", "name", "takes", "experts", "is_open", "created_at", "closed_at"]
+        read_only_fields = ["id", "is_open", "created_at", "closed_at"]
+
+
+class AnnotationImportSerializer(serializers.Serializer):
+    file = serializers.FileField()
+    format = serializers.ChoiceField(choices=("csv", "json"), required=False)

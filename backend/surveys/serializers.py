@@ -1,0 +1,75 @@
+from __future__ import annotations
+
+from laban.models import FACTORS
+from rest_framework import serializers
+
+from motions.models import Take
+
+from .models import Campaign, Response
+
+
+class CampaignSerializer(serializers.ModelSerializer):
+    low_take = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+        queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
+    )
+    high_take = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+        queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
+    )
+    alphas = serializers.ListField(child=serializers.FloatField(), required=False)
+    factor = serializers.ChoiceField(choices=FACTORS)
+    segments = serializers.ListField(child=serializers.DictField(), required=False, write_only=True)
+    segment_list = serializers.SerializerMethodField()
+    questions = serializers.SerializerMethodField()
+
+    class Meta:
+        model = Campaign
+        fields = [
+            "id",
+            "name",
+            "low_take",
+            "high_take",
+            "alphas",
+            "controls",
+            "questions_per_segment",
+            "factor",
+            "pole",
+            "attention_checks",
+            "segments",
+            "segment_list",
+            "state",
+            "job",
+            "questions",
+            "created_at",
+        ]
+        read_only_fields = ["id", "state", "job", "created_at"]
+
+    def get_segment_list(self, campaign: Campaign) -> list[dict]:
+        return [
+            {
+                "name": s.name,
+                "low_range": [s.low_start, s.low_end],
+                "high_range": [s.high_start, s.high_end],
+                "factor": s.factor,
+                "pole": s.pole,
+            }
+            for s in campaign.segments.all()
+        ]
+
+    def get_questions(self, campaign: Campaign) -> int:
+        return campaign.questions.count()
+
+
+class ResponseSerializer(serializers.Serializer):
+    question = serializers.IntegerField()
+    choice = serializers.ChoiceField(choices=Response.Choice.choices)
+    response_ms = serializers.IntegerField(
+        required=False, allow_null=True, min_value=0, max_value=3_600_000
+    )
+    note = serializers.CharField(required=False, allow_blank=True, max_length=2000)
+    new_quality = serializers.BooleanField(required=False, default=False)
+
+
+class StoredResponseSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = Response
+        fields = ["id", "question", "choice", "response_ms", "note", "new_quality", "created_at"]

@@ -1,0 +1,472 @@
+import '../styles/job.css';
+import { cancelJob, getJob, getJobPlots, getTake, listJobTypes, retryJob } from '../api/index.js';
+import { plotCard } from '../charts/PlotCard.js';
+import { badge, el } from '../ui/dom.js';
+import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
+import {
+  canCancel,
+  canRetry,
+  classifyValue,
+  familyUrl,
+  formatAlpha,
+  formatDateTime,
+  formatNumber,
+  formatProgress,
+  humanizeKey,
+  isActive,
+  isFinished,
+  jobDuration,
+  jobPageUrl,
+  matrixLabels,
+  splitError,
+  takeExportUrl,
+  typeTitle,
+} from '../ui/jobs.js';
+import { progressBar, stateBadge } from '../ui/jobWidgets.js';
+import { paramsToQuery } from '../ui/params.js';
+
+/**
+ * One job: header (type, state, progress; polled every second until it finishes), params,
+ * the error (headline + collapsed traceback), a generic rendering of the result, the takes
+ * it generated and its plots. window.__jobPage reports when everything is drawn.
+ */
+
+const POLL_MS = 1000;
+
+const ui = {
+  id: null,
+  job: null,
+  types: [],
+  takes: new Map(), // id -> take | {error}
+  plots: [],
+  cards: [],
+  plotsRendered: 0,
+  plotsError: null,
+  loadError: null,
+  pollError: null,
+  actionError: null,
+  busy: false,
+  ready: false,
+  finishedLoaded: false,
+};
+
+const $ = (id) => document.getElementById(id);
+let pollTimer = null;
+
+// ---- value rendering ------------------------------------------------------------------
+
+const isTakeKey = (key) => /(^|_)take$/.test(key);
+const isTakesKey = (key) => /(^|_)takes$/.test(key);
+
+function fieldKind(name) {
+  const type = ui.types.find((t) => t.type === ui.job?.type);
+  return type?.fields?.find((f) => f.name === name)?.kind ?? null;
+}
+
+function takeLink(id) {
+  const t = ui.takes.get(String(id));
+  const name = t && !t.error ? t.name : null;
+  return el('a', { class: 'take-ref', href: viewerUrl([String(id)]), title: name ? `${name} — open in viewer` : 'Open in viewer' }, el('span', { class: 'take-ref-id', text: `#${id}` }), name ? ` ${name}` : '');
+}
+
+function numberCell(v) {
+  return el('td', { class: 'num', text: v === null || v === undefined ? '—' : formatNumber(v) });
+}
+
+function matrixTable(matrix, key, classes) {
+  const { rows, cols } = matrixLabels(matrix, classes);
+  const flat = matrix.flat().filter((v) => Number.isFinite(v));
+  const max = flat.length ? Math.max(...flat.map(Math.abs)) : 1;
+  const confusion = /confusion/i.test(key);
+  return el(
+    'div',
+    { class: 'matrix' },
+    el(
+      'table',
+      { class: 'mini-table matrix-table' },
+      el('thead', {}, el('tr', {}, el('th', { class: 'corner', text: confusion ? 'true \\ pred' : '' }), cols.map((c) => el('th', { text: c })))),
+      el(
+        'tbody',
+        {},
+        matrix.map((r, i) =>
+          el(
+            'tr',
+            {},
+            el('th', { text: rows[i] }),
+            r.map((v, j) => {
+              const shade = Number.isFinite(v) && max > 0 ? Math.abs(v) / max : 0;
+              const diag = confusion && i === j;
+              return el('td', { class: diag ? 'is-diag' : '', style: `--shade:${shade.toFixed(3)}`, text: v === null ? '—' : formatNumber(v) });
+            }),
+          ),
+        ),
+      ),
+    ),
+    confusion ? el('div', { class: 'table-caption', text: 'Rows: true class · columns: predicted class' }) : null,
+  );
+}
+
+function recordsTable(records) {
+  const keys = [...new Set(records.flatMap((r) => Object.keys(r)))];
+  const shown = records.slice(0, 50);
+  return el(
+    'div',
+    {},
+    el(
+      'table',
+      { class: 'mini-table' },
+      el('thead', {}, el('tr', {}, keys.map((k) => el('th', { text: humanizeKey(k) })))),
+      el('tbody', {}, shown.map((r) => el('tr', {}, keys.map((k) => (typeof r[k] === 'number' ? numberCell(r[k]) : el('td', { class: 'cell-text', text: r[k] === undefined || r[k] === null ? '—' : String(r[k]) })))))),
+    ),
+    records.length > shown.length ? el('div', { class: 'table-caption', text: `First ${shown.length} of ${formatCount(records.length)} rows` }) : null,
+  );
+}
+
+function vectorView(v) {
+  if (v.length <= 16) return el('span', { class: 'value-list', text: `[${v.map((x) => formatNumber(x)).join(', ')}]` });
+  const min = Math.min(...v);
+  const max = Math.max(...v);
+  const mean = v.reduce((a, b) => a + b, 0) / v.length;
+  return el(
+    'details',
+    { class: 'value-details' },
+    el('summary', {}, `${formatCount(v.length)} values · min ${formatNumber(min)} · mean ${formatNumber(mean)} · max ${formatNumber(max)}`),
+    el('div', { class: 'value-list', text: v.map((x) => formatNumber(x)).join(', ') }),
+  );
+}
+
+/** Any JSON value as DOM, picking a table for matrices and records. */
+function valueView(value, key = '', { classes, depth = 0 } = {}) {
+  const kind = classifyValue(value);
+  if (kind === 'empty') return el('span', { class: 'muted', text: Array.isArray(value) ? '[ ]' : '—' });
+  if (kind === 'scalar') {
+    if (typeof value === 'number' && (isTakeKey(key) || fieldKind(key) === 'take')) return takeLink(value);
+    if (typeof value === 'number') return el('span', { class: 'num-value', text: formatNumber(value) });
+    if (typeof value === 'boolean') return el('span', { class: `bool bool-${value}`, text: value ? 'yes' : 'no' });
+    return el('span', { text: String(value) });
+  }
+  if (kind === 'vector') {
+    if (isTakesKey(key) || fieldKind(key) === 'takes') return el('span', { class: 'take-refs' }, value.map((id) => takeLink(id)));
+    return vectorView(value);
+  }
+  if (kind === 'matrix') return matrixTable(value, key, classes);
+  if (kind === 'records') return recordsTable(value);
+  if (kind === 'object' && depth < 2) return kvTable(value, { classes, depth: depth + 1 });
+  if (kind === 'list' && value.every((v) => typeof v === 'string')) return el('span', { class: 'chips' }, value.map((s) => el('span', { class: 'chip chip-static' }, el('span', { class: 'chip-text', text: s }))));
+  return el('pre', { class: 'value-json', text: JSON.stringify(value, null, 2) });
+}
+
+function kvTable(obj, { classes, depth = 0, skip = [] } = {}) {
+  const entries = Object.entries(obj).filter(([k]) => !skip.includes(k));
+  // Scalars first (the headline numbers), then structures.
+  entries.sort(([, a], [, b]) => Number(classifyValue(a) !== 'scalar') - Number(classifyValue(b) !== 'scalar'));
+  return el(
+    'table',
+    { class: 'kv', dataset: { depth: String(depth) } },
+    el(
+      'tbody',
+      {},
+      entries.map(([k, v]) => {
+        const wide = ['matrix', 'records'].includes(classifyValue(v));
+        return el('tr', { class: wide ? 'is-wide' : '', dataset: { key: k } }, el('th', { title: k }, humanizeKey(k)), el('td', { class: typeof v === 'number' ? 'num' : '' }, valueView(v, k, { classes, depth })));
+      }),
+    ),
+  );
+}
+
+// ---- sections -------------------------------------------------------------------------
+
+function renderHeader() {
+  const job = ui.job;
+  const title = typeTitle(job.type, ui.types);
+  document.title = `Job #${job.id} · ${title} · Expressive Motion Studio`;
+  $('crumb-job').textContent = `#${job.id}`;
+  $('job-title').replaceChildren(el('span', { class: 'job-id', text: `#${job.id}` }), ' ', title);
+  $('job-state').replaceChildren(stateBadge(job.state));
+
+  const actions = [];
+  if (canCancel(job)) actions.push(el('button', { type: 'button', class: 'btn btn-danger', id: 'btn-cancel', disabled: ui.busy, text: 'Cancel job', onclick: () => act('cancel') }));
+  if (canRetry(job)) actions.push(el('button', { type: 'button', class: 'btn btn-primary', id: 'btn-retry', disabled: ui.busy, text: 'Retry', onclick: () => act('retry') }));
+  actions.push(el('a', { class: 'btn', href: `/jobs/new/${paramsToQuery(job.type, job.params)}`, title: 'Open the launcher with these parameters', text: 'Run again…' }));
+  $('job-actions').replaceChildren(...actions);
+
+  const prog = $('job-progress');
+  prog.hidden = false;
+  prog.replaceChildren(
+    el('div', { class: 'job-progress-row' }, progressBar(job), el('span', { class: 'job-progress-pct', text: formatProgress(job.state === 'succeeded' ? 1 : job.progress) })),
+    el('div', { class: 'job-message', text: job.message || (isActive(job.state) ? 'Waiting for progress…' : '') }),
+    ...[ui.pollError && `Connection problem, retrying: ${ui.pollError}`, ui.actionError].filter(Boolean).map((text) => el('div', { class: 'job-poll-error', text })),
+  );
+
+  const facts = [
+    ['Type', el('code', { text: job.type })],
+    ['Created', `${formatDateTime(job.created_at)}${job.created_by ? ` by ${job.created_by}` : ''}`],
+    ['Started', job.started_at ? formatDateTime(job.started_at) : '—'],
+    ['Finished', job.finished_at ? formatDateTime(job.finished_at) : '—'],
+    ['Run time', jobDuration(job) || '—'],
+    ['Attempts', String(job.attempts ?? 0)],
+  ];
+  $('job-facts').replaceChildren(...facts.flatMap(([k, v]) => [el('div', { class: 'fact' }, el('dt', { text: k }), el('dd', {}, v))]));
+}
+
+function renderError() {
+  const box = $('job-error');
+  const { headline, detail } = splitError(ui.job.error);
+  if (!headline) {
+    box.hidden = true;
+    return;
+  }
+  const lines = detail ? detail.split('\n').length : 0;
+  box.replaceChildren(
+    el('div', { class: 'error-title', text: ui.job.state === 'failed' ? 'This job failed' : 'Error' }),
+    el('p', { class: 'error-headline', id: 'error-headline', text: headline }),
+    ...(detail ? [el('details', { class: 'error-detail' }, el('summary', { text: `Technical details (${lines} line${lines === 1 ? '' : 's'})` }), el('pre', { id: 'error-traceback', text: detail }))] : []),
+  );
+  box.hidden = false;
+}
+
+function renderParams() {
+  const params = ui.job.params || {};
+  $('params-panel').hidden = false;
+  $('job-params').replaceChildren(Object.keys(params).length ? kvTable(params, { depth: 1 }) : el('p', { class: 'muted', text: 'No parameters.' }));
+}
+
+function resultTakeIds() {
+  const r = ui.job?.result;
+  return Array.isArray(r?.takes) ? r.takes.map(String) : [];
+}
+
+function renderResult() {
+  const result = ui.job.result;
+  const panel = $('result-panel');
+  if (!result || typeof result !== 'object' || Object.keys(result).length === 0) {
+    const active = isActive(ui.job.state);
+    panel.hidden = !active && ui.job.state !== 'succeeded';
+    $('job-result').replaceChildren(el('p', { class: 'muted', text: active ? 'The result, generated takes and plots appear here when the job finishes.' : 'This job returned no result data.' }));
+    return;
+  }
+  panel.hidden = false;
+  const skip = resultTakeIds().length ? ['takes'] : [];
+  $('job-result').replaceChildren(kvTable(result, { classes: result.classes, skip }));
+}
+
+function alphaOf(take, index) {
+  const a = take?.provenance?.alpha;
+  if (Number.isFinite(a)) return a;
+  const alphas = ui.job.result?.alphas;
+  return Array.isArray(alphas) && Number.isFinite(alphas[index]) ? alphas[index] : null;
+}
+
+function provenanceView(p) {
+  if (!p || typeof p !== 'object') return el('span', { class: 'muted', text: '—' });
+  return el(
+    'span',
+    { class: 'prov' },
+    Object.entries(p)
+      .filter(([, v]) => v !== null && typeof v !== 'object')
+      .map(([k, v]) => el('span', { class: 'prov-item' }, el('span', { class: 'prov-key', text: k }), ' ', isTakeKey(k) && Number.isFinite(v) ? el('a', { href: viewerUrl([String(v)]), text: `#${v}` }) : k === 'job' && Number.isFinite(v) ? el('a', { href: jobPageUrl(v), text: `#${v}` }) : String(v))),
+  );
+}
+
+function renderTakes() {
+  const ids = resultTakeIds();
+  const panel = $('takes-panel');
+  if (ids.length === 0) {
+    panel.hidden = true;
+    return;
+  }
+  panel.hidden = false;
+  const interp = ui.job.type === 'interpolate' && ui.job.state === 'succeeded';
+  $('takes-actions').replaceChildren(
+    ...(interp ? [el('a', { class: 'btn btn-primary', id: 'open-family', href: familyUrl(ui.job.id), text: 'Open family in viewer' })] : []),
+    el('a', { class: 'btn', id: 'open-all', href: viewerUrl(ids), text: `Open all ${ids.length} in viewer` }),
+  );
+  const showAlpha = ids.some((id, i) => alphaOf(ui.takes.get(id), i) !== null);
+  $('job-takes').replaceChildren(
+    el(
+      'div',
+      { class: 'table-wrap table-flat' },
+      el(
+        'table',
+        { class: 'data-table takes-out' },
+        el('thead', {}, el('tr', {}, el('th', { class: 'num', text: 'ID' }), el('th', { text: 'Name' }), showAlpha ? el('th', { class: 'num col-alpha', text: 'α' }) : null, el('th', { text: 'Source' }), el('th', { text: 'Provenance' }), el('th', { class: 'num', text: 'Length' }), el('th', {}))),
+        el(
+          'tbody',
+          {},
+          ids.map((id, i) => {
+            const t = ui.takes.get(id);
+            if (!t) return el('tr', { dataset: { take: id } }, el('td', { class: 'num', text: `#${id}` }), el('td', { colspan: showAlpha ? 6 : 5, class: 'muted', text: 'Loading…' }));
+            if (t.error) return el('tr', { dataset: { take: id } }, el('td', { class: 'num', text: `#${id}` }), el('td', { colspan: showAlpha ? 6 : 5, class: 'is-error', text: `Could not load take: ${t.error}` }));
+            const a = alphaOf(t, i);
+            const len = t.fps > 0 && Number.isFinite(t.frame_count) ? `${formatCount(t.frame_count)} fr · ${formatClock(t.frame_count / t.fps)} @ ${formatFps(t.fps)}` : '—';
+            return el(
+              'tr',
+              { dataset: { take: id } },
+              el('td', { class: 'num', text: `#${id}` }),
+              el('td', { class: 'col-name' }, el('a', { href: viewerUrl([id]), text: t.name || `Take ${id}` })),
+              showAlpha ? el('td', { class: 'num', text: a === null ? '—' : formatAlpha(a) }) : null,
+              el('td', {}, badge(sourceBadge(t.source)) ?? el('span', { class: 'muted', text: t.source || 'captured' })),
+              el('td', {}, provenanceView(t.provenance)),
+              el('td', { class: 'num', text: len }),
+              el('td', { class: 'row-actions' }, el('a', { class: 'btn btn-small', href: viewerUrl([id]), text: 'Open in viewer' }), el('a', { class: 'btn btn-small', href: takeExportUrl(id, 'bvh'), download: '', text: 'Export BVH' })),
+            );
+          }),
+        ),
+      ),
+    ),
+  );
+}
+
+function renderPlots() {
+  const panel = $('plots-panel');
+  const grid = $('job-plots');
+  if (ui.plotsError) {
+    panel.hidden = false;
+    grid.replaceChildren(el('div', { class: 'notice notice-error', text: `Could not load plots: ${ui.plotsError}` }));
+    return;
+  }
+  if (ui.plots.length === 0) {
+    panel.hidden = true;
+    return;
+  }
+  panel.hidden = false;
+  ui.cards = ui.plots.map((p, i) => plotCard(p, i));
+  grid.replaceChildren(...ui.cards.map((c) => c.element));
+  // Laid out now, so each card can draw at its width at once (ResizeObserver redraws later).
+  ui.plotsRendered = ui.cards.filter((c) => c.draw()).length;
+}
+
+function renderAll() {
+  renderHeader();
+  renderError();
+  renderParams();
+  renderResult();
+  renderTakes();
+}
+
+// ---- loading --------------------------------------------------------------------------
+
+async function loadTakes() {
+  const r = ui.job.result || {};
+  const ids = new Set(resultTakeIds());
+  for (const k of Object.keys(r)) if (isTakeKey(k) && Number.isFinite(r[k])) ids.add(String(r[k]));
+  for (const [k, v] of Object.entries(ui.job.params || {})) {
+    if (isTakeKey(k) && (typeof v === 'number' || typeof v === 'string')) ids.add(String(v));
+    if (isTakesKey(k) && Array.isArray(v)) v.slice(0, 20).forEach((id) => ids.add(String(id)));
+  }
+  const todo = [...ids].filter((id) => !ui.takes.has(id) && /^[A-Za-z0-9_-]+$/.test(id));
+  await Promise.allSettled(
+    todo.map((id) =>
+      getTake(id).then(
+        (t) => ui.takes.set(id, t),
+        (err) => ui.takes.set(id, { error: err.message }),
+      ),
+    ),
+  );
+}
+
+async function onFinished() {
+  if (ui.finishedLoaded) return;
+  ui.finishedLoaded = true;
+  const [plots] = await Promise.allSettled([getJobPlots(ui.id), loadTakes()]);
+  if (plots.status === 'fulfilled') ui.plots = plots.value;
+  else ui.plotsError = plots.reason?.message || String(plots.reason);
+  renderAll();
+  renderPlots();
+  ui.ready = true;
+  document.body.dataset.jobReady = 'true';
+}
+
+async function poll() {
+  clearTimeout(pollTimer);
+  try {
+    ui.job = await getJob(ui.id);
+    ui.pollError = null;
+    ui.loadError = null;
+  } catch (err) {
+    if (!ui.job || err.status === 404) {
+      ui.loadError = err;
+      showLoadError(err);
+      if (err.status === 404) return; // no such job: stop
+    } else {
+      ui.pollError = err.message;
+    }
+  }
+  if (ui.job) {
+    renderAll();
+    if (isFinished(ui.job.state)) {
+      await onFinished();
+      return;
+    }
+  }
+  pollTimer = setTimeout(poll, POLL_MS);
+}
+
+function showLoadError(err) {
+  const box = $('job-load-error');
+  box.textContent = err.status === 404 ? `Job #${ui.id} does not exist.` : `Could not load job #${ui.id}: ${err.message}`;
+  box.hidden = false;
+  if (!ui.job) $('job-title').textContent = err.status === 404 ? 'Job not found' : 'Job unavailable';
+}
+
+async function act(kind) {
+  ui.busy = true;
+  ui.actionError = null;
+  renderHeader();
+  try {
+    if (kind === 'cancel') {
+      ui.job = await cancelJob(ui.id);
+      renderAll();
+      if (isFinished(ui.job.state)) await onFinished();
+    } else {
+      const res = await retryJob(ui.id);
+      if (res?.job) {
+        window.location.assign(jobPageUrl(res.job));
+        return;
+      }
+    }
+  } catch (err) {
+    ui.actionError = `Could not ${kind}: ${err.message}`;
+  }
+  ui.busy = false;
+  renderHeader();
+}
+
+function exposeHooks() {
+  window.__jobPage = {
+    get ready() {
+      return ui.ready;
+    },
+    get plotsRendered() {
+      return ui.plotsRendered;
+    },
+    get job() {
+      return ui.job;
+    },
+    get plots() {
+      return ui.cards.map((c) => ({ id: c.plot.id, kind: c.plot.kind, series: c.plot.series.length, warnings: c.plot.warnings }));
+    },
+    get error() {
+      return ui.loadError?.message ?? ui.plotsError ?? null;
+    },
+  };
+}
+
+function main() {
+  exposeHooks();
+  const m = window.location.pathname.match(/\/jobs\/(\d+)\/?$/);
+  if (!m) {
+    showLoadError({ message: `no job id in ${window.location.pathname}` });
+    return;
+  }
+  ui.id = m[1];
+  listJobTypes()
+    .then((types) => {
+      ui.types = types;
+      if (ui.job) renderAll();
+    })
+    .catch(() => {});
+  poll();
+}
+
+main();
