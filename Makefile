@@ -11,7 +11,8 @@ FRONTEND_SRC := $(shell find frontend/src frontend/index.html frontend/vite.conf
 
 setup: $(VENV)/.installed frontend/dist/.built
 
-$(VENV)/.installed: pyproject.toml
+# Re-install when a top-level package appears: the editable install maps packages by name.
+$(VENV)/.installed: pyproject.toml $(wildcard backend/*/__init__.py workers/*/__init__.py)
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PIP) install -q --upgrade pip
 	$(PIP) install -q -e '.[dev,bench]'

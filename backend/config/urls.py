@@ -2,11 +2,10 @@ from django.contrib import admin
 from django.contrib.auth import views as auth_views
 from django.urls import include, path
 from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
-from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView
 from rest_framework.routers import DefaultRouter
-from surveys.api import CampaignViewSet
 
 from common.api import Healthz, Me, ObtainToken, Readyz
+from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView
 from learning.api import JobTypesView, JobViewSet, TrainedModelViewSet
 from motions.api import (
     CaptureSessionViewSet,
@@ -16,6 +15,7 @@ from motions.api import (
     TakeViewSet,
 )
 from pages import views as pages
+from surveys.api import CampaignViewSet
 
 router = DefaultRouter(trailing_slash=True)
 router.include_root_view = False
@@ -53,6 +53,10 @@ urlpatterns = [
     path("jobs/", pages.jobs, name="jobs"),
     path("jobs/new/", pages.job_new, name="job-new"),
     path("jobs/<int:pk>/", pages.job, name="job"),
+    path("annotate/<int:pk>/", pages.annotate, name="annotate"),
+    path("surveys/", pages.surveys, name="surveys"),
+    path("surveys/<int:pk>/", pages.survey_analysis, name="survey-analysis"),
+    path("survey/<int:pk>/", pages.survey, name="survey"),
 ]
 
 handler404 = "pages.views.not_found"

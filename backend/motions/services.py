@@ -8,6 +8,7 @@ creates no row.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import json
@@ -23,6 +24,7 @@ from typing import Any
 import numpy as np
 from django.db import transaction
 
+from common.errors import ServiceError
 from motionlab import io as mio
 from motionlab import kinematics
 
@@ -41,6 +43,24 @@ class ImportRejected(ValueError):
     def __init__(self, message: str, *, field: str = "file") -> None:
         super().__init__(message)
         self.field = field
+
+
+class StorageUnavailable(ServiceError):
+    """Media storage cannot take the file: full (507) or not writable (503)."""
+
+    @classmethod
+    def from_os_error(cls, exc: OSError) -> StorageUnavailable:
+        if exc.errno == errno.ENOSPC:
+            return cls(
+                "media storage is full; nothing was saved",
+                code="insufficient_storage",
+                status_code=507,
+            )
+        return cls(
+            f"media storage is not writable ({exc.strerror or exc}); nothing was saved",
+            code="storage_unavailable",
+            status_code=503,
+        )
 
 
 @dataclass
@@ -231,7 +251,10 @@ def _session(name: str | None, performer: Performer | None) -> CaptureSession | 
 def _store_then_create(arrays: dict[str, np.ndarray], create: Any) -> Take:
     take_dir = storage.new_take_dir()
     try:
-        nbytes = storage.write_arrays(take_dir, arrays)
+        try:
+            nbytes = storage.write_arrays(take_dir, arrays)
+        except OSError as exc:
+            raise StorageUnavailable.from_os_error(exc) from exc
         with transaction.atomic():
             take = create(take_dir, nbytes)
     except BaseException:
@@ -288,7 +311,7 @@ def create_take_from_motion(
         return take
 
     take = _store_then_create(arrays, create)
-    ensure_frames(take=take, motion=motion)
+    _precompute_frames(take, motion)
     return take
 
 
@@ -339,8 +362,16 @@ def create_take_from_markers(
         return take
 
     take = _store_then_create({"markers": positions}, create)
-    ensure_frames(take=take)
+    _precompute_frames(take, None)
     return take
+
+
+def _precompute_frames(take: Take, motion: kinematics.Motion | None) -> None:
+    """The viewer stream, computed now when possible; the frames endpoint retries lazily."""
+    try:
+        ensure_frames(take=take, motion=motion)
+    except OSError as exc:
+        log.warning("frames of take %s not precomputed: %s", take.pk, exc)
 
 
 def import_motion_bytes(

@@ -28,6 +28,10 @@ viewer = _page("pages/viewer.html")
 jobs = _page("pages/jobs.html")
 job = _page("pages/job.html")
 job_new = _page("pages/job_new.html")
+annotate = _page("pages/annotate.html")
+surveys = _page("pages/surveys.html")
+survey_analysis = _page("pages/survey_analysis.html")
+survey = _page("pages/survey.html")
 
 
 def home(request: HttpRequest) -> HttpResponse:

@@ -1,8 +1,8 @@
 from __future__ import annotations
 
-from laban.models import FACTORS
 from rest_framework import serializers
 
+from laban.models import FACTORS
 from motions.models import Take
 
 from .models import Campaign, Response

@@ -7,9 +7,9 @@ import random
 from typing import Any
 
 from django.db import IntegrityError, transaction
-from laban.models import FACTORS, POLES
 
 from common.errors import ServiceError
+from laban.models import FACTORS, POLES
 from learning.models import Job
 from motions.models import Take
 

@@ -8,10 +8,10 @@ import krippendorff
 import numpy as np
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
-from laban.models import EffortAnnotation, StateDrive
 from rest_framework.test import APIClient
 from statsmodels.stats.inter_rater import aggregate_raters, fleiss_kappa
 
+from laban.models import EffortAnnotation, StateDrive
 from motionlab import synthetic
 from motions import services as motion_services
 from motions.models import Take

@@ -7,13 +7,13 @@ import threading
 import numpy as np
 import pytest
 from django.db import connection
-from surveys.models import Campaign, Clip, Question, Response
 
 from learning.models import Job
 from motionlab import rotations, synthetic
 from motionlab.laban import interpolation
 from motions import services as motion_services
 from motions.models import Take
+from surveys.models import Campaign, Clip, Question, Response
 
 from .conftest import assert_error_shape, make_user
 

@@ -267,3 +267,27 @@ def test_a_large_upload_is_imported_by_a_job(researcher, synthetic_bvh, settings
     assert job.type == "import" and job.state == "queued"
     assert job.params["filename"] == "walk.bvh"
     assert not Take.objects.exists()
+
+
+def test_unwritable_media_storage_gives_a_clear_error_and_no_row(
+    researcher, synthetic_bvh, settings, tmp_path
+):
+    blocker = tmp_path / "not-a-folder"
+    blocker.write_text("media cannot live under a file")
+    settings.MEDIA_ROOT = str(blocker / "media")
+    error = assert_error_shape(upload(researcher, synthetic_bvh), 503, "storage_unavailable")
+    assert "nothing was saved" in error["message"]
+    assert not Take.objects.exists() and not Skeleton.objects.exists()
+
+
+def test_a_full_disk_is_a_507(researcher, synthetic_bvh, monkeypatch):
+    import errno
+
+    from motions import storage
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(storage, "atomic_write", full)  # the OS's ENOSPC, raised where it would be
+    assert_error_shape(upload(researcher, synthetic_bvh), 507, "insufficient_storage")
+    assert not Take.objects.exists()

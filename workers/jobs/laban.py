@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from django.db import transaction
 
 from learning import services as job_services
 from learning.models import Job, TrainedModel
@@ -441,17 +442,19 @@ def handle_interpolate(job: Job, ctx: JobContext) -> dict[str, Any]:
         low, high, p["alphas"], timing=p.get("timing", "blend"), alignment=alignment
     )
     ids = []
-    for i, (alpha, motion) in enumerate(zip(p["alphas"], motions, strict=True)):
-        ctx.progress(0.5 + 0.45 * i / len(motions), f"storing alpha {alpha:g}")
-        take = save_generated(
-            job,
-            motion,
-            f"{low_take.name} → {high_take.name} α={alpha:g}",
-            [low_take, high_take],
-            alpha=alpha,
-            timing=p.get("timing", "blend"),
-        )
-        ids.append(take.pk)
+    ctx.progress(0.6, f"storing {len(motions)} generated takes")
+    # One transaction for the family: a worker killed half-way leaves no partial family.
+    with transaction.atomic():
+        for alpha, motion in zip(p["alphas"], motions, strict=True):
+            take = save_generated(
+                job,
+                motion,
+                f"{low_take.name} → {high_take.name} α={alpha:g}",
+                [low_take, high_take],
+                alpha=alpha,
+                timing=p.get("timing", "blend"),
+            )
+            ids.append(take.pk)
     path = np.asarray(alignment.path)
     ctx.plots.append(
         plots.plot(

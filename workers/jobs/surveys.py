@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from surveys import services as survey_services
-from surveys.models import Campaign, Clip
+from django.db import transaction
 
 from learning.models import Job
 from motionlab.kinematics import Motion
 from motions import services as motion_services
 from motions.models import Take
+from surveys import services as survey_services
+from surveys.models import Campaign, Clip
 
 from .context import JobContext
 
@@ -36,39 +37,43 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
         alphas = sorted(set(campaign.alphas) | {0.0, 1.0})
         segments = list(campaign.segments.all())
         clip_ids = []
+        generated = []
         for i, seg in enumerate(segments):
-            ctx.progress(0.05 + 0.85 * i / len(segments), f"segment {seg.name}: aligning")
+            ctx.progress(0.05 + 0.75 * i / len(segments), f"segment {seg.name}: aligning")
             lo = _slice(low, seg.low_start, seg.low_end)
             hi = _slice(high, seg.high_start, seg.high_end)
             # "aligned" timing: every clip on the common DTW axis, so pairs play in step.
-            motions = interpolation.interpolate(lo, hi, alphas, timing="aligned")
-            seg.clips.all().delete()
-            for alpha, motion in zip(alphas, motions, strict=True):
-                take = motion_services.create_take_from_motion(
-                    motion=motion,
-                    meta=motion_services.TakeMeta(
-                        name=f"{campaign.name} · {seg.name} · α={alpha:g}",
-                        content=campaign.low_take.content,
-                        labels={"survey": str(campaign.pk)},
-                    ),
-                    source=Take.Source.GENERATED,
-                    provenance={
-                        "job": job.pk,
-                        "type": "survey_generate",
-                        "campaign": campaign.pk,
-                        "segment": seg.name,
-                        "alpha": alpha,
-                        "timing": "aligned",
-                        "low_range": [seg.low_start, seg.low_end],
-                        "high_range": [seg.high_start, seg.high_end],
-                    },
-                    source_takes=[campaign.low_take, campaign.high_take],
-                    source_job=job,
-                    created_by=job.created_by,
-                )
-                clip_ids.append(Clip.objects.create(segment=seg, alpha=alpha, take=take).pk)
-        ctx.progress(0.95, "questions")
-        n = survey_services.build_questions(campaign)
+            generated.append((seg, interpolation.interpolate(lo, hi, alphas, timing="aligned")))
+        ctx.progress(0.85, "storing clips and questions")
+        # All clips and questions in one transaction: a killed worker leaves no partial survey.
+        with transaction.atomic():
+            for seg, motions in generated:
+                seg.clips.all().delete()
+                for alpha, motion in zip(alphas, motions, strict=True):
+                    take = motion_services.create_take_from_motion(
+                        motion=motion,
+                        meta=motion_services.TakeMeta(
+                            name=f"{campaign.name} · {seg.name} · α={alpha:g}",
+                            content=campaign.low_take.content,
+                            labels={"survey": str(campaign.pk)},
+                        ),
+                        source=Take.Source.GENERATED,
+                        provenance={
+                            "job": job.pk,
+                            "type": "survey_generate",
+                            "campaign": campaign.pk,
+                            "segment": seg.name,
+                            "alpha": alpha,
+                            "timing": "aligned",
+                            "low_range": [seg.low_start, seg.low_end],
+                            "high_range": [seg.high_start, seg.high_end],
+                        },
+                        source_takes=[campaign.low_take, campaign.high_take],
+                        source_job=job,
+                        created_by=job.created_by,
+                    )
+                    clip_ids.append(Clip.objects.create(segment=seg, alpha=alpha, take=take).pk)
+            n = survey_services.build_questions(campaign)
     except BaseException:
         Campaign.objects.filter(pk=campaign.pk).update(state=Campaign.State.FAILED)
         raise

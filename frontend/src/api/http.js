@@ -73,7 +73,10 @@ export async function request(url, { method = 'GET', body, as = 'json', signal }
     const token = getCookie('csrftoken');
     if (token) headers['X-CSRFToken'] = token;
   }
-  if (body !== undefined) {
+  if (body instanceof FormData) {
+    // multipart uploads: the browser sets the Content-Type with its boundary.
+    init.body = body;
+  } else if (body !== undefined) {
     headers['Content-Type'] = 'application/json';
     init.body = JSON.stringify(body);
   }

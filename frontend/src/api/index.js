@@ -2,3 +2,29 @@ export { ApiError, getCookie, request, toQuery } from './http.js';
 export { FramesFormatError, encodeFrames, parseFrames } from './frames.js';
 export { getFrames, getTake, listTakes } from './takes.js';
 export { cancelJob, createJob, getJob, getJobPlots, listJobs, listJobTypes, listModels, retryJob } from './jobs.js';
+export {
+  annotationExportUrl,
+  createAnnotation,
+  createSegment,
+  deleteAnnotation,
+  deleteSegment,
+  getAgreement,
+  getMe,
+  importAnnotations,
+  listAll,
+  listAnnotations,
+  listSegments,
+  updateAnnotation,
+  updateSegment,
+} from './annotations.js';
+export {
+  createSurvey,
+  getSurvey,
+  getSurveyAnalysis,
+  listSurveys,
+  nextQuestion,
+  postResponse,
+  surveyAnalysisUrl,
+  surveyExportUrl,
+  surveyPlayUrl,
+} from './surveys.js';

@@ -193,6 +193,9 @@ export function normalisePlot(raw, index = 0) {
       x,
       y,
       band: lower ? { lower, upper } : null,
+      // Optional styling: a dash pattern ("5 4") and a marker at every sample.
+      dash: typeof s.dash === 'string' && /^[0-9.\s]+$/.test(s.dash) ? s.dash : null,
+      markers: Boolean(s.markers),
       n,
     });
   });
@@ -235,10 +238,13 @@ export function normalisePlot(raw, index = 0) {
     return out;
   }
 
-  // line: x exactly spans the data; y expands to nice ticks.
+  // line: x exactly spans the data; y expands to nice ticks (or the fixed y_range).
   out.xDomain = safeDomain(xe);
   const [y0, y1] = safeDomain(ye);
   out.yDomain = niceDomain(y0, y1);
+  const range = Array.isArray(p.y_range) ? p.y_range.map(Number) : null;
+  if (range && range.length === 2 && range.every(Number.isFinite) && range[1] > range[0]) out.yDomain = range;
+  if (Number.isFinite(Number(p.ref_y)) && p.ref_y !== null) out.refY = Number(p.ref_y);
   return out;
 }
 

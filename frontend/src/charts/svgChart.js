@@ -95,6 +95,10 @@ export function plotSvg(plot, { width = 520, height = 300 } = {}) {
   }
 
   parts.push(`<g clip-path="url(#clip-${esc(plot.domId)})">`);
+  if (plot.refY !== undefined) {
+    const ry = f1(y(plot.refY));
+    parts.push(`<line x1="${m.left}" x2="${f1(m.left + pw)}" y1="${ry}" y2="${ry}" stroke="#98a2b3" stroke-dasharray="2 3"/>`);
+  }
   if (plot.kind === 'line') parts.push(...drawLines(plot, x, y));
   else if (plot.kind === 'scatter') parts.push(...drawScatter(plot, x, y));
   else if (plot.kind === 'bar') parts.push(...drawBars(plot, x, y, pw));
@@ -137,9 +141,17 @@ function drawLines(plot, x, y) {
       d += `M${f1(x(s.x[a]))},${f1(y(s.y[a]))}`;
       for (let i = a + 1; i <= b; i += 1) d += `L${f1(x(s.x[i]))},${f1(y(s.y[i]))}`;
     }
-    if (d) out.push(`<path d="${d}" fill="none" stroke="${esc(s.color)}" stroke-width="1.75" stroke-linejoin="round" stroke-linecap="round"/>`);
-    // Isolated samples (a run of one) would be invisible as a path: mark them.
-    for (const [a, b] of runs) if (a === b) out.push(`<circle cx="${f1(x(s.x[a]))}" cy="${f1(y(s.y[a]))}" r="2.5" fill="${esc(s.color)}"/>`);
+    const dash = s.dash ? ` stroke-dasharray="${esc(s.dash)}"` : '';
+    if (d) out.push(`<path d="${d}" fill="none" stroke="${esc(s.color)}" stroke-width="1.75" stroke-linejoin="round" stroke-linecap="round"${dash}/>`);
+    if (s.markers) {
+      for (let i = 0; i < s.n; i += 1) {
+        if (!Number.isFinite(s.x[i]) || !Number.isFinite(s.y[i])) continue;
+        out.push(`<circle cx="${f1(x(s.x[i]))}" cy="${f1(y(s.y[i]))}" r="3.5" fill="${esc(s.color)}" stroke="#fff" stroke-width="1.2"/>`);
+      }
+    } else {
+      // Isolated samples (a run of one) would be invisible as a path: mark them.
+      for (const [a, b] of runs) if (a === b) out.push(`<circle cx="${f1(x(s.x[a]))}" cy="${f1(y(s.y[a]))}" r="2.5" fill="${esc(s.color)}"/>`);
+    }
   }
   return out;
 }

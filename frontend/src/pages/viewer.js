@@ -100,6 +100,21 @@ function renderLegend() {
   legend.hidden = ui.takes.length === 0;
 }
 
+/**
+ * Keep the figures clear of the legend: the camera frames the part of the viewport to the
+ * right of it (MotionViewer.setInsets). Done at load; switching α keeps the camera.
+ */
+function fitLegend(viewer) {
+  const legend = $('take-legend');
+  const stage = $('viewer-stage');
+  if (legend.hidden || stage.clientWidth < 700) {
+    viewer.setInsets({ left: 0 });
+    return;
+  }
+  const left = legend.getBoundingClientRect().right - stage.getBoundingClientRect().left + 8;
+  viewer.setInsets({ left });
+}
+
 function renderControls() {
   const playBtn = $('btn-play');
   playBtn.querySelector('.label').textContent = ui.playing ? 'Pause' : 'Play';
@@ -377,8 +392,9 @@ async function runFamily(viewer, jobId, params) {
   const requested = params.get('alpha');
   const initial = requested !== null && Number.isFinite(Number(requested)) ? Number(requested) : f.members[Math.floor((f.members.length - 1) / 2)].alpha;
   setAlpha(viewer, initial, { updateUrl: false });
-  viewer.frameCamera();
   renderLegend();
+  fitLegend(viewer);
+  viewer.frameCamera();
   syncFromViewer(viewer);
   updateHud(viewer);
 
@@ -534,6 +550,8 @@ async function main() {
     t.color = actor.info.color;
   }
   renderLegend();
+  fitLegend(viewer);
+  viewer.frameCamera();
   syncFromViewer(viewer);
   updateHud(viewer);
 

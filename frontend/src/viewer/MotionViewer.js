@@ -22,8 +22,12 @@ export class MotionViewer {
   /**
    * @param {HTMLElement} container element the canvas fills (should be position: relative)
    */
-  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1 } = {}) {
+  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1, labels = true } = {}) {
     this.container = container;
+    // Pixels of the viewport covered by overlays (a legend, a panel): frameCamera centres
+    // the takes in the rest. See setInsets().
+    this.insets = { left: 0, right: 0, top: 0, bottom: 0 };
+    this.showLabels = labels;
     this.actors = [];
     this.listeners = new Map();
     this.layout = 'side';
@@ -133,6 +137,7 @@ export class MotionViewer {
   }
 
   _makeLabel(actor) {
+    if (!this.showLabels) return null;
     const el = document.createElement('div');
     el.className = 'mv-label';
     el.style.setProperty('--take-color', actor.info.color);
@@ -156,6 +161,49 @@ export class MotionViewer {
     return el;
   }
 
+  /** Unload one take (by index in `actors`); later indices shift down by one. */
+  removeTake(index) {
+    const a = this.actors[index];
+    if (!a) return;
+    if (this.picked) this.setPicked(null);
+    a.label?.remove();
+    a.dispose();
+    this.actors.splice(index, 1);
+    this._relayout();
+    this._applyTime(true);
+    this.render();
+    this._emit('state', this.state());
+  }
+
+  /** Unload every take (e.g. before showing the next pair); the clock goes back to 0. */
+  clearTakes() {
+    if (this.picked) this.setPicked(null);
+    for (const a of this.actors) {
+      a.label?.remove();
+      a.dispose();
+    }
+    this.actors = [];
+    this.time = 0;
+    this._relayout();
+    this.render();
+    this._emit('state', this.state());
+  }
+
+  /**
+   * Keep takes clear of overlays: {left, right, top, bottom} in CSS pixels of the viewport.
+   * The camera's projection is shifted (setViewOffset) so the framed area is the free
+   * rectangle while the canvas still fills the container; picking and labels follow.
+   */
+  setInsets(insets = {}, { reframe = true } = {}) {
+    const next = { left: 0, right: 0, top: 0, bottom: 0, ...insets };
+    for (const k of Object.keys(next)) next[k] = Math.max(0, Math.round(Number(next[k]) || 0));
+    const same = ['left', 'right', 'top', 'bottom'].every((k) => next[k] === this.insets[k]);
+    this.insets = next;
+    if (same) return;
+    this.resize();
+    if (reframe) this.frameCamera();
+  }
+
   setLayout(mode) {
     this.layout = mode === 'overlay' ? 'overlay' : 'side';
     this._relayout();
@@ -170,6 +218,13 @@ export class MotionViewer {
     shown.forEach((a, i) => a.setOffset(...offsets[i]));
     const floor = this.actors.length ? Math.min(...this.actors.map((a) => a.bounds.min[1])) : 0;
     this.actors.forEach((a) => a.setFloor(floor));
+    if (this.actors.length === 0 && this.grid) {
+      this.grid.removeFromParent();
+      this.grid.geometry.dispose();
+      this.grid.material.dispose();
+      this.grid = null;
+      return;
+    }
     this._rebuildGrid(floor);
     this._followLast = null;
   }
@@ -569,7 +624,13 @@ export class MotionViewer {
     const w = Math.max(this.container.clientWidth, 1);
     const h = Math.max(this.container.clientHeight, 1);
     this.renderer.setSize(w, h, false);
-    this.camera.aspect = w / h;
+    const { left, right, top, bottom } = this.insets;
+    // Insets larger than the viewport would invert the frame: keep at least 40 % free.
+    const fw = Math.max(w - left - right, w * 0.4);
+    const fh = Math.max(h - top - bottom, h * 0.4);
+    this.camera.aspect = fw / fh;
+    if (fw < w || fh < h) this.camera.setViewOffset(fw, fh, -Math.min(left, w - fw), -Math.min(top, h - fh), w, h);
+    else this.camera.clearViewOffset();
     this.camera.updateProjectionMatrix();
     if (!this._disposed) this.render();
   }

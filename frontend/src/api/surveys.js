@@ -1,0 +1,46 @@
+import { request, toQuery } from './http.js';
+
+/**
+ * Pairwise survey campaigns: list/create, the expert's next question (and the one after it,
+ * for prefetching), responses, and the researcher's analysis. Plain data, no DOM.
+ */
+
+function surveyUrl(id) {
+  const clean = String(id).trim();
+  if (!/^[0-9]+$/.test(clean)) throw new Error(`Invalid survey id: ${JSON.stringify(id)}`);
+  return `/api/surveys/${clean}/`;
+}
+
+export function listSurveys(params = {}, { signal } = {}) {
+  return request(`/api/surveys/${toQuery(params)}`, { signal });
+}
+
+export function getSurvey(id, { signal } = {}) {
+  return request(surveyUrl(id), { signal });
+}
+
+/** POST /api/surveys/ -> 201 campaign with "job" (the generation job to poll). */
+export function createSurvey(fields, { signal } = {}) {
+  return request('/api/surveys/', { method: 'POST', body: fields, signal });
+}
+
+/**
+ * The next unanswered question, or null when the expert is done (204).
+ * `ahead` asks for the question after the next one (served too): prefetching.
+ */
+export function nextQuestion(id, { ahead = false, signal } = {}) {
+  return request(`${surveyUrl(id)}next/${ahead ? '?ahead=1' : ''}`, { signal });
+}
+
+/** @param {{question: number, choice: 'left'|'right'|'cannot_tell', response_ms: number, note?: string, new_quality?: boolean}} answer */
+export function postResponse(id, answer, { signal } = {}) {
+  return request(`${surveyUrl(id)}responses/`, { method: 'POST', body: answer, signal });
+}
+
+export function getSurveyAnalysis(id, { signal } = {}) {
+  return request(`${surveyUrl(id)}analysis/`, { signal });
+}
+
+export const surveyExportUrl = (id) => `${surveyUrl(id)}export/`;
+export const surveyPlayUrl = (id) => `/survey/${encodeURIComponent(id)}/`;
+export const surveyAnalysisUrl = (id) => `/surveys/${encodeURIComponent(id)}/`;

@@ -1,0 +1,86 @@
+/**
+ * Survey player helpers without the DOM: answer keys, the response timer and the
+ * progress numbers. The timer starts when both motions of a pair are drawn and playing,
+ * not when the question arrived, so the response time excludes loading.
+ */
+
+export const CHOICES = ['left', 'right', 'cannot_tell'];
+
+/** Key -> choice ("1"/← left, "2"/→ right, "0"/↓/c cannot tell), or null. */
+export function choiceForKey(key) {
+  switch (key) {
+    case 'ArrowLeft':
+    case '1':
+      return 'left';
+    case 'ArrowRight':
+    case '2':
+      return 'right';
+    case 'ArrowDown':
+    case '0':
+    case 'c':
+    case 'C':
+      return 'cannot_tell';
+    default:
+      return null;
+  }
+}
+
+/**
+ * @param {() => number} now clock in milliseconds (performance.now in the page)
+ */
+export function createResponseTimer(now = () => performance.now()) {
+  let started = null;
+  return {
+    /** Both motions are playing: start counting (once per question). */
+    start() {
+      if (started === null) started = now();
+    },
+    reset() {
+      started = null;
+    },
+    get started() {
+      return started !== null;
+    },
+    /** Whole milliseconds since start, or null if it never started. */
+    elapsed() {
+      return started === null ? null : Math.max(0, Math.round(now() - started));
+    },
+  };
+}
+
+/** Progress fraction from the API's counts (answered of total), clamped to [0, 1]. */
+export function progressOf(question) {
+  const total = Number(question?.total) || 0;
+  const answered = Number(question?.answered) || 0;
+  return { answered, total, fraction: total > 0 ? Math.min(Math.max(answered / total, 0), 1) : 0 };
+}
+
+/** "Which motion is more Strong?"-style fallback when the API sends no prompt. */
+export function promptText(q) {
+  if (q?.prompt) return String(q.prompt);
+  const pole = String(q?.pole || '').toLowerCase();
+  return pole ? `Which motion shows more ${pole} ${String(q?.factor || '')} Effort?`.replace(/\s+/g, ' ') : 'Which motion shows more of the quality?';
+}
+
+/** A small LRU for prefetched frames: keeps the current and the next pair. */
+export function createLru(limit = 6) {
+  const map = new Map();
+  return {
+    get(key) {
+      if (!map.has(key)) return undefined;
+      const v = map.get(key);
+      map.delete(key);
+      map.set(key, v);
+      return v;
+    },
+    set(key, value) {
+      map.delete(key);
+      map.set(key, value);
+      while (map.size > limit) map.delete(map.keys().next().value);
+    },
+    has: (key) => map.has(key),
+    get size() {
+      return map.size;
+    },
+  };
+}

@@ -1,0 +1,231 @@
+"""Failure is visible and recoverable: killed workers, a stopped broker, a restarted database.
+
+Each test uses real processes: the session's Celery worker, a private redis-server it can stop
+and start, and the machine's PostgreSQL cluster, restarted with pg_ctlcluster.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from django.contrib.auth.models import Group, User
+from django.db import connection
+from rest_framework.test import APIClient
+
+from learning.models import Job
+from motionlab import synthetic
+from motions import services as motion_services
+from motions.models import Take
+from tests.conftest import skip_or_fail
+
+from .conftest import wait_for_job
+
+pytestmark = [pytest.mark.integration, pytest.mark.django_db(transaction=True)]
+
+
+def researcher_client(name: str = "rel-researcher") -> APIClient:
+    user = User.objects.create_user(name, password="x-Test-pw-9")
+    user.groups.add(Group.objects.get_or_create(name="researcher")[0])
+    client = APIClient()
+    client.force_authenticate(user)
+    return client
+
+
+def synthetic_take(level: str, seconds: float, seed: int) -> Take:
+    return motion_services.create_take_from_motion(
+        motion=synthetic.phrase(
+            "walk", intensity=0.5 if level == "low" else 1.5, seconds=seconds, fps=60, seed=seed
+        ),
+        meta=motion_services.TakeMeta(name=f"synthetic walk {level}", intensity=level),
+        source=Take.Source.SYNTHETIC,
+    )
+
+
+def worker_children(pid: int) -> list[int]:
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    return [int(p) for p in out.stdout.split()]
+
+
+def test_a_worker_killed_mid_job_is_retried_and_leaves_no_half_written_takes(worker):
+    client = researcher_client()
+    low, high = synthetic_take("low", 60, 1), synthetic_take("high", 60, 2)
+    alphas = [-1.0, 0.0, 0.5, 1.0, 2.0]
+    response = client.post(
+        "/api/jobs/",
+        {
+            "type": "interpolate",
+            "params": {"low_take": low.pk, "high_take": high.pk, "alphas": alphas},
+        },
+    )
+    assert response.status_code == 202
+    job_id = response.json()["job"]
+    deadline = time.monotonic() + 60
+    while Job.objects.get(pk=job_id).state != "running":
+        assert time.monotonic() < deadline, "the job never started"
+        time.sleep(0.05)
+    children = worker_children(worker.pid)
+    assert children, "the prefork worker has no pool process"
+    for pid in children:
+        os.kill(pid, signal.SIGKILL)  # the pool process running the job dies (OOM-killer style)
+    job = wait_for_job(client, job_id, timeout=180)
+    generated = Take.objects.filter(source_job_id=job_id)
+    if job["state"] == "succeeded":
+        assert job["attempts"] >= 2  # redelivered after the loss, then ran to the end
+        assert generated.count() == len(alphas)  # no leftovers from the killed attempt
+    else:
+        assert job["state"] == "failed" and job["error"]
+        assert not generated.exists()
+        retried = client.post(f"/api/jobs/{job_id}/retry/").json()["job"]
+        assert wait_for_job(client, retried, timeout=180)["state"] == "succeeded"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class PrivateRedis:
+    def __init__(self, tmp: Path) -> None:
+        self.port = _free_port()
+        self.tmp = tmp
+        self.proc: subprocess.Popen | None = None
+
+    @property
+    def url(self) -> str:
+        return f"redis://127.0.0.1:{self.port}/0"
+
+    def start(self) -> None:
+        self.proc = subprocess.Popen(
+            [
+                "redis-server",
+                "--port",
+                str(self.port),
+                "--bind",
+                "127.0.0.1",
+                "--save",
+                "",
+                "--appendonly",
+                "no",
+                "--dir",
+                str(self.tmp),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError("private redis did not start")
+
+    def stop(self) -> None:
+        if self.proc:
+            self.proc.terminate()
+            self.proc.wait(timeout=10)
+            self.proc = None
+
+
+@pytest.fixture
+def private_redis(tmp_path, monkeypatch):
+    if not shutil.which("redis-server"):
+        skip_or_fail("redis-server is not installed")
+    redis = PrivateRedis(tmp_path)
+    redis.start()
+    from jobs.celery_app import app
+
+    monkeypatch.setattr(app.conf, "broker_write_url", redis.url)
+    monkeypatch.setattr(app.conf, "broker_read_url", redis.url)
+    drop_pooled_connections(app)
+    yield redis
+    redis.stop()
+    monkeypatch.undo()
+    drop_pooled_connections(app)
+
+
+def drop_pooled_connections(app) -> None:
+    """Forget pooled broker connections so the next publish connects to the configured URL.
+
+    Celery caches both a connection pool and a producer pool bound to the old URL; neither
+    has a public reset (``app.close()`` also unregisters the app), hence the private names.
+    """
+    if app._pool is not None:
+        app._pool.force_close_all()
+        app._pool = None
+    app.amqp._producer_pool = None
+
+
+def test_a_stopped_broker_gives_503_keeps_reads_working_and_recovers(private_redis):
+    client = researcher_client()
+    take = synthetic_take("low", 2, 3)
+    submit = {"type": "positions", "params": {"take": take.pk}}
+    assert client.post("/api/jobs/", submit).status_code == 202
+    private_redis.stop()
+    before = Job.objects.count()
+    down = client.post("/api/jobs/", submit)
+    assert down.status_code == 503
+    assert down.json()["error"]["code"] == "service_unavailable"
+    assert Job.objects.count() == before  # nothing written
+    assert client.get("/api/takes/").status_code == 200  # reads keep working
+    assert client.get(f"/api/takes/{take.pk}/frames/").status_code == 200
+    private_redis.start()  # same port: the web process is not restarted
+    assert client.post("/api/jobs/", submit).status_code == 202
+
+
+def _pg_cluster() -> tuple[str, str] | None:
+    if not shutil.which("pg_ctlcluster"):
+        return None
+    versions = sorted(os.listdir("/etc/postgresql")) if os.path.isdir("/etc/postgresql") else []
+    return (versions[-1], "main") if versions else None
+
+
+def test_requests_fail_cleanly_while_postgresql_restarts_and_recover_after():
+    if connection.vendor != "postgresql":
+        skip_or_fail("needs PostgreSQL")
+    cluster = _pg_cluster()
+    if cluster is None:
+        skip_or_fail("pg_ctlcluster is not available to restart PostgreSQL")
+    client = researcher_client("rel-pg")
+    synthetic_take("low", 1, 4)
+    statuses: list[int] = []
+    stop = threading.Event()
+
+    def load() -> None:
+        c = APIClient()
+        c.force_authenticate(User.objects.get(username="rel-pg"))
+        while not stop.is_set():
+            try:
+                statuses.append(c.get("/api/takes/").status_code)
+            except Exception as exc:  # a request must never crash the client side either
+                statuses.append(-1)
+                print("request raised", exc)
+            time.sleep(0.01)
+        connection.close()
+
+    thread = threading.Thread(target=load)
+    thread.start()
+    time.sleep(0.5)
+    restarted = subprocess.run(
+        ["pg_ctlcluster", "--skip-systemctl-redirect", *cluster, "restart", "-m", "fast"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    time.sleep(1.0)
+    stop.set()
+    thread.join(timeout=30)
+    assert restarted.returncode == 0, restarted.stderr
+    connection.close()  # this thread's connection died with the server
+    assert set(statuses) <= {200, 503}, sorted(set(statuses))
+    assert client.get("/api/takes/").status_code == 200
