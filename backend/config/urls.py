@@ -1,3 +1,4 @@
+from dashboard.api import DashboardView
 from django.contrib import admin
 from django.contrib.auth import views as auth_views
 from django.urls import include, path
@@ -34,6 +35,7 @@ api: list = [
     path("auth/token/", ObtainToken.as_view(), name="api-token"),
     path("me/", Me.as_view(), name="api-me"),
     path("job-types/", JobTypesView.as_view(), name="api-job-types"),
+    path("dashboard/", DashboardView.as_view(), name="api-dashboard"),
     path("takes/<int:pk>/agreement/", TakeAgreementView.as_view(), name="take-agreement"),
     path("schema/", SpectacularAPIView.as_view(), name="api-schema"),
     path("docs/", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
@@ -57,6 +59,7 @@ urlpatterns = [
     path("surveys/", pages.surveys, name="surveys"),
     path("surveys/<int:pk>/", pages.survey_analysis, name="survey-analysis"),
     path("survey/<int:pk>/", pages.survey, name="survey"),
+    path("dashboard/", pages.dashboard, name="dashboard"),
 ]
 
 handler404 = "pages.views.not_found"

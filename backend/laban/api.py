@@ -6,8 +6,9 @@ from typing import Any
 
 from django.http import HttpResponse
 from django.shortcuts import get_object_or_404
-from drf_spectacular.utils import OpenApiParameter, extend_schema
-from rest_framework import status, viewsets
+from drf_spectacular.types import OpenApiTypes
+from drf_spectacular.utils import OpenApiParameter, extend_schema, inline_serializer
+from rest_framework import serializers, status, viewsets
 from rest_framework.decorators import action
 from rest_framework.parsers import JSONParser, MultiPartParser
 from rest_framework.request import Request
@@ -65,17 +66,39 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
     def perform_destroy(self, instance: EffortAnnotation) -> None:
         services.delete_annotation(annotation=instance, user=self.request.user)
 
-    @extend_schema(parameters=[OpenApiParameter("format", str, enum=["csv", "json"])])
+    @extend_schema(
+        parameters=[OpenApiParameter("format", str, enum=["csv", "json"])],
+        responses={
+            (200, "application/json"): inline_serializer(
+                "AnnotationExport", {"annotations": EffortAnnotationSerializer(many=True)}
+            ),
+            (200, "text/csv"): OpenApiTypes.STR,
+        },
+    )
     @action(detail=False, methods=["get"])
     def export(self, request: Request) -> Any:
         rows = self.filter_queryset(self.get_queryset())
-        if request.query_params.get("format", "json") == "csv":
+        fmt = request.query_params.get("format", "json")
+        if fmt not in ("csv", "json"):
+            raise ServiceError("format must be csv or json", fields={"format": ["csv or json"]})
+        if fmt == "csv":
             response = HttpResponse(services.export_csv(rows), content_type="text/csv")
             response["Content-Disposition"] = 'attachment; filename="annotations.csv"'
             return response
         return Response({"annotations": services.export_rows(rows)})
 
-    @extend_schema(request={"multipart/form-data": AnnotationImportSerializer})
+    @extend_schema(
+        request={"multipart/form-data": AnnotationImportSerializer},
+        responses={
+            201: inline_serializer(
+                "AnnotationImportResult",
+                {
+                    "imported": serializers.IntegerField(),
+                    "ids": serializers.ListField(child=serializers.IntegerField()),
+                },
+            )
+        },
+    )
     @action(detail=False, methods=["post"], url_path="import")
     def import_file(self, request: Request) -> Response:
         form = AnnotationImportSerializer(data=request.data)

@@ -96,9 +96,19 @@ def _spans(mask: np.ndarray, frames: np.ndarray, step: int) -> list[tuple[int, i
     return out
 
 
-def take_agreement(take: Take, user: Any, body_region: str = "whole_body") -> dict[str, Any]:
-    """Consensus and agreement per segment and factor, with the disagreeing spans."""
-    annotations = list(visible_annotations(user).filter(take=take, body_region=body_region))
+def take_agreement(
+    take: Take, user: Any, body_region: str = "whole_body", everyone: bool = False
+) -> dict[str, Any]:
+    """Consensus and agreement per segment and factor, with the disagreeing spans.
+
+    ``everyone`` skips the blind-panel filter, for aggregate views that show no annotation.
+    """
+    source = (
+        EffortAnnotation.objects.select_related("annotator")
+        if everyone
+        else visible_annotations(user)
+    )
+    annotations = list(source.filter(take=take, body_region=body_region))
     step = max(1, take.frame_count // 2000)
     ranges = [("whole take", 0, take.frame_count)] + [
         (s.name, s.start_frame, s.end_frame) for s in take.segments.all()

@@ -9,13 +9,14 @@ from django.http import HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 
 from common import errors
-from common.roles import can_read
+from common.roles import ADMIN, RESEARCHER, can_read, has_role
 
 
-def _page(template: str) -> Any:
+def _page(template: str, roles: tuple[str, ...] | None = None) -> Any:
     @login_required
     def view(request: HttpRequest, **kwargs: Any) -> HttpResponse:
-        if not can_read(request.user):
+        allowed = has_role(request.user, *roles) if roles else can_read(request.user)
+        if not allowed:
             return render(request, "pages/no_role.html", status=403)
         return render(request, template)
 
@@ -32,6 +33,7 @@ annotate = _page("pages/annotate.html")
 surveys = _page("pages/surveys.html")
 survey_analysis = _page("pages/survey_analysis.html")
 survey = _page("pages/survey.html")
+dashboard = _page("pages/dashboard.html", roles=(RESEARCHER, ADMIN))
 
 
 def home(request: HttpRequest) -> HttpResponse:

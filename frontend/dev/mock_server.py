@@ -29,7 +29,9 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import parse_qs, urlencode, urlparse
 
+import mock_annotate
 import mock_jobs
+import mock_surveys
 
 FRONTEND = Path(__file__).resolve().parent.parent
 DIST = FRONTEND / "dist"
@@ -211,7 +213,20 @@ def frames_blob(take_id: int) -> bytes:
     return b"EMSF" + struct.pack("<II", 1, len(text)) + text + body
 
 
-PAGES = {"/viewer/": "viewer", "/takes/": "takes", "/jobs/": "jobs", "/jobs/new/": "job_new"}
+PAGES = {"/viewer/": "viewer", "/takes/": "takes", "/jobs/": "jobs", "/jobs/new/": "job_new", "/surveys/": "surveys"}
+PAGE_PATTERNS = [
+    (r"/jobs/\d+/", "job"),
+    (r"/annotate/\d+/", "annotate"),
+    (r"/survey/\d+/", "survey"),
+    (r"/surveys/\d+/", "survey_analysis"),
+]
+FACTOR_POLES = {"space": ("indirect", "direct"), "weight": ("light", "strong"), "time": ("sustained", "sudden"), "flow": ("free", "bound")}
+
+
+def page_for(path: str) -> str | None:
+    if path in PAGES:
+        return PAGES[path]
+    return next((name for pattern, name in PAGE_PATTERNS if re.fullmatch(pattern, path)), None)
 
 
 def render_page(name: str) -> bytes:
@@ -239,7 +254,7 @@ def render_page(name: str) -> bytes:
 {resolve(block("head"))}
 </head><body>
 <nav class="ems-nav"><span class="brand">Expressive Motion Studio</span>
-<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><a href="/jobs/">Jobs</a><span style="flex:1"></span>
+<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><a href="/annotate/1/">Annotate</a><a href="/surveys/">Surveys</a><a href="/jobs/">Jobs</a><span style="flex:1"></span>
 <span style="color:#8f9bb3;font-size:12px">mock server</span></nav>
 <main class="ems-main">{resolve(block("content"))}</main>
 {resolve(block("scripts"))}
@@ -280,7 +295,7 @@ class Handler(BaseHTTPRequestHandler):
         query = {k: v[-1] for k, v in parse_qs(url.query).items()}
         if path in ("/", ""):
             self.send(302, b"", "text/plain", {"Location": "/takes/"})
-        elif page := PAGES.get(path) or ("job" if re.fullmatch(r"/jobs/\d+/", path) else None):
+        elif page := page_for(path):
             self.send(200, render_page(page), "text/html; charset=utf-8",
                       {"Set-Cookie": "csrftoken=mock-csrf-token; Path=/; SameSite=Lax"})
         elif path.startswith("/static/"):
@@ -316,6 +331,51 @@ class Handler(BaseHTTPRequestHandler):
             if job:
                 mock_jobs.advance(job)
                 self.json(200, {"plots": job.get("_plots", []) if job["state"] == "succeeded" else []})
+        elif path == "/api/me/":
+            self.json(200, {"username": mock_annotate.ME, "roles": self.roles()})
+        elif path == "/api/segments/":
+            rows = [x for x in self.server.segments.values() if str(x["take"]) == query.get("take", str(x["take"]))]  # type: ignore[attr-defined]
+            rows.sort(key=lambda x: x["start_frame"])
+            self.paginate(rows, query, "/api/segments/", lambda x: x, 500)
+        elif path == "/api/annotations/":
+            self.list_annotations(query)
+        elif path == "/api/annotations/export/":
+            rows = [a for a in self.server.annotations.values() if str(a["take"]) == query.get("take")]  # type: ignore[attr-defined]
+            if query.get("format") == "json":
+                self.send(200, json.dumps(rows, indent=1).encode(), "application/json",
+                          {"Content-Disposition": f'attachment; filename="annotations-take-{query.get("take")}.json"'})
+            else:
+                cols = ["id", "take", "annotator", "start_frame", "end_frame", "body_region", "space", "weight", "time", "flow", "state_drive", "confidence", "comment"]
+                lines = [",".join(cols)] + [",".join(str(a.get(c) if a.get(c) is not None else "") for c in cols) for a in rows]
+                self.send(200, ("\n".join(lines) + "\n").encode(), "text/csv",
+                          {"Content-Disposition": f'attachment; filename="annotations-take-{query.get("take")}.csv"'})
+        elif m := re.fullmatch(r"/api/takes/(\d+)/agreement/", path):
+            take = self.find(int(m.group(1)))
+            if take:
+                self.json(200, mock_annotate.agreement(take["id"], query.get("body_region", "whole_body"),
+                                                       list(self.server.annotations.values()), list(self.server.segments.values()), take["frame_count"]))  # type: ignore[attr-defined]
+        elif path == "/api/surveys/":
+            rows = sorted(self.server.surveys.values(), key=lambda x: -x["id"])  # type: ignore[attr-defined]
+            for r in rows:
+                self.refresh_survey(r)
+            self.paginate(rows, query, "/api/surveys/", mock_surveys.public, 20)
+        elif m := re.fullmatch(r"/api/surveys/(\d+)/", path):
+            if sv := self.find_survey(int(m.group(1))):
+                self.json(200, mock_surveys.public(sv))
+        elif m := re.fullmatch(r"/api/surveys/(\d+)/next/", path):
+            if sv := self.find_survey(int(m.group(1))):
+                self.next_question(sv, query.get("ahead") == "1")
+        elif m := re.fullmatch(r"/api/surveys/(\d+)/analysis/", path):
+            if sv := self.find_survey(int(m.group(1))):
+                if not {"researcher", "admin"} & set(self.roles()):
+                    self.error(403, "permission_denied", "The analysis is for researchers.")
+                else:
+                    self.json(200, mock_surveys.analysis(sv))
+        elif m := re.fullmatch(r"/api/surveys/(\d+)/export/", path):
+            if sv := self.find_survey(int(m.group(1))):
+                lines = ["question,expert,choice,response_ms"] + [f"{q},{mock_annotate.ME},{a['choice']},{a['response_ms']}" for q, a in sv["_answered"].items()]
+                self.send(200, ("\n".join(lines) + "\n").encode(), "text/csv",
+                          {"Content-Disposition": f'attachment; filename="survey-{sv["id"]}.csv"'})
         elif path == "/api/job-types/":
             self.json(200, {"types": mock_jobs.JOB_TYPES})
         elif path == "/api/models/":
@@ -351,6 +411,9 @@ class Handler(BaseHTTPRequestHandler):
         if self.headers.get("X-CSRFToken") != "mock-csrf-token":
             self.error(403, "permission_denied", "CSRF Failed: CSRF token missing or incorrect.")
             return
+        if path == "/api/annotations/import/":
+            self.import_annotations(raw)
+            return
         try:
             body = json.loads(raw or b"{}")
         except ValueError:
@@ -358,6 +421,25 @@ class Handler(BaseHTTPRequestHandler):
             return
         if path == "/api/jobs/":
             self.create_job(body)
+        elif path == "/api/annotations/":
+            self.create_annotation(body)
+        elif path == "/api/segments/":
+            if not {"laban_expert", "researcher", "admin"} & set(self.roles()):
+                self.error(403, "permission_denied", "Only Laban experts and researchers edit segments.")
+                return
+            sid = max(self.server.segments, default=0) + 1  # type: ignore[attr-defined]
+            seg = {"id": sid, "take": body.get("take"), "name": body.get("name") or f"Segment {sid}",
+                   "start_frame": body.get("start_frame"), "end_frame": body.get("end_frame"), "notes": body.get("notes", "")}
+            if not isinstance(seg["start_frame"], int) or not isinstance(seg["end_frame"], int) or seg["end_frame"] <= seg["start_frame"]:
+                self.error(400, "invalid", "Invalid input.", {"end_frame": ["end_frame must be greater than start_frame."]})
+                return
+            self.server.segments[sid] = seg  # type: ignore[attr-defined]
+            self.json(201, seg)
+        elif path == "/api/surveys/":
+            self.create_survey(body)
+        elif m := re.fullmatch(r"/api/surveys/(\d+)/responses/", path):
+            if sv := self.find_survey(int(m.group(1))):
+                self.respond(sv, body)
         elif m := re.fullmatch(r"/api/jobs/(\d+)/cancel/", path):
             job = self.find_job(int(m.group(1)))
             if job is None:
@@ -383,6 +465,211 @@ class Handler(BaseHTTPRequestHandler):
             self.json(202, {"job": new["id"], **mock_jobs.public_job(new)})
         else:
             self.error(404, "not_found", f"No API endpoint at {path}.")
+
+    # ---- annotations, segments, surveys ------------------------------------------------
+
+    def roles(self) -> list[str]:
+        cookie = self.headers.get("Cookie") or ""
+        m = re.search(r"mockroles=([a-z_,]+)", cookie)
+        return m.group(1).split(",") if m else ["laban_expert", "researcher"]
+
+    def read_body(self) -> dict | None:
+        length = int(self.headers.get("Content-Length") or 0)
+        raw = self.rfile.read(length) if length else b""
+        if self.command != "GET" and self.headers.get("X-CSRFToken") != "mock-csrf-token":
+            self.error(403, "permission_denied", "CSRF Failed: CSRF token missing or incorrect.")
+            return None
+        try:
+            return json.loads(raw or b"{}")
+        except ValueError:
+            self.error(400, "parse_error", "JSON parse error.")
+            return None
+
+    def do_PATCH(self) -> None:
+        path = urlparse(self.path).path
+        body = self.read_body()
+        if body is None:
+            return
+        if m := re.fullmatch(r"/api/annotations/(\d+)/", path):
+            a = self.own_annotation(int(m.group(1)))
+            if a is None:
+                return
+            errors = mock_annotate.validate({**a, **body}, partial=True)
+            if errors:
+                self.error(400, "invalid", "Invalid input.", errors)
+                return
+            a.update({k: v for k, v in body.items() if k not in ("id", "annotator", "take")}, updated_at=mock_annotate.iso(time.time()))
+            self.json(200, a)
+        elif m := re.fullmatch(r"/api/segments/(\d+)/", path):
+            seg = self.server.segments.get(int(m.group(1)))  # type: ignore[attr-defined]
+            if seg is None:
+                self.error(404, "not_found", "No such segment.")
+                return
+            seg.update({k: v for k, v in body.items() if k in ("name", "start_frame", "end_frame", "notes")})
+            self.json(200, seg)
+        else:
+            self.error(404, "not_found", f"No API endpoint at {path}.")
+
+    def do_DELETE(self) -> None:
+        path = urlparse(self.path).path
+        if self.read_body() is None:
+            return
+        if m := re.fullmatch(r"/api/annotations/(\d+)/", path):
+            a = self.own_annotation(int(m.group(1)))
+            if a is None:
+                return
+            del self.server.annotations[a["id"]]  # type: ignore[attr-defined]
+            self.send(204, b"", "application/json")
+        elif m := re.fullmatch(r"/api/segments/(\d+)/", path):
+            if self.server.segments.pop(int(m.group(1)), None) is None:  # type: ignore[attr-defined]
+                self.error(404, "not_found", "No such segment.")
+                return
+            self.send(204, b"", "application/json")
+        else:
+            self.error(404, "not_found", f"No API endpoint at {path}.")
+
+    def own_annotation(self, aid: int) -> dict | None:
+        a = self.server.annotations.get(aid)  # type: ignore[attr-defined]
+        if a is None:
+            self.error(404, "not_found", f"Annotation {aid} does not exist.")
+            return None
+        if a["annotator"] != mock_annotate.ME:
+            self.error(403, "permission_denied", "You can only change your own annotations.")
+            return None
+        return a
+
+    def list_annotations(self, query: dict) -> None:
+        rows = [a for a in self.server.annotations.values() if str(a["take"]) == query.get("take", str(a["take"]))]  # type: ignore[attr-defined]
+        if query.get("mine") == "1" or self.server.blind:  # type: ignore[attr-defined]
+            rows = [a for a in rows if a["annotator"] == mock_annotate.ME]
+        if query.get("body_region"):
+            rows = [a for a in rows if a["body_region"] == query["body_region"]]
+        rows.sort(key=lambda a: (a["start_frame"], a["id"]))
+        self.paginate(rows, query, "/api/annotations/", lambda a: a, 100)
+
+    def create_annotation(self, body: dict) -> None:
+        if "laban_expert" not in self.roles():
+            self.error(403, "permission_denied", "Only Laban experts annotate.")
+            return
+        errors = mock_annotate.validate(body)
+        if errors:
+            self.error(400, "invalid", "Invalid input.", errors)
+            return
+        aid = max(self.server.annotations, default=0) + 1  # type: ignore[attr-defined]
+        now = mock_annotate.iso(time.time())
+        a = {"id": aid, "take": body.get("take"), "segment": body.get("segment"), "panel": None, "annotator": mock_annotate.ME,
+             "start_frame": body["start_frame"], "end_frame": body["end_frame"], "body_region": body.get("body_region", "whole_body"),
+             **{f: body[f] for f in mock_annotate.FACTORS}, "state_drive": body.get("state_drive", ""),
+             "confidence": body.get("confidence"), "comment": body.get("comment", ""), "created_at": now, "updated_at": now}
+        self.server.annotations[aid] = a  # type: ignore[attr-defined]
+        self.json(201, a)
+
+    def import_annotations(self, raw: bytes) -> None:
+        text = raw.decode("utf-8", "replace")
+        m = re.search(r'filename="([^"]+)"', text)
+        name = m.group(1) if m else ""
+        if not name.endswith((".csv", ".json")):
+            self.error(400, "invalid", "Upload a .csv or .json file.", {"file": ["unsupported file type"]})
+            return
+        payload = text.split("\r\n\r\n", 1)[-1].rsplit("\r\n--", 1)[0]
+        if name.endswith(".json"):
+            try:
+                n = len(json.loads(payload))
+            except ValueError:
+                self.error(400, "invalid", "The file is not valid JSON.", {"file": ["not JSON"]})
+                return
+        else:
+            n = max(0, len([ln for ln in payload.splitlines() if ln.strip()]) - 1)
+        self.json(201, {"imported": n})
+
+    def find_survey(self, sid: int) -> dict | None:
+        sv = self.server.surveys.get(sid)  # type: ignore[attr-defined]
+        if sv is None:
+            self.error(404, "not_found", f"Survey {sid} does not exist.")
+            return None
+        return self.refresh_survey(sv)
+
+    def refresh_survey(self, sv: dict) -> dict:
+        if sv["state"] == "generating" and sv.get("_created_here"):
+            job = self.server.jobs.get(sv["job"])  # type: ignore[attr-defined]
+            if job is not None and mock_jobs.advance(job)["state"] == "succeeded":
+                sv["state"] = "ready"
+                sv["_questions"] = mock_surveys._questions(sv["id"], max(1, int(sv["questions_per_segment"] or 1)))
+        return sv
+
+    def next_question(self, sv: dict, ahead: bool) -> None:
+        if "laban_expert" not in self.roles():
+            self.error(403, "permission_denied", "Only Laban experts answer surveys.")
+            return
+        if sv["state"] != "ready":
+            self.error(409, "conflict", f"The survey is {sv['state']}, not ready.")
+            return
+        todo = mock_surveys.unanswered(sv)
+        index = 1 if ahead else 0
+        if len(todo) <= index:
+            self.send(204, b"", "application/json")
+            return
+        q = todo[index]
+        sv["_served"].add(q["id"])
+        self.json(200, mock_surveys.question_payload(sv, q))
+
+    def respond(self, sv: dict, body: dict) -> None:
+        qid = body.get("question")
+        if body.get("choice") not in ("left", "right", "cannot_tell"):
+            self.error(400, "invalid", "Invalid input.", {"choice": ["must be left, right or cannot_tell"]})
+            return
+        if qid in sv["_answered"]:
+            self.error(409, "conflict", "This question is already answered.")
+            return
+        if qid not in sv["_served"]:
+            self.error(400, "invalid", "This question was not served to you.", {"question": ["not served"]})
+            return
+        if not isinstance(body.get("response_ms"), int) or body["response_ms"] < 0:
+            self.error(400, "invalid", "Invalid input.", {"response_ms": ["a non-negative integer is required"]})
+            return
+        sv["_answered"][qid] = {"choice": body["choice"], "response_ms": body["response_ms"], "note": body.get("note", ""), "new_quality": bool(body.get("new_quality"))}
+        self.server.responses_log.append({"survey": sv["id"], **body})  # type: ignore[attr-defined]
+        self.json(201, {"id": len(self.server.responses_log), "question": qid, "choice": body["choice"]})  # type: ignore[attr-defined]
+
+    def create_survey(self, body: dict) -> None:
+        if not {"researcher", "admin"} & set(self.roles()):
+            self.error(403, "permission_denied", "Only researchers create surveys.")
+            return
+        errors: dict[str, list[str]] = {}
+        take_ids = {t["id"] for t in TAKES}
+        if not str(body.get("name") or "").strip():
+            errors["name"] = ["This field is required."]
+        for k in ("low_take", "high_take"):
+            if body.get(k) not in take_ids:
+                errors[k] = ["This field is required." if body.get(k) is None else f'Invalid pk "{body.get(k)}" - object does not exist.']
+        if body.get("low_take") is not None and body.get("low_take") == body.get("high_take"):
+            errors.setdefault("non_field_errors", []).append("low_take and high_take must be different takes.")
+        factor, pole = body.get("factor"), body.get("pole")
+        if factor not in FACTOR_POLES:
+            errors["factor"] = [f'"{factor}" is not a valid choice.']
+        elif pole not in FACTOR_POLES[factor]:
+            errors["pole"] = [f"{factor} has the poles {' and '.join(FACTOR_POLES[factor])}."]
+        if body.get("controls", "both") not in ("high", "low", "both"):
+            errors["controls"] = ["must be high, low or both"]
+        for i, seg in enumerate(body.get("segments") or []):
+            for k in ("low_range", "high_range"):
+                r = seg.get(k)
+                if not (isinstance(r, list) and len(r) == 2 and all(isinstance(v, int) for v in r) and r[1] > r[0]):
+                    errors.setdefault("segments", []).append(f"segment {i + 1}: {k} must be [start, end] with end > start")
+        if errors:
+            self.error(400, "invalid", "Invalid input.", errors)
+            return
+        job = self.new_job("survey", {k: body.get(k) for k in ("low_take", "high_take", "alphas", "factor", "pole")})
+        sid = max(self.server.surveys) + 1  # type: ignore[attr-defined]
+        sv = {"id": sid, "name": body["name"].strip(), "low_take": body["low_take"], "high_take": body["high_take"],
+              "alphas": body.get("alphas") or [-2, -1.5, -1, -0.5, 0, 0.5, 1, 1.5, 2], "controls": body.get("controls", "both"),
+              "questions_per_segment": body.get("questions_per_segment", 1), "factor": factor, "pole": pole,
+              "attention_checks": body.get("attention_checks", 0),
+              "segment_list": [{"factor": factor, "pole": pole, **seg} for seg in body.get("segments") or []],
+              "state": "generating", "job": job["id"], "created_at": mock_annotate.iso(time.time()),
+              "_questions": [], "_answered": {}, "_served": set(), "_created_here": True}
+        self.server.surveys[sid] = sv  # type: ignore[attr-defined]
+        self.json(201, mock_surveys.public(sv))
 
     def new_job(self, type_: str, params: dict) -> dict:
         jobs = self.server.jobs  # type: ignore[attr-defined]
@@ -496,12 +783,18 @@ def main() -> None:
     parser.add_argument("--page-size", type=int, default=3, help="takes per list page")
     parser.add_argument("--jobs-page-size", type=int, default=10, help="jobs per list page")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--blind", action="store_true", help="annotation lists show only the caller's own (an open panel)")
     args = parser.parse_args()
     server = ThreadingHTTPServer((args.host, args.port), Handler)
     server.page_size = args.page_size  # type: ignore[attr-defined]
     server.quiet = args.quiet  # type: ignore[attr-defined]
     server.jobs_page_size = args.jobs_page_size  # type: ignore[attr-defined]
     server.jobs = mock_jobs.initial_jobs()  # type: ignore[attr-defined]
+    server.segments = mock_annotate.initial_segments()  # type: ignore[attr-defined]
+    server.annotations = mock_annotate.initial_annotations()  # type: ignore[attr-defined]
+    server.surveys = mock_surveys.initial_surveys()  # type: ignore[attr-defined]
+    server.responses_log = []  # type: ignore[attr-defined]
+    server.blind = args.blind  # type: ignore[attr-defined]
     print(f"mock server on http://{args.host}:{args.port}/  (viewer: /viewer/?takes=1,2, jobs: /jobs/)", flush=True)
     try:
         server.serve_forever()

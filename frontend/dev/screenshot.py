@@ -5,7 +5,10 @@ Starts dev/mock_server.py on a free port (unless --base is given), opens the vie
 take list, checks the test hooks, that two frames differ in pixels, joint picking, the
 error path; then the job pages (list with live refresh, cancel and retry; job detail with
 plots, error and polling; the launcher with prefill, field errors and the take picker) and
-the viewer's family mode with its alpha slider; and writes PNGs to --out.
+the viewer's family mode with its alpha slider (figures clear of the legend); the annotation
+page (tiers, [ ] marking while playing, editor keys, save/patch/delete, drag, segments,
+import, read-only); the survey player (Left/Right only, keys, prefetch, resume, done), the
+campaign list and create form, and the analysis; and writes PNGs to --out.
 
     npm run build
     /work/main/.venv/bin/python dev/screenshot.py --out /tmp/ems-shots
@@ -133,6 +136,10 @@ def jobs_checks(page, base: str, out: Path, failures: list[str]) -> None:
     canvas = page.locator("canvas.mv-canvas")
     a = canvas.screenshot()
     page.screenshot(path=str(out / "viewer-family.png"))
+    clear, min_x, legend_right = family_legend_clear(page)
+    check(clear, f"family figures frame clear of the legend (leftmost joint {min_x:.0f}px, legend ends {legend_right:.0f}px)", failures)
+    hidden_drawn = page.evaluate("window.__viewer.viewer.actors.filter(a => a.hidden && (a.group.visible || (a.label && a.label.style.display !== 'none'))).length")
+    check(hidden_drawn == 0, "hidden family takes draw nothing (no figure, shadow or label)", failures)
     shown = page.evaluate("window.__viewer.setAlpha(1.4)")
     page.wait_for_timeout(100)
     check(shown == 1.5 and page.evaluate("window.__viewer.family.visible") == "105", "setAlpha snaps to the nearest stop", failures)
@@ -176,6 +183,208 @@ def jobs_checks(page, base: str, out: Path, failures: list[str]) -> None:
     page.wait_for_selector('[data-field="test_fraction"].has-error', timeout=5000)
     check("between 0 and 1" in page.inner_text('[data-field="test_fraction"] .field-errors'), "API field error next to its field", failures)
     page.screenshot(path=str(out / "job-new-error.png"), full_page=True)
+
+
+def family_legend_clear(page) -> tuple[bool, float, float]:
+    """Every visible joint projects to the right of the take legend."""
+    return page.evaluate(
+        """() => {
+          const v = window.__viewer.viewer; const r = v.renderer.domElement.getBoundingClientRect();
+          const legend = document.getElementById('take-legend').getBoundingClientRect();
+          let minX = Infinity;
+          for (const a of v.actors) { if (a.hidden) continue;
+            for (let p = 0; p < a.points; p++) { const q = a.worldPoint(p).project(v.camera);
+              minX = Math.min(minX, r.left + (q.x + 1) / 2 * r.width); } }
+          return [minX > legend.right, minX, legend.right];
+        }"""
+    )
+
+
+def annotate_checks(page, base: str, out: Path, failures: list[str]) -> None:
+    """Annotation page: tiers, real-time marking with [ ], editor keys, save/delete, drag, segments, read-only."""
+    page.goto(f"{base}/annotate/1/")
+    page.wait_for_function("window.__annotate && window.__annotate.ready", timeout=30000)
+    page.wait_for_selector("#agreement-body table", timeout=10000)
+    n0 = page.evaluate("window.__annotate.annotations.length")
+    annotators = page.evaluate("[...new Set(window.__annotate.annotations.map(a => a.annotator))].length")
+    check(n0 == 14 and annotators == 3, f"annotate loads 14 annotations by 3 annotators ({n0}, {annotators})", failures)
+    check(page.locator(".tl-region").count() == 5, f"one tier per annotated region ({page.locator('.tl-region').count()})", failures)
+    check(page.locator(".tl-seg").count() == 3 and page.locator(".tl-dis").count() >= 1, "segment tier and disagreement spans drawn", failures)
+    check(page.locator(".tl-ann.is-other").count() > 0 and page.locator(".tl-ann.is-own").count() > 0, "own annotations editable colour, others muted", failures)
+    check(page.locator("#agreement-body tbody tr").count() == 4, "agreement table: whole take + 3 segments", failures)
+    page.screenshot(path=str(out / "annotate.png"))
+
+    # Real-time marking: [ at frame 30 while playing, ] a moment later.
+    page.evaluate("window.__annotate.viewer().setFrame(30); window.__annotate.viewer().play()")
+    page.keyboard.press("[")
+    start = page.evaluate("window.__annotate.state.mark.start")
+    page.wait_for_timeout(700)
+    page.screenshot(path=str(out / "annotate-marking.png"))
+    page.keyboard.press("]")
+    d = page.evaluate("window.__annotate.state.draft")
+    check(d is not None and d["start_frame"] == start and d["end_frame"] > start + 5, f"[ … ] while playing marks a span ({start}–{d and d['end_frame']})", failures)
+    page.evaluate("window.__annotate.viewer().pause()")
+    page.keyboard.press("2")
+    focused = page.evaluate("document.activeElement.dataset.factor")
+    for _ in range(3):
+        page.keyboard.press("ArrowRight")
+    page.keyboard.press("Shift+ArrowRight")
+    w = page.evaluate("window.__annotate.state.draft.weight")
+    check(focused == "weight" and abs(w - 0.4) < 1e-9, f"2 focuses Weight, → nudges by 0.05, Shift+→ by 0.25 ({focused}, {w})", failures)
+    page.keyboard.press("1")
+    page.keyboard.press("ArrowLeft")
+    check(abs(page.evaluate("window.__annotate.state.draft.space") + 0.05) < 1e-9, "1 then ← moves Space towards Indirect", failures)
+    page.select_option("#ed-state-drive", "action")
+    page.screenshot(path=str(out / "annotate-editor.png"))
+    page.focus("#ed-save")
+    page.evaluate("document.activeElement.blur()")
+    f0 = page.evaluate("window.__annotate.viewer().frame")
+    page.keyboard.press("ArrowRight")
+    check(page.evaluate("window.__annotate.viewer().frame") == f0 + 1, "arrow keys step frames when the editor has no focus", failures)
+    page.keyboard.press("Enter")
+    page.wait_for_function(f"window.__annotate.annotations.length === {n0 + 1}", timeout=5000)
+    saved = page.evaluate("window.__annotate.annotations.find(a => a.id === window.__annotate.state.selectedId)")
+    check(saved["weight"] == 0.4 and saved["state_drive"] == "action" and saved["annotator"] == "ana", "Enter saves the annotation (POST)", failures)
+    page.keyboard.press("Delete")
+    page.wait_for_function(f"window.__annotate.annotations.length === {n0}", timeout=5000)
+    check(True, "Delete removes the selected own annotation", failures)
+
+    # Hook: mark + save, then edit it (PATCH).
+    span = page.evaluate("window.__annotate.mark(10, 50)")
+    page.evaluate("window.__annotate.state.draft.flow = -0.5")
+    saved = page.evaluate("window.__annotate.save()")
+    check(span == {"start": 10, "end": 50} and saved and saved["end_frame"] == 50 and saved["flow"] == -0.5, "mark(10, 50) + save() via the hook", failures)
+    page.evaluate("window.__annotate.state.draft.comment = 'edited'")
+    patched = page.evaluate("window.__annotate.save()")
+    check(patched and patched["id"] == saved["id"] and patched["comment"] == "edited", "saving an own annotation again PATCHes it", failures)
+
+    # Others' annotations are read-only.
+    other = page.evaluate("window.__annotate.annotations.find(a => a.annotator !== 'ana').id")
+    page.click(f'.tl-ann[data-annotation="{other}"]')
+    check(page.evaluate("window.__annotate.state.draft") is None and page.is_hidden("#ed-save"), "others' annotations open read-only", failures)
+    page.keyboard.press("Escape")
+
+    # Drag on the torso tier selects a span for that region.
+    box = page.locator('.tl-track[data-region="torso"]').bounding_box()
+    y = box["y"] + box["height"] / 2
+    page.mouse.move(box["x"] + 20, y)
+    page.mouse.down()
+    page.mouse.move(box["x"] + 80, y, steps=4)
+    page.mouse.move(box["x"] + 140, y, steps=4)
+    page.mouse.up()
+    d = page.evaluate("window.__annotate.state.draft")
+    check(d is not None and d["body_region"] == "torso" and d["end_frame"] - d["start_frame"] > 10, f"drag on a tier selects a span for its region ({d and (d['body_region'], d['start_frame'], d['end_frame'])})", failures)
+    page.screenshot(path=str(out / "annotate-drag.png"))
+    page.keyboard.press("Escape")
+    check(page.evaluate("window.__annotate.state.draft") is None, "Esc cancels the draft", failures)
+
+    # Segments: split at frame 40 (inside "Approach").
+    page.evaluate("window.__annotate.viewer().setFrame(40)")
+    page.fill("#seg-name", "Reach")
+    page.click("#seg-split")
+    page.wait_for_function("window.__annotate.state.segments.length === 4", timeout=5000)
+    names = page.evaluate("window.__annotate.state.segments.map(s => [s.name, s.start_frame, s.end_frame]).sort((a, b) => a[1] - b[1])")
+    check(names[0] == ["Approach", 0, 40] and names[1] == ["Reach", 40, 80], f"split at the playhead creates a named segment ({names[:2]})", failures)
+
+    # Import a CSV.
+    csv_path = out / "import-test.csv"
+    csv_path.write_text("take,start_frame,end_frame,body_region,space,weight,time,flow\n1,0,30,head,0.2,0,0,0\n1,30,60,head,0,0.3,0,0\n")
+    page.set_input_files("#import-file", str(csv_path))
+    page.wait_for_function("document.getElementById('io-status').textContent.startsWith('Imported')", timeout=5000)
+    check("Imported 2" in page.inner_text("#io-status"), "import posts the file and reports the count", failures)
+
+    # Read-only for viewers.
+    page.context.add_cookies([{"name": "mockroles", "value": "viewer", "url": base}])
+    page.goto(f"{base}/annotate/1/")
+    page.wait_for_function("window.__annotate && window.__annotate.ready", timeout=30000)
+    page.keyboard.press("[")
+    check(page.is_hidden("#mark-buttons") and page.evaluate("window.__annotate.state.mark.phase") == "idle" and page.is_hidden("#import-label"), "viewers get a read-only page", failures)
+    page.screenshot(path=str(out / "annotate-readonly.png"))
+    page.context.clear_cookies()
+
+
+def survey_checks(page, base: str, out: Path, failures: list[str]) -> None:
+    """Survey player, campaign list + create form, analysis."""
+    page.goto(f"{base}/survey/1/")
+    page.wait_for_function("window.__survey && window.__survey.ready", timeout=30000)
+    q = page.evaluate("window.__survey.question")
+    labels = page.eval_on_selector_all(".mv-label", "els => els.map(e => e.textContent.trim())")
+    text = page.inner_text("body")
+    check(labels == ["Left", "Right"], f"pair labelled only Left / Right ({labels})", failures)
+    check(not any(w in text.lower() for w in ("generated", "synthetic", "walk", "α=")) and page.locator(".badge, .take-legend").count() == 0,
+          "no take names, badges or legend on the survey page", failures)
+    check(page.evaluate("window.__survey.viewer().playing && window.__survey.viewer().loop"), "the pair loops in sync", failures)
+    page.screenshot(path=str(out / "survey.png"))
+    page.wait_for_timeout(400)
+    page.keyboard.press("1")
+    t0 = time.time()
+    page.wait_for_function(f"window.__survey.ready && window.__survey.question.id !== {q['id']}", timeout=10000)
+    dt = time.time() - t0
+    check(page.evaluate("window.__survey.answered") == 1 and page.evaluate("window.__survey.lastResponseMs") >= 300, "key 1 answers Left with the response time", failures)
+    check(dt < 1.0, f"the prefetched next pair shows at once ({dt * 1000:.0f} ms)", failures)
+    page.keyboard.press("ArrowDown")
+    page.wait_for_function("window.__survey.ready && window.__survey.answered === 2", timeout=10000)
+    page.fill("#sv-note", "felt heavy")
+    page.check("#sv-new-quality")
+    page.keyboard.press("Escape")
+    page.keyboard.press("ArrowRight")
+    page.wait_for_function("window.__survey.ready && window.__survey.answered === 3", timeout=10000)
+    check(page.input_value("#sv-note") == "" and not page.is_checked("#sv-new-quality"), "note and checkbox reset for the next pair", failures)
+    # Resumable: a reload continues at the same count.
+    page.reload()
+    page.wait_for_function("window.__survey && window.__survey.ready", timeout=30000)
+    check(page.evaluate("window.__survey.answered") == 3, "reloading resumes where the expert left off", failures)
+    page.screenshot(path=str(out / "survey-resumed.png"))
+    t0 = time.time()
+    while not page.evaluate("window.__survey.done") and time.time() - t0 < 60:
+        page.wait_for_function("window.__survey.ready || window.__survey.done", timeout=10000)
+        if page.evaluate("window.__survey.done"):
+            break
+        page.evaluate("window.__survey.answer('left')")
+    check(page.evaluate("window.__survey.done") and page.evaluate("window.__survey.answered") == 30, f"all 30 answered, done screen ({time.time() - t0:.1f} s for 27 pairs)", failures)
+    page.screenshot(path=str(out / "survey-done.png"))
+
+    page.goto(f"{base}/surveys/")
+    page.wait_for_function("window.__surveys && window.__surveys.ready", timeout=10000)
+    check(page.locator("#surveys-body tr[data-survey]").count() == 3, "campaign list", failures)
+    page.screenshot(path=str(out / "surveys.png"))
+    page.click("#toggle-create")
+    page.click("#submit-survey")
+    check(page.locator(".form-field.has-error").count() >= 3, "empty form: field errors", failures)
+    page.fill("#f-name", "Space · direct (e2e)")
+    for picker, term, tid in (("#f-low_take", "tired", 11), ("#f-high_take", "proud", 12)):
+        page.click(picker)
+        page.keyboard.type(term)
+        page.wait_for_selector(f'{picker}-results li[data-take="{tid}"]', timeout=5000)
+        page.click(f'{picker}-results li[data-take="{tid}"]')
+    page.select_option("#f-factor", "space")
+    poles = page.eval_on_selector_all("#f-pole option", "os => os.map(o => o.value)")
+    check(poles == ["indirect", "direct"], f"pole options follow the factor ({poles})", failures)
+    page.click("#add-segment")
+    page.fill('input[aria-label="low_start of segment 1"]', "0")
+    page.fill('input[aria-label="low_end of segment 1"]', "90")
+    page.fill('input[aria-label="high_start of segment 1"]', "0")
+    page.fill('input[aria-label="high_end of segment 1"]', "90")
+    # (a full-page screenshot here makes the next click miss the button in headless Chromium)
+    page.locator("#survey-fields").scroll_into_view_if_needed()
+    page.screenshot(path=str(out / "surveys-form.png"))
+    page.click("#submit-survey")
+    try:
+        page.wait_for_selector("#gen-progress .progress", timeout=5000)
+    except Exception:
+        print("form state:", page.inner_text("#form-error"), "|", page.inner_text("#submit-status"), "|", page.inner_text("#gen-progress"))
+        raise
+    page.screenshot(path=str(out / "surveys-generating.png"), full_page=True)
+    page.wait_for_selector("#open-campaign", timeout=20000)
+    check(True, "creating shows the generation job, then links to the campaign", failures)
+    page.screenshot(path=str(out / "surveys-created.png"), full_page=True)
+
+    page.goto(f"{base}/surveys/1/")
+    page.wait_for_function("window.__analysis && window.__analysis.ready", timeout=10000)
+    check(page.evaluate("window.__analysis.plotsRendered") == 2, "analysis draws the rate and Bradley-Terry plots", failures)
+    check(page.locator("#experts tbody tr").count() == 4 and page.locator("#psychometric tbody tr").count() == 2, "expert and psychometric tables", failures)
+    page.screenshot(path=str(out / "survey-analysis.png"))
+    page.screenshot(path=str(out / "survey-analysis-full.png"), full_page=True)
 
 
 def main() -> int:
@@ -307,6 +516,8 @@ def main() -> int:
             check("takes=" in page.url, f"open in viewer goes to {page.url}", failures)
 
             jobs_checks(page, base, out, failures)
+            annotate_checks(page, base, out, failures)
+            survey_checks(page, base, out, failures)
 
             browser.close()
             errors = [line for line in logs if line.startswith(("error", "pageerror"))]

@@ -23,6 +23,7 @@ RESTRICTED_READS = {
     "/api/surveys/1/next/": {"laban_expert", "admin"},
     "/api/surveys/1/analysis/": {"researcher", "admin"},
     "/api/surveys/1/export/": {"researcher", "admin"},
+    "/api/dashboard/": {"researcher", "admin"},
 }
 # Writes by role (admin may write everything): full-path patterns.
 WRITES = {

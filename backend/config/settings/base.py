@@ -51,6 +51,7 @@ INSTALLED_APPS = [
     "learning",
     "laban",
     "surveys",
+    "dashboard",
     "pages",
 ]
 
@@ -150,6 +151,10 @@ SPECTACULAR_SETTINGS = {
     "SERVE_INCLUDE_SCHEMA": False,
     "SERVE_PERMISSIONS": ["rest_framework.permissions.AllowAny"],
     "COMPONENT_SPLIT_REQUEST": True,
+    "POSTPROCESSING_HOOKS": [
+        "drf_spectacular.hooks.postprocess_schema_enums",
+        "common.schema.add_error_responses",
+    ],
 }
 
 # Celery. Without a broker URL the embedded default is kombu's filesystem transport: a real

@@ -20,7 +20,7 @@ function legend(plot) {
       el(
         'li',
         {},
-        el('span', { class: `plot-swatch plot-swatch-${plot.kind}${s.band ? ' has-band' : ''}`, style: `--c:${s.color}` }),
+        el('span', { class: `plot-swatch plot-swatch-${plot.kind}${s.band ? ' has-band' : ''}${s.dash ? ' is-dashed' : ''}${s.markers ? ' has-markers' : ''}`, style: `--c:${s.color}` }),
         s.name || '—',
         s.band ? el('span', { class: 'muted', text: ' ± band' }) : null,
       ),

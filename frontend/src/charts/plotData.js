@@ -222,6 +222,22 @@ export function normalisePlot(raw, index = 0) {
     out.categories = values.map((v) => ({ value: v, label: xTicks ? xTicks[v] : formatTick(v, minGap(values)) }));
     out.xDomain = [-0.5, values.length - 0.5];
     extentOf([0], ye);
+    // stacked: one bar per category, series piled up (positive parts up, negative down).
+    out.stacked = Boolean(p.stacked);
+    if (out.stacked) {
+      const index = new Map(values.map((v, i) => [v, i]));
+      const up = values.map(() => 0);
+      const down = values.map(() => 0);
+      for (const s of out.series) {
+        for (let k = 0; k < s.n; k += 1) {
+          const ci = index.get(xTicks ? Math.round(s.x[k]) : s.x[k]);
+          if (ci === undefined || !Number.isFinite(s.y[k])) continue;
+          if (s.y[k] >= 0) up[ci] += s.y[k];
+          else down[ci] += s.y[k];
+        }
+      }
+      extentOf([...up, ...down], ye);
+    }
     const [lo, hi] = safeDomain(ye);
     out.yDomain = niceDomain(lo, hi);
     out.empty = values.length === 0 || out.series.length === 0;

@@ -2,7 +2,7 @@ import { finiteRuns, formatTick, luminance, niceTicks, viridis } from './plotDat
 
 /**
  * Draws a normalised plot (see plotData.js) as one SVG string: axes with ticks and labels,
- * light grid, lines with shaded bands, scatter points, grouped bars, or a heatmap with a
+ * light grid, lines with shaded bands, scatter points, grouped (or stacked) bars, or a heatmap with a
  * colour bar. The legend is HTML (see PlotCard) so it wraps for many series.
  */
 
@@ -181,6 +181,7 @@ function drawBars(plot, x, y, pw) {
   const bw = group / n;
   const base = y(0);
   const index = new Map(cats.map((c, i) => [c.value, i]));
+  if (plot.stacked) return drawStackedBars(plot, x, y, group, index);
   plot.series.forEach((s, k) => {
     for (let i = 0; i < s.n; i += 1) {
       const ci = index.get(plot.xTicks ? Math.round(s.x[i]) : s.x[i]);
@@ -198,6 +199,31 @@ function drawBars(plot, x, y, pw) {
       }
     }
   });
+  return out;
+}
+
+/** One bar per category with the series piled in order (bottom first); a title per piece. */
+function drawStackedBars(plot, x, y, group, index) {
+  const out = [];
+  const up = plot.categories.map(() => 0);
+  const down = plot.categories.map(() => 0);
+  for (const s of plot.series) {
+    for (let i = 0; i < s.n; i += 1) {
+      const ci = index.get(plot.xTicks ? Math.round(s.x[i]) : s.x[i]);
+      const v = s.y[i];
+      if (ci === undefined || !Number.isFinite(v) || v === 0) continue;
+      const from = v > 0 ? up[ci] : down[ci];
+      const to = from + v;
+      if (v > 0) up[ci] = to;
+      else down[ci] = to;
+      const top = Math.min(y(from), y(to));
+      const h = Math.abs(y(to) - y(from));
+      const label = `${s.name ? `${s.name} · ` : ''}${plot.categories[ci].label}: ${v}`;
+      out.push(
+        `<rect x="${f1(x(ci) - group / 2 + 0.5)}" y="${f1(top)}" width="${f1(Math.max(group - 1, 1))}" height="${f1(Math.max(h, 0.5))}" fill="${esc(s.color)}" stroke="#fff" stroke-width="0.5"><title>${esc(label)}</title></rect>`,
+      );
+    }
+  }
   return out;
 }
 

@@ -6,14 +6,22 @@ at the lab origin. A point is a gap when C3D marks it invalid (negative residual
 exactly ``(0, 0, 0)``, which many exporters write for a lost marker.
 
 The header is checked here before ``ezc3d`` sees the file: ezc3d raises assorted exception types
-on bad input and can crash the process on some garbage, and a user deserves "not a C3D file"
-rather than a traceback. Any remaining failure inside ezc3d is turned into ``ValueError``.
+on bad input, and a user deserves "not a C3D file" rather than a traceback. Any remaining failure
+inside ezc3d is turned into ``ValueError``.
+
+ezc3d is C++ and a fuzzer found files that pass every header check yet crash it (SIGSEGV). So
+by default the file is read in a child process (``isolated=True``): a crash there becomes a
+``ValueError`` here instead of taking the web server or worker down with it. It costs a process
+start (about half a second), which C3D uploads can afford.
 """
 
 from __future__ import annotations
 
 import os
+import resource
 import struct
+import subprocess
+import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -136,23 +144,114 @@ def validate_c3d_header(data: bytes, size: int | None = None) -> None:
             )
 
 
-def read_c3d(path: str | os.PathLike[str]) -> MarkerData:
-    """Read marker positions (and analog channels) of a C3D file."""
+def read_c3d(path: str | os.PathLike[str], *, isolated: bool = True) -> MarkerData:
+    """Read marker positions (and analog channels) of a C3D file.
+
+    ``isolated`` (the default) runs ezc3d in a child process, so a file that crashes it is
+    reported as a ``ValueError`` instead of killing this process.
+    """
     p = Path(path)
     with p.open("rb") as fh:
         head = fh.read(256 * _BLOCK)  # the parameter pointer is one byte: block <= 255
         size = os.fstat(fh.fileno()).st_size
     validate_c3d_header(head, size)
-    return _read_validated(p)
+    return _read_isolated(p) if isolated else _read_validated(p)
 
 
-def read_c3d_bytes(data: bytes) -> MarkerData:
+def read_c3d_bytes(data: bytes, *, isolated: bool = True) -> MarkerData:
     """Read a C3D file held in memory (e.g. an upload); ezc3d needs a path, so via a temp file."""
     validate_c3d_header(data)
     with tempfile.TemporaryDirectory(prefix="motionlab-c3d-") as tmp:
         path = Path(tmp) / "upload.c3d"
         path.write_bytes(data)
-        return _read_validated(path)
+        return _read_isolated(path) if isolated else _read_validated(path)
+
+
+_CHILD_MEMORY_LIMIT = 8 * 1024**3  # a hostile file must not exhaust the machine either
+
+
+def _child_timeout() -> float:
+    """ezc3d reads a real 5 MB capture in well under a second; some garbage makes it spin."""
+    return float(os.environ.get("MOTIONLAB_C3D_TIMEOUT", "60"))
+
+
+_CHILD = "import sys; from motionlab.io.c3d import _child_main; _child_main(sys.argv[1:])"
+_ARRAYS = ("positions", "analogs")
+_FIELDS = ("labels", "rate", "units", "first_frame", "raw_labels", "analog_labels", "analog_rate")
+
+
+def _limit_child() -> None:  # pragma: no cover - runs in the child before exec
+    resource.setrlimit(resource.RLIMIT_AS, (_CHILD_MEMORY_LIMIT, _CHILD_MEMORY_LIMIT))
+
+
+def _read_isolated(path: Path) -> MarkerData:
+    package_root = str(Path(__file__).resolve().parents[2])
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join(
+            [package_root, *filter(None, [os.environ.get("PYTHONPATH")])]
+        ),
+    }
+    with tempfile.TemporaryDirectory(prefix="motionlab-c3d-out-") as tmp:
+        out = Path(tmp) / "markers.npz"
+        try:
+            proc = subprocess.run(
+                [sys.executable, "-c", _CHILD, str(path), str(out)],
+                capture_output=True,
+                text=True,
+                env=env,
+                timeout=_child_timeout(),
+                preexec_fn=_limit_child,
+            )
+        except subprocess.TimeoutExpired:
+            raise ValueError(
+                f"corrupt C3D file: the C3D reader did not finish within {_child_timeout():g} s"
+            ) from None
+        if proc.returncode < 0:
+            raise ValueError(
+                f"corrupt C3D file: the C3D reader crashed on it (signal {-proc.returncode})"
+            )
+        if proc.returncode != 0:
+            lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
+            raise ValueError(
+                lines[-1]
+                if proc.returncode == 2 and lines
+                else f"corrupt C3D file: the reader failed ({lines[-1] if lines else ''})"
+            )
+        with np.load(out, allow_pickle=False) as data:
+            meta = {k: data[k] for k in _FIELDS}
+            arrays = {k: data[k] for k in _ARRAYS}
+    return MarkerData(
+        labels=tuple(str(x) for x in meta["labels"]),
+        rate=float(meta["rate"]),
+        units=str(meta["units"]),
+        positions=arrays["positions"],
+        first_frame=int(meta["first_frame"]),
+        raw_labels=tuple(str(x) for x in meta["raw_labels"]),
+        analog_labels=tuple(str(x) for x in meta["analog_labels"]),
+        analog_rate=float(meta["analog_rate"]),
+        analogs=arrays["analogs"],
+    )
+
+
+def _child_main(argv: list[str]) -> None:  # pragma: no cover - runs in the child process
+    try:
+        m = _read_validated(Path(argv[0]))
+    except ValueError as exc:
+        print(str(exc), file=sys.stderr)
+        sys.exit(2)
+    np.savez(
+        argv[1],
+        labels=np.array(m.labels, dtype=str),
+        rate=m.rate,
+        units=np.array(m.units),
+        positions=m.positions,
+        first_frame=m.first_frame,
+        raw_labels=np.array(m.raw_labels, dtype=str),
+        analog_labels=np.array(m.analog_labels, dtype=str),
+        analog_rate=m.analog_rate,
+        analogs=m.analogs,
+    )
 
 
 def _read_validated(path: Path) -> MarkerData:

@@ -1,0 +1,281 @@
+import '../styles/survey.css';
+import { getFrames, getSurvey, nextQuestion, postResponse } from '../api/index.js';
+import { el } from '../ui/dom.js';
+import { choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../ui/survey.js';
+import { MotionViewer } from '../viewer/MotionViewer.js';
+
+/**
+ * Survey player (/survey/<campaign>/): one MotionViewer with the question's two takes side
+ * by side on one clock (same camera and scale, looping), labelled only "Left" and "Right":
+ * no names, badges or legend that could reveal which motion is generated. The expert
+ * answers with buttons or keys; the response time runs from when both motions started
+ * playing. While a pair plays, the next question (?ahead=1) and its frames are prefetched,
+ * so answering shows the next pair at once. The API resumes where the expert left off.
+ */
+
+const FIGURE_COLOR = '#7fb6e8'; // one colour for both: colour must not hint at anything
+
+const state = {
+  id: null,
+  survey: null,
+  question: null,
+  answered: 0,
+  total: 0,
+  ready: false,
+  busy: false,
+  done: false,
+  error: null,
+  shownAt: null,
+  prefetch: null, // Promise<question|null>
+  lastResponseMs: null,
+};
+
+const $ = (id) => document.getElementById(id);
+const frameCache = createLru(6);
+const timer = createResponseTimer(() => performance.now());
+let viewer = null;
+
+function describeError(err) {
+  return `${err?.message || String(err)}${err?.code && err.code !== 'error' ? ` (${err.code})` : ''}`;
+}
+
+/** Frames of a take, fetched once (the promise is cached, so prefetch and show share it). */
+function framesOf(takeId) {
+  const key = String(takeId);
+  let p = frameCache.get(key);
+  if (!p) {
+    p = getFrames(key);
+    p.catch(() => frameCache.set(key, undefined));
+    frameCache.set(key, p);
+  }
+  return p;
+}
+
+function showMessage(kind, title, lines = []) {
+  const box = $('sv-message');
+  box.replaceChildren(el('div', { class: 'viewer-message-title', text: title }), ...lines.map((l) => (l instanceof Node ? l : el('div', { text: l }))));
+  box.className = `viewer-message viewer-message-${kind}`;
+  box.hidden = false;
+}
+
+function renderProgress() {
+  const { answered, total, fraction } = progressOf({ answered: state.answered, total: state.total });
+  $('sv-progress-fill').style.width = `${(fraction * 100).toFixed(1)}%`;
+  $('sv-progress').setAttribute('aria-valuenow', String(Math.round(fraction * 100)));
+  $('sv-progress-text').textContent = total ? `${answered} / ${total} answered` : '–';
+}
+
+function setButtons(enabled) {
+  for (const b of document.querySelectorAll('.sv-choice')) b.disabled = !enabled;
+}
+
+function prefetchNext() {
+  state.prefetch = nextQuestion(state.id, { ahead: true })
+    .then((q) => {
+      if (q) {
+        framesOf(q.left).catch(() => {});
+        framesOf(q.right).catch(() => {});
+      }
+      return q;
+    })
+    .catch(() => undefined); // undefined = unknown, ask /next/ again after answering
+}
+
+async function show(q) {
+  state.ready = false;
+  state.question = q;
+  setButtons(false);
+  state.total = Number(q.total) || state.total;
+  state.answered = Math.max(Number(q.answered) || 0, state.answered);
+  renderProgress();
+  $('sv-prompt').textContent = promptText(q);
+  let left;
+  let right;
+  try {
+    [left, right] = await Promise.all([framesOf(q.left), framesOf(q.right)]);
+  } catch (err) {
+    showMessage('error', 'This pair could not be loaded', [describeError(err), 'Reload the page to try again; your answers so far are saved.']);
+    return;
+  }
+  if (state.question !== q) return;
+  viewer.clearTakes();
+  viewer.addTake(left, { name: 'Left', color: FIGURE_COLOR });
+  viewer.addTake(right, { name: 'Right', color: FIGURE_COLOR });
+  viewer.frameCamera();
+  viewer.setLoop(true);
+  viewer.setTime(0);
+  viewer.play();
+  $('sv-message').hidden = true;
+  timer.reset();
+  // Start the clock once the pair is on screen and playing (the next animation frame).
+  requestAnimationFrame(() => {
+    if (state.question !== q) return;
+    timer.start();
+    state.shownAt = performance.now();
+    state.ready = true;
+    document.body.dataset.surveyReady = 'true';
+    setButtons(true);
+  });
+  prefetchNext();
+}
+
+function finish() {
+  state.done = true;
+  state.ready = false;
+  state.question = null;
+  viewer.pause();
+  viewer.clearTakes();
+  setButtons(false);
+  $('sv-prompt').textContent = 'Done';
+  $('sv-done-text').textContent = `You answered ${state.answered} of ${state.total} comparisons. Thank you — your answers are saved.`;
+  $('sv-done').hidden = false;
+  $('survey-page').classList.add('is-done');
+  state.answered = Math.max(state.answered, state.total);
+  renderProgress();
+  document.body.dataset.surveyDone = 'true';
+}
+
+async function answer(choice) {
+  const q = state.question;
+  if (!q || !state.ready || state.busy || !['left', 'right', 'cannot_tell'].includes(choice)) return false;
+  state.busy = true;
+  state.ready = false;
+  document.body.dataset.surveyReady = 'false';
+  setButtons(false);
+  const responseMs = timer.elapsed() ?? 0;
+  const body = { question: q.id, choice, response_ms: responseMs, note: $('sv-note').value.trim(), new_quality: $('sv-new-quality').checked };
+  const btn = document.querySelector(`.sv-choice[data-choice="${choice}"]`);
+  btn?.classList.add('is-chosen');
+  try {
+    await postResponse(state.id, body);
+  } catch (err) {
+    if (err?.status !== 409) {
+      // Not saved: keep the pair so the expert can answer again.
+      state.busy = false;
+      state.ready = true;
+      setButtons(true);
+      btn?.classList.remove('is-chosen');
+      $('sv-status').textContent = `Not saved: ${describeError(err)}`;
+      return false;
+    }
+  }
+  setTimeout(() => btn?.classList.remove('is-chosen'), 160);
+  state.lastResponseMs = responseMs;
+  state.answered += 1;
+  $('sv-status').textContent = `Saved · ${(responseMs / 1000).toFixed(1)} s`;
+  $('sv-note').value = '';
+  $('sv-new-quality').checked = false;
+  let next = state.prefetch ? await state.prefetch : undefined;
+  state.prefetch = null;
+  try {
+    if (next === undefined || (next && next.id === q.id)) next = await nextQuestion(state.id);
+    else if (next === null) next = await nextQuestion(state.id); // confirm the end
+  } catch (err) {
+    state.busy = false;
+    showMessage('error', 'The next question could not be loaded', [describeError(err)]);
+    return true;
+  }
+  state.busy = false;
+  if (!next) finish();
+  else await show(next);
+  return true;
+}
+
+function bindInput() {
+  for (const b of document.querySelectorAll('.sv-choice')) b.addEventListener('click', () => answer(b.dataset.choice));
+  window.addEventListener('keydown', (e) => {
+    if (e.defaultPrevented || e.altKey || e.ctrlKey || e.metaKey) return;
+    const t = e.target;
+    const typing = t instanceof HTMLElement && (t.tagName === 'TEXTAREA' || (t.tagName === 'INPUT' && t.type === 'text'));
+    if (typing) {
+      if (e.key === 'Escape' || e.key === 'Enter') t.blur();
+      return;
+    }
+    const choice = choiceForKey(e.key);
+    if (choice) {
+      e.preventDefault();
+      answer(choice);
+    } else if (e.key === ' ' && state.question) {
+      e.preventDefault();
+      viewer.toggle();
+    } else if ((e.key === 'r' || e.key === 'R') && state.question) {
+      viewer.setTime(0);
+      viewer.play();
+    } else if (e.key === 'n' || e.key === 'N') {
+      e.preventDefault();
+      $('sv-note').focus();
+    }
+  });
+}
+
+function exposeHooks() {
+  window.__survey = {
+    get ready() {
+      return state.ready;
+    },
+    get question() {
+      return state.question ? { ...state.question } : null;
+    },
+    get answered() {
+      return state.answered;
+    },
+    get total() {
+      return state.total;
+    },
+    get done() {
+      return state.done;
+    },
+    get lastResponseMs() {
+      return state.lastResponseMs;
+    },
+    get prefetched() {
+      return frameCache.size;
+    },
+    answer: (choice) => answer(choice),
+    viewer: () => viewer,
+  };
+}
+
+async function main() {
+  exposeHooks();
+  const m = window.location.pathname.match(/\/survey\/(\d+)\/?/);
+  if (!m) {
+    showMessage('error', 'No survey', ['Open this page as /survey/<campaign id>/.']);
+    return;
+  }
+  state.id = m[1];
+  viewer = new MotionViewer($('sv-stage'));
+  bindInput();
+  try {
+    state.survey = await getSurvey(state.id);
+    $('sv-name').textContent = state.survey.name || `Survey ${state.id}`;
+    document.title = `${state.survey.name || 'Survey'} · Expressive Motion Studio`;
+  } catch (err) {
+    // Experts may not see the campaign record; the questions are what matters.
+    $('sv-name').textContent = `Survey ${state.id}`;
+  }
+  let q;
+  try {
+    q = await nextQuestion(state.id);
+  } catch (err) {
+    const lines = [describeError(err)];
+    if (err?.status === 409) lines.push('The campaign is not ready yet (its pairs are still being generated, or it is closed).');
+    if (err?.status === 403) lines.push('Answering surveys needs the Laban expert role.');
+    $('sv-prompt').textContent = 'Survey unavailable';
+    showMessage('error', 'The survey cannot be answered now', lines);
+    state.error = describeError(err);
+    return;
+  }
+  if (!q) {
+    state.total = state.survey?.questions ?? 0;
+    state.answered = state.total;
+    finish();
+    return;
+  }
+  await show(q);
+}
+
+main().catch((err) => {
+  console.error(err);
+  showMessage('error', 'The survey failed to start', [describeError(err)]);
+});

@@ -1,0 +1,117 @@
+import { describe, expect, it } from 'vitest';
+import { FACTORS, describeValue, effortSummary, nudgeValue, poleSign, polesFor, snapValue, stateDriveKind, valueToPct } from '../src/ui/effort.js';
+import { IDLE, liveSpan, markReducer, spanOf } from '../src/ui/marking.js';
+import { annotatorColors, OWN_COLOR, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../src/ui/timeline.js';
+
+const N = 240;
+const run = (actions) => actions.reduce((s, a) => markReducer(s, a, N), IDLE);
+
+describe('span marking state machine', () => {
+  it('[ then ] marks [start, end) with the end frame included', () => {
+    const s = run([{ type: 'markStart', frame: 30 }, { type: 'markEnd', frame: 59 }]);
+    expect(s).toMatchObject({ phase: 'span', start: 30, end: 60 });
+  });
+  it('marking backwards swaps the ends; a single frame is a span of one', () => {
+    expect(run([{ type: 'markStart', frame: 80 }, { type: 'markEnd', frame: 20 }])).toMatchObject({ start: 20, end: 81 });
+    expect(run([{ type: 'markStart', frame: 5 }, { type: 'markEnd', frame: 5 }])).toMatchObject({ start: 5, end: 6 });
+  });
+  it('] without [ is ignored; ] again moves the end; Esc cancels', () => {
+    expect(run([{ type: 'markEnd', frame: 10 }])).toBe(IDLE);
+    expect(run([{ type: 'markStart', frame: 10 }, { type: 'markEnd', frame: 20 }, { type: 'markEnd', frame: 40 }])).toMatchObject({ start: 10, end: 41 });
+    expect(run([{ type: 'markStart', frame: 10 }, { type: 'cancel' }])).toBe(IDLE);
+  });
+  it('[ again restarts the mark', () => {
+    expect(run([{ type: 'markStart', frame: 10 }, { type: 'markStart', frame: 50 }])).toMatchObject({ phase: 'started', start: 50 });
+  });
+  it('drags select a span from the anchor in either direction', () => {
+    const s = run([{ type: 'dragStart', frame: 100 }, { type: 'dragMove', frame: 60 }, { type: 'dragMove', frame: 70 }]);
+    expect(s).toMatchObject({ phase: 'dragging', start: 70, end: 101 });
+    expect(markReducer(s, { type: 'dragEnd' }, N)).toMatchObject({ phase: 'span', start: 70, end: 101 });
+    expect(markReducer(IDLE, { type: 'dragMove', frame: 3 }, N)).toBe(IDLE);
+  });
+  it('clamps to the take and sets explicit spans', () => {
+    expect(spanOf(-5, 999, N)).toEqual({ start: 0, end: 240 });
+    expect(markReducer(IDLE, { type: 'set', start: 10, end: 50 }, N)).toMatchObject({ phase: 'span', start: 10, end: 50 });
+    expect(markReducer(IDLE, { type: 'set', start: 10, end: 10 }, N)).toMatchObject({ start: 9, end: 10 });
+  });
+  it('a started mark grows to the playhead', () => {
+    const s = run([{ type: 'markStart', frame: 30 }]);
+    expect(liveSpan(s, 45, N)).toEqual({ start: 30, end: 46, open: true });
+    expect(liveSpan(IDLE, 45, N)).toBeNull();
+  });
+});
+
+describe('Effort sliders and poles', () => {
+  it('names the poles of each factor, negative first', () => {
+    expect(FACTORS.map((f) => [f.negative, f.positive])).toEqual([
+      ['Indirect', 'Direct'],
+      ['Light', 'Strong'],
+      ['Sustained', 'Sudden'],
+      ['Free', 'Bound'],
+    ]);
+    expect(polesFor('time')).toEqual(['sustained', 'sudden']);
+    expect(poleSign('weight', 'strong')).toBe(1);
+    expect(poleSign('flow', 'Free')).toBe(-1);
+    expect(poleSign('flow', 'direct')).toBe(0);
+  });
+  it('snaps to 0.05 steps inside [-1, 1] without float noise', () => {
+    expect(snapValue(0.1 + 0.2)).toBe(0.3);
+    expect(snapValue(0.337)).toBe(0.35);
+    expect(snapValue(7)).toBe(1);
+    expect(snapValue(-0.01)).toBe(0);
+    expect(Object.is(snapValue(-0.01), -0)).toBe(false);
+    expect(snapValue('x')).toBe(0);
+    expect(nudgeValue(0.95, 1)).toBe(1);
+    expect(nudgeValue(1, 1)).toBe(1);
+    expect(nudgeValue(0, -5)).toBe(-0.25);
+  });
+  it('describes values by pole, 0 = not exhibited', () => {
+    expect(describeValue('weight', 0.6)).toBe('Strong 0.60');
+    expect(describeValue('time', -0.25)).toBe('Sustained 0.25');
+    expect(describeValue('space', 0)).toBe('not exhibited');
+    expect(valueToPct(-1)).toBe(0);
+    expect(valueToPct(0)).toBe(50);
+    expect(valueToPct(0.5)).toBe(75);
+    expect(effortSummary({ space: 0.5, weight: -0.3, time: 0, flow: 0, state_drive: 'action' })).toBe('S+0.5 W−0.3 Action');
+    expect(effortSummary({ space: 0, weight: 0, time: 0, flow: 0 })).toBe('no Effort marked');
+    expect(stateDriveKind('dream')).toBe('state');
+    expect(stateDriveKind('spell')).toBe('drive');
+  });
+});
+
+describe('timeline layout', () => {
+  const a = (id, annotator, s, e, region = 'whole_body') => ({ id, annotator, start_frame: s, end_frame: e, body_region: region });
+  it('packs overlapping spans into lanes, own first', () => {
+    const items = [a(1, 'ben', 0, 50), a(2, 'ana', 10, 60), a(3, 'chloe', 50, 90), a(4, 'ana', 60, 100)];
+    const { lanes, count } = packLanes(items, 'ana');
+    expect(lanes.get(2)).toBe(0);
+    expect(lanes.get(4)).toBe(0);
+    expect(count).toBe(2);
+    expect(lanes.get(1)).toBe(1);
+    expect(lanes.get(3)).toBe(1);
+  });
+  it('shows regions with annotations plus the edited one, in body order', () => {
+    expect(visibleRegions([a(1, 'x', 0, 1, 'right_leg'), a(2, 'x', 0, 1, 'head')], 'torso')).toEqual(['torso', 'head', 'right_leg']);
+  });
+  it('colours own annotations with the accent, others per annotator', () => {
+    const c = annotatorColors(['chloe', 'ana', 'ben'], 'ana');
+    expect(c.get('ana')).toBe(OWN_COLOR);
+    expect(c.get('ben')).not.toBe(c.get('chloe'));
+  });
+  it('maps frames and pixels', () => {
+    expect(frameToPct(60, 240)).toBe(25);
+    expect(xToFrame(0, 480, 240)).toBe(0);
+    expect(xToFrame(479.9, 480, 240)).toBe(239);
+    expect(xToFrame(100, 0, 240)).toBe(0);
+    expect(rulerTicks(240, 30, 10).map((t) => t.frame)).toEqual([0, 30, 60, 90, 120, 150, 180, 210]);
+  });
+  it('plans segment splits', () => {
+    expect(splitPlan([], 100, 240)).toEqual({ patch: [], create: [{ start_frame: 0, end_frame: 100 }, { start_frame: 100, end_frame: 240 }] });
+    const segs = [{ id: 1, start_frame: 0, end_frame: 80 }, { id: 2, start_frame: 120, end_frame: 240 }];
+    expect(splitPlan(segs, 40, 240)).toEqual({ patch: [{ id: 1, end_frame: 40 }], create: [{ start_frame: 40, end_frame: 80 }] });
+    expect(splitPlan(segs, 100, 240)).toEqual({ patch: [], create: [{ start_frame: 100, end_frame: 120 }] });
+    expect(splitPlan(segs, 120, 240).error).toMatch(/already starts/);
+    expect(splitPlan(segs, 0, 240).error).toBeTruthy();
+    expect(nextSegmentName([{ name: 'Phrase 1' }, { name: 'Phrase 3' }])).toBe('Phrase 2');
+  });
+});

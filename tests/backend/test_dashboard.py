@@ -1,0 +1,42 @@
+"""The admin dashboard's data: counts, jobs, workers, surveys, agreement, models, storage."""
+
+from __future__ import annotations
+
+import pytest
+
+from learning.models import Job
+from motionlab import synthetic
+from motions import services as motion_services
+from motions.models import Take
+
+from .conftest import assert_error_shape
+
+pytestmark = pytest.mark.django_db
+
+
+def test_the_dashboard_counts_what_the_lab_has(researcher, client_for):
+    for seconds in (2.0, 4.0):
+        motion_services.create_take_from_motion(
+            motion=synthetic.phrase("walk", seconds=seconds),
+            meta=motion_services.TakeMeta(name="synthetic walk", performer="P"),
+            source=Take.Source.SYNTHETIC,
+        )
+    Job.objects.create(type="positions", state="running", progress=0.4, message="half")
+    Job.objects.create(type="positions", state="failed", error="boom\ntraceback...")
+    body = researcher.get("/api/dashboard/").json()
+    counts = body["counts"]
+    assert counts["takes"] == 2 and counts["performers"] == 1
+    assert counts["hours_of_motion"] == pytest.approx(6.0 / 3600, abs=1e-3)
+    assert counts["takes_by_source"] == {"synthetic": 2}
+    assert [j["state"] for j in body["jobs"]["live"]] == ["running"]
+    assert body["jobs"]["failed"][0]["error"] == "boom"  # first line only
+    assert body["jobs"]["by_state"] == {"running": 1, "failed": 1}
+    assert "reachable" in body["workers"]
+    assert body["storage"]["media_bytes"] > 0
+    assert_error_shape(client_for("viewer").get("/api/dashboard/"), 403)
+    assert_error_shape(client_for("laban_expert").get("/api/dashboard/"), 403)
+
+
+def test_the_dashboard_page_is_for_researchers_and_admins(client, users):
+    client.force_login(users["viewer"])
+    assert client.get("/dashboard/").status_code == 403
