@@ -27,7 +27,12 @@ class CampaignViewSet(
     viewsets.GenericViewSet,
 ):
     serializer_class = CampaignSerializer
-    queryset = Campaign.objects.prefetch_related("segments")
+
+    def get_queryset(self) -> Any:
+        # The expert endpoints are the hot path: no prefetch they would not use.
+        if self.action in ("list", "retrieve", "create"):
+            return Campaign.objects.prefetch_related("segments")
+        return Campaign.objects.all()
 
     @property
     def write_roles(self) -> tuple[str, ...]:  # type: ignore[override]

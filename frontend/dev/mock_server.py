@@ -30,6 +30,7 @@ from pathlib import Path
 from urllib.parse import parse_qs, urlencode, urlparse
 
 import mock_annotate
+import mock_dashboard
 import mock_jobs
 import mock_surveys
 
@@ -213,7 +214,7 @@ def frames_blob(take_id: int) -> bytes:
     return b"EMSF" + struct.pack("<II", 1, len(text)) + text + body
 
 
-PAGES = {"/viewer/": "viewer", "/takes/": "takes", "/jobs/": "jobs", "/jobs/new/": "job_new", "/surveys/": "surveys"}
+PAGES = {"/viewer/": "viewer", "/takes/": "takes", "/jobs/": "jobs", "/jobs/new/": "job_new", "/surveys/": "surveys", "/dashboard/": "dashboard"}
 PAGE_PATTERNS = [
     (r"/jobs/\d+/", "job"),
     (r"/annotate/\d+/", "annotate"),
@@ -254,7 +255,7 @@ def render_page(name: str) -> bytes:
 {resolve(block("head"))}
 </head><body>
 <nav class="ems-nav"><span class="brand">Expressive Motion Studio</span>
-<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><a href="/annotate/1/">Annotate</a><a href="/surveys/">Surveys</a><a href="/jobs/">Jobs</a><span style="flex:1"></span>
+<a href="/takes/">Takes</a><a href="/viewer/?takes=1,2">Viewer</a><a href="/annotate/1/">Annotate</a><a href="/surveys/">Surveys</a><a href="/jobs/">Jobs</a><a href="/dashboard/">Dashboard</a><span style="flex:1"></span>
 <span style="color:#8f9bb3;font-size:12px">mock server</span></nav>
 <main class="ems-main">{resolve(block("content"))}</main>
 {resolve(block("scripts"))}
@@ -376,6 +377,11 @@ class Handler(BaseHTTPRequestHandler):
                 lines = ["question,expert,choice,response_ms"] + [f"{q},{mock_annotate.ME},{a['choice']},{a['response_ms']}" for q, a in sv["_answered"].items()]
                 self.send(200, ("\n".join(lines) + "\n").encode(), "text/csv",
                           {"Content-Disposition": f'attachment; filename="survey-{sv["id"]}.csv"'})
+        elif path == "/api/dashboard/":
+            if not {"researcher", "admin"} & set(self.roles()):
+                self.error(403, "permission_denied", "The dashboard is for researchers and admins.")
+            else:
+                self.json(200, mock_dashboard.payload(self.server))
         elif path == "/api/job-types/":
             self.json(200, {"types": mock_jobs.JOB_TYPES})
         elif path == "/api/models/":
@@ -783,6 +789,7 @@ def main() -> None:
     parser.add_argument("--page-size", type=int, default=3, help="takes per list page")
     parser.add_argument("--jobs-page-size", type=int, default=10, help="jobs per list page")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--no-workers", action="store_true", help="the dashboard's worker ping fails")
     parser.add_argument("--blind", action="store_true", help="annotation lists show only the caller's own (an open panel)")
     args = parser.parse_args()
     server = ThreadingHTTPServer((args.host, args.port), Handler)
@@ -795,6 +802,7 @@ def main() -> None:
     server.surveys = mock_surveys.initial_surveys()  # type: ignore[attr-defined]
     server.responses_log = []  # type: ignore[attr-defined]
     server.blind = args.blind  # type: ignore[attr-defined]
+    server.workers_down = args.no_workers  # type: ignore[attr-defined]
     print(f"mock server on http://{args.host}:{args.port}/  (viewer: /viewer/?takes=1,2, jobs: /jobs/)", flush=True)
     try:
         server.serve_forever()

@@ -387,6 +387,46 @@ def survey_checks(page, base: str, out: Path, failures: list[str]) -> None:
     page.screenshot(path=str(out / "survey-analysis-full.png"), full_page=True)
 
 
+def dashboard_checks(page, base: str, out: Path, failures: list[str]) -> None:
+    """/dashboard/: tiles, worker badge, live/failed tables with Cancel/Retry, charts, surveys,
+    agreement colours, models; the 5 s refresh; a PNG at the viewport size."""
+    page.goto(f"{base}/dashboard/")
+    page.wait_for_function("window.__dashboard && window.__dashboard.ready", timeout=15000)
+    page.wait_for_timeout(300)
+    page.screenshot(path=str(out / "dashboard.png"))
+    page.screenshot(path=str(out / "dashboard-full.png"), full_page=True)
+    tiles = page.locator(".tile").count()
+    check(tiles == 7, f"dashboard shows 7 stat tiles ({tiles})", failures)
+    badge = page.locator("#worker-badge").inner_text()
+    check(page.locator("#worker-badge.is-ok").count() == 1 and "2 workers" in badge, f"worker badge is green ({badge!r})", failures)
+    live = page.locator("#live-body tr[data-job]").count()
+    check(live >= 1 and page.locator("#live-body .progress").count() == live, f"live jobs with progress bars ({live})", failures)
+    failed = page.locator("#failed-body tr[data-job]").count()
+    err = page.locator("#failed-body .job-message").first.inner_text() if failed else ""
+    check(failed >= 1 and "\n" not in err and err, f"failed jobs show the first error line ({err!r})", failures)
+    bars = page.locator("#chart-per-day svg rect title").count()
+    check(bars > 10, f"jobs-per-day stacked bars drawn ({bars} pieces)", failures)
+    check(page.locator("#chart-sources svg rect title").count() == 3, "takes-by-source bars drawn", failures)
+    check(page.locator("#surveys .expert-row").count() >= 4, "per-expert survey progress rows", failures)
+    levels = set(page.locator("#agreement-body .alpha").evaluate_all("els => els.map(e => e.dataset.level)"))
+    check({"low", "mid", "high", "none"} <= levels, f"agreement alphas coloured by band ({sorted(levels)})", failures)
+    links = page.locator("#models-body a[href^='/api/models/']").count()
+    check(links >= 3, f"model rows link to /api/models/<id>/ ({links})", failures)
+    check(page.locator("#models-body .metric[data-metric='accuracy']").count() >= 1, "models show headline accuracy", failures)
+    r0 = page.evaluate("window.__dashboard.refreshes")
+    page.wait_for_function(f"window.__dashboard.refreshes > {r0}", timeout=8000)
+    check(True, "auto-refresh after 5 s", failures)
+    # Cancel the first live job, retry the first failed one.
+    job = page.locator("#live-body tr[data-job]").first.get_attribute("data-job")
+    page.locator("#live-body tr[data-job] button[data-action=cancel]").first.click()
+    page.wait_for_function(f"!window.__dashboard.data.jobs.live.some(j => String(j.id) === '{job}')", timeout=5000)
+    check(True, f"cancel removes job #{job} from the live table", failures)
+    page.locator("#failed-body button[data-action=retry]").first.click()
+    page.wait_for_function("/retried as/.test(document.getElementById('dash-updated').textContent)", timeout=5000)
+    check(True, "retry reports the new job", failures)
+    page.screenshot(path=str(out / "dashboard-after-actions.png"))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--base", help="site to test (default: start the mock server)")
@@ -394,6 +434,7 @@ def main() -> int:
     ap.add_argument("--width", type=int, default=1280)
     ap.add_argument("--height", type=int, default=800)
     ap.add_argument("--big", action="store_true", help="also load the 100k-frame take and time playback")
+    ap.add_argument("--only", choices=["dashboard"], help="run only these checks")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -418,6 +459,14 @@ def main() -> int:
             page.on("console", lambda m: logs.append(f"{m.type}: {m.text}"))
             page.on("pageerror", lambda e: logs.append(f"pageerror: {e}"))
 
+            if args.only == "dashboard":
+                dashboard_checks(page, base, out, failures)
+                browser.close()
+                errors = [line for line in logs if line.startswith(("error", "pageerror"))]
+                errors = [e for e in errors if "404" not in e]  # favicon
+                check(not errors, f"no console errors {errors}", failures)
+                print(f"screenshots in {out}")
+                return 1 if failures else 0
             page.goto(f"{base}/viewer/?takes=1,2")
             page.wait_for_function("window.__viewer && window.__viewer.ready", timeout=30000)
             check(page.evaluate("window.__viewer.frame") == 0, "viewer starts at frame 0", failures)
@@ -518,6 +567,7 @@ def main() -> int:
             jobs_checks(page, base, out, failures)
             annotate_checks(page, base, out, failures)
             survey_checks(page, base, out, failures)
+            dashboard_checks(page, base, out, failures)
 
             browser.close()
             errors = [line for line in logs if line.startswith(("error", "pageerror"))]

@@ -83,3 +83,26 @@ def test_the_interpolation_family_plays_with_an_alpha_slider(logged_in_page, liv
     assert page.evaluate("() => window.__viewer.alpha") == 2
     page.screenshot(path="/tmp/ems-e2e-family.png")
     assert page.js_errors == []
+
+
+def test_the_dashboard_shows_counts_and_jobs_to_an_admin(browser, live_server, django_user_model):
+    from django.test import Client
+
+    make_take("synthetic walk", "walk", 1.0, 7)
+    Job.objects.create(type="positions", state="failed", error="disk on fire\ntraceback")
+    admin = django_user_model.objects.create_superuser("dash-admin", password="x-Test-pw-9")
+    client = Client()
+    client.force_login(admin)
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    context.add_cookies(
+        [{"name": "sessionid", "value": client.cookies["sessionid"].value, "url": live_server.url}]
+    )
+    page = context.new_page()
+    page.goto(f"{live_server.url}/dashboard/")
+    page.wait_for_function(
+        "() => window.__dashboard && window.__dashboard.ready === true", timeout=30000
+    )
+    assert page.evaluate("() => window.__dashboard.data.counts.takes") == 1
+    assert "disk on fire" in page.inner_text("body")
+    page.screenshot(path="/tmp/ems-e2e-dashboard.png", full_page=True)
+    context.close()

@@ -28,3 +28,4 @@ export {
   surveyExportUrl,
   surveyPlayUrl,
 } from './surveys.js';
+export { getDashboard } from './dashboard.js';

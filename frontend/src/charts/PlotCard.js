@@ -28,7 +28,8 @@ function legend(plot) {
   );
 }
 
-function chartHeight(plot, width) {
+function chartHeight(plot, width, fixed) {
+  if (fixed > 0) return fixed;
   if (plot.kind === 'heatmap') {
     const rows = plot.z.length;
     const cols = plot.z[0]?.length || 1;
@@ -40,9 +41,10 @@ function chartHeight(plot, width) {
 
 /**
  * @param {object} raw a plot as the API sends it
+ * @param {{height?: number}} options a fixed chart height in px (default: by kind)
  * @returns {{element: HTMLElement, plot: object, draw: () => boolean}}
  */
-export function plotCard(raw, index = 0) {
+export function plotCard(raw, index = 0, { height = 0 } = {}) {
   const plot = normalisePlot(raw, index);
   serial += 1;
   plot.domId = `p${serial}-${plot.id.replace(/[^A-Za-z0-9_-]/g, '_')}`;
@@ -82,7 +84,7 @@ export function plotCard(raw, index = 0) {
       chart.replaceChildren(el('div', { class: 'plot-empty', text: 'No data to plot.' }));
       return true;
     }
-    chart.innerHTML = plotSvg(plot, { width, height: chartHeight(plot, width) });
+    chart.innerHTML = plotSvg(plot, { width, height: chartHeight(plot, width, height) });
     return true;
   }
   new ResizeObserver(() => draw()).observe(chart);

@@ -1,0 +1,89 @@
+import { describe, expect, it } from 'vitest';
+import { normalisePlot } from '../src/charts/plotData.js';
+import { plotSvg } from '../src/charts/svgChart.js';
+import { alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
+
+describe('dashboard formatting', () => {
+  it('formats bytes in binary units', () => {
+    expect(formatBytes(0)).toBe('0 B');
+    expect(formatBytes(1536)).toBe('1.5 KB');
+    expect(formatBytes(3 * 1024 ** 3)).toBe('3.0 GB');
+    expect(formatBytes(250e9)).toBe('233 GB');
+    expect(formatBytes(null)).toBe('0 B');
+    expect(formatBytes('x')).toBe('—');
+  });
+  it('formats hours', () => {
+    expect(formatHours(0.5)).toBe('30 min');
+    expect(formatHours(6.372)).toBe('6.4 h');
+    expect(formatHours(1234.5)).toBe('1,235 h');
+  });
+  it('bands alpha at 0.4 and 0.67', () => {
+    expect(alphaLevel(0.39)).toBe('low');
+    expect(alphaLevel(0.4)).toBe('mid');
+    expect(alphaLevel(0.669)).toBe('mid');
+    expect(alphaLevel(0.67)).toBe('high');
+    expect(alphaLevel(-0.2)).toBe('low');
+    expect(alphaLevel(null)).toBe('none');
+    expect(alphaLevel(undefined)).toBe('none');
+  });
+});
+
+describe('dashboard plots', () => {
+  it('fills a day range', () => {
+    expect(dayRange('2024-03-02', 3)).toEqual(['2024-02-29', '2024-03-01', '2024-03-02']);
+    expect(dayRange('nope')).toEqual([]);
+  });
+  it('builds a stacked per-day plot in state order with empty days', () => {
+    const p = jobsPerDayPlot(
+      [
+        { day: '2024-05-01', state: 'failed', n: 2 },
+        { day: '2024-05-01', state: 'succeeded', n: 3 },
+        { day: '2024-05-03', state: 'succeeded', n: 1 },
+        { day: '2024-05-03', state: 'weird', n: 1 },
+      ],
+      { today: '2024-05-04', days: 4 },
+    );
+    expect(p.stacked).toBe(true);
+    expect(p.x_ticks).toEqual(['05-01', '05-02', '05-03', '05-04']);
+    expect(p.series.map((s) => s.name)).toEqual(['succeeded', 'failed', 'weird']);
+    expect(p.series[0].y).toEqual([3, 0, 1, 0]);
+    expect(p.series[1].y).toEqual([2, 0, 0, 0]);
+    const n = normalisePlot(p);
+    expect(n.stacked).toBe(true);
+    expect(n.yDomain[1]).toBeGreaterThanOrEqual(5); // the stack, not the tallest piece
+    const svg = plotSvg({ ...n, domId: 't' }, { width: 400, height: 200 });
+    expect((svg.match(/<rect [^>]*><title>/g) || []).length).toBe(4); // zero pieces are not drawn
+  });
+  it('builds takes by source, largest first', () => {
+    const p = takesBySourcePlot({ generated: 3, captured: 10, synthetic: 1 });
+    expect(p.x_ticks).toEqual(['captured', 'generated', 'synthetic']);
+    expect(p.series.map((s) => s.y[0])).toEqual([10, 3, 1]);
+    expect(normalisePlot(p).empty).toBe(false);
+    expect(normalisePlot(takesBySourcePlot({})).empty).toBe(true);
+  });
+});
+
+describe('dashboard summaries', () => {
+  it('picks headline metrics in order, else the first numbers', () => {
+    expect(headlineMetrics({ cv_accuracy: 0.8, accuracy: 0.9, confusion: [[1]] })).toEqual([
+      { key: 'accuracy', value: 0.9 },
+      { key: 'cv_accuracy', value: 0.8 },
+    ]);
+    expect(headlineMetrics({ loss: 0.3, note: 'x' })).toEqual([{ key: 'loss', value: 0.3 }]);
+    expect(headlineMetrics(null)).toEqual([]);
+  });
+  it('reports worker health', () => {
+    expect(workerStatus({ reachable: true, workers: ['a', 'b'], count: 2 })).toMatchObject({ ok: true, label: '2 workers' });
+    expect(workerStatus({ reachable: true, workers: ['a'] }).label).toBe('1 worker');
+    expect(workerStatus({ reachable: true, workers: [], count: 0 })).toMatchObject({ ok: false, label: 'no worker answered' });
+    expect(workerStatus({ reachable: false, workers: [], error: 'OperationalError: refused' })).toMatchObject({ ok: false, detail: 'OperationalError: refused' });
+  });
+  it('summarises storage and survey completion', () => {
+    const s = storageSummary({ media_bytes: 1024, disk_total: 100, disk_free: 25 });
+    expect(s.media).toBe('1.0 KB');
+    expect(s.usedFraction).toBeCloseTo(0.75);
+    expect(storageSummary({}).usedFraction).toBeNull();
+    expect(surveyCompletion({ questions: 10, experts: [{ answered: 10 }, { answered: 5 }] })).toBeCloseTo(0.75);
+    expect(surveyCompletion({ questions: 0, experts: [] })).toBe(0);
+  });
+});
