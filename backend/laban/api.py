@@ -34,6 +34,8 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
     ordering_fields = ["start_frame", "created_at", "id"]
 
     def get_queryset(self) -> Any:
+        if getattr(self, "swagger_fake_view", False):  # schema generation has no user
+            return EffortAnnotation.objects.none()
         qs = selectors.visible_annotations(self.request.user)
         params = self.request.query_params
         for key in ("take", "body_region", "panel"):

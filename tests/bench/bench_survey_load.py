@@ -177,7 +177,7 @@ def main() -> None:
     print(
         f"gunicorn gthread, {workers} workers x 16 threads; {len(tokens)} experts, "
         f"{SECONDS:.0f} s per run of which the first {RAMP:.0f} s (arrivals) are not measured; "
-        "PostgreSQL database `{DB_NAME}`, Redis; the 200 client "
+        f"PostgreSQL database `{DB_NAME}`, Redis; the 200 client "
         "threads run on the same 2 cores as the server.\n"
     )
     print("| run | endpoint | requests | errors | p50 ms | p95 ms | p99 ms | target |")
