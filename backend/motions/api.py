@@ -16,7 +16,7 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 
 from common.errors import PayloadTooLarge, ServiceError
-from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from learning import services as job_services
 from learning.serializers import JobSerializer
 
@@ -63,7 +63,12 @@ class TakeViewSet(viewsets.ModelViewSet):
     http_method_names = ["get", "post", "patch", "delete", "head", "options"]
 
     def get_queryset(self) -> Any:
-        return selectors.takes(self.request.query_params)
+        qs = selectors.takes(self.request.query_params)
+        # Survey clips stay blind: whoever is not a researcher may stream their frames (the
+        # survey player does) but not read their names, alphas or provenance.
+        if self.action != "frames" and not has_role(self.request.user, RESEARCHER):
+            qs = qs.exclude(labels__has_key="survey")
+        return qs
 
     @extend_schema(
         parameters=[

@@ -286,3 +286,13 @@ def test_analysis_reports_rates_strengths_fits_and_experts(campaign, expert, res
     csv_lines = researcher.get(f"/api/surveys/{campaign.pk}/export/").content.decode().splitlines()
     assert len(csv_lines) == report["responses"] + 1
     assert_error_shape(expert.get(f"/api/surveys/{campaign.pk}/analysis/"), 403)
+
+
+def test_experts_cannot_look_up_which_survey_clip_is_generated(campaign, expert, researcher):
+    q = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
+    for side in ("left", "right"):
+        assert_error_shape(expert.get(f"/api/takes/{q[side]}/"), 404)
+        assert expert.get(f"/api/takes/{q[side]}/frames/").status_code == 200
+    listed = {t["id"] for t in expert.get("/api/takes/", {"page_size": 500}).json()["results"]}
+    assert q["left"] not in listed and q["right"] not in listed
+    assert researcher.get(f"/api/takes/{q['left']}/").status_code == 200
