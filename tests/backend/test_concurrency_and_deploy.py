@@ -56,7 +56,7 @@ def test_two_concurrent_uploads_of_one_file_make_two_intact_takes(synthetic_bvh)
 
 def test_production_settings_pass_the_deploy_check():
     env = {
-        **os.environ,
+        **{k: v for k, v in os.environ.items() if k != "DJANGO_ALLOW_ASYNC_UNSAFE"},
         "DJANGO_SETTINGS_MODULE": "config.settings.prod",
         "DJANGO_SECRET_KEY": "x" * 20 + "-a-long-random-looking-secret-for-the-check-only-9f3k",
         "DJANGO_ALLOWED_HOSTS": "motion.example.org",

@@ -1,4 +1,4 @@
-"""Benchmark: survey endpoints under 200 concurrent experts, on PostgreSQL + Redis, via gunicorn.
+"""Benchmark: survey endpoints and a mixed scenario under 200 concurrent users, via gunicorn.
 
 A real server (gunicorn, gthread workers) on a throwaway PostgreSQL database with Redis as the
 broker and cache; 200 client threads, each one expert with a keep-alive connection, loop
@@ -28,6 +28,7 @@ REDIS = os.environ.get("TEST_REDIS_URL", "redis://127.0.0.1:6379/14")
 EXPERTS = int(os.environ.get("EMS_BENCH_EXPERTS", "200"))
 SECONDS = float(os.environ.get("EMS_BENCH_SECONDS", "40"))
 RAMP = float(os.environ.get("EMS_BENCH_RAMP", "10"))
+MIXED_SECONDS = float(os.environ.get("EMS_BENCH_MIXED_SECONDS", "130"))
 DB_NAME = "ems_bench_survey"
 
 
@@ -52,7 +53,7 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, round(q * (len(ordered) - 1)))]
 
 
-def setup(env: dict[str, str]) -> tuple[int, list[str]]:
+def setup(env: dict[str, str]) -> tuple[int, list[str], int]:
     """Migrate, make a ready campaign and the experts' tokens, in a child Django process."""
     code = f"""
 import django, json
@@ -84,7 +85,7 @@ for n in range({EXPERTS}):
     u = User.objects.create_user(f"bench-expert-{{n}}", password="x-Bench-pw-1")
     u.groups.add(group)
     tokens.append(Token.objects.create(user=u).key)
-print(json.dumps({{"campaign": campaign.pk, "tokens": tokens}}))
+print(json.dumps({{"campaign": campaign.pk, "tokens": tokens, "take": takes[1].pk}}))
 """
     out = subprocess.run(
         [sys.executable, "-c", code],
@@ -95,7 +96,7 @@ print(json.dumps({{"campaign": campaign.pk, "tokens": tokens}}))
         check=True,
     )
     data = json.loads(out.stdout.strip().splitlines()[-1])
-    return data["campaign"], data["tokens"]
+    return data["campaign"], data["tokens"], data["take"]
 
 
 def main() -> None:
@@ -126,7 +127,7 @@ def main() -> None:
         "DJANGO_CONN_MAX_AGE": "60",
         "PYTHONPATH": os.pathsep.join([str(REPO / "backend"), str(REPO / "workers")]),
     }
-    campaign, tokens = setup(env)
+    campaign, tokens, take = setup(env)
     port = free_port()
     workers = os.environ.get("EMS_BENCH_WEB_WORKERS", "3")
     server = subprocess.Popen(
@@ -161,6 +162,7 @@ def main() -> None:
             (name, run_load(port, campaign, tokens, think))
             for name, think in (("expert pace", (3.0, 8.0)), ("stress", (0.5, 2.5)))
         ]
+        mixed = run_mixed(port, campaign, tokens, take)
     finally:
         server.terminate()
         server.wait(timeout=30)
@@ -200,6 +202,36 @@ def main() -> None:
                 f" {verdict} |"
             )
     print()
+    print(
+        f"#### Mixed load: {len(tokens)} users, {MIXED_SECONDS:.0f} s (first {RAMP:.0f} s not "
+        "measured), think time 1-3 s between actions\n"
+    )
+    print(
+        "Each user lists takes, fetches a take's frames, writes an annotation, or answers a "
+        "survey question, chosen at random per action.\n"
+    )
+    total = sum(len(v["ms"]) for v in mixed.values())
+    errors = sum(v["errors"] for v in mixed.values())
+    window = MIXED_SECONDS - RAMP
+    print("| action | requests | errors | p50 ms | p95 ms | p99 ms |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: |")
+    everything: list[float] = []
+    for name, v in mixed.items():
+        everything += v["ms"]
+        print(
+            f"| {name} | {len(v['ms'])} | {v['errors']} | {percentile(v['ms'], 0.5):.1f} |"
+            f" {percentile(v['ms'], 0.95):.1f} | {percentile(v['ms'], 0.99):.1f} |"
+        )
+    p95 = percentile(everything, 0.95)
+    print(
+        f"| all | {total} | {errors} | {percentile(everything, 0.5):.1f} | {p95:.1f} |"
+        f" {percentile(everything, 0.99):.1f} |\n"
+    )
+    verdict = "met" if p95 < 100 and errors == 0 else "NOT met"
+    print(
+        f"Throughput {total / window:.0f} requests/s; error rate {errors / max(total, 1):.2%}; "
+        f"target p95 < 100 ms and zero errors: {verdict}.\n"
+    )
 
 
 def run_load(
@@ -258,6 +290,83 @@ def run_load(
         conn.close()
 
     threads = [threading.Thread(target=expert, args=(n, t)) for n, t in enumerate(tokens)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return results
+
+
+def run_mixed(port: int, campaign: int, tokens: list[str], take: int) -> dict[str, dict]:
+    names = ("list takes", "frames", "annotation write", "survey next", "survey response")
+    results = {k: {"ms": [], "errors": 0} for k in names}
+    lock = threading.Lock()
+    start = time.monotonic()
+    measure_from, stop_at = start + RAMP, start + MIXED_SECONDS
+
+    def record(name: str, ms: float, ok: bool) -> None:
+        if time.monotonic() < measure_from:
+            return
+        with lock:
+            results[name]["ms"].append(ms)
+            results[name]["errors"] += 0 if ok else 1
+
+    def call(conn, name, method, path, headers, body=None, ok=(200,)):
+        t0 = time.perf_counter()
+        conn.request(method, path, body=body, headers=headers)
+        resp = conn.getresponse()
+        data = resp.read()
+        record(name, (time.perf_counter() - t0) * 1000, resp.status in ok)
+        return resp.status, data
+
+    def user(n: int, token: str) -> None:
+        rng = random.Random(1000 + n)
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+        headers = {"Authorization": f"Token {token}", "Content-Type": "application/json"}
+        time.sleep(rng.uniform(0, RAMP))
+        while time.monotonic() < stop_at:
+            action = rng.random()
+            if action < 0.3:
+                call(conn, "list takes", "GET", "/api/takes/?page_size=20", headers)
+            elif action < 0.6:
+                call(conn, "frames", "GET", f"/api/takes/{take}/frames/", headers)
+            elif action < 0.8:
+                start_frame = rng.randrange(0, 40)
+                body = json.dumps(
+                    {
+                        "take": take,
+                        "start_frame": start_frame,
+                        "end_frame": start_frame + 10,
+                        "weight": round(rng.uniform(-1, 1), 2),
+                    }
+                )
+                call(
+                    conn, "annotation write", "POST", "/api/annotations/", headers, body, ok=(201,)
+                )
+            else:
+                status, data = call(
+                    conn,
+                    "survey next",
+                    "GET",
+                    f"/api/surveys/{campaign}/next/",
+                    headers,
+                    ok=(200, 204),
+                )
+                if status == 200:
+                    body = json.dumps({"question": json.loads(data)["id"], "choice": "left"})
+                    call(
+                        conn,
+                        "survey response",
+                        "POST",
+                        f"/api/surveys/{campaign}/responses/",
+                        headers,
+                        body,
+                        ok=(201,),
+                    )
+            time.sleep(rng.uniform(1.0, 3.0))
+        conn.close()
+
+    threads = [threading.Thread(target=user, args=(n, t)) for n, t in enumerate(tokens)]
     for t in threads:
         t.start()
     for t in threads:
