@@ -1,4 +1,4 @@
-"""Turn a database outage into a clean 503 instead of a 500 with a traceback."""
+"""Database failures and NUL characters answered in the error shape instead of a 500."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
-from django.db import InterfaceError, OperationalError, close_old_connections
+from django.db import DataError, InterfaceError, OperationalError, close_old_connections
 from django.http import HttpRequest, HttpResponse, JsonResponse
 
 from .errors import error_body
@@ -15,6 +15,8 @@ log = logging.getLogger(__name__)
 
 
 class DatabaseUnavailableMiddleware:
+    """Database outages become 503, values the database refuses become 400: never a 500."""
+
     def __init__(self, get_response: Callable[[HttpRequest], HttpResponse]) -> None:
         self.get_response = get_response
 
@@ -22,6 +24,18 @@ class DatabaseUnavailableMiddleware:
         return self.get_response(request)
 
     def process_exception(self, request: HttpRequest, exception: Exception) -> Any:
+        if isinstance(exception, DataError):
+            # A value the database cannot hold (a NUL character, a number out of range) is bad
+            # input, not a server fault; its transaction was rolled back, so nothing was written.
+            log.info("refused a value the database cannot store at %s: %s", request.path, exception)
+            return JsonResponse(
+                error_body(
+                    "invalid",
+                    "a value in the request cannot be stored (for example a "
+                    "NUL character or a number out of range); nothing was changed",
+                ),
+                status=400,
+            )
         if not isinstance(exception, OperationalError | InterfaceError):
             return None
         log.warning("database unavailable for %s: %s", request.path, exception)
@@ -37,3 +51,19 @@ class DatabaseUnavailableMiddleware:
             response = HttpResponse(body["error"]["message"], status=503, content_type="text/plain")
         response["Retry-After"] = "5"
         return response
+
+
+class RejectNulInQueryMiddleware:
+    """A NUL character in a query parameter is never meaningful and PostgreSQL refuses it in any
+    string literal (a 500 otherwise): answer 400 in the error shape before any view runs."""
+
+    def __init__(self, get_response: Callable[[HttpRequest], HttpResponse]) -> None:
+        self.get_response = get_response
+
+    def __call__(self, request: HttpRequest) -> HttpResponse:
+        if "\x00" in request.path or any(
+            "\x00" in key or any("\x00" in v for v in values) for key, values in request.GET.lists()
+        ):
+            body = error_body("invalid", "the URL must not contain NUL characters")
+            return JsonResponse(body, status=400)
+        return self.get_response(request)

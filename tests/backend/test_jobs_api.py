@@ -111,3 +111,20 @@ def test_job_submission_answers_503_and_writes_nothing_when_the_broker_is_down(
     response = researcher.post("/api/jobs/", {"type": "positions", "params": {"take": take.pk}})
     assert_error_shape(response, 503, "service_unavailable")
     assert not Job.objects.exists()
+
+
+def test_a_value_the_database_refuses_becomes_a_400_and_an_outage_a_503(rf):
+    import json
+
+    from django.db import DataError, OperationalError
+
+    from common.middleware import DatabaseUnavailableMiddleware
+
+    mw = DatabaseUnavailableMiddleware(lambda request: None)
+    request = rf.post("/api/surveys/")
+    refused = mw.process_exception(request, DataError("A string literal cannot contain NUL"))
+    assert refused.status_code == 400
+    assert json.loads(refused.content)["error"]["code"] == "invalid"
+    down = mw.process_exception(request, OperationalError("server closed the connection"))
+    assert down.status_code == 503 and down["Retry-After"] == "5"
+    assert mw.process_exception(request, ValueError("not ours")) is None

@@ -291,3 +291,7 @@ def test_a_full_disk_is_a_507(researcher, synthetic_bvh, monkeypatch):
     monkeypatch.setattr(storage, "atomic_write", full)  # the OS's ENOSPC, raised where it would be
     assert_error_shape(upload(researcher, synthetic_bvh), 507, "insufficient_storage")
     assert not Take.objects.exists()
+
+
+def test_a_nul_character_in_a_query_parameter_is_a_400_not_a_500(researcher):
+    assert_error_shape(researcher.get("/api/takes/", {"performer": "x\x00y"}), 400, "invalid")
