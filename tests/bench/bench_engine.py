@@ -11,32 +11,16 @@ from __future__ import annotations
 
 import os
 import platform
-import time
-import tracemalloc
-from collections.abc import Callable
+from functools import partial
 
 import numpy as np
+import timing
 from scipy.spatial.transform import Rotation
 
 from motionlab import kinematics, rotations
 
-
-def best_of(fn: Callable[[], object], repeats: int = 5) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
-def peak_bytes(fn: Callable[[], object]) -> int:
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
+best_of = partial(timing.best_of, repeats=5)
+peak_bytes = timing.peak_bytes
 
 
 def main() -> None:

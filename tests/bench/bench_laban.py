@@ -16,9 +16,10 @@ from __future__ import annotations
 
 import os
 import platform
-import time
 import tracemalloc
 from collections.abc import Callable
+
+from timing import best_of  # sibling module: tests/bench/timing.py
 
 from motionlab import synthetic
 from motionlab.laban import style
@@ -26,15 +27,6 @@ from motionlab.laban.interpolation import interpolate
 
 ALPHAS = [-2.0, -1.0, 0.0, 1.0, 2.0]
 TARGET_S = 2.0
-
-
-def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def peak_mib(fn: Callable[[], object]) -> float:

@@ -20,33 +20,14 @@ from __future__ import annotations
 import os
 import platform
 import time
-import tracemalloc
-from collections.abc import Callable
 
 import numpy as np
+from timing import best_of, peak_bytes  # sibling module: tests/bench/timing.py
 
 from motionlab import rotations
 from motionlab.signal import dtw as sdtw
 
 N_FRAMES, N_JOINTS = 2000, 22
-
-
-def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
-def peak_bytes(fn: Callable[[], object]) -> int:
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
 
 
 def synthetic_takes(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
