@@ -34,7 +34,8 @@ def manifest_row(path: Path) -> dict[str, str]:
             rel = str(path.relative_to(folder))
             with open(manifest, newline="") as fh:
                 for row in csv.DictReader(fh, delimiter="\t"):
-                    if row.get("local_path") == rel:
+                    # BVH manifests name the file in "local_path", C3D manifests in "file".
+                    if rel in (row.get("local_path"), row.get("file")):
                         return row
             return {}
     return {}
@@ -77,9 +78,9 @@ def test_every_c3d_imports_through_the_api(path, researcher, motion_data_dir):
     body = response.json()
     assert body["kind"] == "markers"
     row = manifest_row(path)
-    frames = row.get("frames") or row.get("c3d_frames")
-    if frames:
-        assert body["frame_count"] == int(frames)
+    assert row, f"{path.name} is not listed in its folder's MANIFEST.tsv"
+    if row.get("frames"):  # every C3D manifest but the CMU 01_01 one gives the frame count
+        assert body["frame_count"] == int(row["frames"])
     frames_response = researcher.get(f"/api/takes/{body['id']}/frames/")
     assert frames_response.status_code == 200
 
