@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from django.db import transaction
+from django.db.models import F
 from django.utils import timezone
 
 from common.errors import ServiceError, ServiceUnavailable
@@ -62,13 +63,15 @@ def start_job(job_id: int) -> Job | None:
     """Mark a queued (or re-delivered running) job as running; None if it should not run."""
     now = timezone.now()
     updated = Job.objects.filter(pk=job_id, state__in=[Job.State.QUEUED, Job.State.RUNNING]).update(
-        state=Job.State.RUNNING, started_at=now, message="started", error=""
+        state=Job.State.RUNNING,
+        started_at=now,
+        message="started",
+        error="",
+        attempts=F("attempts") + 1,
     )
     if not updated:
         return None
-    job = Job.objects.get(pk=job_id)
-    Job.objects.filter(pk=job_id).update(attempts=job.attempts + 1)
-    return job
+    return Job.objects.get(pk=job_id)
 
 
 def set_progress(job_id: int, fraction: float, message: str = "") -> None:
