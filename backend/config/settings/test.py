@@ -26,3 +26,10 @@ if CELERY_BROKER_URL.startswith("filesystem://"):  # noqa: F405
         "store_processed": False,
         "polling_interval": 0.1,
     }
+
+# SQLite tests use a file, not the shared-cache in-memory database: there a second writer fails
+# at once ("table is locked") instead of waiting, which the embedded default never does.
+if DATABASES["default"]["ENGINE"].endswith("sqlite3"):  # noqa: F405
+    DATABASES["default"]["TEST"] = {  # noqa: F405
+        "NAME": str(Path(tempfile.mkdtemp(prefix="ems-test-db-")) / "test.sqlite3")
+    }
