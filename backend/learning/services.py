@@ -71,7 +71,41 @@ def start_job(job_id: int) -> Job | None:
     )
     if not updated:
         return None
-    return Job.objects.get(pk=job_id)
+    job = Job.objects.get(pk=job_id)
+    if job.attempts > 1:
+        discard_outputs(job_id)  # a redelivery: what a killed attempt stored is not a result
+    return job
+
+
+def discard_outputs(job_id: int) -> int:
+    """Delete the models and generated takes an unfinished attempt of a job left behind.
+
+    Handlers store each output in one transaction, but a worker can die between storing an
+    output and recording success. Such leftovers belong to no result, so a redelivered or
+    failed job removes them; a take that a survey already uses is kept. Returns how many
+    rows went.
+    """
+    from django.db.models import ProtectedError
+
+    from motions import services as motion_services
+    from motions.models import Take
+
+    removed = 0
+    for model in TrainedModel.objects.filter(job_id=job_id):
+        path = media_path(model.artifact_path) if model.artifact_path else None
+        model.delete()
+        if path is not None:
+            transaction.on_commit(lambda path=path: path.unlink(missing_ok=True))
+        removed += 1
+    for take in Take.objects.filter(source_job_id=job_id, source=Take.Source.GENERATED):
+        try:
+            motion_services.delete_take(take=take)
+        except ProtectedError:
+            continue
+        removed += 1
+    if removed:
+        log.warning("job %s: discarded %d outputs of an unfinished attempt", job_id, removed)
+    return removed
 
 
 def set_progress(job_id: int, fraction: float, message: str = "") -> None:

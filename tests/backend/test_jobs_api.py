@@ -128,3 +128,54 @@ def test_a_value_the_database_refuses_becomes_a_400_and_an_outage_a_503(rf):
     down = mw.process_exception(request, OperationalError("server closed the connection"))
     assert down.status_code == 503 and down["Retry-After"] == "5"
     assert mw.process_exception(request, ValueError("not ours")) is None
+
+
+def _leftovers(job: Job, take: Take) -> tuple[Take, int]:
+    """What an attempt killed between storing its outputs and recording success leaves."""
+    generated = motion_services.create_take_from_motion(
+        motion=synthetic.phrase("wave", seconds=0.5),
+        meta=motion_services.TakeMeta(name="half-finished output"),
+        source=Take.Source.GENERATED,
+        source_takes=[take],
+        source_job=job,
+    )
+    model = services.create_trained_model(algorithm="intensity", artifact={"k": 1}, job=job)
+    return generated, model.pk
+
+
+def test_a_redelivered_job_discards_what_its_killed_attempt_stored(
+    take, django_capture_on_commit_callbacks
+):
+    from learning.models import TrainedModel
+    from motions.storage import media_path
+
+    job = Job.objects.create(type="positions", params={"take": take.pk})
+    assert services.start_job(job.pk).attempts == 1
+    generated, model_id = _leftovers(job, take)
+    artifact = media_path(TrainedModel.objects.get(pk=model_id).artifact_path)
+    kept = services.create_trained_model(algorithm="intensity", artifact={"k": 2})  # no job
+    with django_capture_on_commit_callbacks(execute=True):
+        again = services.start_job(job.pk)  # the broker delivers the message a second time
+    assert again.attempts == 2 and again.state == "running"
+    assert not Take.objects.filter(pk=generated.pk).exists()
+    assert not TrainedModel.objects.filter(pk=model_id).exists() and not artifact.exists()
+    assert TrainedModel.objects.filter(pk=kept.pk).exists()  # other results stay intact
+    assert Take.objects.filter(pk=take.pk).exists()  # and so does the job's input
+
+
+def test_a_failing_handler_leaves_its_error_and_no_outputs(take, monkeypatch):
+    from jobs import handlers
+    from jobs.tasks import run_job
+    from learning.models import TrainedModel
+
+    def half_then_fail(job, ctx):
+        _leftovers(job, take)
+        raise ValueError("the data ran out half-way")
+
+    monkeypatch.setitem(handlers.HANDLERS, "positions", half_then_fail)
+    job = Job.objects.create(type="positions", params={"take": take.pk})
+    run_job(job.pk)
+    job.refresh_from_db()
+    assert job.state == "failed" and "ran out half-way" in job.error
+    assert not TrainedModel.objects.filter(job=job).exists()
+    assert not Take.objects.filter(source_job=job).exists()

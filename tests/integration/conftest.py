@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import IO
 
 import pytest
 from django.conf import settings
@@ -37,25 +38,29 @@ def _require_services() -> None:
         skip_or_fail(f"Redis at {settings.CELERY_BROKER_URL} is not reachable: {exc}")
 
 
-@pytest.fixture(scope="session")
-def worker(django_db_setup, django_db_blocker, tmp_path_factory):
-    with django_db_blocker.unblock():
-        _require_services()
-        db = connection.settings_dict
-    import redis
+def start_worker(
+    database_url: str,
+    broker_url: str,
+    log_path: Path,
+    hostname: str,
+    extra_env: dict[str, str] | None = None,
+    new_session: bool = False,
+) -> tuple[subprocess.Popen, IO[bytes]]:
+    """A real prefork Celery worker (one pool process) on the test database and media folder.
 
-    redis.Redis.from_url(settings.CELERY_BROKER_URL).flushdb()  # no stale messages from before
-    log_path = tmp_path_factory.mktemp("worker") / "worker.log"
-    url = f"postgres://{db['USER']}@{db['HOST'] or '127.0.0.1'}:{db['PORT'] or 5432}/{db['NAME']}"
+    ``new_session`` puts it in its own process group, so a test can SIGKILL the main process
+    together with its pool children, as a machine losing the worker would.
+    """
     env = {
         **os.environ,
         "DJANGO_SETTINGS_MODULE": "config.settings.test",
-        "DATABASE_URL": url,
-        "CELERY_BROKER_URL": settings.CELERY_BROKER_URL,
+        "DATABASE_URL": database_url,
+        "CELERY_BROKER_URL": broker_url,
         "MEDIA_ROOT": str(settings.MEDIA_ROOT),
         "PYTHONPATH": os.pathsep.join([str(REPO_ROOT / "backend"), str(REPO_ROOT / "workers")]),
+        **(extra_env or {}),
     }
-    log = open(log_path, "wb")
+    log = open(log_path, "ab")
     proc = subprocess.Popen(
         [
             sys.executable,
@@ -67,7 +72,7 @@ def worker(django_db_setup, django_db_blocker, tmp_path_factory):
             "--pool=prefork",
             "--concurrency=1",
             "--loglevel=INFO",
-            "--hostname=itest@%h",
+            f"--hostname={hostname}",
             "--without-gossip",
             "--without-mingle",
         ],
@@ -75,20 +80,45 @@ def worker(django_db_setup, django_db_blocker, tmp_path_factory):
         env=env,
         stdout=log,
         stderr=subprocess.STDOUT,
+        start_new_session=new_session,
     )
+    return proc, log
+
+
+def worker_database_url() -> str:
+    """The URL of the test database pytest-django created, for a worker subprocess."""
+    db = connection.settings_dict
+    return f"postgres://{db['USER']}@{db['HOST'] or '127.0.0.1'}:{db['PORT'] or 5432}/{db['NAME']}"
+
+
+def wait_for_ping(proc: subprocess.Popen, log_path: Path, timeout: float = 60.0) -> None:
+    """Until a worker on the app's (current) broker answers a ping; fail with its log if not."""
     from jobs.celery_app import app
 
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             pytest.fail(f"the worker exited early:\n{Path(log_path).read_text()[-3000:]}")
         if app.control.ping(timeout=1.0):
-            break
-    else:
-        proc.terminate()
-        pytest.fail(
-            f"the worker did not answer a ping in 60 s:\n{Path(log_path).read_text()[-3000:]}"
-        )
+            return
+    proc.terminate()
+    pytest.fail(
+        f"the worker did not answer a ping in {timeout:.0f} s:\n"
+        f"{Path(log_path).read_text()[-3000:]}"
+    )
+
+
+@pytest.fixture(scope="session")
+def worker(django_db_setup, django_db_blocker, tmp_path_factory):
+    with django_db_blocker.unblock():
+        _require_services()
+        url = worker_database_url()
+    import redis
+
+    redis.Redis.from_url(settings.CELERY_BROKER_URL).flushdb()  # no stale messages from before
+    log_path = tmp_path_factory.mktemp("worker") / "worker.log"
+    proc, log = start_worker(url, settings.CELERY_BROKER_URL, log_path, hostname="itest@%h")
+    wait_for_ping(proc, log_path)
     yield proc
     proc.terminate()
     try:

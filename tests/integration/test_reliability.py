@@ -20,13 +20,13 @@ from django.contrib.auth.models import Group, User
 from django.db import connection
 from rest_framework.test import APIClient
 
-from learning.models import Job
+from learning.models import Job, TrainedModel
 from motionlab import synthetic
 from motions import services as motion_services
 from motions.models import Take
 from tests.conftest import skip_or_fail
 
-from .conftest import wait_for_job
+from .conftest import start_worker, wait_for_job, wait_for_ping, worker_database_url
 
 pytestmark = [pytest.mark.integration, pytest.mark.django_db(transaction=True)]
 
@@ -181,6 +181,82 @@ def test_a_stopped_broker_gives_503_keeps_reads_working_and_recovers(private_red
     assert client.get(f"/api/takes/{take.pk}/frames/").status_code == 200
     private_redis.start()  # same port: the web process is not restarted
     assert client.post("/api/jobs/", submit).status_code == 202
+
+
+def wave_take(level: str, seconds: float, seed: int) -> Take:
+    motion = synthetic.phrase(
+        "wave", intensity=0.5 if level == "low" else 1.5, seconds=seconds, fps=120, seed=seed
+    )
+    return motion_services.create_take_from_motion(
+        motion=motion,
+        meta=motion_services.TakeMeta(name=f"synthetic wave {level} {seed}", intensity=level),
+        source=Take.Source.SYNTHETIC,
+    )
+
+
+def test_a_worker_machine_lost_mid_training_is_redelivered_after_the_visibility_timeout(
+    private_redis, tmp_path
+):
+    """SIGKILL of the worker's main process and its pool (the machine is gone): the broker
+    still holds the unacknowledged message; after the visibility timeout a new worker gets
+    it again, the job runs to the end once and leaves exactly one model."""
+    if connection.vendor != "postgresql":
+        skip_or_fail("needs PostgreSQL")
+    visibility = 3
+    log_path = tmp_path / "worker.log"
+    env = {"EMS_VISIBILITY_TIMEOUT": str(visibility)}
+    first, log = start_worker(
+        worker_database_url(), private_redis.url, log_path, "lost@%h", env, new_session=True
+    )
+    second = None
+    try:
+        wait_for_ping(first, log_path)
+        client = researcher_client("rel-lost")
+        high = [wave_take("high", 40, s) for s in range(3)]
+        low = [wave_take("low", 40, s) for s in range(3, 6)]
+        response = client.post(
+            "/api/jobs/",
+            {
+                "type": "intensity_train",
+                "params": {"high_takes": [t.pk for t in high], "low_takes": [t.pk for t in low]},
+            },
+        )
+        assert response.status_code == 202, response.json()
+        job_id = response.json()["job"]
+        deadline = time.monotonic() + 120
+        while Job.objects.get(pk=job_id).progress < 0.1:  # inside the handler, computing
+            assert time.monotonic() < deadline, "the job never started"
+            time.sleep(0.05)
+        os.killpg(first.pid, signal.SIGKILL)  # main process and pool process, no goodbye
+        first.wait(timeout=10)
+        killed = Job.objects.get(pk=job_id)
+        assert killed.state == "running", "the job finished before the kill; make it longer"
+        assert not TrainedModel.objects.filter(job_id=job_id).exists()
+
+        time.sleep(visibility + 1)  # the message is unacknowledged for longer than the timeout
+        second, _ = start_worker(
+            worker_database_url(), private_redis.url, log_path, "rescue@%h", env, True
+        )
+        job = wait_for_job(client, job_id, timeout=240)
+        if job["state"] == "succeeded":
+            assert job["attempts"] == 2, job  # redelivered once, ran to the end once
+            models = TrainedModel.objects.filter(job_id=job_id)
+            assert [m.pk for m in models] == [job["result"]["model"]]  # no leftover model
+            assert client.get(f"/api/models/{job['result']['model']}/").status_code == 200
+        else:
+            assert job["state"] == "failed" and job["error"], job
+            assert not TrainedModel.objects.filter(job_id=job_id).exists()
+            retried = client.post(f"/api/jobs/{job_id}/retry/").json()["job"]
+            assert wait_for_job(client, retried, timeout=240)["state"] == "succeeded"
+    finally:
+        for proc in (first, second):
+            if proc is not None and proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGTERM)
+                try:
+                    proc.wait(timeout=20)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+        log.close()
 
 
 def _pg_cluster() -> tuple[str, str] | None:

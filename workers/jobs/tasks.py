@@ -25,12 +25,16 @@ def run_job(job_id: int) -> None:
     try:
         result = HANDLERS[job.type](job, ctx)
     except services.JobCancelled:
+        services.discard_outputs(job_id)
         return
     except SoftTimeLimitExceeded:
+        services.discard_outputs(job_id)
         services.fail_job(job_id, error="the job ran past its time limit and was stopped")
         return
     except Exception as exc:
         message, detail = services.describe_exception(exc)
+        services.discard_outputs(job_id)
         services.fail_job(job_id, error=message, detail=detail)
         return
-    services.succeed_job(job_id, result, plots=ctx.plots)
+    if not services.succeed_job(job_id, result, plots=ctx.plots):
+        services.discard_outputs(job_id)  # cancelled while finishing: its outputs are no result
