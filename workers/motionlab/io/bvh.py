@@ -21,9 +21,9 @@ Conventions:
 Every problem raises ``ValueError`` with the line number, so a user can fix the file; a
 half-valid ``Motion`` is never returned.
 
-Speed: the MOTION section is parsed by a C tokenizer (pandas' CSV reader, which the project
-already installs through tslearn/statsmodels, on ~4 MB chunks in a thread per core since it
-releases the GIL; plain ``np.fromstring`` when pandas is missing), then Euler angles are
+Speed: the MOTION section is parsed by a C tokenizer: numpy's ``loadtxt`` when it fits in one
+~4 MB chunk, else pandas' CSV reader on ~4 MB chunks in a thread per core, since it releases
+the GIL (plain ``np.fromstring`` when pandas is missing); then Euler angles are
 converted per group of joints sharing an axis order, in cache-sized blocks of frames. Only when
 that fast path fails or its result does not have the expected shape is the slow line-by-line
 parser run, and its only job is to say exactly which row or value is wrong.
@@ -462,13 +462,21 @@ def _chunk_bounds(data: bytes, start: int) -> list[tuple[int, int]]:
     return bounds
 
 
+def _loadtxt_reader(chunk: bytes) -> FloatArray:
+    # numpy's C text reader: no per-column objects to build, so on one small chunk it beats
+    # pandas (2.6 vs 3.7 ms on a 481-frame Bandai take); it holds the GIL, so pandas keeps
+    # the multi-chunk case, where its threads run in parallel.
+    return np.loadtxt(io.BytesIO(chunk), dtype=np.float64, comments=None, ndmin=2)
+
+
 def _fast_chunks(data: bytes, start: int, n_channels: int) -> list[FloatArray] | None:
     """Rows parsed in C, per chunk; ``None`` sends the caller to the exact slow path."""
-    reader = _pandas_reader()
+    bounds = _chunk_bounds(data, start)
+    reader = _pandas_reader() if len(bounds) > 1 else _loadtxt_reader
 
     def parse(bounds: tuple[int, int]) -> FloatArray | None:
         chunk = data[bounds[0] : bounds[1]]
-        if not chunk.strip():
+        if chunk.isspace() or not chunk:  # isspace stops at the first digit; strip copies
             return np.empty((0, n_channels))
         values = _numpy_values(chunk, n_channels) if reader is None else reader(chunk)
         if values is None or values.ndim != 2 or values.shape[1] != n_channels:
@@ -476,7 +484,7 @@ def _fast_chunks(data: bytes, start: int, n_channels: int) -> list[FloatArray] |
         return values if np.isfinite(values).all() else None
 
     try:
-        chunks = _run(parse, _chunk_bounds(data, start))
+        chunks = _run(parse, bounds)
     except Exception:  # any tokenizer complaint: the slow path names the exact problem
         return None
     if not chunks or any(c is None for c in chunks):
