@@ -9,7 +9,16 @@ FRONTEND_SRC := $(shell find frontend/src frontend/index.html frontend/vite.conf
 
 .PHONY: setup demo test test-fast lint format bench worker clean
 
-setup: $(VENV)/.installed frontend/dist/.built
+BVH_TOKENIZER := workers/motionlab/io/_bvhrows.so
+
+setup: $(VENV)/.installed $(BVH_TOKENIZER) frontend/dist/.built
+
+# Optional: a C tokenizer that parses BVH frames ~3x faster than numpy. Without a compiler the
+# reader uses numpy/pandas instead, with bit-identical results.
+$(BVH_TOKENIZER): workers/motionlab/io/_bvhrows.c
+	@if command -v $(CC) >/dev/null 2>&1; then \
+	  $(CC) -O2 -shared -fPIC -o $@ $< && echo "built the optional BVH tokenizer ($@)"; \
+	else echo "no C compiler ($(CC)): BVH files are parsed with numpy/pandas (same results, slower)"; fi
 
 # Re-install when a top-level package appears: the editable install maps packages by name.
 $(VENV)/.installed: pyproject.toml $(wildcard backend/*/__init__.py workers/*/__init__.py)

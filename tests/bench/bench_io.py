@@ -33,6 +33,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "workers"))
 
+from motionlab.io import bvh as bvh_module  # noqa: E402
 from motionlab.io import read_bvh, write_bvh  # noqa: E402
 
 BIG_FRAMES = 100_000
@@ -211,7 +212,13 @@ def main() -> None:
         "the big file; each reader goes from the path to numeric data: ours to quaternions "
         "and translations, `bvh` to `Bvh(text)` plus every frame as floats, `bvhio` the "
         "`readAsBvh` load. Peak memory is tracemalloc's peak during one `read_bvh`; "
-        "pandas' C tokenizer buffers are outside tracemalloc's view, so it is a lower bound."
+        "pandas' C tokenizer buffers are outside tracemalloc's view, so it is a lower bound. "
+        + (
+            "Ours parsed with the project's compiled tokenizer (`_bvhrows.c`, built by "
+            "`make setup`)."
+            if bvh_module._compiled_reader() is not None
+            else "The compiled tokenizer was not built (no C compiler): numpy/pandas parsed."
+        )
     )
     for n in notes:
         print(f"\n{n}")

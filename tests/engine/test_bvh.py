@@ -18,7 +18,7 @@ from motionlab import rotations as rot
 from motionlab.io import bvh as bvh_module
 from motionlab.io import parse_bvh_bytes, read_bvh, write_bvh
 from motionlab.kinematics import Motion
-from tests.conftest import data_files
+from tests.conftest import data_files, skip_or_fail
 
 TWO_JOINTS = """HIERARCHY
 ROOT Hips
@@ -213,13 +213,55 @@ def test_the_numpy_fallback_and_the_parallel_path_give_the_same_values(
     # Big enough (> 2 MB of rows) to be split across threads.
     rows = np.random.default_rng(3).uniform(-180, 180, (30_000, 9))
     data = bvh_text(TWO_JOINTS, rows).encode()
-    fast = parse_bvh_bytes(data)
+    fast = parse_bvh_bytes(data)  # the compiled tokenizer where it is built
+    monkeypatch.setattr(bvh_module, "_compiled_reader", lambda: None)
+    pandas = parse_bvh_bytes(data)
     monkeypatch.setattr(bvh_module, "_pandas_reader", lambda: None)
     fallback = parse_bvh_bytes(data)
     monkeypatch.setattr(bvh_module, "_fast_chunks", lambda data, start, n: None)
     slow = parse_bvh_bytes(data)
-    assert_same_motion(fast, fallback, tol=1e-12)
-    assert_same_motion(fast, slow, tol=1e-12)
+    for other in (pandas, fallback, slow):
+        assert_same_motion(fast, other, tol=1e-12)
+        assert np.array_equal(fast.rotations, other.rotations)  # the same floats, bit for bit
+        assert np.array_equal(fast.translations, other.translations)
+
+
+def compiled_reader():
+    reader = bvh_module._compiled_reader()
+    if reader is None:
+        skip_or_fail("the optional BVH tokenizer is not built (make setup builds it with cc)")
+    return reader
+
+
+def test_the_compiled_tokenizer_rounds_every_number_as_python_float_does() -> None:
+    reader = compiled_reader()
+    rng = np.random.default_rng(11)
+    bits = rng.integers(0, 2**63, 20_000, dtype=np.uint64).view(np.float64)
+    tokens = [repr(float(x)) for x in bits if np.isfinite(x)][:20_000]
+    tokens += [
+        f"{x:.{d}f}" for x, d in zip(rng.uniform(-360, 360, 20_000), itertools.cycle(range(10)))
+    ]
+    tokens += [f"{x:.{d}e}" for x, d in zip(rng.uniform(-1, 1, 10_000), itertools.cycle(range(17)))]
+    tokens += ["0", "-0", "+1", ".5", "5.", "-.5e-3", "1e22", "1e23", "9007199254740993",
+               "123456789012345678901234567890", "0.1", "1e-22", "1e-23", "4.9e-324",
+               "2.2250738585072014e-308", "1.7976931348623157e308", "00012.50"]  # fmt: skip
+    tokens = tokens[: len(tokens) // 10 * 10]
+    text = "\n".join(" ".join(tokens[i : i + 10]) for i in range(0, len(tokens), 10)).encode()
+    values = reader(text, 0, len(text), 10)
+    expected = np.array([float(t) for t in tokens])
+    assert values is not None
+    assert np.array_equal(values.ravel().view(np.uint64), expected.view(np.uint64))
+
+
+@pytest.mark.parametrize(
+    "row",
+    [b"1 2 x", b"1 2", b"1 2 3 4", b"0x10 1 1", b"1e 1 1", b"1 2 inf", b"1 2 nan", b"1 2 1e999",
+     b"1_0 1 1", b"- 1 1", b"1,0 1 1", b"1 2 3-"],
+)  # fmt: skip
+def test_the_compiled_tokenizer_refuses_what_the_grammar_refuses(row: bytes) -> None:
+    reader = compiled_reader()
+    assert reader(row, 0, len(row), 3) is None
+    assert reader(b"\n\n1 2 3\r\n \t\n4 5 6", 0, 17, 3).tolist() == [[1, 2, 3], [4, 5, 6]]
 
 
 # ------------------------------------------------------------------------------ writing

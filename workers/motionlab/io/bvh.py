@@ -21,9 +21,10 @@ Conventions:
 Every problem raises ``ValueError`` with the line number, so a user can fix the file; a
 half-valid ``Motion`` is never returned.
 
-Speed: the MOTION section is parsed by a C tokenizer: numpy's ``loadtxt`` when it fits in one
-~4 MB chunk, else pandas' CSV reader on ~4 MB chunks in a thread per core, since it releases
-the GIL (plain ``np.fromstring`` when pandas is missing); then Euler angles are
+Speed: the MOTION section is parsed in C: by the project's own tokenizer ``_bvhrows.c`` where
+``make setup`` could build it (ctypes, ~4 MB chunks on a thread per core), else numpy's
+``loadtxt`` when it fits in one chunk, else pandas' CSV reader on chunks in threads (plain
+``np.fromstring`` when pandas is missing); all give the same floats. Then Euler angles are
 converted per group of joints sharing an axis order, in cache-sized blocks of frames. Only when
 that fast path fails or its result does not have the expected shape is the slow line-by-line
 parser run, and its only job is to say exactly which row or value is wrong.
@@ -31,6 +32,7 @@ parser run, and its only job is to say exactly which row or value is wrong.
 
 from __future__ import annotations
 
+import ctypes
 import io
 import os
 import re
@@ -469,12 +471,39 @@ def _loadtxt_reader(chunk: bytes) -> FloatArray:
     return np.loadtxt(io.BytesIO(chunk), dtype=np.float64, comments=None, ndmin=2)
 
 
+@cache
+def _compiled_reader() -> Callable[[bytes, int, int, int], FloatArray | None] | None:
+    """The optional C tokenizer ``_bvhrows.c`` (built by ``make setup`` when a compiler is
+    present), or ``None``. ``EMS_BVH_COMPILED=0`` turns it off, e.g. to compare the paths."""
+    if os.environ.get("EMS_BVH_COMPILED", "1") == "0":
+        return None
+    path = Path(__file__).with_name("_bvhrows.so")
+    try:
+        fn = ctypes.CDLL(str(path)).emsf_parse_rows
+    except (OSError, AttributeError):  # not built, or built for another platform
+        return None
+    fn.restype = ctypes.c_long
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_long, ctypes.c_long, ctypes.c_void_p, ctypes.c_long]
+
+    def read(data: bytes, start: int, end: int, n_channels: int) -> FloatArray | None:
+        max_rows = data.count(b"\n", start, end) + 1
+        out = np.empty((max_rows, n_channels))
+        base = ctypes.cast(ctypes.c_char_p(data), ctypes.c_void_p).value or 0
+        rows = fn(base + start, end - start, n_channels, out.ctypes.data, max_rows)
+        return None if rows < 0 else out[:rows]
+
+    return read
+
+
 def _fast_chunks(data: bytes, start: int, n_channels: int) -> list[FloatArray] | None:
     """Rows parsed in C, per chunk; ``None`` sends the caller to the exact slow path."""
     bounds = _chunk_bounds(data, start)
+    compiled = _compiled_reader()
     reader = _pandas_reader() if len(bounds) > 1 else _loadtxt_reader
 
     def parse(bounds: tuple[int, int]) -> FloatArray | None:
+        if compiled is not None:  # checks the grammar and finiteness itself, without copies
+            return compiled(data, bounds[0], bounds[1], n_channels)
         chunk = data[bounds[0] : bounds[1]]
         if chunk.isspace() or not chunk:  # isspace stops at the first digit; strip copies
             return np.empty((0, n_channels))
