@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
+from scipy.ndimage import uniform_filter1d
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 
 from motionlab import rotations as rot
@@ -20,6 +21,8 @@ from motionlab.io import read_bvh
 from motionlab.kinematics import STANDARD_JOINTS, Motion, standard_skeleton
 from motionlab.laban import features as lf
 from motionlab.laban.intensity import (
+    NEUTRAL_REFERENCE_CANDIDATES,
+    NEUTRAL_REFERENCE_MODEL,
     IntensityClassifier,
     MeanSpeedClassifier,
     evaluate,
@@ -28,6 +31,7 @@ from motionlab.laban.intensity import (
     fisher_ratio,
     lle_embedding,
     projection,
+    select_model,
 )
 from tests.conftest import data_files
 
@@ -270,6 +274,140 @@ def test_lle_embedding_subsamples_with_a_seed_and_keeps_labels():
     assert_allclose(Y, Y2)
 
 
+# --------------------------------------------------------------------------- transfer options
+
+NEUTRAL = {"reference": "neutral", "aggregate": "mean", "window": 0.5}
+
+
+def neutral_takes(phrases: tuple[str, ...] = ("wave", "reach", "punch"), seeds: int = 3):
+    """:func:`synthetic_takes` plus, per take, the neutral (intensity 1) rendition of its phrase."""
+    motions, labels, groups = synthetic_takes(phrases, seeds)
+    neutral = {
+        name: [synthetic.phrase(name, intensity=1.0, seconds=3, seed=99)] for name in phrases
+    }
+    references = [neutral[g.split("-")[0]] for g in groups]
+    return motions, labels, groups, references
+
+
+def test_window_replaces_every_feature_column_by_its_centred_moving_average():
+    motions, labels, _ = synthetic_takes(("punch",), seeds=2)
+    clf = IntensityClassifier(features="speed", window=0.5).fit(motions, labels)
+    m = lf.to_standard(motions[0])
+    X, _ = lf.compute_features(m, "speed")
+    expected = uniform_filter1d(X, size=15, axis=0, mode="nearest") @ clf.coef_ + clf.intercept_
+    assert_allclose(clf.predict_frames(m)["score"], expected, atol=1e-10)
+    plain = IntensityClassifier(features="speed", window=0.0).fit(motions, labels)
+    default = IntensityClassifier(features="speed").fit(motions, labels)
+    assert_array_equal(plain.predict_frames(m)["score"], default.predict_frames(m)["score"])
+
+
+def test_a_neutral_reference_model_scores_takes_relative_to_the_reference():
+    motions, labels, _, references = neutral_takes(("wave", "punch"), seeds=2)
+    clf = IntensityClassifier(**NEUTRAL).fit(motions, labels, references)
+    assert clf.intercept_ == 0.0 and clf.threshold_ == 0.0
+    m, ref = motions[1], references[1]
+    with pytest.raises(ValueError, match="reference"):
+        clf.classify_take(m)
+    # Rows are centred on the reference's mean moving-frame row: a take scored against itself
+    # has a mean moving-frame score of zero, i.e. it sits on the threshold.
+    frames = clf.predict_frames(ref[0], reference=ref)
+    scale = np.abs(frames["score"]).max()
+    assert abs(frames["score"][frames["moving"]].mean()) < 1e-9 * scale
+    X, _ = lf.compute_features(lf.to_standard(m), clf.features)
+    X = uniform_filter1d(X, size=15, axis=0, mode="nearest")
+    R, ri = lf.compute_features(lf.to_standard(ref[0]), clf.features)
+    R = uniform_filter1d(R, size=15, axis=0, mode="nearest")[lf.moving_mask(ref[0])[ri]]
+    assert_allclose(clf.predict_frames(m, ref)["score"], (X - R.mean(0)) @ clf.coef_, atol=1e-9)
+    assert clf.predict(motions, references) == labels
+
+
+def test_mean_aggregation_labels_a_take_by_the_sign_of_its_mean_moving_frame_score():
+    motions, labels, _, references = neutral_takes(("reach",), seeds=2)
+    clf = IntensityClassifier(**NEUTRAL).fit(motions, labels, references)
+    for m, ref in zip(motions, references, strict=True):
+        frames = clf.predict_frames(m, ref)
+        verdict = clf.classify_take(m, ref)
+        mean = frames["score"][frames["moving"]].mean()
+        assert verdict["label"] == ("high" if mean > 0 else "low")
+        assert_allclose(verdict["high_fraction"], np.mean(frames["score"][frames["moving"]] > 0))
+
+
+def test_a_neutral_reference_model_carries_over_to_a_movement_that_is_faster_throughout():
+    """Train on waves; test on punches and reaches played 3x faster (frame time / 3), so even
+    their low renditions outpace the training highs: absolute speeds fail, speed ratios to the
+    movement's own neutral rendition do not."""
+    motions, labels, _, references = neutral_takes(("wave",), seeds=3)
+    other, other_labels, _, other_refs = neutral_takes(("punch", "reach"), seeds=2)
+
+    def fast(m: Motion) -> Motion:
+        return Motion(
+            skeleton=m.skeleton,
+            frame_time=m.frame_time / 3,
+            rotations=m.rotations,
+            translations=m.translations,
+        )
+
+    other = [fast(m) for m in other]
+    other_refs = [[fast(m) for m in refs] for refs in other_refs]
+    results = {
+        name: evaluate_transfer(
+            motions,
+            labels,
+            other,
+            other_labels,
+            classifier=IntensityClassifier(**params),
+            train_references=references,
+            test_references=other_refs,
+        )
+        for name, params in (("absolute", {}), ("neutral", NEUTRAL))
+    }
+    assert results["neutral"]["take_accuracy"] == 1.0
+    assert results["neutral"]["model"]["params"]["reference"] == "neutral"
+    assert results["absolute"]["take_accuracy"] <= 0.5
+    assert results["neutral"]["baseline"]["take_accuracy"] <= 0.5
+
+
+def test_transfer_options_round_trip_through_json_and_reject_bad_values():
+    motions, labels, _, references = neutral_takes(("punch",), seeds=2)
+    clf = IntensityClassifier(features="arm_speed+posture", **NEUTRAL)
+    clf.fit(motions, labels, references)
+    again = IntensityClassifier.from_dict(json.loads(json.dumps(clf.to_dict())))
+    assert again.get_params() == clf.get_params()
+    for m, ref in zip(motions, references, strict=True):
+        assert clf.classify_take(m, ref) == again.classify_take(m, ref)
+    old = clf.to_dict()
+    for key in ("window", "reference", "aggregate"):
+        del old["params"][key]  # a model stored before these options existed
+    assert IntensityClassifier.from_dict(old).get_params()["reference"] == "none"
+    for bad, match in (
+        ({"window": -1.0}, "window"),
+        ({"window": float("nan")}, "window"),
+        ({"reference": "mean"}, "reference"),
+        ({"aggregate": "median"}, "aggregate"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            IntensityClassifier(**bad).fit(motions, labels, references)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="one reference list per take"):
+        clf.fit(motions, labels, references[:1])
+
+
+def test_select_model_keeps_the_candidate_with_the_best_grouped_cv_on_frames():
+    motions, labels, groups, references = neutral_takes(("wave", "punch"), seeds=2)
+    candidates = [
+        {"features": "arm_metric"},
+        {"features": "speed", **NEUTRAL},
+        {"features": "speed", "window": 1.0, "reference": "neutral", "aggregate": "mean"},
+    ]
+    best, table = select_model(
+        motions, labels, groups, candidates, n_splits=4, references=references
+    )
+    assert [row["params"] for row in table] == candidates
+    scores = [(row["cv_accuracy"], row["take_accuracy"]) for row in table]
+    assert best == candidates[max(range(3), key=lambda i: (*scores[i], -i))]
+    with pytest.raises(ValueError, match="candidate"):
+        select_model(motions, labels, groups, [])
+
+
 # --------------------------------------------------------------------------- real captures
 
 DATASET_2 = "bandai-namco-motiondataset-2/data/dataset-2_raise-up-both-hands_{}_*.bvh"
@@ -281,31 +419,69 @@ def _parts(path: Path) -> tuple[str, str, str]:
     return content, style, take
 
 
+CMU_WALKS = "cmu-mocap/bvh-iclone-ccrig/007_{}.bvh"
+
+
 @pytest.fixture(scope="module")
 def bandai(motion_data_dir: Path) -> dict[str, list]:
-    """Real takes, loaded once: training (dataset 2) and transfer (dataset 1) sets."""
+    """Real takes, loaded once: training (dataset 2) and transfer (dataset 1) sets.
+
+    ``tr`` are the neutral (``normal``) raise-up-both-hands takes, the reference of every
+    training take; ``er`` holds, for each transfer take, the ``normal`` take(s) of its movement.
+    Neither is labelled or scored; they only anchor ``reference="neutral"`` models.
+    """
     train = data_files(DATASET_2.format("active")) + data_files(DATASET_2.format("exhausted"))
     test = data_files(DATASET_1.format("active")) + data_files(DATASET_1.format("tired"))
-    if len(train) < 20 or len(test) < 12:
+    normal_2 = data_files(DATASET_2.format("normal"))
+    normal_1 = data_files(DATASET_1.format("normal"))
+    if len(train) < 20 or len(test) < 12 or len(normal_2) < 10 or len(normal_1) < 6:
         pytest.fail(f"expected the Bandai Namco takes under {motion_data_dir}")
     intensity = {"active": "high", "exhausted": "low", "tired": "low"}
-    out: dict[str, list] = {k: [] for k in ("tm", "tl", "tg", "em", "el", "eg")}
+    out: dict[str, list] = {k: [] for k in ("tm", "tl", "tg", "em", "el", "eg", "er")}
     for path in train:
         _, style, take = _parts(path)
         out["tm"].append(lf.to_standard(read_bvh(path)))
         out["tl"].append(intensity[style])
         out["tg"].append(f"{style}-{take}")
+    out["tr"] = [lf.to_standard(read_bvh(path)) for path in normal_2]
+    neutral: dict[str, list] = {}
+    for path in normal_1:
+        neutral.setdefault(_parts(path)[0], []).append(lf.to_standard(read_bvh(path)))
     for path in test:
         content, style, _ = _parts(path)
         out["em"].append(lf.to_standard(read_bvh(path)))
         out["el"].append(intensity[style])
         out["eg"].append(content)
+        out["er"].append(neutral[content])
     return out
 
 
 @pytest.fixture(scope="module")
 def transfer(bandai: dict[str, list]) -> dict:
     return evaluate_transfer(bandai["tm"], bandai["tl"], bandai["em"], bandai["el"], bandai["eg"])
+
+
+@pytest.fixture(scope="module")
+def transfer_neutral(bandai: dict[str, list]) -> dict:
+    return evaluate_transfer(
+        bandai["tm"],
+        bandai["tl"],
+        bandai["em"],
+        bandai["el"],
+        bandai["eg"],
+        classifier=IntensityClassifier(**NEUTRAL_REFERENCE_MODEL),
+        train_references=[bandai["tr"]] * len(bandai["tm"]),
+        test_references=bandai["er"],
+    )
+
+
+def _worse_than_baseline(result: dict, groups: list[str]) -> dict[str, int]:
+    worse: dict[str, int] = {}
+    for ok, base_ok, group in zip(
+        result["correct"], result["baseline"]["correct"], groups, strict=True
+    ):
+        worse[group] = worse.get(group, 0) + int(base_ok and not ok)
+    return worse
 
 
 def test_raise_up_both_hands_is_classified_by_take_in_grouped_cross_validation(bandai):
@@ -331,21 +507,83 @@ def test_the_default_model_transfers_to_other_movements_better_than_mean_speed(t
 def test_the_default_model_is_never_more_than_one_take_per_movement_worse_than_mean_speed(
     transfer, bandai
 ):
-    worse: dict[str, int] = {}
-    for ok, base_ok, group in zip(
-        transfer["correct"], transfer["baseline"]["correct"], bandai["eg"], strict=True
-    ):
-        worse[group] = worse.get(group, 0) + int(base_ok and not ok)
-    assert max(worse.values()) <= 1
+    assert max(_worse_than_baseline(transfer, bandai["eg"]).values()) <= 1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="not reached: tired dash and tired run keep fast arm swings and are called high "
-    "(12/14 takes overall, 1/2 for dash and run); see motionlab.laban.intensity",
+def test_the_neutral_reference_model_is_what_grouped_cv_on_the_training_movement_picks(bandai):
+    """The selection sees raise-up-both-hands (and its normal takes) only. Measured: 0.984 of
+    moving frames and 20/20 takes for arm_speed+posture over 2 s; the baseline 0.784."""
+    references = [bandai["tr"]] * len(bandai["tm"])
+    best, table = select_model(
+        bandai["tm"],
+        bandai["tl"],
+        bandai["tg"],
+        NEUTRAL_REFERENCE_CANDIDATES,
+        references=references,
+    )
+    assert best == NEUTRAL_REFERENCE_MODEL
+    row = next(r for r in table if r["params"] == best)
+    assert row["cv_accuracy"] >= 0.95 and row["take_accuracy"] == 1.0
+    result = evaluate(
+        bandai["tm"],
+        bandai["tl"],
+        bandai["tg"],
+        classifier=IntensityClassifier(**best),
+        references=references,
+    )
+    assert result["cv_accuracy"] >= 0.9 and result["take_accuracy"] >= 0.95
+    assert result["cv_accuracy"] > result["baseline"]["cv_accuracy"]
+
+
+def test_the_neutral_reference_model_tells_brisk_from_slow_cmu_walks(bandai, motion_data_dir):
+    """The check made before the transfer set: CMU subject 7 (another performer, rig and frame
+    rate), each walk against his normal walk 07_02."""
+    paths = {n: data_files(CMU_WALKS.format(n)) for n in ("02", "04", "05", "12")}
+    if not all(paths.values()):
+        pytest.fail(f"expected the CMU subject 7 walks under {motion_data_dir}")
+    walks = {n: lf.to_standard(read_bvh(p[0])) for n, p in paths.items()}
+    clf = IntensityClassifier(**NEUTRAL_REFERENCE_MODEL)
+    clf.fit(bandai["tm"], bandai["tl"], [bandai["tr"]] * len(bandai["tm"]))
+    labels = {n: clf.classify_take(walks[n], [walks["02"]])["label"] for n in ("04", "05", "12")}
+    assert labels == {"04": "low", "05": "low", "12": "high"}
+
+
+def test_the_neutral_reference_model_transfers_to_other_movements(transfer_neutral, bandai):
+    """Measured (train raise-up-both-hands, test 14 dataset-1 takes against each movement's
+    normal take): 13/14 takes, 0.882 of moving frames; every movement but run 2/2 (tired run is
+    called high: its only normal reference is a 24-frame clip with slower arms); the mean-speed
+    baseline 8/14 and 0.624 of frames."""
+    result = transfer_neutral
+    assert result["take_accuracy"] >= 0.9
+    assert result["take_accuracy"] > result["baseline"]["take_accuracy"]
+    assert result["cv_accuracy"] > result["baseline"]["cv_accuracy"]
+    assert max(_worse_than_baseline(result, bandai["eg"]).values()) <= 1
+    assert sorted(result["per_group"].values())[1] == 1.0  # all movements but one fully right
+
+
+@pytest.mark.parametrize(
+    "which",
+    [
+        pytest.param(
+            "transfer",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="default model: 12/14 takes (0.857), per movement 1/2 for dash and run "
+                "(their tired takes keep fast arm swings and are called high)",
+            ),
+        ),
+        pytest.param(
+            "transfer_neutral",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="neutral-reference model (picked by grouped CV on raise-up-both-hands): "
+                "13/14 takes (0.929), per movement 1.0 except run 1/2 (tired run called high "
+                "against a 24-frame normal run clip); see motionlab.laban.intensity",
+            ),
+        ),
+    ],
 )
-def test_the_default_model_classifies_90_percent_of_other_movements_and_85_per_movement(
-    transfer,
-):
-    assert transfer["take_accuracy"] >= 0.9
-    assert min(transfer["per_group"].values()) >= 0.85
+def test_a_model_classifies_90_percent_of_other_movements_and_85_per_movement(which, request):
+    result = request.getfixturevalue(which)
+    assert result["take_accuracy"] >= 0.9
+    assert min(result["per_group"].values()) >= 0.85

@@ -8,11 +8,14 @@ phases, the classification, as expected, converges." Hence:
 
 * :class:`IntensityClassifier` scores every frame with a linear discriminant on a feature set of
   :mod:`motionlab.laban.features`, labels only *moving* frames (:func:`~.features.moving_mask`)
-  and calls a take high when at least half of its moving frames are high.
+  and calls a take high when at least half of its moving frames are high; optionally it scores
+  takes relative to neutral takes of the same movement from window-averaged features (see
+  "Transfer" below).
 * :class:`MeanSpeedClassifier` is the baseline: one threshold on the mean arm angular speed,
   fitted on the training frames, evaluated the same way.
 * :func:`evaluate` is grouped cross-validation by take (scikit-learn ``GroupKFold``);
-  :func:`evaluate_transfer` trains on one set of takes (one movement) and tests on others.
+  :func:`evaluate_transfer` trains on one set of takes (one movement) and tests on others;
+  :func:`select_model` picks parameters by grouped CV on the training takes alone.
 * :func:`projection` gives Figure 7.17's plot data; :func:`lle_embedding` the 7.4.2 embedding.
 
 Discriminants. ``"lda"`` is scikit-learn's ``LinearDiscriminantAnalysis`` (shared covariance
@@ -35,6 +38,35 @@ misses are tired "dash" and tired "run": their arms swing nearly as fast as the 
 Within raise-up-both-hands (GroupKFold by take) ``speed+posture`` gets 0.999 of moving frames
 and every take.
 
+Transfer to other movements. Intensity is relative: a tired dash still swings its arms faster
+(mean log arm speed 0.83) than an active bow (-0.02), so no absolute threshold or frame-level
+discriminant learnt on one movement can hold for all. Two further families were each chosen
+*on training data only* and then scored once on the 14 dataset-1 takes (the second was designed
+after the first had been scored there, knowing only which takes it missed):
+
+* neutral reference, frame level (``reference="neutral"``, the default feature set): frames are
+  centred on the movement's ``normal`` take(s); 12/14 (tired dash and run still high).
+* neutral reference, take level (``reference="neutral"``, ``aggregate="mean"``, ``window``):
+  one mean row per take, LDA with shrinkage, the neutral rendition as the threshold. Selected by
+  :func:`select_model` among :data:`NEUTRAL_REFERENCE_CANDIDATES` (grouped CV on
+  raise-up-both-hands, references: its 10 normal takes): :data:`NEUTRAL_REFERENCE_MODEL`
+  (``arm_speed+posture``, 2 s) with 0.984 of moving frames and every take (fisher ratio 23).
+  Checked, still before the transfer set, on CMU subject 7 relative to his normal walk: brisk
+  high, both slow walks low (3/3; the frame-level family got 1/3 there). On the transfer set,
+  against each movement's ``normal`` take(s): 13/14 takes (0.929; per movement 1.0 except run,
+  1/2), 0.882 of moving frames; the mean-speed baseline 8/14 and 0.624. The miss is tired
+  "run": the only normal run is a 24-frame (0.8 s) clip with slower arms (mean log speed 0.16)
+  than the tired run (0.55): against it the tired run is the livelier one, and whether that clip
+  is unrepresentative cannot be told from these data.
+
+A reference-free family of scale-free take statistics (trunk posture, fraction of time near
+peak speed, peak-to-mean speed, dimensionless jerk, hand-to-humerus speed ratio) separated the
+training takes (LOO 0.95-1.0) but its scores on the CMU walks were offset by the movement (all
+positive or all negative), so it was not taken to the transfer set. A post-hoc variant, found
+after the run miss was seen and therefore not a fair test, which pools the movement's 13 other
+renditions (normal and 12 other styles) as the reference, fixes run but misses bow and guide
+(12/14).
+
 Models serialise with :meth:`IntensityClassifier.to_dict` / :meth:`~IntensityClassifier.from_dict`
 to JSON-able dicts, never pickle.
 """
@@ -46,6 +78,7 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import uniform_filter1d
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.manifold import LocallyLinearEmbedding
@@ -66,6 +99,8 @@ from motionlab.laban.features import (
 __all__ = [
     "HIGH",
     "LOW",
+    "NEUTRAL_REFERENCE_CANDIDATES",
+    "NEUTRAL_REFERENCE_MODEL",
     "IntensityClassifier",
     "MeanSpeedClassifier",
     "evaluate",
@@ -74,17 +109,38 @@ __all__ = [
     "fisher_ratio",
     "lle_embedding",
     "projection",
+    "select_model",
 ]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 Discriminant = Literal["lda", "fisher"]
+Reference = Literal["none", "neutral"]
+Aggregate = Literal["frames", "mean"]
+#: Per-take neutral references: one list of motions per take (or ``None`` for none).
+References = Sequence[Sequence[Motion] | Motion | None] | None
 
 HIGH = "high"
 LOW = "low"
 _LABELS = (LOW, HIGH)
 _FORMAT = "motionlab.laban.IntensityClassifier"
 _BASELINE_FORMAT = "motionlab.laban.MeanSpeedClassifier"
+
+#: The candidates of the neutral-reference family (module docstring, "Transfer"), fixed before
+#: any of them was scored on the transfer set: four speed-based feature sets times three windows
+#: (seconds; added because without a window no set reached 0.9 of training frames).
+NEUTRAL_REFERENCE_CANDIDATES: tuple[dict[str, Any], ...] = tuple(
+    {"features": features, "window": window, "reference": "neutral", "aggregate": "mean"}
+    for features in ("arm_speed", "speed", "arm_speed+posture", "speed+posture")
+    for window in (0.5, 1.0, 2.0)
+)
+#: The one :func:`select_model` picks from them on raise-up-both-hands (grouped CV by take).
+NEUTRAL_REFERENCE_MODEL: dict[str, Any] = {
+    "features": "arm_speed+posture",
+    "window": 2.0,
+    "reference": "neutral",
+    "aggregate": "mean",
+}
 
 
 # --------------------------------------------------------------------------- discriminants
@@ -166,6 +222,24 @@ def _stack(
     return X, y
 
 
+def _check_references(references: References, n: int) -> list[list[Motion] | None]:
+    """One list of neutral reference takes (or ``None``) per take, reduced to the standard."""
+    if references is None:
+        return [None] * n
+    refs = list(references)
+    if len(refs) != n:
+        raise ValueError(f"need one reference list per take: {n} takes, {len(refs)} references")
+    out: list[list[Motion] | None] = []
+    for r in refs:
+        if r is None:
+            out.append(None)
+        elif isinstance(r, Motion):
+            out.append(_check_motions([r]))
+        else:
+            out.append(_check_motions(r))
+    return out
+
+
 class _TakeClassifier(ClassifierMixin, BaseEstimator):
     """Shared take-level logic: per-frame scores, moving frames, majority of moving frames."""
 
@@ -178,21 +252,33 @@ class _TakeClassifier(ClassifierMixin, BaseEstimator):
     def _scores(self, X: FloatArray) -> FloatArray:  # pragma: no cover
         raise NotImplementedError
 
-    def _take_rows(self, motion: Motion) -> tuple[FloatArray, IntArray, NDArray[np.bool_]]:
+    def _offset(self, reference: Sequence[Motion] | None) -> FloatArray | None:
+        """Feature offset subtracted from every row (None: rows are used as they are)."""
+        return None
+
+    def _take_rows(
+        self, motion: Motion, reference: Sequence[Motion] | None = None
+    ) -> tuple[FloatArray, IntArray, NDArray[np.bool_]]:
         X, index = self._frame_rows(motion)
         moving = moving_mask(motion, self.side, self.moving_threshold)[index]
+        offset = self._offset(reference)
+        if offset is not None:
+            X = X - offset
         return X, index, moving
 
-    def predict_frames(self, motion: Motion) -> dict[str, Any]:
+    def predict_frames(
+        self, motion: Motion, reference: Sequence[Motion] | None = None
+    ) -> dict[str, Any]:
         """Per-frame scores and labels of one take.
 
         Returns ``frame_index`` (T',) frames of ``motion`` the rows describe, ``score`` (T',)
         signed distance from the decision threshold (positive = high), ``moving`` (T',) bool,
         and ``label``: a list with ``"high"``/``"low"`` for moving frames and ``None`` for rest
-        frames, which count as neither (7.4).
+        frames, which count as neither (7.4). ``reference``: the neutral takes of the same
+        movement, needed by (and only used by) models with ``reference="neutral"``.
         """
         motion = to_standard(motion)
-        X, index, moving = self._take_rows(motion)
+        X, index, moving = self._take_rows(motion, _one_reference(reference))
         score = self._scores(X)
         label = [
             (HIGH if s > 0 else LOW) if mv else None for s, mv in zip(score, moving, strict=True)
@@ -201,33 +287,55 @@ class _TakeClassifier(ClassifierMixin, BaseEstimator):
 
     def _classify_rows(self, X: FloatArray, moving: NDArray[np.bool_]) -> dict[str, Any]:
         rows = moving if moving.any() else np.ones_like(moving)
-        high = self._scores(X[rows]) > 0
-        fraction = float(high.mean())
+        scores = self._scores(X[rows])
+        fraction = float((scores > 0).mean())
+        if getattr(self, "aggregate", "frames") == "mean":
+            high = bool(scores.mean() > 0)
+        else:
+            high = fraction >= 0.5
         return {
-            "label": HIGH if fraction >= 0.5 else LOW,
+            "label": HIGH if high else LOW,
             "high_fraction": fraction,
             "n_moving": int(moving.sum()),
         }
 
-    def classify_take(self, motion: Motion) -> dict[str, Any]:
+    def classify_take(
+        self, motion: Motion, reference: Sequence[Motion] | None = None
+    ) -> dict[str, Any]:
         """``{"label": "high"|"low", "high_fraction": f, "n_moving": n}`` for one take.
 
-        ``high_fraction`` is the share of moving frames labelled high; the take is high when it
-        is at least 0.5. A take with no moving frame is judged on all its frames.
+        ``high_fraction`` is the share of moving frames labelled high. With ``aggregate="frames"``
+        the take is high when it is at least 0.5; with ``aggregate="mean"`` when the mean score
+        of its moving frames is positive. A take with no moving frame is judged on all frames.
         """
         motion = to_standard(motion)
-        X, _, moving = self._take_rows(motion)
+        X, _, moving = self._take_rows(motion, _one_reference(reference))
         return self._classify_rows(X, moving)
 
-    def predict(self, motions: Sequence[Motion]) -> list[str]:
+    def predict(self, motions: Sequence[Motion], references: References = None) -> list[str]:
         """Take labels (scikit-learn contract; ``score`` is then take accuracy)."""
-        return [self.classify_take(m)["label"] for m in motions]
+        refs = _check_references(references, len(list(motions)))
+        return [self.classify_take(m, r)["label"] for m, r in zip(motions, refs, strict=True)]
 
-    def fit(self, motions: Sequence[Motion], labels: Sequence[str]) -> _TakeClassifier:
-        """Fit on whole takes with one ``"high"``/``"low"`` label each; returns ``self``."""
+    def fit(
+        self, motions: Sequence[Motion], labels: Sequence[str], references: References = None
+    ) -> _TakeClassifier:
+        """Fit on whole takes with one ``"high"``/``"low"`` label each; returns ``self``.
+
+        ``references`` (one list of neutral takes per take) is needed by models with
+        ``reference="neutral"`` and ignored by the others.
+        """
         motions = _check_motions(motions)
         y_take = _check_labels(labels, len(motions))
-        rows = [self._take_rows(m) for m in motions]
+        refs = _check_references(references, len(motions))
+        rows = [self._take_rows(m, r) for m, r in zip(motions, refs, strict=True)]
+        return self._fit_rows(rows, y_take)
+
+    def _fit_rows(
+        self,
+        rows: list[tuple[FloatArray, IntArray, NDArray[np.bool_]]],
+        y_take: NDArray[np.bool_],
+    ) -> _TakeClassifier:
         X, y = _stack([(Xt, mk) for Xt, _, mk in rows], y_take)
         return self._fit_frames(X, y)
 
@@ -235,16 +343,39 @@ class _TakeClassifier(ClassifierMixin, BaseEstimator):
         raise NotImplementedError  # pragma: no cover
 
 
+def _one_reference(reference: Sequence[Motion] | Motion | None) -> list[Motion] | None:
+    if reference is None:
+        return None
+    return _check_references([reference], 1)[0]
+
+
 # --------------------------------------------------------------------------- the classifier
 
 
 class IntensityClassifier(_TakeClassifier):
-    """Per-frame linear discriminant between high and low intensity (7.4.1).
+    """Linear discriminant between high and low intensity (7.4.1), scored frame by frame.
 
     Parameters: ``features`` a key of :data:`~motionlab.laban.features.FEATURE_SETS`; ``side``
     which arm(s); ``discriminant`` ``"lda"`` (scikit-learn) or ``"fisher"`` (computed here);
     ``moving_threshold`` the arm speed (rad/s) below which frames are rest and ignored, both in
-    training and prediction.
+    training and prediction. Three options change how takes of *other* movements are scored
+    (see the module docstring, "Transfer"):
+
+    ``window`` (seconds, default 0 = off)
+        Every feature column is replaced by its centred moving average over ``window`` seconds
+        (``scipy.ndimage.uniform_filter1d``, edges repeated) before anything else: effort is a
+        quality of a phrase, not of an instant.
+    ``reference`` ``"none"`` (default) or ``"neutral"``
+        With ``"neutral"`` every take is scored relative to neutral (``normal``) renditions of the
+        same movement, passed to :meth:`fit` / :meth:`classify_take` as ``reference``: the mean
+        moving-frame feature row of the references is subtracted from every row, so log speeds
+        become log speed ratios to the neutral and postures offsets from the neutral posture,
+        and the decision threshold is the neutral itself (no intercept).
+    ``aggregate`` ``"frames"`` (default) or ``"mean"``
+        ``"frames"`` fits the discriminant on moving frames and calls a take high when at least
+        half its moving frames are high (7.4). ``"mean"`` fits it on one row per take (the mean
+        of its moving frames; LDA with Ledoit-Wolf shrinkage, ``solver="lsqr"``) and calls a
+        take high when the mean score of its moving frames is positive.
 
     Learned attributes: ``coef_`` (D,) the discriminant direction ``w``, ``intercept_`` so that
     ``score = X @ coef_ + intercept_`` (positive = high), ``threshold_ = -intercept_`` on the
@@ -258,11 +389,17 @@ class IntensityClassifier(_TakeClassifier):
         side: Side = "both",
         discriminant: Discriminant = "lda",
         moving_threshold: float = DEFAULT_MOVING_THRESHOLD,
+        window: float = 0.0,
+        reference: Reference = "none",
+        aggregate: Aggregate = "frames",
     ) -> None:
         self.features = features
         self.side = side
         self.discriminant = discriminant
         self.moving_threshold = moving_threshold
+        self.window = window
+        self.reference = reference
+        self.aggregate = aggregate
 
     def _check_params(self) -> None:
         if self.features not in FEATURE_SETS:
@@ -273,10 +410,60 @@ class IntensityClassifier(_TakeClassifier):
             raise ValueError(f"discriminant must be 'lda' or 'fisher'; got {self.discriminant!r}")
         if self.side not in ("left", "right", "both"):
             raise ValueError(f"side must be 'right', 'left' or 'both'; got {self.side!r}")
+        if not (isinstance(self.window, int | float) and np.isfinite(self.window)):
+            raise ValueError(f"window must be a finite number of seconds; got {self.window!r}")
+        if self.window < 0:
+            raise ValueError(f"window must be >= 0 seconds; got {self.window!r}")
+        if self.reference not in ("none", "neutral"):
+            raise ValueError(f"reference must be 'none' or 'neutral'; got {self.reference!r}")
+        if self.aggregate not in ("frames", "mean"):
+            raise ValueError(f"aggregate must be 'frames' or 'mean'; got {self.aggregate!r}")
 
     def _frame_rows(self, motion: Motion) -> tuple[FloatArray, IntArray]:
         self._check_params()
-        return compute_features(motion, self.features, self.side)
+        X, index = compute_features(motion, self.features, self.side)
+        n = round(self.window / motion.frame_time)
+        if n > 1:
+            X = uniform_filter1d(X, size=n, axis=0, mode="nearest")
+        return X, index
+
+    def _offset(self, reference: Sequence[Motion] | None) -> FloatArray | None:
+        if self.reference == "none":
+            return None
+        if not reference:
+            raise ValueError(
+                "this model scores takes relative to neutral takes of the same movement "
+                "(reference='neutral'); pass them as reference"
+            )
+        blocks = []
+        for ref in reference:
+            std = to_standard(ref)
+            X, index = self._frame_rows(std)
+            moving = moving_mask(std, self.side, self.moving_threshold)[index]
+            blocks.append(X[moving] if moving.any() else X)
+        return np.asarray(np.concatenate(blocks).mean(axis=0), dtype=np.float64)
+
+    def _fit_rows(
+        self,
+        rows: list[tuple[FloatArray, IntArray, NDArray[np.bool_]]],
+        y_take: NDArray[np.bool_],
+    ) -> IntensityClassifier:
+        if self.aggregate == "frames":
+            X, y = _stack([(Xt, mk) for Xt, _, mk in rows], y_take)
+            return self._fit_frames(X, y)
+        D = np.stack([(Xt[mk] if mk.any() else Xt).mean(axis=0) for Xt, _, mk in rows])
+        D, y_d = _as_two_class(D, y_take)
+        if self.discriminant == "lda":
+            lda = LinearDiscriminantAnalysis(solver="lsqr", shrinkage="auto").fit(D, y_d)
+            w = lda.coef_[0].astype(np.float64)
+            b = float(lda.intercept_[0])
+        else:
+            w, c = fisher_discriminant(D, y_d)
+            b = -c
+        if self.reference == "neutral":
+            b = 0.0  # the neutral rendition of each movement is the decision threshold
+        X, y = _stack([(Xt, mk) for Xt, _, mk in rows], y_take)
+        return self._set_fit(w, b, X, y)
 
     def _fit_frames(self, X: FloatArray, y: NDArray[np.bool_]) -> IntensityClassifier:
         X, y = _as_two_class(X, y)
@@ -287,10 +474,17 @@ class IntensityClassifier(_TakeClassifier):
         else:
             w, c = fisher_discriminant(X, y)
             b = -c
+        if self.reference == "neutral":
+            b = 0.0
+        return self._set_fit(w, b, X, y)
+
+    def _set_fit(
+        self, w: FloatArray, b: float, X: FloatArray, y: NDArray[np.bool_]
+    ) -> IntensityClassifier:
         self.coef_ = w
         self.intercept_ = b
         self.threshold_ = -b
-        self.fisher_ratio_ = fisher_ratio(w, X, y)
+        self.fisher_ratio_ = fisher_ratio(w, X, y) if y.any() and not y.all() else float("nan")
         self.n_features_ = int(X.shape[1])
         self.n_frames_fit_ = int(X.shape[0])
         self.classes_ = np.array(_LABELS)
@@ -412,8 +606,7 @@ def _fold_metrics(
     train: IntArray,
     test: IntArray,
 ) -> tuple[list[bool], list[bool], list[dict[str, Any]]]:
-    X, y = _stack([(rows[i][0], rows[i][2]) for i in train], y_take[train])
-    model._fit_frames(X, y)
+    model._fit_rows([rows[i] for i in train], y_take[train])
     frame_ok: list[bool] = []
     takes: list[dict[str, Any]] = []
     take_ok: list[bool] = []
@@ -445,6 +638,7 @@ def evaluate(
     *,
     classifier: IntensityClassifier | None = None,
     n_splits: int = 5,
+    references: References = None,
 ) -> dict[str, Any]:
     """Grouped cross-validation (``GroupKFold`` on ``groups``, one group per take or session).
 
@@ -452,10 +646,13 @@ def evaluate(
     ``fisher_ratio`` (mean over folds, on the training frames), ``confusion`` of takes (rows true
     [high, low], columns predicted [high, low]), ``predictions`` per take (in input order) and
     ``baseline``: the same metrics for :class:`MeanSpeedClassifier` fitted on the same folds.
+    ``references`` (one list of neutral takes per take) is needed when the classifier has
+    ``reference="neutral"``; the baseline never uses it.
     """
     clf = IntensityClassifier() if classifier is None else clone(classifier)
     std = _check_motions(motions)
     y_take = _check_labels(labels, len(std))
+    refs = _check_references(references, len(std))
     groups = list(groups)
     if len(groups) != len(std):
         raise ValueError(f"need one group per take: {len(std)} takes, {len(groups)} groups")
@@ -465,7 +662,7 @@ def evaluate(
     base = MeanSpeedClassifier(side=clf.side, moving_threshold=clf.moving_threshold)
     out: dict[str, Any] = {}
     for name, model in (("model", clf), ("baseline", base)):
-        rows = [model._take_rows(m) for m in std]
+        rows = [model._take_rows(m, r) for m, r in zip(std, refs, strict=True)]
         frame_ok: list[bool] = []
         take_ok = np.zeros(len(std), dtype=bool)
         predicted = np.zeros(len(std), dtype=bool)
@@ -498,13 +695,17 @@ def evaluate_transfer(
     test_groups: Sequence[Any] | None = None,
     *,
     classifier: IntensityClassifier | None = None,
+    train_references: References = None,
+    test_references: References = None,
 ) -> dict[str, Any]:
     """Train on one set of takes, test on another (e.g. other movements).
 
     Returns the :func:`evaluate` metrics for the test takes plus ``per_group`` (take accuracy
     per ``test_groups`` value, e.g. per movement), ``correct`` per take, ``fisher_ratio`` on the
     training frames, the fitted ``model`` (as :meth:`IntensityClassifier.to_dict`), and
-    ``baseline`` with the same keys for :class:`MeanSpeedClassifier`.
+    ``baseline`` with the same keys for :class:`MeanSpeedClassifier`. ``train_references`` and
+    ``test_references`` (one list of neutral takes per take) feed ``reference="neutral"``
+    classifiers; the baseline ignores them.
     """
     clf = IntensityClassifier() if classifier is None else clone(classifier)
     base = MeanSpeedClassifier(side=clf.side, moving_threshold=clf.moving_threshold)
@@ -512,13 +713,17 @@ def evaluate_transfer(
     y_train = _check_labels(train_labels, len(train))
     test = _check_motions(test_motions)
     y_test = _check_labels(test_labels, len(test))
+    refs = [
+        *_check_references(train_references, len(train)),
+        *_check_references(test_references, len(test)),
+    ]
     groups = list(test_groups) if test_groups is not None else ["all"] * len(test)
     if len(groups) != len(test):
         raise ValueError(f"need one group per test take: {len(test)} takes, {len(groups)} groups")
     out: dict[str, Any] = {}
     n_train = len(train)
     for name, model in (("model", clf), ("baseline", base)):
-        rows = [model._take_rows(m) for m in [*train, *test]]
+        rows = [model._take_rows(m, r) for m, r in zip([*train, *test], refs, strict=True)]
         y_all = np.concatenate([y_train, y_test])
         frame_ok, take_ok, takes = _fold_metrics(
             model, rows, y_all, np.arange(n_train), np.arange(n_train, n_train + len(test))
@@ -540,10 +745,52 @@ def evaluate_transfer(
     return result
 
 
+def select_model(
+    motions: Sequence[Motion],
+    labels: Sequence[str],
+    groups: Sequence[Any],
+    candidates: Sequence[dict[str, Any]],
+    *,
+    n_splits: int = 5,
+    references: References = None,
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Pick the :class:`IntensityClassifier` parameters that do best in grouped CV.
+
+    Every ``candidates`` entry (keyword arguments of :class:`IntensityClassifier`) is scored with
+    :func:`evaluate` on the training takes only; the best has the highest ``cv_accuracy`` (moving
+    frames), ties broken by ``take_accuracy`` and then by order in ``candidates``. Returns
+    ``(best_params, table)`` with one ``{"params", "cv_accuracy", "take_accuracy"}`` per
+    candidate. Nothing outside the training takes (and their references) is looked at.
+    """
+    candidates = list(candidates)
+    if not candidates:
+        raise ValueError("need at least one candidate")
+    table = []
+    for params in candidates:
+        clf = IntensityClassifier(**params)
+        report = evaluate(
+            motions, labels, groups, classifier=clf, n_splits=n_splits, references=references
+        )
+        table.append(
+            {
+                "params": dict(params),
+                "cv_accuracy": report["cv_accuracy"],
+                "take_accuracy": report["take_accuracy"],
+            }
+        )
+    best = max(
+        range(len(table)),
+        key=lambda i: (table[i]["cv_accuracy"], table[i]["take_accuracy"], -i),
+    )
+    return dict(candidates[best]), table
+
+
 # --------------------------------------------------------------------------- plots
 
 
-def projection(model: IntensityClassifier, motion: Motion) -> dict[str, Any]:
+def projection(
+    model: IntensityClassifier, motion: Motion, reference: Sequence[Motion] | None = None
+) -> dict[str, Any]:
     """Figure 7.17's plot data: the projection ``w · x`` of every frame onto the discriminant.
 
     Returns ``frame_index`` (T',), ``time`` (T',) seconds, ``projection`` (T',), the decision
@@ -552,7 +799,7 @@ def projection(model: IntensityClassifier, motion: Motion) -> dict[str, Any]:
     if not isinstance(model, IntensityClassifier) or not hasattr(model, "coef_"):
         raise ValueError("model must be a fitted IntensityClassifier")
     motion = to_standard(motion)
-    X, index, moving = model._take_rows(motion)
+    X, index, moving = model._take_rows(motion, _one_reference(reference))
     return {
         "frame_index": index,
         "time": index * motion.frame_time,
