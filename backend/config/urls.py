@@ -15,6 +15,7 @@ from motions.api import (
     SkeletonViewSet,
     TakeViewSet,
 )
+from motions.views_spine import TakeSpineView
 from pages import views as pages
 from surveys.api import CampaignViewSet
 
@@ -37,6 +38,7 @@ api: list = [
     path("job-types/", JobTypesView.as_view(), name="api-job-types"),
     path("dashboard/", DashboardView.as_view(), name="api-dashboard"),
     path("takes/<int:pk>/agreement/", TakeAgreementView.as_view(), name="take-agreement"),
+    path("takes/<int:pk>/spine/", TakeSpineView.as_view(), name="take-spine"),
     path("schema/", SpectacularAPIView.as_view(), name="api-schema"),
     path("docs/", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
     path("", include(router.urls)),
@@ -52,6 +54,7 @@ urlpatterns = [
     path("", pages.home, name="home"),
     path("takes/", pages.takes, name="takes"),
     path("viewer/", pages.viewer, name="viewer"),
+    path("spine/<int:pk>/", pages.spine, name="spine"),
     path("jobs/", pages.jobs, name="jobs"),
     path("jobs/new/", pages.job_new, name="job-new"),
     path("jobs/<int:pk>/", pages.job, name="job"),

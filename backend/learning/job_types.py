@@ -240,6 +240,203 @@ class SurveyGenerateParams(serializers.Serializer):
         return value
 
 
+# ---------------------------------------------------------------------------- deformable spine
+
+
+class AnyTake(serializers.PrimaryKeyRelatedField):
+    """A take of either kind (skeleton or markers-only C3D)."""
+
+    default_error_messages = {
+        "does_not_exist": "take {pk_value} does not exist",
+        "incorrect_type": "expected a take id, got {data_type}",
+    }
+
+    def __init__(self, **kwargs: Any) -> None:
+        kwargs.setdefault("queryset", Take.objects.select_related("skeleton", "markers"))
+        super().__init__(**kwargs)
+
+
+def _skeleton(take: Take) -> Any:
+    from motions.services import skeleton_from_row
+
+    if take.skeleton is None:
+        raise ValueError(f"take {take.pk} has no skeleton")
+    return skeleton_from_row(take.skeleton)
+
+
+def _has_stored_spine(take: Take) -> bool:
+    from motions.storage import media_path
+
+    return bool(take.data_path) and media_path(f"{take.data_path}/spine.npz").is_file()
+
+
+def spine_chain_of(take: Take) -> tuple[str, ...]:
+    """The control points a take's own data gives the spine learner; ValueError if none."""
+    if take.kind == Take.Kind.MARKERS:
+        from motionlab.spine.markersets import detect_marker_set
+
+        labels = list(getattr(getattr(take, "markers", None), "labels", None) or [])
+        try:
+            return tuple(detect_marker_set(labels).chain_names)
+        except ValueError as exc:
+            raise ValueError(f"take {take.pk} has no usable trunk markers: {exc}") from exc
+    from motionlab.spine.pipeline import bvh_spine_names
+
+    names = bvh_spine_names(_skeleton(take)) if take.skeleton else None
+    if not names or len(names) < 3:
+        raise ValueError(
+            f"take {take.pk} has no deformable spine in its data (needs C3D trunk markers or a "
+            "CMU / Character Creator BVH spine)"
+        )
+    return names
+
+
+def _check_maps_to_standard(take: Take) -> None:
+    if take.kind == Take.Kind.MARKERS:
+        spine_chain_of(take)  # the rigid body is fitted from the declared marker set
+        return
+    from motionlab.spine.pipeline import maps_to_standard
+
+    if not maps_to_standard(_skeleton(take)):
+        raise ValueError(
+            f"take {take.pk}'s skeleton does not map to the 17 standard joints (known rigs: "
+            "Bandai Namco, CMU, Character Creator, or the standard names)"
+        )
+
+
+def _check_c(value: float) -> float:
+    import math
+
+    from motionlab.spine.pipeline import C_RANGE
+
+    if not math.isfinite(value):
+        raise serializers.ValidationError("c must be a finite number")
+    if not C_RANGE[0] <= value <= C_RANGE[1]:
+        raise serializers.ValidationError(
+            f"c must lie within [{C_RANGE[0]:g}, {C_RANGE[1]:g}] (0.5 is neutral)"
+        )
+    return value
+
+
+SPINE_VARIANTS = ("stable", "recursion")
+SPINE_FILTERS = ("ukf", "smoother", "none")
+
+
+class SpineTrainParams(serializers.Serializer):
+    """Learn a deformable spine from rigid skeletons (8.2-8.3): all learners, blocked CV, tables."""
+
+    title = "Train a deformable spine"
+    takes = serializers.ListField(
+        child=AnyTake(), allow_empty=False,
+        help_text="training takes with a deformable spine (C3D trunk markers or CMU/CC BVH)",
+    )  # fmt: skip
+    test_takes = serializers.ListField(
+        child=AnyTake(), allow_empty=False,
+        help_text="held-out takes (ideally other subjects) for test_mse",
+    )  # fmt: skip
+    algorithm = serializers.ChoiceField(
+        choices=(), required=False,
+        help_text="learner to use (default: the best by blocked cross-validation)",
+    )  # fmt: skip
+    params = serializers.DictField(
+        required=False, help_text='hyper-parameters of the algorithm (e.g. {"alpha": 10})'
+    )
+    step = serializers.IntegerField(
+        default=4, min_value=1, max_value=120, help_text="keep every step-th frame for learning"
+    )
+    tables = serializers.BooleanField(default=True, help_text="compute the 8.1-8.4 tables")
+
+    def get_fields(self) -> dict[str, serializers.Field]:
+        from motionlab.spine.pipeline import algorithms
+
+        fields = super().get_fields()
+        fields["algorithm"].choices = algorithms()  # type: ignore[attr-defined]
+        return fields
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        train, test = attrs["takes"], attrs["test_takes"]
+        if len({t.pk for t in train}) != len(train) or len({t.pk for t in test}) != len(test):
+            raise serializers.ValidationError("a take is listed twice")
+        overlap = sorted({t.pk for t in train} & {t.pk for t in test})
+        if overlap:
+            raise serializers.ValidationError(
+                {"test_takes": f"takes {overlap} are also training takes"}
+            )
+        chains = {}
+        for field in ("takes", "test_takes"):
+            for t in attrs[field]:
+                try:
+                    chains[t.pk] = spine_chain_of(t)
+                except ValueError as exc:
+                    raise serializers.ValidationError({field: str(exc)}) from exc
+        if len(set(chains.values())) > 1:
+            raise serializers.ValidationError(
+                "all takes need the same spine chain (one marker set or one rig family); got "
+                + "; ".join(f"take {k}: {'/'.join(v)}" for k, v in chains.items())
+            )
+        params = attrs.get("params") or {}
+        if params:
+            algo = attrs.get("algorithm")
+            if not algo:
+                raise serializers.ValidationError({"params": "params need an algorithm"})
+            from motionlab.spine.pipeline import learner_param_names
+
+            unknown = sorted(set(params) - learner_param_names(algo))
+            if unknown:
+                raise serializers.ValidationError({"params": f"{algo} has no parameters {unknown}"})
+            bad = [k for k, v in params.items() if not isinstance(v, int | float | str | bool)]
+            if bad or any(isinstance(v, float) and v != v for v in params.values()):
+                raise serializers.ValidationError({"params": f"values must be scalars: {bad}"})
+        return attrs
+
+
+class SpineReconstructParams(serializers.Serializer):
+    """Put a learned deformable spine into a rigid take (8.3): UKF over time, template FK."""
+
+    title = "Reconstruct a deformable spine"
+    model = ModelRef("spine", help_text="a model from spine_train")
+    take = AnyTake(help_text="a take whose skeleton maps to the 17 standard joints")
+    filter = serializers.ChoiceField(
+        choices=SPINE_FILTERS,
+        default="ukf",
+        help_text="temporal filter: causal UKF, smoother, none",
+    )
+
+    def validate_take(self, take: Take) -> Take:
+        try:
+            _check_maps_to_standard(take)
+        except ValueError as exc:
+            raise serializers.ValidationError(str(exc)) from exc
+        return take
+
+
+class SpineExaggerateParams(serializers.Serializer):
+    """Squash and stretch (8.3): exaggerate (c > 0.5) or diminish (c < 0.5) a deformable spine."""
+
+    title = "Exaggerate a deformable spine"
+    take = AnyTake(help_text="a deformable take, or a take with its own spine (C3D / CMU / CC)")
+    c = serializers.FloatField(help_text="the knob: 0.5 neutral, above widens, below narrows")
+    variant = serializers.ChoiceField(
+        choices=SPINE_VARIANTS, default="stable",
+        help_text="stable: deviation from a low-pass scaled by 2c; recursion: the 8.3 recursion",
+    )  # fmt: skip
+    limbs = serializers.BooleanField(
+        default=False, help_text="also exaggerate limbs whose movement coincides with the spine's"
+    )
+
+    def validate_c(self, value: float) -> float:
+        return _check_c(value)
+
+    def validate_take(self, take: Take) -> Take:
+        if _has_stored_spine(take):
+            return take
+        try:
+            spine_chain_of(take)
+        except ValueError as exc:
+            raise serializers.ValidationError(str(exc)) from exc
+        return take
+
+
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     "import": ImportParams,
     "positions": PositionsParams,
@@ -253,6 +450,9 @@ JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     "personality_train": PersonalityTrainParams,
     "personality_apply": PersonalityApplyParams,
     "survey_generate": SurveyGenerateParams,
+    "spine_train": SpineTrainParams,
+    "spine_reconstruct": SpineReconstructParams,
+    "spine_exaggerate": SpineExaggerateParams,
 }
 
 

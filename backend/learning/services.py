@@ -6,6 +6,7 @@ moment cannot both win: whoever's WHERE clause still matches does.
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import traceback
@@ -92,10 +93,10 @@ def discard_outputs(job_id: int) -> int:
 
     removed = 0
     for model in TrainedModel.objects.filter(job_id=job_id):
-        path = media_path(model.artifact_path) if model.artifact_path else None
+        artifact = model.artifact_path
         model.delete()
-        if path is not None:
-            transaction.on_commit(lambda path=path: path.unlink(missing_ok=True))
+        if artifact:
+            transaction.on_commit(functools.partial(_remove_artifact, artifact))
         removed += 1
     for take in Take.objects.filter(source_job_id=job_id, source=Take.Source.GENERATED):
         try:
@@ -106,6 +107,18 @@ def discard_outputs(job_id: int) -> int:
     if removed:
         log.warning("job %s: discarded %d outputs of an unfinished attempt", job_id, removed)
     return removed
+
+
+def _remove_artifact(relpath: str) -> None:
+    """A model's JSON artifact and the array file it names, if any (spine models)."""
+    path = media_path(relpath)
+    try:
+        arrays = json.loads(path.read_text()).get("arrays")
+    except (OSError, ValueError, AttributeError):
+        arrays = None
+    if isinstance(arrays, str) and arrays.startswith("models/"):
+        media_path(arrays).unlink(missing_ok=True)
+    path.unlink(missing_ok=True)
 
 
 def set_progress(job_id: int, fraction: float, message: str = "") -> None:

@@ -26,6 +26,8 @@ def _page(template: str, roles: tuple[str, ...] | None = None) -> Any:
 
 takes = _page("pages/takes.html")
 viewer = _page("pages/viewer.html")
+# Rigid vs deformable take, spine curve, length ratios and the exaggeration knob.
+spine = _page("pages/spine.html")
 jobs = _page("pages/jobs.html")
 job = _page("pages/job.html")
 job_new = _page("pages/job_new.html")

@@ -218,6 +218,15 @@ def initial_jobs() -> dict[int, dict]:
         _job(7, "import", {"path": "/data/mocap/session_04"}, "cancelled", now - 5400, progress=0.6,
              message="Cancelled by ana", attempts=1, started_at=iso(now - 5390), finished_at=iso(now - 5300)),
     ]
+    import mock_spine
+
+    for k, type_, params, result in (
+        (16, "spine_train", {"takes": [21, 1], "test_takes": [2]}, mock_spine.TRAIN_RESULT),
+        (17, "spine_reconstruct", {"model": 9, "take": 21}, mock_spine.RECONSTRUCT_RESULT),
+        (18, "spine_exaggerate", {"take": 22, "c": 1.2, "variant": "stable"}, mock_spine.EXAGGERATE_RESULT),
+    ):
+        jobs.append(_job(k, type_, params, "succeeded", now - 600 + k, progress=1.0, message="done", result=result,
+                         attempts=1, started_at=iso(now - 590 + k), finished_at=iso(now - 560 + k)))
     for k in range(8, 16):
         jobs.append(_job(k, "positions", {"take": (k % 4) + 1, "force": False}, "succeeded", now - 86400 - k * 600,
                          progress=1.0, message="cached", result={"frames": 240}, attempts=1,
@@ -291,7 +300,17 @@ JOB_TYPES = [
      ]},
 ]
 
+def _spine_types() -> list[dict]:
+    import mock_spine
+
+    return mock_spine.JOB_TYPES
+
+
+JOB_TYPES += _spine_types()
+
 MODELS = [
+    {"id": 9, "algorithm": "spine_ridge", "name": "Spine (ridge, CMU C3D)", "params": {}, "metrics": {"test_mse": 2.44},
+     "training_takes": [21, 1], "job": 16, "created_at": iso(T0 - 560)},
     {"id": 7, "algorithm": "svm", "name": "Style SVM (4 classes)", "params": {"C": 1.0}, "metrics": {"accuracy": 0.825},
      "training_takes": [1, 2, 3, 11, 12], "job": 5, "created_at": iso(T0 - 7003)},
     {"id": 8, "algorithm": "knn", "name": "Style kNN baseline", "params": {"k": 5}, "metrics": {"accuracy": 0.71},

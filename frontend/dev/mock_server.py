@@ -32,6 +32,7 @@ from urllib.parse import parse_qs, urlencode, urlparse
 import mock_annotate
 import mock_dashboard
 import mock_jobs
+import mock_spine
 import mock_surveys
 
 FRONTEND = Path(__file__).resolve().parent.parent
@@ -116,6 +117,8 @@ TAKES = [
     },
     # The interpolation family of job 1: low (11), high (12) and five generated members.
     *mock_jobs.family_takes(),
+    # A rigid march (21), its deformable-spine version (22) and an exaggerated one (23).
+    *mock_spine.takes(),
 ]
 
 
@@ -217,6 +220,7 @@ def frames_blob(take_id: int) -> bytes:
 PAGES = {"/viewer/": "viewer", "/takes/": "takes", "/jobs/": "jobs", "/jobs/new/": "job_new", "/surveys/": "surveys", "/dashboard/": "dashboard"}
 PAGE_PATTERNS = [
     (r"/jobs/\d+/", "job"),
+    (r"/spine/\d+/", "spine"),
     (r"/annotate/\d+/", "annotate"),
     (r"/survey/\d+/", "survey"),
     (r"/surveys/\d+/", "survey_analysis"),
@@ -315,6 +319,25 @@ class Handler(BaseHTTPRequestHandler):
                 self.error(404, "not_found", "This take has no frame data yet.")
                 return
             self.send(200, frames_blob(take["id"]), "application/octet-stream")
+        elif m := re.fullmatch(r"/api/takes/(\d+)/spine/", path):
+            take = self.find(int(m.group(1)))
+            if take is None:
+                return
+            try:
+                c = float(query["c"]) if "c" in query else None  # None: the take's own c
+            except ValueError:
+                self.error(400, "invalid", "c must be a number.", {"c": ["not a number"]})
+                return
+            variant = query.get("variant", "stable")
+            if variant not in ("stable", "recursion") or (c is not None and not -2 <= c <= 4):
+                self.error(400, "invalid", "Invalid exaggeration.", {"variant": ["stable or recursion"]})
+                return
+            data = mock_spine.spine(take["id"], figure, c, variant)
+            if data is None:
+                self.error(404, "not_found", f"Take {take['id']} has no spine data.")
+                return
+            time.sleep(0.15)  # a real round trip, so the debounce and the loading state show
+            self.json(200, data)
         elif m := re.fullmatch(r"/api/takes/(\d+)/export/", path):
             take = self.find(int(m.group(1)))
             if take:

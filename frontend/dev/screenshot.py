@@ -427,6 +427,41 @@ def dashboard_checks(page, base: str, out: Path, failures: list[str]) -> None:
     page.screenshot(path=str(out / "dashboard-after-actions.png"))
 
 
+def spine_checks(page, base: str, out: Path, failures: list[str]) -> None:
+    """Spine view: both takes, one chart line per segment, a debounced ?c= preview, no-spine, job pages."""
+    fetched: list[str] = []
+    page.on("request", lambda r: fetched.append(r.url) if "/spine/?" in r.url else None)
+    page.goto(f"{base}/spine/22/")
+    page.wait_for_function("window.__spine && window.__spine.state !== 'loading'", timeout=30000)
+    check(page.evaluate("window.__spine.state") == "ready", "spine view ready", failures)
+    segments = page.evaluate("window.__spine.segments.length")
+    lines = page.evaluate("window.__spine.charts.length_ratios.lines")
+    check(segments > 0 and lines == segments, f"length-ratio chart: {lines} lines for {segments} segments", failures)
+    check(page.evaluate("window.__spine.viewer.actors.length") == 2, "rigid and deformable takes drawn", failures)
+    before = page.evaluate("window.__spine.charts.length_ratios.signature")
+    page.fill("#knob-slider", "1.5")  # one input event; the fetch waits for the debounce
+    page.wait_for_function("window.__spine.preview && window.__spine.preview.c === 1.5", timeout=10000)
+    check(sum("c=1.5" in u for u in fetched) == 1, f"one debounced ?c=1.5 fetch ({fetched})", failures)
+    check(page.evaluate("window.__spine.charts.length_ratios.signature") != before, "the chart changes with c", failures)
+    check(page.evaluate("window.__spine.playing") is True, "the takes keep playing during the preview", failures)
+    page.screenshot(path=str(out / "spine.png"), full_page=True)
+    page.click("#btn-create")
+    page.wait_for_selector("#created-job-link", timeout=10000)
+    check(bool(page.evaluate("window.__spine.job")), "create exaggerated take queues a job", failures)
+    page.goto(f"{base}/spine/23/")
+    page.wait_for_function("window.__spine && window.__spine.state !== 'loading'", timeout=30000)
+    check(page.evaluate("window.__spine.c") == 1.2, "an exaggerated take opens at its own c", failures)
+    page.goto(f"{base}/spine/1/")
+    page.wait_for_function("window.__spine && window.__spine.state !== 'loading'", timeout=30000)
+    check(page.evaluate("window.__spine.state") == "no-spine", "a take without spine data says so", failures)
+    page.screenshot(path=str(out / "spine-none.png"))
+    for job, selector in ((16, "#learner-table tr.is-selected"), (17, "#open-spine"), (18, "#open-spine")):
+        page.goto(f"{base}/jobs/{job}/")
+        page.wait_for_function("window.__jobPage && window.__jobPage.ready", timeout=30000)
+        check(page.locator(selector).count() == 1, f"job #{job} shows {selector}", failures)
+    page.screenshot(path=str(out / "job-spine.png"), full_page=True)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--base", help="site to test (default: start the mock server)")
@@ -434,7 +469,7 @@ def main() -> int:
     ap.add_argument("--width", type=int, default=1280)
     ap.add_argument("--height", type=int, default=800)
     ap.add_argument("--big", action="store_true", help="also load the 100k-frame take and time playback")
-    ap.add_argument("--only", choices=["dashboard"], help="run only these checks")
+    ap.add_argument("--only", choices=["dashboard", "spine"], help="run only these checks")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -459,8 +494,8 @@ def main() -> int:
             page.on("console", lambda m: logs.append(f"{m.type}: {m.text}"))
             page.on("pageerror", lambda e: logs.append(f"pageerror: {e}"))
 
-            if args.only == "dashboard":
-                dashboard_checks(page, base, out, failures)
+            if args.only:
+                {"dashboard": dashboard_checks, "spine": spine_checks}[args.only](page, base, out, failures)
                 browser.close()
                 errors = [line for line in logs if line.startswith(("error", "pageerror"))]
                 errors = [e for e in errors if "404" not in e]  # favicon
@@ -568,6 +603,7 @@ def main() -> int:
             annotate_checks(page, base, out, failures)
             survey_checks(page, base, out, failures)
             dashboard_checks(page, base, out, failures)
+            spine_checks(page, base, out, failures)
 
             browser.close()
             errors = [line for line in logs if line.startswith(("error", "pageerror"))]

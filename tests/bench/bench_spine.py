@@ -1,7 +1,17 @@
 """Benchmark and acceptance report of the spine engine (dissertation chapter 8).
 
 Run standalone: ``python tests/bench/bench_spine.py``; prints a Markdown section. Uses the CMU
-C3D captures of ../shared/data (three subjects), one BLAS thread (one core).
+C3D captures of ../shared/data (three subjects: 01 jumps, 85 breakdance, 02 punches) with one
+BLAS thread (one core). ``tests/engine/test_spine_learning_real.py`` asserts the acceptance
+ratios on the same evaluation (:func:`leave_one_subject_out`), on fewer rows.
+
+Evaluation (issue 6, "trained on the shared C3D captures and tested on takes of subjects it
+has not seen"): leave one subject out; the spine template (8.3's rest-pose template) comes
+from the training subjects only and is scaled to each take's rigid trunk, so no test take is
+decoded with its own spine; hyper-parameters of the selected learner are chosen by
+:func:`~motionlab.spine.learners.choose_by_cv` on the training subjects only (folds grouped
+by subject, with a time gap); every learner is scored with the same metric, the mean squared
+control-point position error after decoding in cm² (pelvis excluded).
 """
 
 from __future__ import annotations
@@ -14,26 +24,33 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
-from sklearn.linear_model import Ridge  # noqa: E402
-from sklearn.model_selection import cross_val_score  # noqa: E402
+from sklearn.base import clone  # noqa: E402
 
 from motionlab.io import read_c3d  # noqa: E402
 from motionlab.spine.learners import (  # noqa: E402
+    POSE_WIDTH,
     FinalSpineModel,
     GlobalPCARegressor,
     MeanPredictor,
+    MixtureOfGaussiansRegressor,
     NearestNeighbour,
-    blocked_time_splits,
+    SpineRidge,
+    choose_by_cv,
+    default_learners,
     markdown_table,
     posture_weights,
-    spine_scorer,
+    spine_position_mse,
 )
 from motionlab.spine.representation import (  # noqa: E402
     SpineRepresentation,
+    SpineTake,
+    SpineTemplate,
     decode,
     make_dataset,
+    rebase,
     take_from_markers,
 )
 from motionlab.spine.ukf import filter_spine, jitter, smooth_spine  # noqa: E402
@@ -44,7 +61,10 @@ FILES = {
     "85_12": ("cmu-mocap-c3d-extra/85_12.c3d", "85"),
     "02_05": ("cmu-mocap-c3d-extra/cmu_02_05.c3d", "02"),
 }
+SUBJECTS = ("01", "85", "02")
 STEP = 4  # rows kept for learning (dynamics are computed at the full 120 Hz first)
+#: The learners every table row reports (default_learners names).
+FINAL = "final 8.3 (k=8, d=9)"
 
 
 def data_dir() -> Path:
@@ -52,97 +72,185 @@ def data_dir() -> Path:
     return Path(os.environ.get("MOTION_DATA_DIR", here.parent / "shared" / "data"))
 
 
+def load_takes(root: Path | None = None) -> list[SpineTake] | None:
+    """The CMU takes of :data:`FILES`, or None when any is missing."""
+    root = root or data_dir()
+    if not all((root / f).is_file() for f, _ in FILES.values()):
+        return None
+    return [take_from_markers(read_c3d(root / f), name=n, subject=s) for n, (f, s) in FILES.items()]
+
+
+def families(layout: Any) -> dict[str, dict[str, Any]]:
+    """Per learner family, the hyper-parameter candidates blocked CV chooses from."""
+    qb = layout.quaternion_blocks
+    w = posture_weights(dynamics=False) * POSE_WIDTH
+
+    def final(k: int, clip: float | None) -> FinalSpineModel:
+        return FinalSpineModel(
+            k, None, 9, quaternion_blocks=qb, feature_weights=w, pose_only=True,
+            clip_weights=clip,
+        )  # fmt: skip
+
+    return {
+        "nearest neighbour": {
+            f"nearest neighbour (k={k})": NearestNeighbour(k, w, pose_only=True) for k in (1, 25)
+        },
+        "global PCA": {
+            f"global PCA (d={d})": GlobalPCARegressor(d, qb, pose_only=True) for d in (8, 16)
+        },
+        "final 8.3": {
+            f"final 8.3 (k={k}, d=9{', clip 1 sd' if c else ''})": final(k, c)
+            for k in (8, 16, 32)
+            for c in (None, 1.0)
+        },
+        "ridge": {f"ridge (alpha={a:g})": SpineRidge(a) for a in (0.3, 1.0, 3.0, 10.0)},
+        "mixture of Gaussians": {
+            "mixture of Gaussians (k=8)": MixtureOfGaussiansRegressor(8, pose_only=True)
+        },
+    }
+
+
 def _err(P: np.ndarray, T: np.ndarray) -> float:
     return float(np.mean(np.sum((P[:, 1:] - T[:, 1:]) ** 2, -1)) * 1e4)
 
 
-def _final(qb: tuple[int, ...], k: int = 8) -> FinalSpineModel:
-    return FinalSpineModel(
-        k, None, 9, quaternion_blocks=qb, feature_weights=posture_weights() * 159
-    )
+def leave_one_subject_out(
+    takes: list[SpineTake], step: int = STEP, filter_step: int = 1
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Errors per held-out subject (cm²) and the temporal filters' effect on its takes.
+
+    Returns ``(rows, filter_rows)``: one row per held-out subject with every baseline's test
+    error, the CV-selected learner's name and error and the acceptance ratios; one row per
+    test take and method (final, selected) with the UKF's jitter cut and error change and the
+    smoother's error change, on full-rate (every ``filter_step``-th frame) predictions.
+    Jitter is measured in the pelvis frame (:func:`~motionlab.spine.ukf.jitter`).
+    """
+    rows, filt_rows = [], []
+    for held in SUBJECTS:
+        train_takes = [t for t in takes if t.subject != held]
+        test_takes = [t for t in takes if t.subject == held]
+        template = SpineTemplate.fit(train_takes)
+        tr = make_dataset(train_takes, step=step, template=template)
+        te = make_dataset(test_takes, step=step, template=template)
+        gap = max(1, 120 // step)  # one second at 120 Hz
+        chosen: dict[str, tuple[str, Any, float]] = {}
+        for fam, cands in families(tr.layout).items():
+            name, scores = choose_by_cv(cands, tr, gap=gap)
+            chosen[fam] = (name, cands[name], scores[name])
+        sel = min(chosen, key=lambda f: chosen[f][2])
+        learners = {
+            "mean": MeanPredictor(),
+            "nearest neighbour": chosen["nearest neighbour"][1],
+            "global PCA": chosen["global PCA"][1],
+            "final 8.3": chosen["final 8.3"][1],
+            "selected": chosen[sel][1],
+        }
+        row: dict[str, Any] = {"held-out subject": held}
+        fitted = {}
+        for name, est in learners.items():
+            est = clone(est).fit(tr.X, tr.Y)
+            fitted[name] = est
+            row[name] = spine_position_mse(te, est.predict(te.X))
+        s = row["selected"]
+        row["selected is"] = chosen[sel][0]
+        row["final is"] = chosen["final 8.3"][0]
+        row["selected / global PCA"] = s / row["global PCA"]
+        row["selected < NN"] = bool(s < row["nearest neighbour"])
+        row["final < NN"] = bool(row["final 8.3"] < row["nearest neighbour"])
+        row["final / mean"] = row["final 8.3"] / row["mean"]
+        rows.append(row)
+        for method in ("final 8.3", "selected"):
+            est = fitted[method]
+            for tk in (rebase(t, template) for t in test_takes):
+                rep = SpineRepresentation.from_output_vectors(
+                    est.predict(tk.X[::filter_step]), tk.rep.n_segments,
+                    tk.rep.frame_time * filter_step,
+                )  # fmt: skip
+                Q = tk.root_rotations[::filter_step]
+                truth = tk.points[::filter_step]
+                z = np.zeros((rep.n_frames, 3))
+                P0 = decode(rep, tk.base, z, Q)
+                Pf = decode(filter_spine(rep), tk.base, z, Q)
+                Ps = decode(smooth_spine(rep), tk.base, z, Q)
+                e0, j0 = _err(P0, truth), jitter(P0, Q)
+                filt_rows.append({
+                    "take": tk.name, "method": row[f"{method.split()[0]} is"], "raw mse cm²": e0,
+                    "raw jitter mm²": j0,
+                    "UKF jitter cut %": 100 * (1 - jitter(Pf, Q) / j0),
+                    "UKF error change %": 100 * (_err(Pf, truth) / e0 - 1),
+                    "smoother jitter cut %": 100 * (1 - jitter(Ps, Q) / j0),
+                    "smoother error change %": 100 * (_err(Ps, truth) / e0 - 1),
+                    "UKF jitter cut %, body frame": 100 * (1 - jitter(Pf) / jitter(P0)),
+                })  # fmt: skip
+    return rows, filt_rows
+
+
+def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
+    """Training on 10,000 frames, one-frame inference and reconstruction with the UKF.
+
+    Times are the process's CPU time (:func:`time.process_time`, one BLAS thread, so one
+    core), best of a few repeats: on a shared machine wall-clock time also counts the waits
+    for the other processes. Wall-clock figures are reported beside them.
+    """
+    template = SpineTemplate.fit(takes)
+    full = make_dataset(takes, step=1, template=template)
+    idx = np.resize(np.arange(len(full.X)), n_train)
+    X10, Y10 = full.X[idx], full.Y[idx]
+    model = clone(default_learners(full.layout)[FINAL])
+    c0, t0 = time.process_time(), time.perf_counter()
+    model.fit(X10, Y10)
+    train_cpu, train_wall = time.process_time() - c0, time.perf_counter() - t0
+    for i in range(50):
+        model.predict_one(X10[i])
+    one_cpu = one_wall = np.inf
+    for _ in range(5):
+        c0, t0 = time.process_time(), time.perf_counter()
+        for i in range(1000):
+            model.predict_one(X10[i])
+        one_cpu = min(one_cpu, (time.process_time() - c0) / 1000 * 1e3)
+        one_wall = min(one_wall, (time.perf_counter() - t0) / 1000 * 1e3)
+    tk = rebase(takes[0], template)
+    z = np.zeros((tk.n_frames, 3))
+    fps_cpu = fps_wall = 0.0
+    for _ in range(3):
+        c0, t0 = time.process_time(), time.perf_counter()
+        rep = SpineRepresentation.from_output_vectors(
+            model.predict(tk.X), tk.rep.n_segments, tk.rep.frame_time
+        )
+        decode(filter_spine(rep), tk.base, z, tk.root_rotations)
+        fps_cpu = max(fps_cpu, tk.n_frames / max(time.process_time() - c0, 1e-9))
+        fps_wall = max(fps_wall, tk.n_frames / (time.perf_counter() - t0))
+    return {
+        "training on 10,000 frames s (CPU)": train_cpu,
+        "(wall)": train_wall,
+        "one-frame inference ms (CPU)": one_cpu,
+        "(wall) ": one_wall,
+        "reconstruction + UKF + decode frames/s (CPU)": fps_cpu,
+        "(wall)  ": fps_wall,
+    }
 
 
 def main() -> None:
-    root = data_dir()
-    if not all((root / f).is_file() for f, _ in FILES.values()):
-        print("### Spine engine\n\nskipped: CMU C3D captures not found under", root)
+    takes = load_takes()
+    if takes is None:
+        print("### Spine engine\n\nskipped: CMU C3D captures not found under", data_dir())
         return
-    takes = [
-        take_from_markers(read_c3d(root / f), name=n, subject=s) for n, (f, s) in FILES.items()
-    ]
-    w = posture_weights()
-    rows, filt_rows = [], []
-    for held in ("01", "85", "02"):
-        tr = make_dataset([t for t in takes if t.subject != held], step=STEP)
-        te = make_dataset([t for t in takes if t.subject == held], step=STEP)
-        qb = tr.layout.quaternion_blocks
-        cands = {
-            "ridge(10)": Ridge(10.0),
-            "NN(25)": NearestNeighbour(25, w),
-            "final(k=8)": _final(qb),
-        }
-        cv = blocked_time_splits(len(tr.X), 3, gap=120 // STEP)
-        cvs = {n: cross_val_score(e, tr.X, tr.Y, cv=cv, scoring=spine_scorer(tr.layout)).mean()
-               for n, e in cands.items()}  # fmt: skip
-        sel = max(cvs, key=lambda n: cvs[n])
-        ests = {
-            "mean": MeanPredictor(), "nearest neighbour": NearestNeighbour(1, w),
-            "global PCA (d=16)": GlobalPCARegressor(16, qb), "final 8.3 (k=8)": _final(qb),
-            f"selected by blocked CV: {sel}": cands[sel],
-        }  # fmt: skip
-        row: dict[str, object] = {"held-out subject": held}
-        for name, est in ests.items():
-            est.fit(tr.X, tr.Y)
-            row[name] = _err(te.decode(est.predict(te.X)), te.decode())
-        rows.append(row)
-        final = ests["final 8.3 (k=8)"]
-        for tk in (t for t in takes if t.subject == held):
-            rep = SpineRepresentation.from_output_vectors(
-                final.predict(tk.X), tk.rep.n_segments, tk.rep.frame_time
-            )
-            z = np.zeros((tk.n_frames, 3))
-            P0 = decode(rep, tk.base, z, tk.root_rotations)
-            Pf = decode(filter_spine(rep), tk.base, z, tk.root_rotations)
-            Ps = decode(smooth_spine(rep), tk.base, z, tk.root_rotations)
-            e0, j0 = _err(P0, tk.points), jitter(P0)
-            filt_rows.append({
-                "take": tk.name, "raw mse cm²": e0, "raw jitter mm²": j0,
-                "UKF error change %": 100 * (_err(Pf, tk.points) / e0 - 1),
-                "UKF jitter cut %": 100 * (1 - jitter(Pf) / j0),
-                "smoother error change %": 100 * (_err(Ps, tk.points) / e0 - 1),
-                "smoother jitter cut %": 100 * (1 - jitter(Ps) / j0),
-                "true jitter mm²": jitter(tk.points),
-            })  # fmt: skip
-    # Speed: train on 10,000 frames, one-frame inference, reconstruction with the filter.
-    full = make_dataset(takes, step=1)
-    idx = np.resize(np.arange(len(full.X)), 10_000)
-    X10, Y10 = full.X[idx], full.Y[idx]
-    t0 = time.perf_counter()
-    model = _final(full.layout.quaternion_blocks, 32).fit(X10, Y10)
-    train_s = time.perf_counter() - t0
-    x1 = X10[:1]
-    model.predict(x1)
-    t0 = time.perf_counter()
-    for i in range(300):
-        model.predict(X10[i : i + 1])
-    one_ms = (time.perf_counter() - t0) / 300 * 1e3
-    tk = takes[0]
-    t0 = time.perf_counter()
-    rep = SpineRepresentation.from_output_vectors(
-        model.predict(tk.X), tk.rep.n_segments, tk.rep.frame_time
-    )
-    decode(filter_spine(rep), tk.base, np.zeros((tk.n_frames, 3)), tk.root_rotations)
-    fps = tk.n_frames / (time.perf_counter() - t0)
+    rows, filt_rows = leave_one_subject_out(takes)
+    sp = speed(takes)
     print("### Spine engine (deformable skeleton, dissertation ch. 8)\n")
-    print("Leave-one-subject-out spine error, mean squared control-point position error after")
-    print(f"decode, cm² (CMU C3D, 3 subjects, every {STEP}th frame):\n")
+    print("Leave-one-subject-out spine error: mean squared control-point position error after")
+    print(f"decode, cm² (CMU C3D, 3 subjects, every {STEP}th frame; template from the training")
+    print("subjects scaled by the rigid trunk; selection by subject-grouped blocked CV on the")
+    print("training subjects). Targets: selected / global PCA <= 0.85, selected < NN,")
+    print("final < NN, final / mean <= 0.45.\n")
     print(markdown_table(rows) + "\n")
-    print("Temporal filter on the final method's full-rate test predictions:\n")
+    print("Temporal filters on full-rate test predictions (jitter in the pelvis frame; the last")
+    print("column in the root-removed body frame, where the pelvis's own rotation adds jitter no")
+    print("spine filter touches). Targets: UKF jitter cut >= 70 % with error change <= +3 %;")
+    print("smoother error change <= 0.\n")
     print(markdown_table(filt_rows) + "\n")
-    print(markdown_table([{
-        "training on 10,000 frames (k=32) s": train_s, "clusters": model.n_clusters_,
-        "one-frame inference ms": one_ms, "reconstruction + UKF + decode frames/s": fps,
-    }]))  # fmt: skip
+    print("Speed, one core (targets: training < 60 s, one frame < 0.1 ms, >= 1,200 frames/s):\n")
+    print(markdown_table([sp]))
     sys.stdout.flush()
 
 

@@ -17,7 +17,7 @@ from motions import services as motion_services
 from motions import storage
 from motions.models import Take
 
-from . import laban, surveys
+from . import laban, spine, surveys
 from .context import JobContext
 
 
@@ -59,4 +59,5 @@ HANDLERS: dict[str, Callable[[Job, JobContext], dict[str, Any]]] = {
     "positions": handle_positions,
     **laban.HANDLERS,
     **surveys.HANDLERS,
+    **spine.HANDLERS,
 }

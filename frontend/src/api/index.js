@@ -29,3 +29,4 @@ export {
   surveyPlayUrl,
 } from './surveys.js';
 export { getDashboard } from './dashboard.js';
+export { getSpine } from './spine.js';

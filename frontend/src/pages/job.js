@@ -24,6 +24,7 @@ import {
 } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { paramsToQuery } from '../ui/params.js';
+import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
 
 /**
  * One job: header (type, state, progress; polled every second until it finishes), params,
@@ -247,7 +248,89 @@ function renderResult() {
   }
   panel.hidden = false;
   const skip = resultTakeIds().length ? ['takes'] : [];
-  $('job-result').replaceChildren(kvTable(result, { classes: result.classes, skip }));
+  const spineTrain = ui.job.type === 'spine_train' && result.metrics && typeof result.metrics === 'object';
+  if (spineTrain) skip.push('metrics');
+  const spineTake = ui.job.state === 'succeeded' ? spineResultTake(ui.job) : null;
+  $('job-result').replaceChildren(
+    ...[spineTake ? spineLinkBox(spineTake) : null, kvTable(result, { classes: result.classes, skip }), ...(spineTrain ? spineMetricsView(result.metrics) : [])].filter(Boolean),
+  );
+}
+
+// ---- spine jobs -----------------------------------------------------------------------
+
+function spineLinkBox(take) {
+  const t = ui.takes.get(take);
+  const name = t && !t.error ? t.name : '';
+  return el(
+    'div',
+    { class: 'spine-link-box' },
+    el('a', { class: 'btn btn-primary', id: 'open-spine', href: spineViewUrl(take), text: 'Open spine view' }),
+    el('span', { class: 'muted' }, ` rigid vs deformable, spine curve, length ratios and the exaggeration knob for take #${take}${name ? ` ${name}` : ''}`),
+  );
+}
+
+function errorCell(v, best) {
+  const isBest = v !== null && v === best;
+  return el('td', { class: `num${isBest ? ' is-best' : ''}`, title: isBest ? 'lowest' : undefined, text: v === null ? '—' : formatNumber(v) });
+}
+
+function spineMetricsView(metrics) {
+  const rows = learnerRows(metrics);
+  const best = { train: bestOf(rows, 'train'), test: bestOf(rows, 'test') };
+  const jcols = jitterColumns(rows);
+  const out = [];
+  out.push(el('h3', { class: 'result-subhead', text: 'Spine error per learner' }));
+  if (metrics.units) out.push(el('p', { class: 'spine-units', id: 'spine-units' }, el('span', { class: 'muted', text: 'Units: ' }), String(metrics.units)));
+  if (rows.length) {
+    out.push(
+      el(
+        'div',
+        { class: 'table-wrap table-flat' },
+        el(
+          'table',
+          { class: 'mini-table learner-table', id: 'learner-table' },
+          el('thead', {}, el('tr', {}, el('th', { text: 'Learner' }), el('th', { class: 'num', text: 'Train error' }), el('th', { class: 'num', text: 'Test error' }), el('th', { class: 'num', text: 'Test ÷ global PCA' }), jcols.map((k) => el('th', { class: 'num', text: k ? `Jitter (${k})` : 'Jitter' })))),
+          el(
+            'tbody',
+            {},
+            rows.map((r) =>
+              el(
+                'tr',
+                { class: r.selected ? 'is-selected' : '', dataset: { learner: r.name } },
+                el('th', { class: 'learner-name' }, el('code', { text: r.name }), r.selected ? el('span', { class: 'badge badge-selected', text: 'selected' }) : null),
+                errorCell(r.train, best.train),
+                errorCell(r.test, best.test),
+                el('td', { class: 'num', text: r.vsPca === null ? '—' : `${formatNumber(r.vsPca, 3)}×` }),
+                jcols.map((k) => el('td', { class: 'num', text: Number.isFinite(r.jitter[k]) ? formatNumber(r.jitter[k]) : '—' })),
+              ),
+            ),
+          ),
+        ),
+      ),
+      el('div', { class: 'table-caption', text: `Sorted by test error; bold = lowest error in its column.${metrics.selected ? ` The model uses ${metrics.selected}.` : ''}` }),
+    );
+  }
+  const rest = otherMetrics(metrics);
+  // Everything else the job reported (filter effect, cross-validation grids...), collapsed.
+  if (Object.keys(rest).length) {
+    out.push(el('details', { class: 'more-metrics' }, el('summary', { class: 'result-subhead', text: `More metrics: ${Object.keys(rest).map(humanizeKey).join(', ')}` }), kvTable(rest, { depth: 1 })));
+  }
+  for (const t of metricTables(metrics)) {
+    out.push(el('h3', { class: 'result-subhead', text: t.name }));
+    out.push(
+      el(
+        'div',
+        { class: 'table-wrap table-flat' },
+        el(
+          'table',
+          { class: 'mini-table metric-table', dataset: { table: t.name } },
+          el('thead', {}, el('tr', {}, t.columns.map((k) => el('th', { class: t.rows.some((r) => typeof r[k] === 'number') ? 'num' : '', text: humanizeKey(k) })))),
+          el('tbody', {}, t.rows.map((r) => el('tr', {}, t.columns.map((k) => (typeof r[k] === 'number' ? numberCell(r[k]) : el('td', { class: 'cell-text', text: r[k] === undefined || r[k] === null ? '—' : typeof r[k] === 'object' ? JSON.stringify(r[k]) : String(r[k]) })))))),
+        ),
+      ),
+    );
+  }
+  return out;
 }
 
 function alphaOf(take, index) {

@@ -191,7 +191,15 @@ function renderBody() {
           }),
         ),
         ...COLUMNS.map((c) => {
-          if (c.key === 'name') return el('td', { class: 'col-name' }, el('a', { href: viewerUrl([id]), text: t.name || `Take ${id}` }));
+          if (c.key === 'name') {
+            return el(
+              'td',
+              { class: 'col-name' },
+              el('a', { href: viewerUrl([id]), text: t.name || `Take ${id}` }),
+              ' ',
+              el('a', { class: 'spine-link', href: `/spine/${encodeURIComponent(id)}/`, title: 'Spine view: rigid vs deformable, length ratios, exaggeration', text: 'spine' }),
+            );
+          }
           if (c.key === 'source') return el('td', {}, badge(sourceBadge(t.source)) ?? el('span', { class: 'muted', text: t.source || 'captured' }));
           return el('td', { class: c.numeric ? 'num' : '', text: cellValue(t, c.key) });
         }),

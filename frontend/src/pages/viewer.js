@@ -93,6 +93,7 @@ function renderLegend() {
             text: `${formatFps(frames.fps)} fps · ${formatCount(frames.frames)} frames · ${formatClock(duration)} · ${frames.points} points`,
           }),
           meta ? el('div', { class: 'legend-meta', text: meta }) : null,
+          el('a', { class: 'legend-spine', href: `/spine/${encodeURIComponent(id)}/`, title: 'Rigid vs deformable spine, length ratios, exaggeration knob (or how to reconstruct one)', text: 'Spine view →' }),
         ),
       );
     }),

@@ -31,6 +31,19 @@ visible effect is a slight lead or lag plus amplified noise, not a pose-scale sq
 each ratio and angle from its zero-phase low-pass (the slow "content" of the pose) is scaled by
 ``gain`` (1 neutral, > 1 exaggerate, < 1 diminish), which widens or narrows the expressive
 changes monotonically and never amplifies beyond ``gain``.
+
+Measured on the CMU capture cmu_02_05 (120 Hz, 6 trunk segments), from c = 0.5 to 1.5: the
+recursion widens the length-ratio ranges by 2-59 % per segment but changes the bend-angle ranges
+(magnitudes of the log maps) by only 0-5 %, and not monotonically (at c = 0.75 two segments
+narrow); the deviation knob (gain 2c) widens every range strictly, ratios by 46-159 % and
+angles by 14-68 %. The platform
+(:mod:`.pipeline`) therefore offers both under one ``c`` (1/2 neutral) and defaults to the stable
+one.
+
+:func:`exaggerate_limbs` carries the knob over to "the limbs whose movement coincides with the
+spine's" (8.3): each limb joint gets the knob scaled by how much its motion coincides with the
+spine's (:func:`limb_weights`, the correlation of angular speeds over time, clipped at 0), and
+the same scheme runs on its local rotation's log map about the joint's mean rotation.
 """
 
 from __future__ import annotations
@@ -43,7 +56,7 @@ from motionlab.signal.cleaning import lowpass
 
 from .representation import SpineRepresentation
 
-__all__ = ["exaggerate", "exaggerate_deviation", "spine_angles"]
+__all__ = ["exaggerate", "exaggerate_deviation", "exaggerate_limbs", "limb_weights", "spine_angles"]
 
 FloatArray = NDArray[np.float64]
 
@@ -112,3 +125,69 @@ def spine_angles(rep: SpineRepresentation) -> FloatArray:
     """Bend angle of each segment from its base direction, radians (T, S)."""
     _check(rep)
     return rot.distance(rep.rotations, rot.IDENTITY)
+
+
+def _speed(q: FloatArray, dt: float) -> FloatArray:
+    """Angular speed (T, ...) with the ends held, from consecutive rotations."""
+    if q.shape[0] < 2:
+        return np.zeros(q.shape[:-1])
+    w = np.linalg.norm(rot.angular_velocity(q, dt), axis=-1)
+    return np.concatenate([w[:1], 0.5 * (w[:-1] + w[1:]), w[-1:]], axis=0)
+
+
+def limb_weights(
+    local_rotations: FloatArray, frame_time: float, rep: SpineRepresentation,
+    joints: tuple[int, ...] | list[int],
+) -> FloatArray:  # fmt: skip
+    """How much each joint's movement coincides with the spine's, in [0, 1] (per joint).
+
+    The Pearson correlation over time between the joint's angular speed and the spine's mean
+    angular speed, clipped at 0: a limb that moves when (and as much as) the spine moves gets a
+    weight near 1, one that moves on its own near 0.
+    """
+    _check(rep)
+    q = np.asarray(local_rotations, dtype=np.float64)
+    if q.ndim != 3 or q.shape[-1] != 4 or q.shape[0] != rep.n_frames:
+        raise ValueError(f"local_rotations must be ({rep.n_frames}, J, 4); got {q.shape}")
+    spine = np.linalg.norm(rep.angular_velocity, axis=-1).mean(axis=1)
+    limbs = _speed(q[:, list(joints)], frame_time)
+    out = np.zeros(len(joints))
+    a = spine - spine.mean()
+    for k in range(len(joints)):
+        b = limbs[:, k] - limbs[:, k].mean()
+        den = float(np.sqrt((a * a).sum() * (b * b).sum()))
+        out[k] = max(0.0, float((a * b).sum()) / den) if den > 1e-12 else 0.0
+    return out
+
+
+def exaggerate_limbs(
+    local_rotations: FloatArray, frame_time: float, rep: SpineRepresentation, c: float,
+    joints: tuple[int, ...] | list[int], variant: str = "stable", cutoff_hz: float = 1.0,
+) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """The spine's knob applied to limb joints in proportion to :func:`limb_weights`.
+
+    Joint ``j`` gets ``c_j = 1/2 + w_j (c - 1/2)``; its local rotation's log map about its mean
+    rotation goes through the 8.3 recursion (``variant="recursion"``) or the deviation scaling
+    with gain ``2 c_j`` (``"stable"``). ``c = 1/2`` returns the input rotations (up to sign).
+    Returns the new local rotations (T, J, 4) and the weights.
+    """
+    if not np.isfinite(c):
+        raise ValueError(f"c must be finite; got {c}")
+    if variant not in ("stable", "recursion"):
+        raise ValueError(f"variant must be 'stable' or 'recursion'; got {variant!r}")
+    q = rot.normalize(np.asarray(local_rotations, dtype=np.float64))
+    w = limb_weights(q, frame_time, rep, joints)
+    out = q.copy()
+    fs = 1.0 / frame_time
+    for k, j in enumerate(joints):
+        cj = 0.5 + w[k] * (c - 0.5)
+        m = rot.mean(q[:, j])
+        x = rot.log_at(m, q[:, j])
+        if variant == "recursion":
+            v, a = _per_frame(x)
+            y = _recursion(x, v, a, cj)
+        else:
+            base = lowpass(x, cutoff_hz, fs) if x.shape[0] >= 30 else x.mean(0, keepdims=True)
+            y = base + 2.0 * cj * (x - base)
+        out[:, j] = rot.multiply(m, rot.exp(y))
+    return rot.normalize(out), w

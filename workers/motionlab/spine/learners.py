@@ -32,7 +32,6 @@ from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator, RegressorMixin, TransformerMixin, clone
 from sklearn.cluster import kmeans_plusplus
 from sklearn.compose import TransformedTargetRegressor
-from sklearn.linear_model import Ridge
 from sklearn.neighbors import NearestNeighbors
 from sklearn.neural_network import MLPRegressor
 from sklearn.pipeline import make_pipeline
@@ -44,6 +43,7 @@ from motionlab.kinematics import STANDARD_JOINTS
 from .representation import OutputLayout, SpineDataset
 
 __all__ = [
+    "BinaryPoseQuestions",
     "FinalSpineModel",
     "GlobalPCARegressor",
     "LocalLinearPCA",
@@ -52,7 +52,9 @@ __all__ = [
     "NearestNeighbour",
     "QuaternionKMeans",
     "QuaternionPCA",
+    "SpineRidge",
     "blocked_time_splits",
+    "choose_by_cv",
     "default_learners",
     "dissertation_tables",
     "evaluate_learners",
@@ -100,6 +102,20 @@ def _check_xy(X: ArrayLike, Y: ArrayLike | None = None) -> tuple[FloatArray, Flo
     return Xa, Ya
 
 
+#: Columns of the pose part of a :func:`~.representation.rigid_features` vector: the root's
+#: velocity and acceleration (6) and the 17 joints' log maps (51); the rest are dynamics.
+POSE_WIDTH = 57
+
+
+def _select(X: FloatArray, pose_only: bool) -> FloatArray:
+    """The pose columns of rigid-feature rows when ``pose_only`` (a view), else ``X``."""
+    if not pose_only:
+        return X
+    if X.shape[-1] < POSE_WIDTH:
+        raise ValueError(f"pose_only needs rigid_features rows (>= {POSE_WIDTH} columns)")
+    return X[..., :POSE_WIDTH]
+
+
 def _scaled(X: FloatArray, weights: ArrayLike | None) -> FloatArray:
     if weights is None:
         return X
@@ -125,6 +141,52 @@ def _block_means(q: FloatArray) -> FloatArray:
     return np.stack([rot.mean(q[:, b]) for b in range(q.shape[1])]) if q.shape[1] else q[0]
 
 
+# ------------------------------------------------------------------ binary pose questions (8.4.3)
+
+#: Joints whose angles the binary questions of 8.4.3 ask about: core and proximal limbs.
+QUESTION_JOINTS: tuple[str, ...] = (
+    "PELVIS", "THORAX", "HEAD", "LEFT_HUMERUS", "RIGHT_HUMERUS", "LEFT_FEMUR", "RIGHT_FEMUR",
+    "LEFT_TIBIA", "RIGHT_TIBIA",
+)  # fmt: skip
+
+
+class BinaryPoseQuestions(TransformerMixin, BaseEstimator):
+    """The 'binary' query metric of 8.4.3: yes/no questions about the pose, asked automatically.
+
+    8.4.3 replaces the comparison of every joint angle by questions "of the nature, is the
+    right arm up? or is the right leg in front of the left?", "computed automatically by
+    comparing the joint angles in each pose". Here every question compares one log-map
+    component of one of :data:`QUESTION_JOINTS` (in :func:`~.representation.rigid_features`
+    columns) with its training median - "is the right humerus raised about its X axis more
+    than usual?" - plus, per limb pair, "is the left one further about X than the right one?"
+    (the leg in front of the other). Comparing with the training median keeps the questions
+    meaningful for any rig's rest pose. :meth:`transform` returns (N, Q) answers as 0/1.
+    """
+
+    def fit(self, X: ArrayLike, y: Any = None) -> BinaryPoseQuestions:
+        Xa, _ = _check_xy(X)
+        if Xa.shape[1] not in (57, 159):
+            raise ValueError(
+                f"binary questions need rigid_features columns (57 or 159); got {Xa.shape[1]}"
+            )
+        idx = [STANDARD_JOINTS.index(j) for j in QUESTION_JOINTS]
+        self.columns_ = np.array([6 + 3 * j + c for j in idx for c in range(3)], dtype=np.intp)
+        self.medians_ = np.median(Xa[:, self.columns_], axis=0)
+        pairs = [("LEFT_HUMERUS", "RIGHT_HUMERUS"), ("LEFT_FEMUR", "RIGHT_FEMUR")]
+        col = {j: 6 + 3 * STANDARD_JOINTS.index(j) for pair in pairs for j in pair}
+        self.pairs_ = np.array([(col[a], col[b]) for a, b in pairs], dtype=np.intp)
+        self.n_questions_ = int(self.columns_.size + self.pairs_.shape[0])
+        return self
+
+    def transform(self, X: ArrayLike) -> FloatArray:
+        Xa, _ = _check_xy(X)
+        a = Xa[:, self.columns_] > self.medians_
+        # Left/right limbs are mirror images: "left further forward than right" compares the
+        # left X component with the right one (the sagittal swing of both).
+        b = Xa[:, self.pairs_[:, 0]] > Xa[:, self.pairs_[:, 1]]
+        return np.hstack([a, b]).astype(np.float64)
+
+
 # -------------------------------------------------------------------------------- baselines
 
 
@@ -143,25 +205,85 @@ class MeanPredictor(RegressorMixin, BaseEstimator):
 
 
 class NearestNeighbour(RegressorMixin, BaseEstimator):
-    """The output of the nearest training input(s) under the weighted posture metric (8.2.4)."""
+    """The output of the nearest training input(s) under the weighted posture metric (8.2.4).
 
-    def __init__(self, n_neighbors: int = 1, feature_weights: ArrayLike | None = None) -> None:
+    ``binary_questions`` (a weight, default off) adds the 8.4.3 binary query metric: the
+    squared distance gains ``binary_questions`` times the number of
+    :class:`BinaryPoseQuestions` answered differently (their Hamming distance).
+    ``pose_only`` uses the pose columns of the input only (:data:`POSE_WIDTH`), here and in
+    the other learners; ``feature_weights`` then have that many entries.
+    """
+
+    def __init__(
+        self,
+        n_neighbors: int = 1,
+        feature_weights: ArrayLike | None = None,
+        binary_questions: float | None = None,
+        pose_only: bool = False,
+        clip_weights: float | None = None,
+    ) -> None:
         self.n_neighbors = n_neighbors
         self.feature_weights = feature_weights
+        self.binary_questions = binary_questions
+        self.pose_only = pose_only
+        self.clip_weights = clip_weights
+
+    def _metric_space(self, Xa: FloatArray) -> FloatArray:
+        Xa = _select(Xa, self.pose_only)
+        Z = _scaled(Xa, self.feature_weights)
+        if self.binary_questions:
+            Z = np.hstack([Z, np.sqrt(self.binary_questions) * self.questions_.transform(Xa)])
+        return Z
 
     def fit(self, X: ArrayLike, Y: ArrayLike) -> NearestNeighbour:
         Xa, Ya = _check_xy(X, Y)
-        self.index_ = NearestNeighbors(n_neighbors=self.n_neighbors).fit(
-            _scaled(Xa, self.feature_weights)
-        )
+        if self.binary_questions is not None and self.binary_questions < 0:
+            raise ValueError(f"binary_questions must be >= 0; got {self.binary_questions}")
+        if self.binary_questions:
+            self.questions_ = BinaryPoseQuestions().fit(_select(Xa, self.pose_only))
+        self.index_ = NearestNeighbors(n_neighbors=self.n_neighbors).fit(self._metric_space(Xa))
         self.Y_ = Ya
         return self
 
     def predict(self, X: ArrayLike) -> FloatArray:
         Xa, _ = _check_xy(X)
-        idx = self.index_.kneighbors(_scaled(Xa, self.feature_weights), return_distance=False)
+        idx = self.index_.kneighbors(self._metric_space(Xa), return_distance=False)
         Y = np.asarray(self.Y_)
         return Y[idx].mean(axis=1)
+
+
+class SpineRidge(RegressorMixin, BaseEstimator):
+    """Ridge regression from the rigid input to the spine output (a baseline the dissertation
+    did not have), on the pose columns by default (``pose_only``).
+
+    Linear in the log maps, so it needs no quaternion handling beyond the tangent space the
+    representation already uses. The penalty ``alpha`` acts on the centred, *unscaled* inputs
+    (log maps in half-radians, ``τ``-scaled root dynamics): standardising them would give the
+    nearly constant columns (a joint that hardly moves in training) the largest weights, and
+    those are the ones that differ on an unseen subject.
+    """
+
+    def __init__(self, alpha: float = 1.0, pose_only: bool = True) -> None:
+        self.alpha = alpha
+        self.pose_only = pose_only
+
+    def fit(self, X: ArrayLike, Y: ArrayLike) -> SpineRidge:
+        Xa, Ya = _check_xy(X, Y)
+        assert Ya is not None
+        if not self.alpha >= 0:
+            raise ValueError(f"alpha must be >= 0; got {self.alpha}")
+        Xa = _select(Xa, self.pose_only)
+        x_mean = Xa.mean(axis=0)
+        y_mean = Ya.mean(axis=0)
+        Z = Xa - x_mean
+        G = Z.T @ Z + self.alpha * np.eye(Z.shape[1])
+        self.coef_ = np.linalg.solve(G, Z.T @ (Ya - y_mean))  # (F, D)
+        self.intercept_ = y_mean - x_mean @ self.coef_
+        return self
+
+    def predict(self, X: ArrayLike) -> FloatArray:
+        Xa, _ = _check_xy(X)
+        return _select(Xa, self.pose_only) @ self.coef_ + self.intercept_
 
 
 def make_mlp(hidden: tuple[int, ...] = (128,), random_state: int = 0) -> TransformedTargetRegressor:
@@ -258,15 +380,21 @@ class GlobalPCARegressor(RegressorMixin, BaseEstimator):
     """
 
     def __init__(
-        self, n_components: int = 8, quaternion_blocks: Sequence[int] = (), solve: str = "lstsq"
+        self,
+        n_components: int = 8,
+        quaternion_blocks: Sequence[int] = (),
+        solve: str = "lstsq",
+        pose_only: bool = False,
     ) -> None:
         self.n_components = n_components
         self.quaternion_blocks = quaternion_blocks
         self.solve = solve
+        self.pose_only = pose_only
 
     def fit(self, X: ArrayLike, Y: ArrayLike) -> GlobalPCARegressor:
         Xa, Ya = _check_xy(X, Y)
         assert Ya is not None
+        Xa = _select(Xa, self.pose_only)
         nx = Xa.shape[1]
         self.pca_ = QuaternionPCA(
             self.n_components, tuple(nx + b for b in self.quaternion_blocks)
@@ -283,6 +411,7 @@ class GlobalPCARegressor(RegressorMixin, BaseEstimator):
 
     def predict(self, X: ArrayLike) -> FloatArray:
         Xa, _ = _check_xy(X)
+        Xa = _select(Xa, self.pose_only)
         m = self.pca_.mean_
         nx = self.n_inputs_
         yt = m[nx:] + (Xa - m[:nx]) @ self.map_
@@ -440,16 +569,18 @@ class MixtureOfGaussiansRegressor(RegressorMixin, BaseEstimator):
 
     def __init__(
         self, n_clusters: int = 16, reg: float = 0.1, feature_weights: ArrayLike | None = None,
-        random_state: int = 0,
+        random_state: int = 0, pose_only: bool = False,
     ) -> None:  # fmt: skip
         self.n_clusters = n_clusters
         self.reg = reg
         self.feature_weights = feature_weights
         self.random_state = random_state
+        self.pose_only = pose_only
 
     def fit(self, X: ArrayLike, Y: ArrayLike) -> MixtureOfGaussiansRegressor:
         Xa, Ya = _check_xy(X, Y)
         assert Ya is not None
+        Xa = _select(Xa, self.pose_only)
         nx = Xa.shape[1]
         Z = np.hstack([Xa, Ya])
         fw = None
@@ -482,6 +613,7 @@ class MixtureOfGaussiansRegressor(RegressorMixin, BaseEstimator):
 
     def predict(self, X: ArrayLike) -> FloatArray:
         Xa, _ = _check_xy(X)
+        Xa = _select(Xa, self.pose_only)
         nx = self.n_inputs_
         out = np.zeros((Xa.shape[0], self.mu_.shape[1] - nx))
         logp = np.empty((Xa.shape[0], self.mu_.shape[0]))
@@ -510,15 +642,21 @@ class LocalLinearPCA(RegressorMixin, BaseEstimator):
     """
 
     def __init__(
-        self, n_neighbors: int = 75, n_components: int = 9, feature_weights: ArrayLike | None = None
+        self,
+        n_neighbors: int = 75,
+        n_components: int = 9,
+        feature_weights: ArrayLike | None = None,
+        pose_only: bool = False,
     ) -> None:
         self.n_neighbors = n_neighbors
         self.n_components = n_components
         self.feature_weights = feature_weights
+        self.pose_only = pose_only
 
     def fit(self, X: ArrayLike, Y: ArrayLike) -> LocalLinearPCA:
         Xa, Ya = _check_xy(X, Y)
         assert Ya is not None
+        Xa = _select(Xa, self.pose_only)
         k = min(self.n_neighbors, Xa.shape[0])
         self.index_ = NearestNeighbors(n_neighbors=k).fit(_scaled(Xa, self.feature_weights))
         self.Z_ = np.hstack([Xa, Ya])
@@ -527,6 +665,7 @@ class LocalLinearPCA(RegressorMixin, BaseEstimator):
 
     def predict(self, X: ArrayLike) -> FloatArray:
         Xa, _ = _check_xy(X)
+        Xa = _select(Xa, self.pose_only)
         nx = self.n_inputs_
         idx = self.index_.kneighbors(_scaled(Xa, self.feature_weights), return_distance=False)
         out = np.empty((Xa.shape[0], self.Z_.shape[1] - nx))
@@ -543,6 +682,24 @@ class LocalLinearPCA(RegressorMixin, BaseEstimator):
 
 
 # ------------------------------------------------------------------------- final model (8.3)
+
+
+def _output_weight(spec: float | str | None, X: FloatArray, Y: FloatArray) -> float:
+    """Factor on the output columns of a joint ``[x, y]`` PCA (1 = the dissertation's).
+
+    With 159 input columns against a few dozen small output columns, the leading components
+    of the joint vectors describe the input almost only, and the output read off them is close
+    to its mean. ``"auto"`` scales the outputs so both blocks carry the same total variance.
+    """
+    if spec is None:
+        return 1.0
+    if spec == "auto":
+        vx, vy = float(X.var(axis=0).sum()), float(Y.var(axis=0).sum())
+        return float(np.sqrt(vx / vy)) if vy > 0 and vx > 0 else 1.0
+    w = float(spec)
+    if not (np.isfinite(w) and w > 0):
+        raise ValueError(f"output_weight must be positive, 'auto' or None; got {spec!r}")
+    return w
 
 
 class FinalSpineModel(RegressorMixin, BaseEstimator):
@@ -564,6 +721,27 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
     covariance restricted to its ``n_components`` leading directions plus an isotropic residual
     variance (at least ``reg`` times the average input variance). 8.2.3 reports full covariances
     going singular; this form is always invertible and costs ``O(d·F)`` per cluster.
+
+    Options of 8.4.3 (both off by default):
+
+    * ``temporal_alpha`` (alpha of eq. 8.4): the cluster query mixes the pose and the spine
+      predicted at the previous frame, ``alpha·dist(b̃_t, b) + (1-alpha)·dist(ŝ_{t-1}, s)``;
+      here as log probabilities, ``alpha·log p(x | cluster) - (1-alpha)·|ŝ_{t-1} - s_j|² /
+      (2 var_s)`` with ``s_j`` the cluster's mean spine (ratio and log-map columns) and
+      ``var_s`` the mean
+      within-cluster spine variance. :meth:`predict` then treats its rows as one take in time
+      order (frame ``t`` uses the prediction of ``t-1``).
+    * ``binary_questions`` = λ: the 8.4.3 binary query metric; ``λ`` times the Hamming
+      distance between the frame's :class:`BinaryPoseQuestions` answers and the cluster's
+      majority answers is subtracted from the log probability.
+
+    ``clip_weights`` = c (off by default) limits each cluster's PCA component weights to
+    ``±c`` standard deviations of its training frames' weights before the spine is read off:
+    a pose unlike any training pose (another subject's repertoire) then cannot drive a
+    cluster's linear map far outside the spines that cluster has seen.
+
+    :meth:`predict_one` is the single-frame path (precomputed matrices, no scikit-learn calls,
+    only the ``top`` clusters' maps evaluated).
     """
 
     def __init__(
@@ -578,6 +756,11 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         feature_weights: ArrayLike | None = None,
         temperature: float = 1.0,
         random_state: int = 0,
+        output_weight: float | str | None = None,
+        temporal_alpha: float | None = None,
+        binary_questions: float | None = None,
+        pose_only: bool = False,
+        clip_weights: float | None = None,
     ) -> None:
         self.n_clusters = n_clusters
         self.threshold = threshold
@@ -589,11 +772,17 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         self.feature_weights = feature_weights
         self.temperature = temperature
         self.random_state = random_state
+        self.output_weight = output_weight
+        self.temporal_alpha = temporal_alpha
+        self.binary_questions = binary_questions
+        self.pose_only = pose_only
+        self.clip_weights = clip_weights
 
     def fit(self, X: ArrayLike, Y: ArrayLike) -> FinalSpineModel:
         Xa, Ya = _check_xy(X, Y)
         assert Ya is not None
-        Xa = _scaled(Xa, self.feature_weights)
+        Xraw = _select(Xa, self.pose_only)
+        Xa = _scaled(Xraw, self.feature_weights)
         nx, ny = Xa.shape[1], Ya.shape[1]
         blocks = tuple(self.quaternion_blocks)
         if self.cluster_on == "output":
@@ -613,11 +802,20 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         qcols = _block_columns(blocks)
         floor = self.reg * Xa.var(axis=0).mean() + 1e-12
         d = self.n_components
+        ow = _output_weight(self.output_weight, Xa, Ya)
+        self.output_scale_ = ow
         self.quat_means_ = np.empty((k, len(blocks), 4))
         self.mu_ = np.empty((k, nx + ny))
         self.A_ = np.empty((k, nx, ny))
         self.basis_ = np.zeros((k, d, nx))
         self.shrink_ = np.zeros((k, d))
+        clip = self.clip_weights
+        if clip is not None and not clip > 0:
+            raise ValueError(f"clip_weights must be positive or None; got {clip}")
+        if clip is not None:
+            self.weight_map_ = np.zeros((k, nx, d))
+            self.weight_out_ = np.zeros((k, d, ny))
+            self.weight_limit_ = np.zeros((k, d))
         self.sigma2_ = np.empty(k)
         self.log_norm_ = np.empty(k)
         for j in range(k):
@@ -628,12 +826,19 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
             self.quat_means_[j] = M
             if blocks:
                 Yj[:, qcols] = rot.log_at(M[None], q).reshape(Yj.shape[0], -1)
-            Zj = np.hstack([Xj, Yj])
+            Zj = np.hstack([Xj, Yj * ow])
             mu = Zj.mean(axis=0)
-            self.mu_[j] = mu
             _, _, Vt = np.linalg.svd(Zj - mu, full_matrices=False)
+            mu[nx:] /= ow
+            self.mu_[j] = mu
             dj = int(min(d, max(Vt.shape[0] - 1, 1)))
-            self.A_[j] = _lstsq_map(Vt[:dj], nx)
+            self.A_[j] = _lstsq_map(Vt[:dj], nx) / ow
+            if clip is not None:
+                Pj = np.linalg.pinv(Vt[:dj, :nx], rcond=1e-6)  # (nx, dj): weights from x
+                wj = (Xj - mu[:nx]) @ Pj
+                self.weight_map_[j, :, :dj] = Pj
+                self.weight_out_[j, :dj] = Vt[:dj, nx:] / ow
+                self.weight_limit_[j, :dj] = clip * wj.std(axis=0)
             # Probabilistic PCA of the cluster's inputs (see the class docstring).
             _, sx, Vx = np.linalg.svd(Xj - mu[:nx], full_matrices=False)
             lam = sx**2 / max(Xj.shape[0], 1)
@@ -645,31 +850,100 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
             self.shrink_[j, :r] = 1.0 / s2 - 1.0 / (lam[:r] + s2)
             logdet = np.log(lam[:r] + s2).sum() + (nx - r) * np.log(s2)
             self.log_norm_[j] = np.log(m.sum() / Xa.shape[0]) - 0.5 * logdet
+        # Cluster spines for the temporal query (8.4, eq. 8.4), in the pose columns.
+        pose = slice(0, min(ny, _pose_width(blocks, ny)))
+        self.spine_centres_ = np.stack([Ya[labels == j, pose].mean(axis=0) for j in range(k)])
+        res = Ya[:, pose] - self.spine_centres_[labels]
+        self.spine_sigma2_ = float(np.mean(res * res)) + 1e-12
+        if self.temporal_alpha is not None and not 0.0 <= self.temporal_alpha <= 1.0:
+            raise ValueError(f"temporal_alpha must be in [0, 1]; got {self.temporal_alpha}")
+        if self.binary_questions is not None and self.binary_questions < 0:
+            raise ValueError(f"binary_questions must be >= 0; got {self.binary_questions}")
+        if self.binary_questions:
+            self.questions_ = BinaryPoseQuestions().fit(Xraw)
+            ans = self.questions_.transform(Xraw)
+            self.answers_ = np.stack([ans[labels == j].mean(axis=0) > 0.5 for j in range(k)])
         self.n_inputs_ = nx
         self.n_clusters_ = k
-        for cached in ("_A_flat", "_offset"):
-            self.__dict__.pop(cached, None)
+        self.__dict__.pop("_fast", None)
         return self
 
-    def cluster_log_probabilities(self, X: ArrayLike) -> FloatArray:
-        """Unnormalised log probabilities (N, k) of each frame under each cluster (8.3 step 2)."""
-        Xa, _ = _check_xy(X)
-        Xa = _scaled(Xa, self.feature_weights)
-        nx = self.n_inputs_
-        mu = self.mu_[:, :nx]
-        # |x - μ|² and the projections by matrix products: no (N, k, F) temporaries.
-        full = (Xa * Xa).sum(1)[:, None] - 2.0 * Xa @ mu.T + (mu * mu).sum(1)[None]
-        k, d = self.basis_.shape[:2]
-        B = self.basis_.reshape(k * d, nx)
-        proj = (Xa @ B.T).reshape(-1, k, d) - np.einsum("kdi,ki->kd", self.basis_, mu)[None]
-        m2 = full / self.sigma2_ - np.einsum("nkd,kd->nk", proj * proj, self.shrink_)
-        return self.log_norm_ - 0.5 * np.maximum(m2, 0.0) / self.temperature
+    # ---------------------------------------------------------------- shared precomputation
 
-    def predict(self, X: ArrayLike) -> FloatArray:
-        Xa, _ = _check_xy(X)
-        N, nx = Xa.shape[0], self.n_inputs_
-        logp = self.cluster_log_probabilities(Xa)
-        Xa = _scaled(Xa, self.feature_weights)
+    def _precompute(self) -> dict[str, Any]:
+        """Matrices of the reconstruction, computed once after :meth:`fit` (cached)."""
+        fast = self.__dict__.get("_fast")
+        if fast is not None:
+            return fast
+        nx = self.n_inputs_
+        k, d = self.basis_.shape[:2]
+        mu = np.ascontiguousarray(self.mu_[:, :nx])
+        blocks = tuple(self.quaternion_blocks)
+        w = None if self.feature_weights is None else np.sqrt(np.asarray(self.feature_weights))
+        fast = {
+            "sw": w,
+            "mu": mu,
+            "mu2": (mu * mu).sum(1),
+            "B": np.ascontiguousarray(self.basis_.reshape(k * d, nx)),
+            "bm": np.einsum("kdi,ki->kd", self.basis_, mu),
+            "inv_s2": 1.0 / self.sigma2_,
+            "A_flat": np.ascontiguousarray(self.A_.transpose(1, 0, 2).reshape(nx, -1)),
+            "A": np.ascontiguousarray(self.A_),
+            "AT": np.ascontiguousarray(self.A_.transpose(0, 2, 1)),
+            "LM": (self.quat_means_ @ _E16).reshape(*self.quat_means_.shape[:2], 4, 4),
+            "offset": self.mu_[:, nx:] - np.einsum("ki,kiy->ky", mu, self.A_),
+            "cols": _block_columns(blocks) if blocks else np.zeros(0, dtype=np.intp),
+            "mu_y": np.ascontiguousarray(self.mu_[:, nx:]),
+            "k": k,
+            "d": d,
+        }
+        if self.clip_weights is not None:
+            W = self.weight_map_
+            fast["P_flat"] = np.ascontiguousarray(W.transpose(1, 0, 2).reshape(nx, -1))
+            fast["PT"] = np.ascontiguousarray(W.transpose(0, 2, 1))
+            fast["w_off"] = np.einsum("ki,kid->kd", mu, W)
+        self.__dict__["_fast"] = fast
+        return fast
+
+    def _binary_term(self, Xraw: FloatArray) -> FloatArray:
+        """-λ times the Hamming distance of each frame's answers to each cluster's (N, k)."""
+        ans = self.questions_.transform(Xraw)  # (N, Q)
+        ham = ans @ (1.0 - self.answers_.T) + (1.0 - ans) @ self.answers_.T
+        return -float(self.binary_questions or 0.0) * ham
+
+    def _temporal_term(self, prev: FloatArray) -> FloatArray:
+        """Eq. 8.4's spine part: -(1-alpha)·|ŝ_{t-1} - s_j|² / (2 var_s) (..., k)."""
+        c = self.spine_centres_
+        p = prev[..., : c.shape[1]]
+        d2 = (p * p).sum(-1)[..., None] - 2.0 * p @ c.T + (c * c).sum(1)
+        return -(1.0 - float(self.temporal_alpha or 0.0)) * 0.5 * d2 / self.spine_sigma2_
+
+    def cluster_log_probabilities(self, X: ArrayLike) -> FloatArray:
+        """Unnormalised log probabilities (N, k) of each frame under each cluster (8.3 step 2).
+
+        With ``binary_questions`` the binary query term is included; the temporal term of
+        eq. 8.4 needs the previous prediction and is added in :meth:`predict`.
+        """
+        Xraw, _ = _check_xy(X)
+        Xraw = _select(Xraw, self.pose_only)
+        f = self._precompute()
+        Xa = Xraw if f["sw"] is None else Xraw * f["sw"]
+        mu, k, d = f["mu"], f["k"], f["d"]
+        # |x - μ|² and the projections by matrix products: no (N, k, F) temporaries.
+        full = (Xa * Xa).sum(1)[:, None] - 2.0 * Xa @ mu.T + f["mu2"][None]
+        proj = (Xa @ f["B"].T).reshape(-1, k, d) - f["bm"][None]
+        m2 = full * f["inv_s2"] - np.einsum("nkd,kd->nk", proj * proj, self.shrink_)
+        logp = self.log_norm_ - 0.5 * np.maximum(m2, 0.0) / self.temperature
+        if self.temporal_alpha is not None:
+            logp = self.temporal_alpha * logp
+        if self.binary_questions:
+            logp = logp + self._binary_term(Xraw)
+        return logp
+
+    def _blend(self, Xa: FloatArray, logp: FloatArray) -> FloatArray:
+        """Steps 3-4 for rows ``Xa`` (already feature-scaled) given their log probabilities."""
+        f = self._precompute()
+        N = Xa.shape[0]
         m = int(min(self.top, self.n_clusters_))
         top = (
             np.argpartition(-logp, m - 1, axis=1)[:, :m]
@@ -680,35 +954,192 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         order = np.argsort(-lp, axis=1)
         top, lp = np.take_along_axis(top, order, 1), np.take_along_axis(lp, order, 1)
         h = _softmax_rows(lp)  # (N, m), column 0 the most probable cluster
-        # Every cluster's reconstruction in one matrix product, then the top ones picked.
         k, ny = self.A_.shape[0], self.A_.shape[2]
-        if not hasattr(self, "_A_flat"):
-            self._A_flat = np.ascontiguousarray(self.A_.transpose(1, 0, 2).reshape(nx, k * ny))
-            self._offset = self.mu_[:, nx:] - np.einsum("ki,kiy->ky", self.mu_[:, :nx], self.A_)
-        allc = (Xa @ self._A_flat).reshape(N, k, ny)
-        yt = np.take_along_axis(allc, top[:, :, None], axis=1) + self._offset[top]
+        if self.clip_weights is not None:
+            Wt = (Xa @ f["P_flat"]).reshape(N, k, -1)
+            w = np.take_along_axis(Wt, top[:, :, None], axis=1) - f["w_off"][top]
+            lim = self.weight_limit_[top]
+            w = np.clip(w, -lim, lim)
+            yt = f["mu_y"][top] + np.einsum("nmd,nmdy->nmy", w, self.weight_out_[top])
+        elif N * k > 4 * N * m and N < 64:
+            # Few rows: evaluate only the chosen clusters' maps.
+            yt = np.einsum("ni,nmiy->nmy", Xa, f["A"][top]) + f["offset"][top]
+        else:
+            allc = (Xa @ f["A_flat"]).reshape(N, k, ny)
+            yt = np.take_along_axis(allc, top[:, :, None], axis=1) + f["offset"][top]
         out = np.einsum("nm,nmy->ny", h, yt)
         blocks = tuple(self.quaternion_blocks)
         if blocks:
-            cols = _block_columns(blocks)
+            cols = f["cols"]
             t = yt[:, :, cols].reshape(N, m, len(blocks), 3)
             q = rot.multiply(self.quat_means_[top], rot.exp(t))  # (N, m, B, 4)
             blend = rot.slime(np.moveaxis(h, 1, 0), q[:, 0], np.moveaxis(q, 1, 0))
             out[:, cols] = rot.log(rot.canonicalize(blend)).reshape(N, -1)
         return out
 
+    def predict(self, X: ArrayLike) -> FloatArray:
+        Xraw, _ = _check_xy(X)
+        f = self._precompute()
+        if self.temporal_alpha is None:
+            logp = self.cluster_log_probabilities(Xraw)
+            Xs = _select(Xraw, self.pose_only)
+            Xa = Xs if f["sw"] is None else Xs * f["sw"]
+            if Xa.shape[0] <= 1024:
+                return self._blend(Xa, logp)
+            # Chunks bound the (rows, clusters, outputs) temporaries.
+            return np.vstack(
+                [self._blend(Xa[a : a + 1024], logp[a : a + 1024])
+                 for a in range(0, Xa.shape[0], 1024)]
+            )  # fmt: skip
+        # Eq. 8.4: frame t's cluster query uses the spine predicted at t-1 (rows in time order).
+        out = np.empty((Xraw.shape[0], self.A_.shape[2]))
+        prev: FloatArray | None = None
+        for t in range(Xraw.shape[0]):
+            out[t] = self.predict_one(Xraw[t], prev)
+            prev = out[t]
+        return out
+
+    def predict_one(self, x: ArrayLike, prev: ArrayLike | None = None) -> FloatArray:
+        """One frame ``x`` (F,) -> output vector (D,); ``prev`` is the previous frame's output
+        for the temporal query (ignored unless ``temporal_alpha`` is set).
+
+        The same numbers as :meth:`predict` on one row, with every matrix precomputed and only
+        the ``top`` clusters' maps evaluated: a handful of small matrix-vector products.
+        """
+        f = self._precompute()
+        xr = np.asarray(x, dtype=np.float64)
+        if xr.ndim == 1 and self.pose_only and xr.shape[0] > POSE_WIDTH:
+            xr = xr[:POSE_WIDTH]
+        if xr.shape != (self.n_inputs_,):
+            raise ValueError(f"x must have shape ({self.n_inputs_},); got {xr.shape}")
+        xa = xr if f["sw"] is None else xr * f["sw"]
+        full = xa @ xa - 2.0 * (f["mu"] @ xa) + f["mu2"]
+        proj = (f["B"] @ xa).reshape(f["k"], f["d"]) - f["bm"]
+        m2 = full * f["inv_s2"] - (proj * proj * self.shrink_).sum(1)
+        logp = self.log_norm_ - 0.5 * np.maximum(m2, 0.0) / self.temperature
+        if self.temporal_alpha is not None:
+            logp = self.temporal_alpha * logp
+            if prev is not None:
+                logp = logp + self._temporal_term(np.asarray(prev, dtype=np.float64))
+        if self.binary_questions:
+            ans = self.questions_.transform(xr[None])[0]
+            logp = logp - self.binary_questions * (ans != self.answers_).sum(1)
+        m = int(min(self.top, self.n_clusters_))
+        top = np.argpartition(-logp, m - 1)[:m] if m < logp.size else np.arange(m)
+        top = top[np.argsort(-logp[top])]
+        e = np.exp(logp[top] - logp[top[0]])
+        # Clusters whose weight is below 1e-12 change the blend by less than that: skip them
+        # (in high dimensions one cluster usually takes all the weight).
+        keep = int(np.count_nonzero(e > 1e-12 * e.sum()))
+        top, e = top[:keep], e[:keep]
+        h = e / e.sum()
+        AT = f["AT"]
+        yt = np.empty((keep, AT.shape[1]))
+        if self.clip_weights is not None:
+            PT, wo, lim = f["PT"], f["w_off"], self.weight_limit_
+            for i, j in enumerate(top):
+                w = np.clip(PT[j] @ xa - wo[j], -lim[j], lim[j])
+                np.dot(w, self.weight_out_[j], out=yt[i])
+            yt += f["mu_y"][top]
+        else:
+            for i, j in enumerate(top):
+                np.dot(AT[j], xa, out=yt[i])
+            yt += f["offset"][top]
+        out = h @ yt
+        cols = f["cols"]
+        if cols.size:
+            t = yt[:, cols].reshape(keep, -1, 3)
+            q = (f["LM"][top] @ _qexp(t)[..., None])[..., 0]  # M_j ∘ exp(t): (m, B, 4)
+            if keep == 1:
+                b = q[0]
+            else:
+                ref = q[0]
+                # slime about the most probable cluster: ref ∘ exp(Σ h_i ln(ref* ∘ q_i)).
+                nb = ref.shape[0]
+                Lr = ((ref * _CONJ) @ _E16).reshape(nb, 4, 4)
+                rel = (Lr @ q[..., None])[..., 0]
+                rel *= np.copysign(1.0, rel[..., :1])
+                tan = (h @ _qlog(rel).reshape(keep, -1)).reshape(nb, 3)
+                b = ((ref @ _E16).reshape(nb, 4, 4) @ _qexp(tan)[..., None])[..., 0]
+            b = b * np.copysign(1.0, b[..., :1])
+            out[cols] = _qlog(b).reshape(-1)
+        return out
+
+
+_CONJ = np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def _left_matrices() -> FloatArray:
+    """``E`` (4, 4, 4) with ``a ∘ b = (Σ_i a_i E_i) b`` for quaternions (w, x, y, z)."""
+    E = np.zeros((4, 4, 4))
+    for i in range(4):
+        a = np.zeros(4)
+        a[i] = 1.0
+        for j in range(4):
+            b = np.zeros(4)
+            b[j] = 1.0
+            E[i, :, j] = rot.multiply(a, b)
+    return E
+
+
+_E = _left_matrices()
+_E16 = _E.reshape(4, 16)
+
+
+def _qexp(v: FloatArray) -> FloatArray:
+    """exp of (..., 3) log maps (half-angle vectors, as :func:`motionlab.rotations.exp`)."""
+    # sin(n)/n is 1 to double precision for n <= 1e-150, so a tiny offset avoids 0/0.
+    n = np.sqrt(np.einsum("...i,...i->...", v, v) + 1e-300)[..., None]
+    return np.concatenate([np.cos(n), v * (np.sin(n) / n)], axis=-1)
+
+
+def _qlog(q: FloatArray) -> FloatArray:
+    """log of (..., 4) unit quaternions -> (..., 3) half-angle vectors."""
+    v = q[..., 1:]
+    n = np.sqrt(np.einsum("...i,...i->...", v, v) + 1e-300)[..., None]
+    return v * (np.arctan2(n, q[..., :1]) / n)
+
+
+def _pose_width(blocks: Sequence[int], ny: int) -> int:
+    """Columns of the pose part (ratios and rotation log maps) of an output vector."""
+    if blocks:
+        return int(max(blocks) + 3)
+    return ny
+
 
 # ---------------------------------------------------------------- model selection and errors
 
 
 def blocked_time_splits(
-    n: int, n_splits: int = 5, gap: int = 120
+    n: int, n_splits: int = 5, gap: int = 120, groups: ArrayLike | None = None
 ) -> list[tuple[NDArray[np.intp], NDArray[np.intp]]]:
     """``n_splits`` contiguous test blocks, training on the rest minus ``gap`` frames each side.
 
     Usable as ``cv=`` in scikit-learn. Rows must be in time order (takes concatenated). At
     120 Hz a 1 s gap keeps the training set from containing the test frames' near copies.
+
+    With ``groups`` (one label per row, e.g. the subject) each block is one group's rows and
+    its training set is every *other* group's rows (minus ``gap`` rows around the block): the
+    within-training counterpart of testing on unseen subjects. ``n_splits`` is then ignored.
     """
+    if groups is not None:
+        g = np.asarray(groups)
+        if g.shape != (n,):
+            raise ValueError(f"groups must have shape ({n},); got {g.shape}")
+        labels = list(dict.fromkeys(g.tolist()))
+        if len(labels) < 2:
+            raise ValueError("groups need at least 2 distinct labels")
+        idx = np.arange(n)
+        out = []
+        for lab in labels:
+            test = np.flatnonzero(g == lab)
+            a, b = int(test.min()), int(test.max()) + 1
+            near = (idx >= a - gap) & (idx < b + gap)
+            train = idx[(g != lab) & ~near] if gap else idx[g != lab]
+            if train.size == 0:
+                raise ValueError(f"gap {gap} leaves no training rows for group {lab!r}")
+            out.append((train, test))
+        return out
     if n_splits < 2 or n < n_splits:
         raise ValueError(f"need 2 <= n_splits <= n; got n_splits={n_splits}, n={n}")
     if gap < 0:
@@ -722,6 +1153,35 @@ def blocked_time_splits(
             raise ValueError(f"gap {gap} leaves no training rows for a test block of {b - a}")
         out.append((train, idx[a:b]))
     return out
+
+
+def choose_by_cv(
+    candidates: dict[str, Any],
+    dataset: SpineDataset,
+    gap: int = 30,
+    n_splits: int = 3,
+) -> tuple[str, dict[str, float]]:
+    """The candidate with the least cross-validated spine error on ``dataset`` (cm²).
+
+    Folds come from :func:`blocked_time_splits` with a time ``gap`` (rows): grouped by subject
+    when the dataset holds two or more subjects (each fold validates on a subject its model
+    has not seen), else ``n_splits`` contiguous blocks. Use it on the training subjects only.
+    Returns the chosen name and every candidate's mean fold error.
+    """
+    subjects = dataset.subjects
+    if len(set(subjects.tolist())) >= 2:
+        folds = blocked_time_splits(len(dataset.X), gap=gap, groups=subjects)
+    else:
+        folds = blocked_time_splits(len(dataset.X), n_splits, gap=gap)
+    scores: dict[str, float] = {}
+    for name, est in candidates.items():
+        errs = []
+        for tr, te in folds:
+            e = clone(est).fit(dataset.X[tr], dataset.Y[tr])
+            sub = dataset.subset(te)
+            errs.append(spine_position_mse(sub, e.predict(sub.X)))
+        scores[name] = float(np.mean(errs))
+    return min(scores, key=lambda k: scores[k]), scores
 
 
 def representation_mse(Y_true: ArrayLike, Y_pred: ArrayLike, layout: OutputLayout) -> float:
@@ -748,18 +1208,26 @@ def spine_position_mse(dataset: SpineDataset, Y_pred: ArrayLike) -> float:
 
 
 def default_learners(layout: OutputLayout, n_train: int = 10_000) -> dict[str, Any]:
-    """The learners compared in :func:`evaluate_learners`, with sensible defaults."""
+    """The learners compared in :func:`evaluate_learners`, with sensible defaults.
+
+    All but the MLP read the pose columns of the input only (``pose_only``): on unseen
+    subjects the dynamics columns added error for every learner measured (nearest neighbour
+    and the final method most). The final method keeps the dissertation's structure
+    (k-means on the spine, PCA per cluster, Gaussian probabilities, slime blending).
+    """
     qb = layout.quaternion_blocks
-    w = posture_weights()
+    w = posture_weights(dynamics=False) * POSE_WIDTH
     return {
         "mean": MeanPredictor(),
-        "nearest neighbour": NearestNeighbour(1, w),
-        "global PCA (d=16)": GlobalPCARegressor(16, qb),
-        "ridge": Ridge(alpha=1.0),
+        "nearest neighbour": NearestNeighbour(1, w, pose_only=True),
+        "global PCA (d=16)": GlobalPCARegressor(16, qb, pose_only=True),
+        "ridge": SpineRidge(1.0),
         "MLP (log maps)": make_mlp(),
-        "mixture of Gaussians (k=16)": MixtureOfGaussiansRegressor(16),
-        "local linear PCA (k=75, d=9)": LocalLinearPCA(75, 9, w),
-        "final 8.3 (k=32, d=9)": FinalSpineModel(32, None, 9, quaternion_blocks=qb),
+        "mixture of Gaussians (k=8)": MixtureOfGaussiansRegressor(8, pose_only=True),
+        "local linear PCA (k=75, d=9)": LocalLinearPCA(75, 9, w, pose_only=True),
+        "final 8.3 (k=8, d=9)": FinalSpineModel(
+            8, None, 9, quaternion_blocks=qb, feature_weights=w, pose_only=True
+        ),
     }
 
 

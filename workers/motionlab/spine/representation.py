@@ -58,14 +58,17 @@ __all__ = [
     "SpineDataset",
     "SpineRepresentation",
     "SpineTake",
+    "SpineTemplate",
     "decode",
     "encode",
     "fit_base",
     "make_dataset",
+    "rebase",
     "rigid_features",
     "spine_from_bvh",
     "take_from_bvh",
     "take_from_markers",
+    "trunk_scale",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -411,13 +414,23 @@ def _heading_quat(yaw: FloatArray) -> FloatArray:
 
 
 def rigid_features(
-    motion: Motion, tau: float = DEFAULT_TAU, dynamics: bool = True
+    motion: Motion, tau: float = DEFAULT_TAU, dynamics: bool = True, calibrate: bool = True
 ) -> tuple[FloatArray, Motion, RootTransform]:
     """Input vectors (T, F) of a rigid 17-joint take (8.1.2), its normalised motion and root.
 
     Columns: ``τ v`` and ``τ² a`` of the root (heading frame, 6), then per joint the log map of
     its local quaternion (the root's with the heading removed), and with ``dynamics`` its
     ``τ ω`` and ``τ² ω̇`` (parent frame). F = 6 + 17·9 = 159 with dynamics, 57 without.
+
+    ``calibrate`` (default) expresses every joint's rotation relative to the take's own mean
+    pose, ``ln(M_j* ∘ q_j(t))`` with ``M_j`` the eigen mean over the take, the way a BVH
+    rotation is relative to the rig's rest pose. A C3D fit has no rest pose: its joint frames
+    come from marker triads, so where a subject's markers sit shifts every frame by a constant
+    rotation (measured: thorax log maps averaging 0.08 for one subject and 0.38 for another),
+    and a learner trained on other subjects then reads the offset as a posture. Calibrating
+    removes offsets of the parent's frame exactly (and rotates those of the child's); it
+    costs the take's mean posture, which the spine base carries instead. It uses only the
+    rigid take itself, never its spine. The dynamics columns are differences, unaffected.
     """
     if not isinstance(motion, Motion):
         raise ValueError(f"motion must be a Motion; got {type(motion).__name__}")
@@ -432,7 +445,12 @@ def rigid_features(
     hc = rot.conjugate(heading)
     parts = [tau * rot.rotate(hc, v), tau * tau * rot.rotate(hc, a)]
     q = rot.canonicalize(norm.rotations)
-    parts.append(rot.log(q).reshape(T, -1))
+    if calibrate:
+        M = np.stack([rot.mean(q[:, j]) for j in range(q.shape[1])])
+        rel = rot.canonicalize(rot.multiply(rot.conjugate(M)[None], q))
+        parts.append(rot.log(rel).reshape(T, -1))
+    else:
+        parts.append(rot.log(q).reshape(T, -1))
     if dynamics:
         w, wd = _rotation_dynamics(q, dt)
         parts += [tau * w.reshape(T, -1), tau * tau * wd.reshape(T, -1)]
@@ -470,6 +488,97 @@ def spine_from_bvh(
     return reduce_to_standard(motion), pos[:, idx], parents
 
 
+# ------------------------------------------------------------------------------- templates
+
+
+def trunk_scale(motion: Motion) -> float:
+    """Trunk size of a rigid 17-joint skeleton in metres: ``|PELVIS->THORAX| + |THORAX->HEAD|``.
+
+    The rest offsets of the rigid fit are fixed bone lengths, so this is one number per take
+    that any rigid skeleton (C3D fit, CMU or Bandai BVH after reduction) provides.
+    """
+    if not isinstance(motion, Motion):
+        raise ValueError(f"motion must be a Motion; got {type(motion).__name__}")
+    sk = motion.skeleton if motion.n_joints == 17 else reduce_to_standard(motion).skeleton
+    off = np.asarray(sk.offsets, dtype=np.float64)
+    s = float(np.linalg.norm(off[1]) + np.linalg.norm(off[2]))
+    if not np.isfinite(s) or s <= 0:
+        raise ValueError("the skeleton's trunk (PELVIS->THORAX->HEAD) has zero length")
+    return s
+
+
+@dataclass(frozen=True, eq=False)
+class SpineTemplate:
+    """A rest-pose template of the deformable spine in trunk units (8.3 step 6).
+
+    8.3 reconstructs the spine by forward kinematics "from a rest-pose template of the target
+    skeleton". A take reconstructed from a rigid skeleton has no spine markers, so its base
+    cannot be fitted to itself: the template holds the training subjects' average base with
+    rest lengths divided by each subject's :func:`trunk_scale` (``unit_lengths``) and the
+    eigen mean of their base rotations; :meth:`base_for` scales it to a target skeleton.
+
+    Fitting the base per take instead (the old default) leaks the test take's own median
+    spine into its decoding and, worse, gives every take a different origin for its ratios
+    and rotations, so the same rigid pose maps to different outputs in different takes.
+    """
+
+    parents: IntArray
+    unit_lengths: FloatArray
+    rest_rotations: FloatArray
+    names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        # Validate through SpineBase (same rules).
+        SpineBase(self.parents, self.unit_lengths, self.rest_rotations, self.names)
+        object.__setattr__(self, "parents", np.asarray(self.parents, dtype=np.int64))
+        object.__setattr__(self, "unit_lengths", np.asarray(self.unit_lengths, dtype=float))
+        object.__setattr__(self, "rest_rotations", rot.normalize(self.rest_rotations))
+
+    @classmethod
+    def fit(cls, takes: Sequence[SpineTake]) -> SpineTemplate:
+        """Average the takes' own bases (per take, subject-scaled); subjects weigh equally."""
+        if not takes:
+            raise ValueError("takes must not be empty")
+        par = takes[0].base.parents
+        if any(not np.array_equal(t.base.parents, par) for t in takes):
+            raise ValueError("all takes must have the same chain (parents)")
+        by_subject: dict[str, list[SpineTake]] = {}
+        for t in takes:
+            by_subject.setdefault(t.subject or t.name, []).append(t)
+        L, B = [], []
+        for group in by_subject.values():
+            L.append(np.mean([t.base.rest_lengths / t.trunk_scale for t in group], axis=0))
+            B.append(np.stack([rot.mean(np.stack([t.base.rest_rotations[s] for t in group]))
+                               for s in range(par.shape[0] - 1)]))  # fmt: skip
+        Bs = np.stack(B)
+        mean_rot = np.stack([rot.mean(Bs[:, s]) for s in range(Bs.shape[1])])
+        return cls(par, np.mean(L, axis=0), mean_rot, takes[0].base.names)
+
+    def base_for(self, scale: float | SpineTake | Motion) -> SpineBase:
+        """The base of a target skeleton: ``scale`` is a trunk size (m), a take or a motion."""
+        if isinstance(scale, SpineTake):
+            s = scale.trunk_scale
+        elif isinstance(scale, Motion):
+            s = trunk_scale(scale)
+        else:
+            s = float(scale)
+        if not (np.isfinite(s) and s > 0):
+            raise ValueError(f"trunk scale must be positive; got {s}")
+        return SpineBase(self.parents, self.unit_lengths * s, self.rest_rotations, self.names)
+
+
+def rebase(take: SpineTake, base: SpineBase | SpineTemplate) -> SpineTake:
+    """The take re-encoded against another base (a :class:`SpineTemplate` is scaled to it)."""
+    b = base.base_for(take) if isinstance(base, SpineTemplate) else base
+    if not isinstance(b, SpineBase) or b.n_points != take.base.n_points:
+        raise ValueError("base must be a SpineBase or SpineTemplate of the take's chain")
+    rep = encode(take.points, take.root_rotations, b, take.rep.frame_time)
+    return SpineTake(
+        take.name, take.subject, take.X, rep, b, take.points, take.root_rotations, take.removed,
+        take.trunk_scale,
+    )  # fmt: skip
+
+
 # ------------------------------------------------------------------------------- datasets
 
 
@@ -479,6 +588,8 @@ class SpineTake:
 
     ``points`` are the true control points and ``root_rotations`` the pelvis frames, both in
     the normalised (root-removed, facing +Z) coordinates, so the pelvis sits at the origin.
+    ``trunk_scale`` is the rigid skeleton's trunk size in metres (:func:`trunk_scale`), the
+    only body measure a take without spine markers offers for scaling a template base.
     """
 
     name: str
@@ -489,6 +600,7 @@ class SpineTake:
     points: FloatArray
     root_rotations: FloatArray
     removed: RootTransform
+    trunk_scale: float = 1.0
 
     @property
     def n_frames(self) -> int:
@@ -505,7 +617,7 @@ def _make_take(
     Q = norm.rotations[:, 0]  # the root's local rotation is its world rotation
     b = base or fit_base(P, Q, parents, names)
     rep = encode(P, Q, b, rigid.frame_time)
-    return SpineTake(name, subject, X, rep, b, P, Q, removed)
+    return SpineTake(name, subject, X, rep, b, P, Q, removed, trunk_scale(norm))
 
 
 def take_from_markers(
@@ -578,13 +690,25 @@ class SpineDataset:
         return out
 
 
-def make_dataset(takes: Sequence[SpineTake], step: int = 1, dynamics: bool = True) -> SpineDataset:
+def make_dataset(
+    takes: Sequence[SpineTake],
+    step: int = 1,
+    dynamics: bool = True,
+    template: SpineTemplate | None = None,
+) -> SpineDataset:
     """Stack takes into a :class:`SpineDataset`, keeping every ``step``-th frame.
 
     The dynamics are computed on the full-rate take first, so subsampling only thins the rows.
+    With ``template`` every take is first :func:`rebase`-d on the template scaled to its trunk,
+    so all takes share one origin for ratios and rotations and test takes are decoded without
+    their own spine (the honest set-up for unseen subjects).
     """
     if not takes:
         raise ValueError("takes must not be empty")
+    if step < 1:
+        raise ValueError(f"step must be >= 1; got {step}")
+    if template is not None:
+        takes = [rebase(t, template) for t in takes]
     S = takes[0].rep.n_segments
     if any(t.rep.n_segments != S or t.X.shape[1] != takes[0].X.shape[1] for t in takes):
         raise ValueError("all takes must have the same chain and input layout")

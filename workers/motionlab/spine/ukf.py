@@ -172,10 +172,21 @@ def smooth_spine(rep: SpineRepresentation, cutoff_hz: float = 6.0) -> SpineRepre
     return SpineRepresentation.from_parts(L, rot.exp(logs), rep.frame_time)
 
 
-def jitter(points: ArrayLike) -> float:
-    """Mean squared second difference of control points (T, K, 3) in metres -> mm²/frame²."""
+def jitter(points: ArrayLike, root_rotations: ArrayLike | None = None) -> float:
+    """Mean squared second difference of control points (T, K, 3) in metres -> mm²/frame².
+
+    With ``root_rotations`` (T, 4) the points (pelvis at the origin) are first turned into the
+    pelvis frame, so only the spine's own shape counts and not the body's rotation it hangs
+    from - which a spine filter neither causes nor should remove (a fast-turning pelvis
+    dominates the world-frame figure).
+    """
     P = np.asarray(points, dtype=np.float64)
     if P.ndim != 3 or P.shape[-1] != 3 or P.shape[0] < 3:
         raise ValueError(f"points must have shape (T >= 3, K, 3); got {P.shape}")
+    if root_rotations is not None:
+        Q = np.asarray(root_rotations, dtype=np.float64)
+        if Q.shape != (P.shape[0], 4):
+            raise ValueError(f"root_rotations must have shape ({P.shape[0]}, 4); got {Q.shape}")
+        P = rot.rotate(rot.conjugate(rot.normalize(Q))[:, None], P - P[:, :1])
     d2 = P[2:] - 2 * P[1:-1] + P[:-2]
     return float(np.mean(np.sum(d2 * d2, axis=-1)) * 1e6)

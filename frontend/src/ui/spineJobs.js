@@ -1,0 +1,96 @@
+/**
+ * DOM-free shaping of the spine jobs' results for the job page: the learner comparison of
+ * spine_train (train/test error, jitter, the selected learner) and its evaluation tables.
+ */
+
+export const SPINE_JOB_TYPES = ['spine_train', 'spine_reconstruct', 'spine_exaggerate'];
+
+export const spineViewUrl = (take) => `/spine/${encodeURIComponent(take)}/`;
+
+const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? v : null);
+
+/**
+ * A learner's jitter as {column: number}: a bare number is one column (''), a mapping such
+ * as {none, ukf, smoother} (per temporal filter) gives one column per key.
+ */
+function jitterCells(v) {
+  if (num(v) !== null) return { '': v };
+  const out = {};
+  if (v && typeof v === 'object') for (const [k, x] of Object.entries(v)) if (num(x) !== null) out[k] = x;
+  return out;
+}
+
+/**
+ * One row per learner named in train_mse / test_mse / jitter, sorted by test error (then
+ * train error; learners without numbers last), the selected one flagged, plus its ratio to
+ * the global PCA baseline when both are known.
+ * @returns {{name, train, test, jitter: Object<string, number>, selected, vsPca}[]}
+ */
+export function learnerRows(metrics) {
+  const m = metrics && typeof metrics === 'object' ? metrics : {};
+  const train = m.train_mse && typeof m.train_mse === 'object' ? m.train_mse : {};
+  const test = m.test_mse && typeof m.test_mse === 'object' ? m.test_mse : {};
+  const jitter = m.jitter && typeof m.jitter === 'object' ? m.jitter : {};
+  const names = [...new Set([...Object.keys(test), ...Object.keys(train), ...Object.keys(jitter)])];
+  const pca = num(test.global_pca);
+  const rows = names.map((name) => {
+    const t = num(test[name]);
+    return {
+      name,
+      train: num(train[name]),
+      test: t,
+      jitter: jitterCells(jitter[name]),
+      selected: name === m.selected,
+      vsPca: t !== null && pca !== null && pca > 0 && name !== 'global_pca' ? t / pca : null,
+    };
+  });
+  const key = (r) => (r.test ?? r.train ?? Infinity);
+  rows.sort((a, b) => key(a) - key(b) || a.name.localeCompare(b.name));
+  return rows;
+}
+
+/** Jitter columns over all rows, in first-seen order ('' = a single unnamed column). */
+export function jitterColumns(rows) {
+  const cols = [];
+  for (const r of rows) for (const k of Object.keys(r.jitter || {})) if (!cols.includes(k)) cols.push(k);
+  return cols;
+}
+
+/** metrics entries the learner table and the tables do not show (e.g. a filter summary). */
+export function otherMetrics(metrics) {
+  const shown = new Set(['train_mse', 'test_mse', 'jitter', 'selected', 'units', 'tables']);
+  return Object.fromEntries(Object.entries(metrics || {}).filter(([k]) => !shown.has(k)));
+}
+
+/** The best (lowest) finite value of a column, to highlight it. */
+export function bestOf(rows, key) {
+  let best = null;
+  for (const r of rows) if (num(r[key]) !== null && (best === null || r[key] < best)) best = r[key];
+  return best;
+}
+
+/** Column keys of a list of records, in first-seen order. */
+export function tableColumns(rows) {
+  const cols = [];
+  for (const r of Array.isArray(rows) ? rows : []) {
+    if (!r || typeof r !== 'object') continue;
+    for (const k of Object.keys(r)) if (!cols.includes(k)) cols.push(k);
+  }
+  return cols;
+}
+
+/** Tables of metrics.tables as [{name, columns, rows}] (non-list entries are skipped). */
+export function metricTables(metrics) {
+  const tables = metrics?.tables;
+  if (!tables || typeof tables !== 'object') return [];
+  return Object.entries(tables)
+    .filter(([, rows]) => Array.isArray(rows) && rows.length > 0)
+    .map(([name, rows]) => ({ name, columns: tableColumns(rows), rows: rows.filter((r) => r && typeof r === 'object') }));
+}
+
+/** The take a spine job produced (or null): spine_reconstruct and spine_exaggerate. */
+export function spineResultTake(job) {
+  if (!job || !['spine_reconstruct', 'spine_exaggerate'].includes(job.type)) return null;
+  const t = job.result?.take;
+  return Number.isInteger(t) || (typeof t === 'string' && /^\d+$/.test(t)) ? String(t) : null;
+}

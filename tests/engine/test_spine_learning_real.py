@@ -1,0 +1,106 @@
+"""Learning quality of the spine engine on real captures (issue 6 acceptance, chapter 8).
+
+Leave one subject out over the CMU C3D captures (01 jumps, 85 breakdance x2, 02 punches):
+template base from the training subjects, hyper-parameters by subject-grouped blocked CV on the
+training subjects only, every learner scored by the same control-point error in cm². The
+evaluation is :func:`tests.bench.bench_spine.leave_one_subject_out` (the benchmark prints the
+same figures); here on every 8th frame to stay well under 90 s on one core.
+
+Targets the engine does not meet are strict xfails carrying the numbers measured at the time
+(``bench_spine.py``, every 4th frame): if a change makes them pass, the xfail turns red and the
+reason must be updated.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from tests.bench.bench_spine import FILES, leave_one_subject_out, load_takes
+from tests.conftest import data_dir, skip_or_fail
+
+pytestmark = pytest.mark.data
+
+STEP = 8
+
+
+@pytest.fixture(scope="module")
+def loso(motion_data_dir: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    takes = load_takes(data_dir())
+    if takes is None:
+        skip_or_fail(f"the CMU C3D captures {sorted(f for f, _ in FILES.values())} are absent")
+    assert takes is not None
+    return leave_one_subject_out(takes, step=STEP)
+
+
+def _show(rows: list[dict[str, Any]], keys: tuple[str, ...]) -> str:
+    return "; ".join(
+        f"{r['held-out subject']}: " + ", ".join(f"{k}={r[k]:.3g}" for k in keys) for r in rows
+    )
+
+
+def test_every_subject_is_held_out_and_every_learner_is_scored(loso) -> None:
+    rows, _ = loso
+    assert [r["held-out subject"] for r in rows] == ["01", "85", "02"]
+    for r in rows:
+        for k in ("mean", "nearest neighbour", "global PCA", "final 8.3", "selected"):
+            assert np.isfinite(r[k]) and r[k] > 0
+
+
+def test_the_selected_learner_beats_global_pca_by_15_percent_and_nearest_neighbour(loso) -> None:
+    rows, _ = loso
+    info = _show(rows, ("selected", "global PCA", "nearest neighbour"))
+    for r in rows:
+        assert r["selected / global PCA"] <= 0.85, info
+        assert r["selected"] < r["nearest neighbour"], info
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "final 8.3 < nearest neighbour holds for held-out subjects 01 (35.0 vs 47.1 cm²) and 02 "
+        "(59.6 vs 87.7) but not 85 (127.6 vs 79.0): breakdance poses lie outside what jumps "
+        "and punches taught the per-cluster linear maps"
+    ),
+)
+def test_the_final_method_beats_nearest_neighbour_on_every_subject(loso) -> None:
+    rows, _ = loso
+    info = _show(rows, ("final 8.3", "nearest neighbour"))
+    assert all(r["final 8.3"] < r["nearest neighbour"] for r in rows), info
+
+
+def test_the_final_method_beats_nearest_neighbour_on_most_subjects(loso) -> None:
+    rows, _ = loso
+    info = _show(rows, ("final 8.3", "nearest neighbour"))
+    assert sum(r["final 8.3"] < r["nearest neighbour"] for r in rows) >= 2, info
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "final 8.3 / mean measured 0.86 (01), 1.30 (85), 0.58 (02); target <= 0.45. With the "
+        "honest set-up (no test spine in the base) the best learner, ridge, reaches 0.75, "
+        "0.63, 0.31 of the mean"
+    ),
+)
+def test_the_final_method_is_at_most_045_of_the_mean_predictor(loso) -> None:
+    rows, _ = loso
+    info = _show(rows, ("final 8.3", "mean"))
+    assert all(r["final / mean"] <= 0.45 for r in rows), info
+
+
+def test_the_causal_ukf_cuts_jitter_70_percent_raising_the_error_at_most_3(loso) -> None:
+    _, filt = loso
+    assert len(filt) == 8  # 4 test takes x (final, selected)
+    for r in filt:
+        assert r["UKF jitter cut %"] >= 70.0, r
+        assert r["UKF error change %"] <= 3.0, r
+
+
+def test_the_offline_smoother_does_not_raise_the_error(loso) -> None:
+    _, filt = loso
+    for r in filt:
+        assert r["smoother error change %"] <= 0.0, r
+        assert r["smoother jitter cut %"] > 70.0, r

@@ -1,0 +1,306 @@
+"""Handlers of the deformable-skeleton pipeline (dissertation chapter 8).
+
+``spine_train`` learns a spine from takes with a deformable spine (C3D trunk markers, CMU /
+Character Creator BVH spines); ``spine_reconstruct`` puts a learned spine into any take that maps
+to the 17 standard joints; ``spine_exaggerate`` turns the squash-and-stretch knob. Generated takes
+are stored like every generated take (``laban.save_generated``) plus their spine data
+(``spine.npz`` beside the take's arrays), in one transaction, so a failure leaves nothing.
+"""
+
+from __future__ import annotations
+
+import uuid
+from typing import Any
+
+import numpy as np
+from django.db import transaction
+
+from learning import services as job_services
+from learning.models import Job, TrainedModel
+from motionlab.io.c3d import MarkerData
+from motionlab.kinematics import Motion
+from motionlab.spine import pipeline
+from motionlab.spine.representation import SpineRepresentation
+from motionlab.spine.ukf import filter_spine
+from motions import services as motion_services
+from motions import storage
+from motions.models import Take
+
+from . import plots
+from .context import JobContext
+from .laban import save_generated
+
+SPINE_FILE = "spine.npz"
+COLORS = ["#1b4965", "#e4572e", "#76b041", "#ffc914", "#8e5572", "#17bebb", "#2b2d42"]
+
+
+# ---------------------------------------------------------------------------- loading
+
+
+def spine_file(take: Take) -> Any:
+    return storage.media_path(f"{take.data_path}/{SPINE_FILE}")
+
+
+def read_spine(take: Take) -> pipeline.SpineData | None:
+    """The stored spine data of a deformable take, or None."""
+    path = spine_file(take)
+    if not path.is_file():
+        return None
+    return pipeline.spine_from_bytes(path.read_bytes())
+
+
+def take_markers(take: Take) -> MarkerData:
+    info = take.markers
+    return MarkerData(
+        labels=tuple(info.labels),
+        rate=float(info.rate),
+        units=info.units,
+        positions=motion_services.load_markers(take),
+        first_frame=1,
+    )
+
+
+def take_source(take: Take) -> MarkerData | Motion:
+    """A take's own data: marker trajectories (C3D) or its motion (BVH)."""
+    if take.kind == Take.Kind.MARKERS:
+        return take_markers(take)
+    return motion_services.load_motion(take)
+
+
+def own_spine(take: Take) -> pipeline.SpineData:
+    """Stored spine data, else the spine in the take's own data (C3D trunk, BVH spine)."""
+    stored = read_spine(take)
+    if stored is not None:
+        return stored
+    source = take_source(take)
+    if isinstance(source, MarkerData):
+        data = pipeline.spine_data_from_markers(source)
+    else:
+        data = pipeline.spine_data_from_bvh(source)
+    data.meta = {"rigid_take": take.pk, "model": None}
+    return data
+
+
+def rigid_input(take: Take) -> Motion:
+    """The rigid body the learner reads: a BVH take's motion, or the 17-joint fit of a C3D."""
+    source = take_source(take)
+    if isinstance(source, MarkerData):
+        from motionlab.spine.markersets import fit_rigid_skeleton
+
+        return fit_rigid_skeleton(source)
+    return source
+
+
+def load_spine_model(row: TrainedModel) -> pipeline.SpineModel:
+    art = job_services.load_model_artifact(row)
+    if art.get("kind") != "SpineModel":
+        raise ValueError(f"model {row.pk} is not a spine model")
+    arrays = pipeline.arrays_from_bytes(storage.media_path(art["arrays"]).read_bytes())
+    return pipeline.load_model(art["spec"], arrays)
+
+
+# ---------------------------------------------------------------------------- saving
+
+
+def save_deformable(
+    job: Job, data: pipeline.SpineData, name: str, sources: list[Take], **provenance: Any
+) -> Take:
+    """The deformable take and its spine data, together or not at all."""
+    motion = pipeline.deformable_motion(data)
+    payload = pipeline.spine_to_bytes(data)
+    with transaction.atomic():
+        take = save_generated(job, motion, name, sources, **provenance)
+        try:
+            storage.atomic_write(spine_file(take), payload)
+            Take.objects.filter(pk=take.pk).update(data_bytes=storage.folder_bytes(take.data_path))
+        except BaseException:
+            storage.remove_take_dir(take.data_path)
+            raise
+    return take
+
+
+def _ratio_plot(
+    plot_id: str,
+    title: str,
+    segments: list[str],
+    frame_time: float,
+    lengths: np.ndarray,
+    truth: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Length ratios over time of the three segments that stretch most (true vs reconstructed)."""
+    t = np.arange(lengths.shape[0]) * frame_time
+    ref = lengths if truth is None else truth
+    order = np.argsort(-np.var(ref, axis=0))[:3]
+    series = []
+    for k, s in enumerate(order):
+        color = COLORS[k % len(COLORS)]
+        label = segments[s]
+        if truth is not None:
+            series.append(plots.series(f"{label} true", t, truth[:, s], color=color))
+            label += " reconstructed"
+        series.append(plots.series(label, t, lengths[:, s], color=color))
+    return plots.plot(plot_id, title, "line", "time (s)", "length ratio l_i", series)
+
+
+def _data_plot(plot_id: str, title: str, data: pipeline.SpineData) -> dict[str, Any]:
+    rep = data.representation()
+    return _ratio_plot(plot_id, title, data.segments, data.frame_time, rep.lengths)
+
+
+# ---------------------------------------------------------------------------- handlers
+
+
+def _train_item(take: Take) -> tuple[Any, float, Any]:
+    source = take_source(take)
+    subject = take.performer.name if take.performer else f"take-{take.pk}"
+    st = pipeline.spine_take(source, name=take.name, subject=subject)
+    return st, pipeline.source_trunk(source), source
+
+
+def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
+    p = job.params
+    ids, test_ids = list(p["takes"]), list(p["test_takes"])
+    rows = {t.pk: t for t in Take.objects.filter(pk__in=ids + test_ids).select_related("markers")}
+    missing = [i for i in ids + test_ids if i not in rows]
+    if missing:
+        raise ValueError(f"takes {missing} no longer exist")
+    train: list[Any] = []
+    test: list[Any] = []
+    trunks: list[float] = []
+    for k, i in enumerate(ids + test_ids):
+        ctx.progress(0.02 + 0.1 * k / len(ids + test_ids), f"spine data of {rows[i].name}")
+        st, trunk, _ = _train_item(rows[i])
+        (train if i in ids else test).append(st)
+        if i in ids:
+            trunks.append(trunk)
+
+    def say(f: float, m: str) -> None:
+        ctx.progress(0.12 + 0.7 * f, m)
+
+    model, metrics = pipeline.train_spine(
+        train, test, algorithm=p.get("algorithm"), params=p.get("params") or {}, progress=say,
+        step=int(p.get("step", 4)), tables=bool(p.get("tables", True)), trunks=trunks,
+    )  # fmt: skip
+    ctx.progress(0.85, "plots")
+    keys = list(metrics["test_mse"])
+    ctx.plots.append(
+        plots.plot(
+            "spine-errors",
+            "Spine error per learner (train vs held-out test takes)",
+            "bar",
+            "learner",
+            "mean squared control-point error (cm² for metres)",
+            [
+                plots.series(
+                    "train", list(range(len(keys))), [metrics["train_mse"][k] for k in keys]
+                ),
+                plots.series(
+                    "test", list(range(len(keys))), [metrics["test_mse"][k] for k in keys]
+                ),
+            ],
+            x_ticks=keys,
+            note=f"selected: {metrics['selected']}",
+        )
+    )
+    tk = test[0]
+    raw = model.predict(tk.X, tk.rep.frame_time)
+    rec = filter_spine(SpineRepresentation.from_parts(raw.lengths, raw.rotations, raw.frame_time))
+    names = list(tk.base.names) or [f"p{i}" for i in range(tk.base.n_points)]
+    segments = [f"{names[int(tk.base.parents[i])]}-{names[i]}" for i in range(1, len(names))]
+    ctx.plots.append(
+        _ratio_plot(
+            "length-ratios",
+            f"Length ratios on test take {rows[test_ids[0]].name}: true vs reconstructed (UKF)",
+            segments,
+            tk.rep.frame_time,
+            rec.lengths,
+            tk.rep.lengths,
+        )
+    )
+    ctx.progress(0.92, "storing the model")
+    spec, arrays = pipeline.save_model(model)
+    relpath = f"models/{uuid.uuid4().hex}.npz"
+    path = storage.media_path(relpath)
+    storage.atomic_write(path, pipeline.arrays_to_bytes(arrays))
+    try:
+        row = job_services.create_trained_model(
+            algorithm="spine",
+            name=f"spine ({metrics['selected']})",
+            artifact={"kind": "SpineModel", "spec": spec, "arrays": relpath},
+            params={
+                "algorithm": p.get("algorithm"),
+                "selected": metrics["selected"],
+                "params": model.params,
+                "test_takes": test_ids,
+                "chain": list(model.template.names),
+            },
+            metrics=metrics,
+            training_takes=[rows[i] for i in ids],
+            job=job,
+            user=job.created_by,
+        )
+    except BaseException:
+        path.unlink(missing_ok=True)
+        raise
+    return {"model": row.pk, "metrics": metrics}
+
+
+def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
+    p = job.params
+    row = TrainedModel.objects.get(pk=p["model"])
+    take = Take.objects.select_related("markers", "skeleton", "performer").get(pk=p["take"])
+    filt = p.get("filter", "ukf")
+    ctx.progress(0.1, "loading the model and the take")
+    model = load_spine_model(row)
+    motion = rigid_input(take)
+    ctx.progress(0.3, f"reconstructing the spine ({filt})")
+    data, jit = pipeline.reconstruct(model, motion, filt)
+    data.meta = {"rigid_take": take.pk, "model": row.pk, "filter": filt}
+    ctx.progress(0.7, "storing the deformable take")
+    new = save_deformable(
+        job, data, f"{take.name} (deformable spine)", [take],
+        model=row.pk, rigid_take=take.pk, filter=filt,
+    )  # fmt: skip
+    ctx.plots.append(_data_plot("length-ratios", "Reconstructed length ratios", data))
+    return {
+        "take": new.pk,
+        "model": row.pk,
+        "source_take": take.pk,
+        "frames": data.n_frames,
+        "jitter": jit,
+    }
+
+
+def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
+    p = job.params
+    take = Take.objects.select_related("markers", "skeleton", "performer").get(pk=p["take"])
+    c, variant, limbs = float(p["c"]), p.get("variant", "stable"), bool(p.get("limbs", False))
+    ctx.progress(0.1, "loading the spine")
+    data = own_spine(take)
+    before = data.ranges()
+    ctx.progress(0.4, f"exaggerating (c={c:g}, {variant})")
+    out = data.with_knob(c, variant, limbs)
+    out.meta = {**data.meta, "source_take": take.pk}
+    after = out.ranges()
+    new = save_deformable(
+        job, out, f"{take.name} (spine c={c:g}, {variant})", [take],
+        c=c, variant=variant, limbs=limbs, rigid_take=data.meta.get("rigid_take"),
+        model=data.meta.get("model"),
+    )  # fmt: skip
+    ctx.plots.append(_data_plot("length-ratios", f"Length ratios at c={c:g} ({variant})", out))
+    return {
+        "take": new.pk,
+        "source_take": take.pk,
+        "c": c,
+        "variant": variant,
+        "limbs": limbs,
+        "limb_weights": out.limb_weights() if limbs else {},
+        "ranges": {**after, "input": before},
+    }
+
+
+HANDLERS = {
+    "spine_train": handle_spine_train,
+    "spine_reconstruct": handle_spine_reconstruct,
+    "spine_exaggerate": handle_spine_exaggerate,
+}
