@@ -101,6 +101,29 @@ class IntensityTrainParams(serializers.Serializer):
         required=False, help_text="feature set (default: the one that transfers best)"
     )
     discriminant = serializers.ChoiceField(choices=("lda", "fisher"), default="lda")
+    reference = serializers.ChoiceField(
+        choices=("none", "neutral"),
+        default="none",
+        help_text=(
+            "neutral: score each take against the neutral take(s) of its movement (speed ratios, "
+            "posture offsets); transfers across movements better than absolute speeds"
+        ),
+    )
+    aggregate = serializers.ChoiceField(
+        choices=("frames", "mean"),
+        required=False,
+        help_text="frames: LDA on frames, majority of moving frames; mean: one row per take",
+    )
+    window = serializers.FloatField(
+        required=False, min_value=0.0, max_value=10.0, help_text="feature smoothing window (s)"
+    )
+    neutral_takes = take_list(
+        required=False,
+        help_text=(
+            "the neutral takes to compare with (reference=neutral); default: the takes of the "
+            "same content whose style is 'normal' or 'neutral'"
+        ),
+    )
 
     def validate_features(self, value: str) -> str:
         from motionlab.laban.features import FEATURE_SETS
@@ -116,6 +139,11 @@ class IntensityTrainParams(serializers.Serializer):
             raise serializers.ValidationError("a take cannot be both high and low")
         if len(high) + len(low) < 3:
             raise serializers.ValidationError("cross-validation needs at least 3 takes")
+        neutral = {t.pk for t in attrs.get("neutral_takes") or []}
+        if neutral & (high | low):
+            raise serializers.ValidationError("a neutral reference take cannot also be high or low")
+        if neutral and attrs.get("reference") != "neutral":
+            raise serializers.ValidationError("neutral_takes need reference='neutral'")
         return attrs
 
 
@@ -125,6 +153,13 @@ class IntensityClassifyParams(serializers.Serializer):
     title = "Classify intensity"
     model = ModelRef("intensity", help_text="a model from intensity_train")
     takes = take_list(help_text="takes to classify")
+    neutral_takes = take_list(
+        required=False,
+        help_text=(
+            "for a model trained with reference=neutral: the neutral takes to compare with "
+            "(default: the same content's takes of style 'normal' or 'neutral')"
+        ),
+    )
 
 
 def numbers(**kwargs: Any) -> serializers.ListField:

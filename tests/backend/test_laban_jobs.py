@@ -269,3 +269,78 @@ def test_personality_train_and_apply_on_style_labels(researcher):
     assert applied.state == "succeeded", applied.error
     assert applied.result["after"] >= applied.result["before"]
     assert Take.objects.get(pk=applied.result["takes"][0]).source == "generated"
+
+
+def styled_take(phrase: str, level: str, seed: int, style: str = "", content: str = "") -> Take:
+    intensity = {"low": 0.5, "neutral": 1.0, "high": 1.5}[level]
+    motion = synthetic.phrase(phrase, intensity=intensity, seconds=3.0, seed=seed)
+    return motion_services.create_take_from_motion(
+        motion=motion,
+        meta=motion_services.TakeMeta(
+            name=f"synthetic {phrase} {level} {seed}",
+            content=content or phrase,
+            style=style,
+            intensity=level if level != "neutral" else "neutral",
+        ),
+        source=Take.Source.SYNTHETIC,
+    )
+
+
+def test_a_neutral_reference_model_compares_each_take_with_its_movements_normal_take(researcher):
+    high = [styled_take("wave", "high", s) for s in range(3)]
+    low = [styled_take("wave", "low", s) for s in range(3, 6)]
+    styled_take("wave", "neutral", 9, style="normal")  # found by content and style
+    response = researcher.post(
+        "/api/jobs/",
+        {
+            "type": "intensity_train",
+            "params": {
+                "high_takes": [t.pk for t in high],
+                "low_takes": [t.pk for t in low],
+                "reference": "neutral",
+            },
+        },
+    )
+    assert response.status_code == 202, response.json()
+    job = run(response.json()["job"])
+    assert job.state == "succeeded", job.error
+    assert job.result["reference"] == "neutral" and job.result["take_accuracy"] >= 0.99
+    model = TrainedModel.objects.get(pk=job.result["model"])
+    assert model.params["reference"] == "neutral" and model.params["aggregate"] == "mean"
+
+    unseen = [styled_take("wave", "high", 20), styled_take("wave", "low", 21)]
+    classify = researcher.post(
+        "/api/jobs/",
+        {
+            "type": "intensity_classify",
+            "params": {"model": model.pk, "takes": [t.pk for t in unseen]},
+        },
+    )
+    done = run(classify.json()["job"])
+    assert done.state == "succeeded", done.error
+    assert [t["label"] for t in done.result["takes"]] == ["high", "low"]
+
+    orphan = styled_take("wave", "high", 22, content="a movement nobody did normally")
+    failed = run(
+        researcher.post(
+            "/api/jobs/",
+            {"type": "intensity_classify", "params": {"model": model.pk, "takes": [orphan.pk]}},
+        ).json()["job"]
+    )
+    assert failed.state == "failed" and "no neutral reference" in failed.error
+
+
+def test_neutral_takes_need_the_neutral_reference_and_cannot_be_training_takes(
+    researcher, intensity_takes
+):
+    high, low = intensity_takes
+    ids = {"high_takes": [t.pk for t in high], "low_takes": [t.pk for t in low]}
+    for params in (
+        {**ids, "neutral_takes": [high[0].pk], "reference": "neutral"},
+        {**ids, "neutral_takes": [styled_take("wave", "neutral", 30).pk]},
+    ):
+        error = assert_error_shape(
+            researcher.post("/api/jobs/", {"type": "intensity_train", "params": params}), 400
+        )
+        assert "neutral" in str(error["fields"])
+    assert not Job.objects.exists()

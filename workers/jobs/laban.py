@@ -28,6 +28,48 @@ def load_takes(ids: list[int]) -> list[tuple[Take, Any]]:
     return [(takes[i], motion_services.load_motion(takes[i])) for i in ids]
 
 
+#: Styles that mark a take as the neutral rendition of its movement (Bandai: "normal").
+NEUTRAL_STYLES = ("normal", "neutral")
+
+
+def neutral_references(
+    takes: list[Take], explicit: list[tuple[Take, Any]] | None
+) -> list[list[Any]]:
+    """For each take, the neutral takes of its movement (``reference="neutral"`` models).
+
+    With ``explicit`` (the job's ``neutral_takes``) a take gets those of its own content, or all
+    of them when none shares it. Otherwise the database is asked for captured or synthetic
+    takes of the same content whose style is in :data:`NEUTRAL_STYLES`, preferring the same
+    performer. A take with no reference is a clear error, not a silent fallback.
+    """
+    out: list[list[Any]] = []
+    cache: dict[int, Any] = {}
+    for take in takes:
+        if explicit is not None:
+            same = [m for t, m in explicit if t.content == take.content]
+            out.append(same or [m for _, m in explicit])
+            continue
+        qs = (
+            Take.objects.filter(content=take.content, style__in=NEUTRAL_STYLES)
+            .exclude(pk=take.pk)
+            .exclude(source=Take.Source.GENERATED)
+            .select_related("skeleton")
+        )
+        refs = list(qs)
+        if take.performer_id is not None:
+            refs = [t for t in refs if t.performer_id == take.performer_id] or refs
+        if not take.content or not refs:
+            raise ValueError(
+                f"take {take.pk} ({take.name!r}) has no neutral reference: no other take of "
+                f"content {take.content!r} has style 'normal' or 'neutral'; pass neutral_takes"
+            )
+        for t in refs:
+            if t.pk not in cache:
+                cache[t.pk] = motion_services.load_motion(t)
+        out.append([cache[t.pk] for t in refs])
+    return out
+
+
 def _without_predictions(report: dict[str, Any]) -> dict[str, Any]:
     return {
         k: (_without_predictions(v) if isinstance(v, dict) else v)
@@ -36,10 +78,14 @@ def _without_predictions(report: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _projection_plot(model: li.IntensityClassifier, items: list[tuple[Take, Any, str]]) -> dict:
+def _projection_plot(
+    model: li.IntensityClassifier,
+    items: list[tuple[Take, Any, str]],
+    references: list[list[Any]] | None = None,
+) -> dict:
     lines = []
-    for take, motion, label in items:
-        proj = li.projection(model, motion)
+    for i, (take, motion, label) in enumerate(items):
+        proj = li.projection(model, motion, references[i] if references else None)
         lines.append(
             plots.series(
                 f"{take.name} ({label})",
@@ -89,19 +135,36 @@ def handle_intensity_train(job: Job, ctx: JobContext) -> dict[str, Any]:
     motions = [m for _, m in high] + [m for _, m in low]
     labels = ["high"] * len(high) + ["low"] * len(low)
     groups = [t.pk for t, _ in high] + [t.pk for t, _ in low]
+    reference = p.get("reference", "none")
+    if reference == "neutral":
+        defaults = dict(li.NEUTRAL_REFERENCE_MODEL)
+        defaults.update({k: p[k] for k in ("features", "aggregate", "window") if p.get(k)})
+    else:
+        defaults = {"features": p.get("features") or lf.DEFAULT_FEATURES}
+        defaults.update({k: p[k] for k in ("aggregate", "window") if p.get(k) is not None})
+    defaults.pop("reference", None)
     clf = li.IntensityClassifier(
-        features=p.get("features") or lf.DEFAULT_FEATURES,
         side=p.get("side", "both"),
         discriminant=p.get("discriminant", "lda"),
+        reference=reference,
+        **defaults,
     )
+    refs = None
+    if reference == "neutral":
+        ctx.progress(0.05, "finding each take's neutral reference")
+        explicit = load_takes(p["neutral_takes"]) if p.get("neutral_takes") else None
+        refs = neutral_references([t for t, _ in high + low], explicit)
     ctx.progress(0.15, "grouped cross-validation by take")
-    report = li.evaluate(motions, labels, groups, classifier=clf, n_splits=min(5, len(set(groups))))
+    report = li.evaluate(
+        motions, labels, groups, classifier=clf, n_splits=min(5, len(set(groups))),
+        references=refs,
+    )  # fmt: skip
     ctx.progress(0.6, "fitting the final model on all takes")
-    clf.fit(motions, labels)
+    clf.fit(motions, labels, references=refs)
     metrics = _without_predictions(report)
     ctx.progress(0.75, "plots")
     items = [(t, m, "high") for t, m in high] + [(t, m, "low") for t, m in low]
-    ctx.plots.append(_projection_plot(clf, items))
+    ctx.plots.append(_projection_plot(clf, items, refs))
     ctx.plots.append(_embedding_plot(clf, motions, labels))
     ctx.plots.append(
         plots.heatmap(
@@ -118,7 +181,14 @@ def handle_intensity_train(job: Job, ctx: JobContext) -> dict[str, Any]:
         algorithm="intensity",
         name=f"intensity ({clf.features}, {clf.side})",
         artifact={"kind": "IntensityClassifier", "classifier": clf.to_dict()},
-        params={k: p.get(k) for k in ("side", "features", "discriminant")},
+        params={
+            "side": clf.side,
+            "features": clf.features,
+            "discriminant": clf.discriminant,
+            "reference": clf.reference,
+            "aggregate": clf.aggregate,
+            "window": clf.window,
+        },
         metrics=metrics,
         training_takes=[t for t, _ in high + low],
         job=job,
@@ -134,6 +204,7 @@ def handle_intensity_train(job: Job, ctx: JobContext) -> dict[str, Any]:
         "classes": ["high", "low"],
         "features": clf.features,
         "side": clf.side,
+        "reference": clf.reference,
     }
 
 
@@ -144,10 +215,16 @@ def handle_intensity_classify(job: Job, ctx: JobContext) -> dict[str, Any]:
     )
     out, lines = [], []
     items = load_takes(job.params["takes"])
+    refs: list[Any] = [None] * len(items)
+    if clf.reference == "neutral":
+        explicit = (
+            load_takes(job.params["neutral_takes"]) if job.params.get("neutral_takes") else None
+        )
+        refs = neutral_references([t for t, _ in items], explicit)
     for i, (take, motion) in enumerate(items):
         ctx.progress(0.1 + 0.8 * i / len(items), f"classifying {take.name}")
-        verdict = clf.classify_take(motion)
-        frames = clf.predict_frames(motion)
+        verdict = clf.classify_take(motion, refs[i])
+        frames = clf.predict_frames(motion, refs[i])
         out.append(
             {
                 "take": take.pk,
