@@ -8,6 +8,8 @@ is committed and visible to it.
 from __future__ import annotations
 
 import os
+import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -136,3 +138,85 @@ def wait_for_job(client, job_id: int, timeout: float = 90.0) -> dict:
             return body
         time.sleep(0.2)
     raise AssertionError(f"job {job_id} did not finish in {timeout} s: {body}")
+
+
+# ---------------------------------------------------------------- a private broker
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class PrivateRedis:
+    def __init__(self, tmp: Path) -> None:
+        self.port = _free_port()
+        self.tmp = tmp
+        self.proc: subprocess.Popen | None = None
+
+    @property
+    def url(self) -> str:
+        return f"redis://127.0.0.1:{self.port}/0"
+
+    def start(self) -> None:
+        self.proc = subprocess.Popen(
+            [
+                "redis-server",
+                "--port",
+                str(self.port),
+                "--bind",
+                "127.0.0.1",
+                "--save",
+                "",
+                "--appendonly",
+                "no",
+                "--dir",
+                str(self.tmp),
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise RuntimeError("private redis did not start")
+
+    def stop(self) -> None:
+        if self.proc:
+            self.proc.terminate()
+            self.proc.wait(timeout=10)
+            self.proc = None
+
+
+@pytest.fixture
+def private_redis(tmp_path, monkeypatch):
+    if not shutil.which("redis-server"):
+        skip_or_fail("redis-server is not installed")
+    redis = PrivateRedis(tmp_path)
+    redis.start()
+    from jobs.celery_app import app
+
+    monkeypatch.setattr(app.conf, "broker_write_url", redis.url)
+    monkeypatch.setattr(app.conf, "broker_read_url", redis.url)
+    drop_pooled_connections(app)
+    yield redis
+    redis.stop()
+    monkeypatch.undo()
+    drop_pooled_connections(app)
+
+
+def drop_pooled_connections(app) -> None:
+    """Forget pooled broker connections so the next publish connects to the configured URL.
+
+    Celery caches both a connection pool and a producer pool bound to the old URL; neither
+    has a public reset (``app.close()`` also unregisters the app), hence the private names.
+    """
+    if app._pool is not None:
+        app._pool.force_close_all()
+        app._pool = None
+    app.amqp._producer_pool = None

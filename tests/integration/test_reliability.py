@@ -9,11 +9,9 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import threading
 import time
-from pathlib import Path
 
 import pytest
 from django.contrib.auth.models import Group, User
@@ -26,7 +24,12 @@ from motions import services as motion_services
 from motions.models import Take
 from tests.conftest import skip_or_fail
 
-from .conftest import start_worker, wait_for_job, wait_for_ping, worker_database_url
+from .conftest import (
+    start_worker,
+    wait_for_job,
+    wait_for_ping,
+    worker_database_url,
+)
 
 pytestmark = [pytest.mark.integration, pytest.mark.django_db(transaction=True)]
 
@@ -85,85 +88,6 @@ def test_a_worker_killed_mid_job_is_retried_and_leaves_no_half_written_takes(wor
         assert not generated.exists()
         retried = client.post(f"/api/jobs/{job_id}/retry/").json()["job"]
         assert wait_for_job(client, retried, timeout=180)["state"] == "succeeded"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class PrivateRedis:
-    def __init__(self, tmp: Path) -> None:
-        self.port = _free_port()
-        self.tmp = tmp
-        self.proc: subprocess.Popen | None = None
-
-    @property
-    def url(self) -> str:
-        return f"redis://127.0.0.1:{self.port}/0"
-
-    def start(self) -> None:
-        self.proc = subprocess.Popen(
-            [
-                "redis-server",
-                "--port",
-                str(self.port),
-                "--bind",
-                "127.0.0.1",
-                "--save",
-                "",
-                "--appendonly",
-                "no",
-                "--dir",
-                str(self.tmp),
-            ],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        deadline = time.monotonic() + 10
-        while time.monotonic() < deadline:
-            try:
-                socket.create_connection(("127.0.0.1", self.port), timeout=0.2).close()
-                return
-            except OSError:
-                time.sleep(0.05)
-        raise RuntimeError("private redis did not start")
-
-    def stop(self) -> None:
-        if self.proc:
-            self.proc.terminate()
-            self.proc.wait(timeout=10)
-            self.proc = None
-
-
-@pytest.fixture
-def private_redis(tmp_path, monkeypatch):
-    if not shutil.which("redis-server"):
-        skip_or_fail("redis-server is not installed")
-    redis = PrivateRedis(tmp_path)
-    redis.start()
-    from jobs.celery_app import app
-
-    monkeypatch.setattr(app.conf, "broker_write_url", redis.url)
-    monkeypatch.setattr(app.conf, "broker_read_url", redis.url)
-    drop_pooled_connections(app)
-    yield redis
-    redis.stop()
-    monkeypatch.undo()
-    drop_pooled_connections(app)
-
-
-def drop_pooled_connections(app) -> None:
-    """Forget pooled broker connections so the next publish connects to the configured URL.
-
-    Celery caches both a connection pool and a producer pool bound to the old URL; neither
-    has a public reset (``app.close()`` also unregisters the app), hence the private names.
-    """
-    if app._pool is not None:
-        app._pool.force_close_all()
-        app._pool = None
-    app.amqp._producer_pool = None
 
 
 def test_a_stopped_broker_gives_503_keeps_reads_working_and_recovers(private_redis):

@@ -20,3 +20,9 @@ CSRF_COOKIE_SECURE = True
 SECURE_HSTS_SECONDS = env.int("DJANGO_HSTS_SECONDS", default=31536000)
 SECURE_HSTS_INCLUDE_SUBDOMAINS = True
 SECURE_HSTS_PRELOAD = True
+# Container health checks (docker-compose.yml) call /healthz and /readyz over plain HTTP on
+# loopback, inside the container: they must not be redirected to HTTPS nor refused as an
+# unknown host. Everything else still is.
+SECURE_REDIRECT_EXEMPT = [r"^healthz$", r"^readyz$"]
+ALLOWED_HOSTS = list(ALLOWED_HOSTS)  # noqa: F405
+ALLOWED_HOSTS += [h for h in ("127.0.0.1", "localhost") if h not in ALLOWED_HOSTS]
