@@ -89,3 +89,36 @@ class Command(BaseCommand):
                 )
                 n += 1
         self.stdout.write(f"Created {n} synthetic demo takes (labelled synthetic).")
+        self._spine()
+
+    def _spine(self) -> None:
+        """A rig with a deforming five-joint spine, and a job that makes its deformable take.
+
+        The job runs on the demo's worker once it starts, so the spine view (/spine/<take>/)
+        has a take with stored spine data to show right away.
+        """
+        from learning import services as job_services
+
+        take = services.create_take_from_motion(
+            motion=synthetic.spine_rig(seconds=6.0, fps=60.0, seed=0, style=1.2),
+            meta=services.TakeMeta(
+                name="synthetic spine rig (CMU joint names)",
+                performer="Synthetic figure",
+                content="spine",
+                labels={"synthetic": "true"},
+            ),
+            source=Take.Source.SYNTHETIC,
+            provenance={"units": "cm", "generator": "motionlab.synthetic.spine_rig"},
+        )
+        owner = get_user_model().objects.filter(is_superuser=True).order_by("pk").first()
+        try:
+            job = job_services.submit_job(
+                job_type="spine_exaggerate", params={"take": take.pk, "c": 1.0}, user=owner
+            )
+        except Exception as exc:  # the demo still works without it; say why
+            self.stdout.write(f"Could not queue the spine demo job: {exc}")
+            return
+        self.stdout.write(
+            f"Queued job {job.pk} (spine_exaggerate on take {take.pk}); its deformable take "
+            "appears in /takes/ and opens in /spine/<take>/."
+        )

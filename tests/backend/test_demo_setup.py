@@ -1,0 +1,37 @@
+"""`make demo`'s database: demo_setup makes labelled synthetic takes and a spine demo job."""
+
+from __future__ import annotations
+
+import io
+
+import pytest
+from django.core.management import call_command
+
+from learning.models import Job
+from motions.models import Take
+
+pytestmark = pytest.mark.django_db
+
+
+def test_demo_setup_builds_synthetic_takes_and_a_deformable_take_once(monkeypatch):
+    monkeypatch.setenv("DJANGO_SUPERUSER_PASSWORD", "a-Demo-pw-chosen-by-the-user-4")
+    monkeypatch.delenv("MOTION_DATA_DIR", raising=False)
+    out = io.StringIO()
+    call_command("demo_setup", stdout=out)
+    takes = Take.objects.all()
+    assert takes.count() >= 9 and all(t.source == Take.Source.SYNTHETIC for t in takes)
+    job = Job.objects.get(type="spine_exaggerate")
+    assert job.state == "queued" and "Queued job" in out.getvalue()
+
+    from jobs.tasks import run_job
+
+    run_job(job.pk)  # what the demo's worker does once it starts
+    job.refresh_from_db()
+    assert job.state == "succeeded", job.error
+    deformable = Take.objects.get(pk=job.result["take"])
+    assert deformable.source == Take.Source.GENERATED
+
+    again = io.StringIO()
+    call_command("demo_setup", stdout=again)  # a second `make demo` reuses the first's
+    assert "reusing it" in again.getvalue()
+    assert Job.objects.filter(type="spine_exaggerate").count() == 1
