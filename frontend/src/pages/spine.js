@@ -2,6 +2,7 @@ import '../styles/spine.css';
 import { createJob, getFrames, getMe, getSpine, getTake } from '../api/index.js';
 import { TimeChart } from '../charts/TimeChart.js';
 import { badge, el } from '../ui/dom.js';
+import { bindTransport } from '../ui/transport.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
 import { jobPageUrl } from '../ui/jobs.js';
 import {
@@ -33,7 +34,6 @@ import { SpineOverlay } from '../viewer/SpineOverlay.js';
  */
 
 const COLORS = { rigid: '#8fa3bf', deformable: '#ffa94d', spine: '#ffe066', preview: '#f472b6' };
-const SPEEDS = [0.1, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 3, 4];
 const PREVIEW_DEBOUNCE_MS = 220;
 const CREATE_ROLES = ['researcher', 'admin'];
 
@@ -378,30 +378,7 @@ async function createExaggerated() {
 // ---- wiring ---------------------------------------------------------------------------
 
 function bindControls() {
-  $('btn-play').addEventListener('click', () => viewer.toggle());
-  $('btn-back').addEventListener('click', () => viewer.step(-1));
-  $('btn-fwd').addEventListener('click', () => viewer.step(1));
-  $('btn-camera').addEventListener('click', () => viewer.frameCamera());
-  const scrub = $('scrubber');
-  let resume = false;
-  scrub.addEventListener('pointerdown', () => {
-    scrub.dataset.dragging = '1';
-    resume = viewer.playing;
-    viewer.pause();
-  });
-  const endDrag = () => {
-    if (!scrub.dataset.dragging) return;
-    delete scrub.dataset.dragging;
-    if (resume) viewer.play();
-    resume = false;
-  };
-  scrub.addEventListener('pointerup', endDrag);
-  scrub.addEventListener('pointercancel', endDrag);
-  scrub.addEventListener('input', () => viewer.setFrame(Number(scrub.value)));
-  const speed = $('speed');
-  speed.replaceChildren(...SPEEDS.map((s) => el('option', { value: String(s), text: `${s}×` })));
-  speed.addEventListener('change', () => viewer.setSpeed(Number(speed.value)));
-  $('loop').addEventListener('change', (e) => viewer.setLoop(e.target.checked));
+  bindTransport(viewer);
   $('overlay').addEventListener('change', (e) => {
     viewer.setLayout(e.target.checked ? 'overlay' : 'side');
     updateHud();

@@ -1,6 +1,7 @@
 import '../styles/viewer.css';
 import { getFrames, getJob, getTake } from '../api/index.js';
 import { badge, el } from '../ui/dom.js';
+import { bindTransport } from '../ui/transport.js';
 import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
 import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
@@ -16,7 +17,6 @@ import { MotionViewer } from '../viewer/MotionViewer.js';
 
 const FAMILY_COLORS = { low: '#4cc2ff', generated: '#b197fc', high: '#ffa94d' };
 
-const SPEEDS = [0.1, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 3, 4];
 
 const ui = {
   ids: [],
@@ -411,30 +411,7 @@ async function runFamily(viewer, jobId, params) {
 }
 
 function bindControls(viewer) {
-  $('btn-play').addEventListener('click', () => viewer.toggle());
-  $('btn-back').addEventListener('click', () => viewer.step(-1));
-  $('btn-fwd').addEventListener('click', () => viewer.step(1));
-  $('btn-camera').addEventListener('click', () => viewer.frameCamera());
-  const scrub = $('scrubber');
-  let resumeAfterScrub = false;
-  scrub.addEventListener('pointerdown', () => {
-    scrub.dataset.dragging = '1';
-    resumeAfterScrub = viewer.playing;
-    viewer.pause();
-  });
-  const endDrag = () => {
-    if (!scrub.dataset.dragging) return;
-    delete scrub.dataset.dragging;
-    if (resumeAfterScrub) viewer.play();
-    resumeAfterScrub = false;
-  };
-  scrub.addEventListener('pointerup', endDrag);
-  scrub.addEventListener('pointercancel', endDrag);
-  scrub.addEventListener('input', () => viewer.setFrame(Number(scrub.value)));
-  const speed = $('speed');
-  speed.replaceChildren(...SPEEDS.map((s) => el('option', { value: String(s), text: `${s}×` })));
-  speed.addEventListener('change', () => viewer.setSpeed(Number(speed.value)));
-  $('loop').addEventListener('change', (e) => viewer.setLoop(e.target.checked));
+  bindTransport(viewer);
   $('overlay').addEventListener('change', (e) => viewer.setLayout(e.target.checked ? 'overlay' : 'side'));
   $('follow').addEventListener('change', (e) => viewer.setFollowRoot(e.target.checked));
 
