@@ -64,7 +64,7 @@ FILES = {
 SUBJECTS = ("01", "85", "02")
 STEP = 4  # rows kept for learning (dynamics are computed at the full 120 Hz first)
 #: The learners every table row reports (default_learners names).
-FINAL = "final 8.3 (k=8, d=9)"
+FINAL = "final 8.3 (k=4, all components, ridge 0.03)"
 
 
 def data_dir() -> Path:
@@ -72,12 +72,23 @@ def data_dir() -> Path:
     return Path(os.environ.get("MOTION_DATA_DIR", here.parent / "shared" / "data"))
 
 
-def load_takes(root: Path | None = None) -> list[SpineTake] | None:
-    """The CMU takes of :data:`FILES`, or None when any is missing."""
+def load_takes(root: Path | None = None, mirror: bool = False) -> list[SpineTake] | None:
+    """The CMU takes of :data:`FILES`, or None when any is missing.
+
+    With ``mirror`` every take is followed by its left/right mirrored copy (``mirrored``,
+    name ending in ``~``; :func:`~motionlab.spine.markersets.mirror_markers`), used only to
+    train: a subject's takes stay contiguous, as subject-grouped CV folds need.
+    """
     root = root or data_dir()
     if not all((root / f).is_file() for f, _ in FILES.values()):
         return None
-    return [take_from_markers(read_c3d(root / f), name=n, subject=s) for n, (f, s) in FILES.items()]
+    out = []
+    for n, (f, s) in FILES.items():
+        markers = read_c3d(root / f)
+        out.append(take_from_markers(markers, name=n, subject=s))
+        if mirror:
+            out.append(take_from_markers(markers, name=n + "~", subject=s, mirror=True))
+    return out
 
 
 def families(layout: Any) -> dict[str, dict[str, Any]]:
@@ -85,11 +96,18 @@ def families(layout: Any) -> dict[str, dict[str, Any]]:
     qb = layout.quaternion_blocks
     w = posture_weights(dynamics=False) * POSE_WIDTH
 
-    def final(k: int, clip: float | None) -> FinalSpineModel:
+    def final(k: int, d: int | None, ridge: float | None) -> FinalSpineModel:
         return FinalSpineModel(
-            k, None, 9, quaternion_blocks=qb, feature_weights=w, pose_only=True,
-            clip_weights=clip,
+            k, None, d, quaternion_blocks=qb, feature_weights=w, pose_only=True, ridge=ridge,
         )  # fmt: skip
+
+    # The final method's grid (as the job's GRIDS["final"]): the dissertation's read-out (d=9,
+    # least squares) and the regularised one (all components, ridge r on the PCA weights),
+    # for 2, 4 and 8 clusters.
+    final_grid = [(9, None), *((None, r) for r in (0.03, 0.1, 0.3))]
+
+    def final_name(k: int, d: int | None, r: float | None) -> str:
+        return f"final 8.3 (k={k}, " + (f"d={d})" if r is None else f"all d, ridge {r:g})")
 
     return {
         "nearest neighbour": {
@@ -99,9 +117,7 @@ def families(layout: Any) -> dict[str, dict[str, Any]]:
             f"global PCA (d={d})": GlobalPCARegressor(d, qb, pose_only=True) for d in (8, 16)
         },
         "final 8.3": {
-            f"final 8.3 (k={k}, d=9{', clip 1 sd' if c else ''})": final(k, c)
-            for k in (8, 16, 32)
-            for c in (None, 1.0)
+            final_name(k, d, r): final(k, d, r) for k in (2, 4, 8) for d, r in final_grid
         },
         "ridge": {f"ridge (alpha={a:g})": SpineRidge(a) for a in (0.3, 1.0, 3.0, 10.0)},
         "mixture of Gaussians": {
@@ -115,7 +131,7 @@ def _err(P: np.ndarray, T: np.ndarray) -> float:
 
 
 def leave_one_subject_out(
-    takes: list[SpineTake], step: int = STEP, filter_step: int = 1
+    takes: list[SpineTake], step: int = STEP, filter_step: int = 1, mirror: bool = False
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Errors per held-out subject (cm²) and the temporal filters' effect on its takes.
 
@@ -124,18 +140,26 @@ def leave_one_subject_out(
     test take and method (final, selected) with the UKF's jitter cut and error change and the
     smoother's error change, on full-rate (every ``filter_step``-th frame) predictions.
     Jitter is measured in the pelvis frame (:func:`~motionlab.spine.ukf.jitter`).
+
+    With ``mirror`` the mirrored copies among ``takes`` (:func:`load_takes` with ``mirror``)
+    augment the training subjects for every learner alike; the template comes from the
+    original takes, CV folds are scored on original rows only, and no mirrored take is ever
+    tested on. Without it (default, what the ``spine_train`` job does) the copies are dropped.
     """
     rows, filt_rows = [], []
+    if not mirror:
+        takes = [t for t in takes if not t.mirrored]
     for held in SUBJECTS:
         train_takes = [t for t in takes if t.subject != held]
-        test_takes = [t for t in takes if t.subject == held]
-        template = SpineTemplate.fit(train_takes)
+        test_takes = [t for t in takes if t.subject == held and not t.mirrored]
+        template = SpineTemplate.fit([t for t in train_takes if not t.mirrored])
         tr = make_dataset(train_takes, step=step, template=template)
         te = make_dataset(test_takes, step=step, template=template)
+        original = ~np.array([tr.takes[i].mirrored for i in tr.take_index], dtype=bool)
         gap = max(1, 120 // step)  # one second at 120 Hz
         chosen: dict[str, tuple[str, Any, float]] = {}
         for fam, cands in families(tr.layout).items():
-            name, scores = choose_by_cv(cands, tr, gap=gap)
+            name, scores = choose_by_cv(cands, tr, gap=gap, score_rows=original)
             chosen[fam] = (name, cands[name], scores[name])
         sel = min(chosen, key=lambda f: chosen[f][2])
         learners = {
@@ -192,7 +216,7 @@ def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
     core), best of a few repeats: on a shared machine wall-clock time also counts the waits
     for the other processes. Wall-clock figures are reported beside them.
     """
-    template = SpineTemplate.fit(takes)
+    template = SpineTemplate.fit([t for t in takes if not t.mirrored])
     full = make_dataset(takes, step=1, template=template)
     idx = np.resize(np.arange(len(full.X)), n_train)
     X10, Y10 = full.X[idx], full.Y[idx]
@@ -231,11 +255,12 @@ def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
 
 
 def main() -> None:
-    takes = load_takes()
+    takes = load_takes(mirror=True)
     if takes is None:
         print("### Spine engine\n\nskipped: CMU C3D captures not found under", data_dir())
         return
     rows, filt_rows = leave_one_subject_out(takes)
+    mirrored, mirrored_filt = leave_one_subject_out(takes, mirror=True)
     sp = speed(takes)
     print("### Spine engine (deformable skeleton, dissertation ch. 8)\n")
     print("Leave-one-subject-out spine error: mean squared control-point position error after")
@@ -244,6 +269,12 @@ def main() -> None:
     print("training subjects). Targets: selected / global PCA <= 0.85, selected < NN,")
     print("final < NN, final / mean <= 0.45.\n")
     print(markdown_table(rows) + "\n")
+    print("Experiment: the same with the training takes augmented by their left/right mirrored")
+    print("copies (mirror_markers; every learner alike, CV scored and tests run on original")
+    print("takes only; the spine_train job does not augment):\n")
+    print(markdown_table(mirrored) + "\n")
+    print("Temporal filters of the mirror-augmented models (columns as below):\n")
+    print(markdown_table(mirrored_filt) + "\n")
     print("Temporal filters on full-rate test predictions (jitter in the pelvis frame; the last")
     print("column in the root-removed body frame, where the pelvis's own rotation adds jitter no")
     print("spine filter touches). Targets: UKF jitter cut >= 70 % with error change <= +3 %;")

@@ -150,6 +150,13 @@ def test_choose_by_cv_prefers_the_learner_that_generalises_to_another_subject() 
     cands = {"ridge": SpineRidge(1.0), "mean": default_learners(ds.layout)["mean"]}
     name, scores = choose_by_cv(cands, ds, gap=10)
     assert name == "ridge" and scores["ridge"] < 0.5 * scores["mean"], scores
+    # score_rows: folds are scored on the marked rows only (e.g. not on mirrored copies).
+    first = ds.take_index == 0
+    rows = ~first | (ds.frame_index < 600)
+    _, part = choose_by_cv(cands, ds, gap=10, score_rows=rows)
+    assert part != scores and set(part) == set(scores)
+    with pytest.raises(ValueError, match="score_rows"):
+        choose_by_cv(cands, ds, gap=10, score_rows=np.ones(3, dtype=bool))
 
 
 def test_spine_ridge_matches_scikit_learn_ridge_on_the_pose_columns() -> None:

@@ -139,3 +139,44 @@ def test_bad_shapes_raise_value_errors() -> None:
 def test_markdown_table() -> None:
     text = markdown_table([{"learner": "mean", "mse": 1.23456}])
     assert "| learner | mse |" in text and "1.235" in text
+
+
+def test_final_models_ridge_readout_is_ridge_regression_within_one_cluster() -> None:
+    """With one cluster, all components and no quaternions, the regularised 8.3 read-out is
+    exactly ridge regression (penalty ``ridge`` x mean input variance per frame)."""
+    X, Y = synthetic(300)
+    Ylin = Y[:, :2]  # ratios only: no quaternion blocks
+    r = 0.05
+    m = FinalSpineModel(1, None, None, ridge=r).fit(X, Ylin)
+    a = r * X.var(axis=0).mean() * X.shape[0]
+    ref = Ridge(alpha=a).fit(X, Ylin)
+    assert_allclose(m.predict(X[:50]), ref.predict(X[:50]), atol=1e-8)
+    # ridge -> 0 is the dissertation's least-squares read-out.
+    d = 6
+    small = FinalSpineModel(4, None, d, ridge=1e-12, quaternion_blocks=LAYOUT.quaternion_blocks)
+    plain = FinalSpineModel(4, None, d, quaternion_blocks=LAYOUT.quaternion_blocks)
+    assert_allclose(small.fit(X, Y).predict(X[:40]), plain.fit(X, Y).predict(X[:40]), atol=1e-5)
+    with pytest.raises(ValueError, match="ridge"):
+        FinalSpineModel(2, ridge=-1.0).fit(X, Y)
+    with pytest.raises(ValueError, match="n_components"):
+        FinalSpineModel(2, None, 0).fit(X, Y)
+
+
+def test_final_model_options_merge_small_clusters_and_keep_predict_one_exact() -> None:
+    X, Y = synthetic(400)
+    qb = LAYOUT.quaternion_blocks
+    m = FinalSpineModel(12, None, None, ridge=0.03, min_cluster_size=60, quaternion_blocks=qb)
+    m.fit(X, Y)
+    free = FinalSpineModel(12, None, None, ridge=0.03, quaternion_blocks=qb).fit(X, Y)
+    assert m.n_clusters_ < free.n_clusters_
+    labels = np.argmax(m.cluster_log_probabilities(X), axis=1)
+    assert set(np.unique(labels)) <= set(range(m.n_clusters_))
+    batch = m.predict(X[:20])
+    one = np.stack([m.predict_one(x) for x in X[:20]])
+    assert_allclose(one, batch, atol=1e-9)
+    s = FinalSpineModel(4, None, 4, standardize=True, quaternion_blocks=qb).fit(X * 3.0, Y)
+    assert_allclose(
+        np.stack([s.predict_one(x) for x in 3.0 * X[:5]]), s.predict(3.0 * X[:5]), atol=1e-9
+    )
+    with pytest.raises(ValueError, match="min_cluster_size"):
+        FinalSpineModel(2, min_cluster_size=0).fit(X, Y)

@@ -57,14 +57,6 @@ def test_the_selected_learner_beats_global_pca_by_15_percent_and_nearest_neighbo
         assert r["selected"] < r["nearest neighbour"], info
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "final 8.3 < nearest neighbour holds for held-out subjects 01 (35.0 vs 47.1 cm²) and 02 "
-        "(59.6 vs 87.7) but not 85 (127.6 vs 79.0): breakdance poses lie outside what jumps "
-        "and punches taught the per-cluster linear maps"
-    ),
-)
 def test_the_final_method_beats_nearest_neighbour_on_every_subject(loso) -> None:
     rows, _ = loso
     info = _show(rows, ("final 8.3", "nearest neighbour"))
@@ -80,9 +72,12 @@ def test_the_final_method_beats_nearest_neighbour_on_most_subjects(loso) -> None
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "final 8.3 / mean measured 0.86 (01), 1.30 (85), 0.58 (02); target <= 0.45. With the "
-        "honest set-up (no test spine in the base) the best learner, ridge, reaches 0.75, "
-        "0.63, 0.31 of the mean"
+        "final 8.3 / mean measured 0.90 (01), 0.57 (85), 0.32 (02) every 4th frame (0.73, 0.53, "
+        "0.32 every 8th); target <= 0.45. The regularised per-cluster read-out (ridge, all "
+        "components, chosen by subject CV) cut held-out 85 from 127.6 to 56.0 cm² and 02 from "
+        "59.6 to 32.4, but 01's mean is already close (40.7 cm²): 0.45x needs 18.3 and no "
+        "learner measured gets there (ridge 30.6; the final method with left/right mirror "
+        "augmentation of the training takes 20.6, i.e. 0.59 of that set-up's mean, 85 0.50)"
     ),
 )
 def test_the_final_method_is_at_most_045_of_the_mean_predictor(loso) -> None:

@@ -145,3 +145,32 @@ def test_a_bvh_rig_with_a_spine_gives_a_chain_with_unit_ratios(motion_data_dir, 
     assert_allclose(take.rep.lengths, 1.0, atol=1e-9)
     X, _, _ = rigid_features(read_bvh(path))
     assert X.shape[1] == 159
+
+
+@pytest.mark.parametrize("path", data_files("cmu-mocap/c3d/01_01.c3d"), ids=lambda p: p.name)
+def test_mirrored_captures_reflect_the_trunk_and_keep_the_back_marker_on_its_side(
+    motion_data_dir, path
+) -> None:
+    from motionlab.spine.markersets import mirror_markers
+
+    markers = read_c3d(path)
+    ms = detect_marker_set(markers.labels)
+    mirrored = mirror_markers(markers, ms)
+    # Mirroring twice gives the capture back, the single-sided back marker included.
+    twice = mirror_markers(mirrored, ms)
+    ok = np.isfinite(markers.positions)
+    assert_allclose(twice.positions[ok], markers.positions[ok], atol=1e-6)
+    i, j = markers.labels.index("LSHO"), markers.labels.index("RSHO")
+    assert_allclose(mirrored.positions[:, i, 1:], markers.positions[:, j, 1:], equal_nan=True)
+    orig = take_from_markers(markers, ms)
+    mirr = take_from_markers(markers, ms, mirror=True)
+    assert mirr.mirrored and not orig.mirrored
+    # In the root-normalised frame (facing +Z, left +X) the midline points are reflected.
+    mid = [ms.chain_names.index(n) for n in ("T10", "C7", "STRN", "CLAV")]
+    flip = np.array([-1.0, 1.0, 1.0])
+    err = np.linalg.norm(mirr.points[:, mid] - orig.points[:, mid] * flip, axis=-1)
+    assert err.max() < 1e-9
+    # The right back marker stays right of the spine (-X) in both.
+    back = ms.chain_names.index("RBAC")
+    for t in (orig, mirr):
+        assert np.median(t.points[:, back, 0] - t.points[:, mid[0], 0]) < 0

@@ -368,6 +368,22 @@ def _lstsq_map(C: FloatArray, nx: int, rcond: float = 1e-6) -> FloatArray:
     return np.linalg.pinv(Cx, rcond=rcond) @ Cy
 
 
+def _ridge_map(C: FloatArray, lam: FloatArray, nx: int, alpha: float) -> FloatArray:
+    """``A`` with ``y_t = (x - m_x) @ A``: PCA weights from the input part, regularised.
+
+    ``C`` (d, nx + ny) are principal components of joint ``[x, y]`` vectors with variances
+    ``lam`` (d,). The weights minimise ``|C_xᵀ w - (x - m_x)|² + alpha Σ w_i² / lam_i``, a
+    Gaussian prior with the components' own variances (the posterior mean of probabilistic PCA
+    with input noise ``alpha``); ``alpha -> 0`` gives :func:`_lstsq_map`. The map equals the
+    conditional expectation ``Σ_yx (Σ_xx + alpha I)⁻¹`` of the rank-d joint covariance, so
+    with all components kept it is ridge regression within the cluster.
+    """
+    Cx, Cy = C[:, :nx], C[:, nx:]
+    lam = np.maximum(np.asarray(lam, dtype=np.float64), 1e-12)
+    G = Cx @ Cx.T + alpha * np.diag(1.0 / lam)
+    return Cx.T @ np.linalg.solve(G, Cy)
+
+
 class GlobalPCARegressor(RegressorMixin, BaseEstimator):
     """PCA on joint ``[input, output]`` vectors; the output from the input part (8.2.1).
 
@@ -740,6 +756,27 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
     a pose unlike any training pose (another subject's repertoire) then cannot drive a
     cluster's linear map far outside the spines that cluster has seen.
 
+    Regularisation options for unseen subjects (off by default, so the defaults are the
+    method as 8.3 writes it; :func:`default_learners` and the job's CV grid choose them):
+
+    * ``ridge`` = r: step (3) finds each cluster's PCA weights by *regularised* least squares,
+      ``min |C_xᵀ w - (x - m_x)|² + a Σ w_i² / λ_i`` with ``λ_i`` the component variances and
+      ``a = r`` times the average input variance (:func:`_ridge_map`). It is still the 8.3
+      step - the spine read off the cluster's PCA from the input part - with a Gaussian prior
+      on the weights; the map is the conditional expectation ``Σ_yx (Σ_xx + a I)⁻¹`` of the
+      cluster's rank-d covariance. Plain least squares lets a pose outside the training
+      repertoire drive the weights along input directions of tiny variance (measured: the
+      held-out breakdance subject at 128 cm² against 79 for nearest neighbour).
+    * ``n_components=None`` keeps every component (``d = F + D``); with ``ridge`` the cluster
+      map is then ridge regression within the cluster and the blend a mixture of ridge
+      experts, gated by the Gaussian cluster probabilities.
+    * ``min_cluster_size`` = m: clusters with fewer than ``m`` training frames (``m`` in
+      (0, 1): that fraction of them) are merged into their nearest k-means centre before the
+      PCA (a handful of frames cannot support a covariance; with one cluster left the model
+      is a single PCA read-out).
+    * ``standardize``: every input column to unit training variance before the weights (off;
+      measured worse on unseen subjects: it enlarges nearly constant columns).
+
     :meth:`predict_one` is the single-frame path (precomputed matrices, no scikit-learn calls,
     only the ``top`` clusters' maps evaluated).
     """
@@ -748,7 +785,7 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         self,
         n_clusters: int = 32,
         threshold: float | None = None,
-        n_components: int = 9,
+        n_components: int | None = 9,
         reg: float = 0.02,
         top: int = 4,
         cluster_on: str = "output",
@@ -761,6 +798,9 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         binary_questions: float | None = None,
         pose_only: bool = False,
         clip_weights: float | None = None,
+        ridge: float | None = None,
+        min_cluster_size: float | None = None,
+        standardize: bool = False,
     ) -> None:
         self.n_clusters = n_clusters
         self.threshold = threshold
@@ -777,12 +817,56 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         self.binary_questions = binary_questions
         self.pose_only = pose_only
         self.clip_weights = clip_weights
+        self.ridge = ridge
+        self.min_cluster_size = min_cluster_size
+        self.standardize = standardize
+
+    def _column_weights(self, Xraw: FloatArray) -> FloatArray | None:
+        """Square roots of the column weights applied to the inputs (None: unweighted)."""
+        w = None if self.feature_weights is None else np.asarray(self.feature_weights, float)
+        if w is not None and w.shape != (Xraw.shape[1],):
+            raise ValueError(f"feature_weights must have shape ({Xraw.shape[1]},); got {w.shape}")
+        if not self.standardize:
+            return None if w is None else np.sqrt(w)
+        # Every column to unit training variance (times its weight); constant columns stay.
+        sd = Xraw.std(axis=0)
+        inv = np.where(sd > 1e-9, 1.0 / np.maximum(sd, 1e-9), 1.0)
+        return inv if w is None else inv * np.sqrt(w)
+
+    def _merge_small(self, km: QuaternionKMeans, Z: FloatArray) -> NDArray[np.intp]:
+        """k-means labels with clusters under ``min_cluster_size`` merged into their nearest."""
+        labels = np.asarray(km.labels_).copy()
+        spec = self.min_cluster_size
+        if spec is None:
+            return labels
+        if isinstance(spec, float) and 0.0 < spec < 1.0:
+            m = spec * labels.size  # a fraction of the training frames
+        elif spec >= 1:
+            m = float(spec)
+        else:
+            raise ValueError(f"min_cluster_size must be >= 1, in (0, 1) or None; got {spec}")
+        counts = np.bincount(labels, minlength=km.n_clusters_)
+        big = np.flatnonzero(counts >= m)
+        if big.size == 0:
+            big = np.array([int(np.argmax(counts))])
+        small = np.isin(labels, big, invert=True)
+        if small.any():
+            L, _, Q, _ = km._split(Z[small])
+            d = km._dist2(
+                L, Q, km._lw, km._qw, km.linear_centers_[big], km.quaternion_centers_[big]
+            )
+            labels[small] = big[np.argmin(d, axis=1)]
+        remap = np.full(km.n_clusters_, -1)
+        remap[big] = np.arange(big.size)
+        return remap[labels]
 
     def fit(self, X: ArrayLike, Y: ArrayLike) -> FinalSpineModel:
         Xa, Ya = _check_xy(X, Y)
         assert Ya is not None
         Xraw = _select(Xa, self.pose_only)
-        Xa = _scaled(Xraw, self.feature_weights)
+        sw = self._column_weights(Xraw)
+        self.input_scale_ = sw
+        Xa = Xraw if sw is None else Xraw * sw
         nx, ny = Xa.shape[1], Ya.shape[1]
         blocks = tuple(self.quaternion_blocks)
         if self.cluster_on == "output":
@@ -797,18 +881,25 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
             ).fit(np.hstack([Xa, Ya]))  # fmt: skip
         else:
             raise ValueError(f"cluster_on must be 'output' or 'joint'; got {self.cluster_on!r}")
-        labels = km.labels_
-        k = km.n_clusters_
+        labels = self._merge_small(km, Ya if self.cluster_on == "output" else np.hstack([Xa, Ya]))
+        k = int(labels.max()) + 1
         qcols = _block_columns(blocks)
+        ridge = self.ridge
+        if ridge is not None and not ridge >= 0:
+            raise ValueError(f"ridge must be >= 0 or None; got {ridge}")
+        ridge_abs = 0.0 if ridge is None else float(ridge) * float(Xa.var(axis=0).mean())
         floor = self.reg * Xa.var(axis=0).mean() + 1e-12
-        d = self.n_components
+        d = nx + ny if self.n_components is None else int(self.n_components)
+        if d < 1:
+            raise ValueError(f"n_components must be >= 1 or None; got {self.n_components}")
+        dx = min(d, nx)  # the input Gaussians have at most nx principal directions
         ow = _output_weight(self.output_weight, Xa, Ya)
         self.output_scale_ = ow
         self.quat_means_ = np.empty((k, len(blocks), 4))
         self.mu_ = np.empty((k, nx + ny))
         self.A_ = np.empty((k, nx, ny))
-        self.basis_ = np.zeros((k, d, nx))
-        self.shrink_ = np.zeros((k, d))
+        self.basis_ = np.zeros((k, dx, nx))
+        self.shrink_ = np.zeros((k, dx))
         clip = self.clip_weights
         if clip is not None and not clip > 0:
             raise ValueError(f"clip_weights must be positive or None; got {clip}")
@@ -828,11 +919,16 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
                 Yj[:, qcols] = rot.log_at(M[None], q).reshape(Yj.shape[0], -1)
             Zj = np.hstack([Xj, Yj * ow])
             mu = Zj.mean(axis=0)
-            _, _, Vt = np.linalg.svd(Zj - mu, full_matrices=False)
+            _, sz, Vt = np.linalg.svd(Zj - mu, full_matrices=False)
             mu[nx:] /= ow
             self.mu_[j] = mu
-            dj = int(min(d, max(Vt.shape[0] - 1, 1)))
-            self.A_[j] = _lstsq_map(Vt[:dj], nx) / ow
+            # n rows have at most n - 1 non-zero components once centred.
+            dj = int(min(d, Vt.shape[0], max(Zj.shape[0] - 1, 1)))
+            if ridge:
+                lam_z = sz[:dj] ** 2 / max(Zj.shape[0], 1)
+                self.A_[j] = _ridge_map(Vt[:dj], lam_z, nx, ridge_abs) / ow
+            else:
+                self.A_[j] = _lstsq_map(Vt[:dj], nx) / ow
             if clip is not None:
                 Pj = np.linalg.pinv(Vt[:dj, :nx], rcond=1e-6)  # (nx, dj): weights from x
                 wj = (Xj - mu[:nx]) @ Pj
@@ -842,7 +938,7 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
             # Probabilistic PCA of the cluster's inputs (see the class docstring).
             _, sx, Vx = np.linalg.svd(Xj - mu[:nx], full_matrices=False)
             lam = sx**2 / max(Xj.shape[0], 1)
-            r = int(min(d, lam.size))
+            r = int(min(dx, lam.size))
             rest = lam[r:].sum() / max(nx - r, 1)
             s2 = max(rest, floor)
             self.sigma2_[j] = s2
@@ -879,7 +975,9 @@ class FinalSpineModel(RegressorMixin, BaseEstimator):
         k, d = self.basis_.shape[:2]
         mu = np.ascontiguousarray(self.mu_[:, :nx])
         blocks = tuple(self.quaternion_blocks)
-        w = None if self.feature_weights is None else np.sqrt(np.asarray(self.feature_weights))
+        w = getattr(self, "input_scale_", None)
+        if w is None and self.feature_weights is not None and not hasattr(self, "input_scale_"):
+            w = np.sqrt(np.asarray(self.feature_weights))  # a model fitted before input_scale_
         fast = {
             "sw": w,
             "mu": mu,
@@ -1160,19 +1258,31 @@ def choose_by_cv(
     dataset: SpineDataset,
     gap: int = 30,
     n_splits: int = 3,
+    score_rows: ArrayLike | None = None,
 ) -> tuple[str, dict[str, float]]:
     """The candidate with the least cross-validated spine error on ``dataset`` (cm²).
 
     Folds come from :func:`blocked_time_splits` with a time ``gap`` (rows): grouped by subject
     when the dataset holds two or more subjects (each fold validates on a subject its model
     has not seen), else ``n_splits`` contiguous blocks. Use it on the training subjects only.
-    Returns the chosen name and every candidate's mean fold error.
+    ``score_rows`` (a boolean mask, default all rows) limits the rows a fold is scored on, e.g.
+    to leave out mirrored augmentation copies (:attr:`~.representation.SpineTake.mirrored`);
+    they still train the other folds. Returns the chosen name and every candidate's mean fold
+    error.
     """
     subjects = dataset.subjects
     if len(set(subjects.tolist())) >= 2:
         folds = blocked_time_splits(len(dataset.X), gap=gap, groups=subjects)
     else:
         folds = blocked_time_splits(len(dataset.X), n_splits, gap=gap)
+    if score_rows is not None:
+        keep = np.asarray(score_rows, dtype=bool)
+        if keep.shape != (len(dataset.X),):
+            raise ValueError(f"score_rows must have shape ({len(dataset.X)},); got {keep.shape}")
+        folds = [(tr, te[keep[te]]) for tr, te in folds]
+        folds = [(tr, te) for tr, te in folds if te.size]
+        if not folds:
+            raise ValueError("score_rows leaves no fold anything to score")
     scores: dict[str, float] = {}
     for name, est in candidates.items():
         errs = []
@@ -1213,7 +1323,10 @@ def default_learners(layout: OutputLayout, n_train: int = 10_000) -> dict[str, A
     All but the MLP read the pose columns of the input only (``pose_only``): on unseen
     subjects the dynamics columns added error for every learner measured (nearest neighbour
     and the final method most). The final method keeps the dissertation's structure
-    (k-means on the spine, PCA per cluster, Gaussian probabilities, slime blending).
+    (k-means on the spine, PCA per cluster, Gaussian probabilities, slime blending) with the
+    per-cluster read-out regularised (``ridge``, all components kept): chosen by
+    leave-one-subject-out CV on the CMU C3D subjects, where the plain least-squares read-out
+    (``n_components=9, ridge=None``) extrapolated badly to unseen subjects.
     """
     qb = layout.quaternion_blocks
     w = posture_weights(dynamics=False) * POSE_WIDTH
@@ -1225,8 +1338,8 @@ def default_learners(layout: OutputLayout, n_train: int = 10_000) -> dict[str, A
         "MLP (log maps)": make_mlp(),
         "mixture of Gaussians (k=8)": MixtureOfGaussiansRegressor(8, pose_only=True),
         "local linear PCA (k=75, d=9)": LocalLinearPCA(75, 9, w, pose_only=True),
-        "final 8.3 (k=8, d=9)": FinalSpineModel(
-            8, None, 9, quaternion_blocks=qb, feature_weights=w, pose_only=True
+        "final 8.3 (k=4, all components, ridge 0.03)": FinalSpineModel(
+            4, None, None, quaternion_blocks=qb, feature_weights=w, pose_only=True, ridge=0.03
         ),
     }
 

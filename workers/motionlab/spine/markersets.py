@@ -55,6 +55,7 @@ __all__ = [
     "frame_from_vectors",
     "hip_centres",
     "marker_positions",
+    "mirror_markers",
     "spine_chain",
     "to_y_up",
 ]
@@ -485,3 +486,72 @@ def spine_chain(
     ms = markerset or detect_marker_set(markers.labels)
     pos = marker_positions(markers, ms, up_axis)
     return np.stack([_centroid(pos, g) for g in ms.chain], axis=1)
+
+
+# ------------------------------------------------------------------- left/right mirror (aug.)
+
+#: Midline trunk markers whose plane is the body's sagittal plane in :func:`mirror_markers`.
+MIDLINE_MARKERS: tuple[str, ...] = ("C7", "T10", "CLAV", "STRN")
+
+
+def _partner(label: str, labels: set[str]) -> str | None:
+    if len(label) > 1 and label[0] in "LR":
+        other = ("R" if label[0] == "L" else "L") + label[1:]
+        if other in labels:
+            return other
+    return None
+
+
+def mirror_markers(
+    markers: MarkerData,
+    markerset: MarkerSet | None = None,
+    midline: tuple[str, ...] = MIDLINE_MARKERS,
+) -> MarkerData:
+    """The capture of the left/right mirrored performer, for data augmentation.
+
+    Positions are reflected across the plane ``x = 0`` (a horizontal axis in every declared
+    protocol, Z-up or Y-up; the heading is removed later, so which vertical plane does not
+    matter) and every ``L*``/``R*`` marker pair swaps labels, so the result is a capture of a
+    plausible body doing the movement with the other side.
+
+    Single-sided markers (a back marker such as RBAC or RBAK with no left partner) would land
+    on the wrong side. The ones the marker set uses are put back on their own side by a
+    second reflection, across the mirrored body's sagittal plane, fitted each frame through the
+    ``midline`` markers (least-squares plane of C7, T10, CLAV, STRN): that is exact for a back
+    that is left/right symmetric and an approximation when the trunk twists (the unseen left
+    back marker is assumed to mirror the right one). Midline markers need no such care.
+    Frames where a midline marker is missing leave the single-sided marker missing (NaN), to
+    be gap-filled like any other gap.
+    """
+    if not isinstance(markers, MarkerData):
+        raise ValueError(f"markers must be MarkerData; got {type(markers).__name__}")
+    ms = markerset or detect_marker_set(markers.labels)
+    labels = list(markers.labels)
+    have = set(labels)
+    index = {lab: i for i, lab in enumerate(labels)}
+    order = [index[_partner(lab, have) or lab] for lab in labels]
+    P = np.array(markers.positions[:, order], dtype=np.float64)
+    P[..., 0] *= -1.0
+    single = sorted(
+        m for m in ms.markers if len(m) > 1 and m[0] in "LR" and _partner(m, have) is None
+    )
+    if single:
+        missing = [m for m in midline if m not in have]
+        if missing:
+            raise ValueError(f"mirroring needs the midline markers {missing} for {single}")
+        mid = P[:, [index[m] for m in midline]]  # (T, M, 3), already mirrored
+        c = mid.mean(axis=1)
+        n = np.full_like(c, np.nan)  # (T, 3) normals of the least-squares planes
+        ok = np.all(np.isfinite(mid), axis=(1, 2))
+        if ok.any():
+            n[ok] = np.linalg.svd(mid[ok] - c[ok, None], full_matrices=False)[2][:, -1]
+        for m in single:
+            i = index[m]
+            d = np.einsum("ti,ti->t", P[:, i] - c, n)
+            P[:, i] = P[:, i] - 2.0 * d[:, None] * n
+    return MarkerData(
+        labels=markers.labels, rate=markers.rate, units=markers.units, positions=P,
+        first_frame=markers.first_frame, raw_labels=markers.raw_labels,
+        analog_labels=markers.analog_labels, analog_rate=markers.analog_rate,
+        analogs=markers.analogs,
+    )  # fmt: skip

@@ -588,6 +588,11 @@ def algorithms() -> list[str]:
 #: Fewest training rows (after thinning) for cross-validated selection to mean anything.
 MIN_TRAIN_ROWS = 100
 
+_FINAL_READOUTS: list[dict[str, Any]] = [
+    {"n_components": 9, "ridge": None},
+    *({"n_components": None, "ridge": r} for r in (0.03, 0.1, 0.3)),
+]
+
 GRIDS: dict[str, list[dict[str, Any]]] = {
     "nearest_neighbour": [{"n_neighbors": 1}, {"n_neighbors": 10}, {"n_neighbors": 25}],
     "global_pca": [{"n_components": 8}, {"n_components": 16}],
@@ -597,7 +602,9 @@ GRIDS: dict[str, list[dict[str, Any]]] = {
         {"n_neighbors": 25, "n_components": 3},
         {"n_neighbors": 75, "n_components": 9},
     ],
-    "final": [{"n_clusters": 8}, {"n_clusters": 16}, {"n_clusters": 32}],
+    # The dissertation's read-out (d=9, plain least squares) beside the regularised one (all
+    # components, ridge-regularised PCA weights; see FinalSpineModel), for 2, 4 and 8 clusters.
+    "final": [{"n_clusters": k, **dr} for k in (2, 4, 8) for dr in _FINAL_READOUTS],
 }
 
 

@@ -49,7 +49,13 @@ from motionlab.kinematics import (
     reduce_to_standard,
 )
 
-from .markersets import MarkerSet, detect_marker_set, fit_rigid_skeleton, spine_chain
+from .markersets import (
+    MarkerSet,
+    detect_marker_set,
+    fit_rigid_skeleton,
+    mirror_markers,
+    spine_chain,
+)
 
 __all__ = [
     "BVH_SPINE_JOINTS",
@@ -575,7 +581,7 @@ def rebase(take: SpineTake, base: SpineBase | SpineTemplate) -> SpineTake:
     rep = encode(take.points, take.root_rotations, b, take.rep.frame_time)
     return SpineTake(
         take.name, take.subject, take.X, rep, b, take.points, take.root_rotations, take.removed,
-        take.trunk_scale,
+        take.trunk_scale, take.mirrored,
     )  # fmt: skip
 
 
@@ -590,6 +596,8 @@ class SpineTake:
     the normalised (root-removed, facing +Z) coordinates, so the pelvis sits at the origin.
     ``trunk_scale`` is the rigid skeleton's trunk size in metres (:func:`trunk_scale`), the
     only body measure a take without spine markers offers for scaling a template base.
+    ``mirrored`` marks a left/right mirrored copy made for training (:func:`take_from_markers`
+    with ``mirror=True``): train on it, never test on it.
     """
 
     name: str
@@ -601,6 +609,7 @@ class SpineTake:
     root_rotations: FloatArray
     removed: RootTransform
     trunk_scale: float = 1.0
+    mirrored: bool = False
 
     @property
     def n_frames(self) -> int:
@@ -609,7 +618,7 @@ class SpineTake:
 
 def _make_take(
     name: str, subject: str, rigid: Motion, points: FloatArray, parents: Sequence[int],
-    names: Sequence[str], tau: float, base: SpineBase | None,
+    names: Sequence[str], tau: float, base: SpineBase | None, mirrored: bool = False,
 ) -> SpineTake:  # fmt: skip
     X, norm, removed = rigid_features(rigid, tau)
     heading = _heading_quat(removed.yaw)[:, None]
@@ -617,7 +626,7 @@ def _make_take(
     Q = norm.rotations[:, 0]  # the root's local rotation is its world rotation
     b = base or fit_base(P, Q, parents, names)
     rep = encode(P, Q, b, rigid.frame_time)
-    return SpineTake(name, subject, X, rep, b, P, Q, removed, trunk_scale(norm))
+    return SpineTake(name, subject, X, rep, b, P, Q, removed, trunk_scale(norm), mirrored)
 
 
 def take_from_markers(
@@ -627,12 +636,23 @@ def take_from_markers(
     subject: str = "",
     tau: float = DEFAULT_TAU,
     base: SpineBase | None = None,
+    mirror: bool = False,
 ) -> SpineTake:
-    """A :class:`SpineTake` from a raw capture: rigid fit for the input, trunk markers as output."""
+    """A :class:`SpineTake` from a raw capture: rigid fit for the input, trunk markers as output.
+
+    With ``mirror`` the take is built from the left/right mirrored capture
+    (:func:`~.markersets.mirror_markers`): training data of the same movement done with the
+    other side, marked ``mirrored``. The rigid skeleton is refitted to the mirrored markers, so
+    its joint frames follow the marker set's own conventions.
+    """
     ms = markerset or detect_marker_set(markers.labels)
+    if mirror:
+        markers = mirror_markers(markers, ms)
     rigid = fit_rigid_skeleton(markers, ms)
     pts = spine_chain(markers, ms)
-    return _make_take(name, subject, rigid, pts, ms.chain_parents, ms.chain_names, tau, base)
+    return _make_take(
+        name, subject, rigid, pts, ms.chain_parents, ms.chain_names, tau, base, mirror
+    )
 
 
 def take_from_bvh(
