@@ -10,7 +10,11 @@ Each role includes what the ones before it may do for reading; writes are grante
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Iterable
 from typing import Any
+
+from django.db import connection
 
 VIEWER = "viewer"
 LABAN_EXPERT = "laban_expert"
@@ -19,15 +23,47 @@ ADMIN = "admin"
 ROLES = (VIEWER, LABAN_EXPERT, RESEARCHER, ADMIN)
 
 
+def remember_roles(user: Any, group_names: Iterable[str]) -> None:
+    """Keep the user's roles on that user object (``common.authentication`` reads them with
+    the token). The object lives for one request, so nothing is cached across requests: a role
+    granted or revoked counts from the next request on."""
+    names = set(group_names) & set(ROLES)
+    if user.is_superuser:
+        names.add(ADMIN)
+    user._ems_roles = frozenset(names)
+
+
+@functools.cache
+def _groups_sql(vendor: str) -> str:
+    """The user's role groups in one statement, written once per database vendor: this runs
+    on every request that is not token-authenticated, and building it with the ORM each time
+    costs several times what the database spends on it."""
+    from django.contrib.auth import get_user_model
+    from django.contrib.auth.models import Group
+
+    def col(model: Any, field: str) -> str:
+        return connection.ops.quote_name(model._meta.get_field(field).column)
+
+    membership = get_user_model().groups.through
+    table = connection.ops.quote_name
+    return (
+        f"SELECT g.{col(Group, 'name')} FROM {table(Group._meta.db_table)} g "
+        f"INNER JOIN {table(membership._meta.db_table)} m "
+        f"ON m.{col(membership, 'group')} = g.{col(Group, 'id')} "
+        f"WHERE m.{col(membership, 'user')} = %s AND g.{col(Group, 'name')} IN "
+        f"({', '.join(['%s'] * len(ROLES))})"
+    )
+
+
 def role_names(user: Any) -> set[str]:
     if user is None or not user.is_authenticated or not user.is_active:
         return set()
     cached = getattr(user, "_ems_roles", None)
     if cached is None:
-        cached = set(user.groups.filter(name__in=ROLES).values_list("name", flat=True))
-        if user.is_superuser:
-            cached.add(ADMIN)
-        user._ems_roles = cached
+        with connection.cursor() as cursor:
+            cursor.execute(_groups_sql(connection.vendor), [user.pk, *ROLES])
+            remember_roles(user, (name for (name,) in cursor.fetchall()))
+        cached = user._ems_roles
     return set(cached)
 
 

@@ -60,13 +60,13 @@ def _open_panel(take: Take, annotator: Any) -> Panel | None:
 
 def create_annotation(*, annotator: Any, take: Take, data: dict[str, Any]) -> EffortAnnotation:
     validate_annotation(take, data)
-    with transaction.atomic():
-        return EffortAnnotation.objects.create(
-            annotator=annotator,
-            take=take,
-            panel=_open_panel(take, annotator),
-            **{k: v for k, v in data.items() if k in _WRITABLE},
-        )
+    # One INSERT, atomic on its own: no transaction round trips around it.
+    return EffortAnnotation.objects.create(
+        annotator=annotator,
+        take=take,
+        panel=_open_panel(take, annotator),
+        **{k: v for k, v in data.items() if k in _WRITABLE},
+    )
 
 
 _WRITABLE = {

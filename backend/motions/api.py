@@ -64,6 +64,9 @@ class TakeViewSet(viewsets.ModelViewSet):
 
     def get_queryset(self) -> Any:
         qs = selectors.takes(self.request.query_params)
+        if self.action == "frames":
+            # The frame stream needs the take row only: no joins, no source-take prefetch.
+            qs = qs.select_related(None).prefetch_related(None)
         # Survey clips stay blind: whoever is not a researcher may stream their frames (the
         # survey player does) but not read their names, alphas or provenance.
         if self.action != "frames" and not has_role(self.request.user, RESEARCHER):

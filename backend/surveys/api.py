@@ -32,6 +32,8 @@ class CampaignViewSet(
         # The expert endpoints are the hot path: no prefetch they would not use.
         if self.action in ("list", "retrieve", "create"):
             return Campaign.objects.prefetch_related("segments")
+        if self.action in EXPERT_ACTIONS:
+            return Campaign.objects.only("id", "state")
         return Campaign.objects.all()
 
     @property

@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import random
+from contextlib import nullcontext
 from typing import Any
 
-from django.db import IntegrityError, transaction
+from django.db import IntegrityError, connection, transaction
 
 from common.errors import ServiceError
 from laban.models import FACTORS, POLES
 from learning.models import Job
 from motions.models import Take
 
-from .models import Campaign, Question, Response, Serve, SurveySegment
+from .models import Campaign, Clip, Question, Response, Serve, SurveySegment
 
 DEFAULT_ALPHAS = [-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
 
@@ -175,39 +177,110 @@ def _seed(*parts: Any) -> int:
 def question_order(campaign: Campaign, expert: Any) -> list[int]:
     """Each expert's own random (but stable, so resumable) order of the questions."""
     ids = list(campaign.questions.order_by("id").values_list("id", flat=True))
+    return _shuffled(ids, campaign, expert)
+
+
+def _shuffled(ids: list[int], campaign: Campaign, expert: Any) -> list[int]:
     random.Random(_seed("order", campaign.pk, expert.pk)).shuffle(ids)
     return ids
 
 
+def _side(question_id: int, expert: Any) -> bool:
+    """Whether the generated clip goes on the left: fixed per question and expert."""
+    return random.Random(_seed("side", question_id, expert.pk)).random() < 0.5
+
+
+def _single_statement() -> Any:
+    """Context for one INSERT that the database may refuse (a unique constraint).
+
+    In autocommit one statement is atomic on its own, and a refused one leaves nothing behind,
+    so no BEGIN/COMMIT round trips are spent on it; inside a caller's transaction a savepoint
+    keeps a refusal from breaking that transaction.
+    """
+    return transaction.atomic() if connection.in_atomic_block else nullcontext()
+
+
+@functools.cache
+def _sql(vendor: str) -> dict[str, str]:
+    """The hot path's reads, written once per database vendor from the models' tables.
+
+    Building these joins with the ORM on every request costs several times what the database
+    spends answering them; the statements themselves are plain, portable SQL.
+    """
+    q = connection.ops.quote_name
+
+    def col(model: Any, field: str) -> str:
+        return q(model._meta.get_field(field).column)
+
+    question, response, serve, clip = (
+        q(m._meta.db_table) for m in (Question, Response, Serve, Clip)
+    )
+    return {
+        # every question of the campaign, in id order, and whether this expert answered it
+        "order": (
+            f"SELECT qn.{col(Question, 'id')}, r.{col(Response, 'id')} FROM {question} qn "
+            f"LEFT JOIN {response} r ON r.{col(Response, 'question')} = qn.{col(Question, 'id')} "
+            f"AND r.{col(Response, 'expert')} = %s "
+            f"WHERE qn.{col(Question, 'campaign')} = %s ORDER BY qn.{col(Question, 'id')}"
+        ),
+        # one question with its clips' takes and the side it was served on to this expert
+        "question": (
+            f"SELECT qn.{col(Question, 'factor')}, qn.{col(Question, 'pole')}, "
+            f"g.{col(Clip, 'take')}, c.{col(Clip, 'take')}, s.{col(Serve, 'generated_on_left')} "
+            f"FROM {question} qn "
+            f"INNER JOIN {clip} g ON g.{col(Clip, 'id')} = qn.{col(Question, 'generated')} "
+            f"INNER JOIN {clip} c ON c.{col(Clip, 'id')} = qn.{col(Question, 'control')} "
+            f"LEFT JOIN {serve} s ON s.{col(Serve, 'question')} = qn.{col(Question, 'id')} "
+            f"AND s.{col(Serve, 'expert')} = %s "
+            f"WHERE qn.{col(Question, 'id')} = %s AND qn.{col(Question, 'campaign')} = %s"
+        ),
+    }
+
+
+def _fetch(name: str, params: list[Any]) -> list[tuple[Any, ...]]:
+    with connection.cursor() as cursor:
+        cursor.execute(_sql(connection.vendor)[name], params)
+        return cursor.fetchall()
+
+
 def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[str, Any] | None:
+    """The expert's next unanswered question in their order; recorded as served to them.
+
+    The hot path of a survey sitting: two reads (the campaign's questions with whether this
+    expert answered each; the chosen question with its clips and any stored side) and, the
+    first time a question is shown, one insert of its side.
+    """
     if campaign.state != Campaign.State.READY:
         raise ServiceError(
             f"the campaign is {campaign.state}, not ready", code="conflict", status_code=409
         )
-    order = question_order(campaign, expert)
-    answered = set(
-        Response.objects.filter(question__campaign=campaign, expert=expert).values_list(
-            "question_id", flat=True
-        )
-    )
+    rows = _fetch("order", [expert.pk, campaign.pk])
+    answered = {qid for qid, response in rows if response is not None}
+    order = _shuffled([qid for qid, _ in rows], campaign, expert)
     pending = [q for q in order if q not in answered]
     if len(pending) <= ahead:
         return None
     qid = pending[ahead]
-    question = Question.objects.select_related("generated", "control").get(pk=qid)
-    left_generated = random.Random(_seed("side", qid, expert.pk)).random() < 0.5
-    serve, _ = Serve.objects.get_or_create(
-        question=question, expert=expert, defaults={"generated_on_left": left_generated}
-    )
-    gen, ctl = question.generated.take_id, question.control.take_id
-    left, right = (gen, ctl) if serve.generated_on_left else (ctl, gen)
+    factor, pole, gen, ctl, stored_side = _fetch("question", [expert.pk, qid, campaign.pk])[0]
+    if stored_side is None:
+        generated_on_left = _side(qid, expert)
+        try:
+            with _single_statement():
+                Serve.objects.create(
+                    question_id=qid, expert=expert, generated_on_left=generated_on_left
+                )
+        except IntegrityError:
+            pass  # a concurrent call stored it first, with the same side (a function of both)
+    else:
+        generated_on_left = bool(stored_side)
+    left, right = (gen, ctl) if generated_on_left else (ctl, gen)
     return {
-        "id": question.pk,
+        "id": qid,
         "left": left,
         "right": right,
-        "prompt": prompt(question.factor, question.pole),
-        "factor": question.factor,
-        "pole": question.pole,
+        "prompt": prompt(factor, pole),
+        "factor": factor,
+        "pole": pole,
         "answered": len(answered),
         "total": len(order),
         "remaining": len(pending),
@@ -215,11 +288,18 @@ def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[st
 
 
 def record_response(*, campaign: Campaign, expert: Any, data: dict[str, Any]) -> Response:
-    question = Question.objects.filter(pk=data["question"], campaign=campaign).first()
-    if question is None:
+    """Store the expert's answer to a question served to them; exactly one per question.
+
+    One read (the question in this campaign with the side it was served on) and one insert;
+    the database's unique constraint refuses a second answer, also between concurrent posts.
+    """
+    # Beyond the id column's range no question can match (and SQLite refuses such a number).
+    in_range = 0 < data["question"] < 2**63
+    found = _fetch("question", [expert.pk, data["question"], campaign.pk]) if in_range else []
+    if not found:
         raise ServiceError("no such question in this campaign", fields={"question": ["unknown"]})
-    serve = Serve.objects.filter(question=question, expert=expert).first()
-    if serve is None:
+    stored_side = found[0][4]
+    if stored_side is None:
         raise ServiceError(
             "this question was not served to you",
             code="not_served",
@@ -228,11 +308,11 @@ def record_response(*, campaign: Campaign, expert: Any, data: dict[str, Any]) ->
     choice = data["choice"]
     chose_generated = None
     if choice != Response.Choice.CANNOT_TELL:
-        chose_generated = (choice == Response.Choice.LEFT) == serve.generated_on_left
+        chose_generated = (choice == Response.Choice.LEFT) == bool(stored_side)
     try:
-        with transaction.atomic():
+        with _single_statement():
             return Response.objects.create(
-                question=question,
+                question_id=data["question"],
                 expert=expert,
                 choice=choice,
                 chose_generated=chose_generated,

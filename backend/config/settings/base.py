@@ -88,7 +88,16 @@ TEMPLATES = [
 ]
 
 DATABASES = {"default": env.db("DATABASE_URL", default=f"sqlite:///{VAR_DIR / 'db.sqlite3'}")}
-DATABASES["default"].setdefault("CONN_MAX_AGE", env.int("DJANGO_CONN_MAX_AGE", default=0))
+_ON_POSTGRESQL = DATABASES["default"]["ENGINE"].endswith("postgresql")
+# On PostgreSQL each new connection is a new server process (several ms of CPU on both sides):
+# keep connections across requests, and check a kept one at the start of each request so that
+# a database restart costs no failed request (one SELECT 1 per request).
+DATABASES["default"].setdefault(
+    "CONN_MAX_AGE", env.int("DJANGO_CONN_MAX_AGE", default=60 if _ON_POSTGRESQL else 0)
+)
+DATABASES["default"].setdefault(
+    "CONN_HEALTH_CHECKS", env.bool("DJANGO_CONN_HEALTH_CHECKS", default=_ON_POSTGRESQL)
+)
 if DATABASES["default"]["ENGINE"].endswith("sqlite3"):
     # The web process and the worker write to one SQLite file: wait for the lock, don't fail.
     # IMMEDIATE transactions take the write lock up front; deferred ones that read first and
@@ -131,7 +140,7 @@ DATA_UPLOAD_MAX_MEMORY_SIZE = 4 * 1024 * 1024
 
 REST_FRAMEWORK = {
     "DEFAULT_AUTHENTICATION_CLASSES": [
-        "rest_framework.authentication.TokenAuthentication",
+        "common.authentication.RoleTokenAuthentication",
         "rest_framework.authentication.SessionAuthentication",
     ],
     "DEFAULT_PERMISSION_CLASSES": ["common.permissions.RoleBasedAccess"],

@@ -27,6 +27,10 @@ if CELERY_BROKER_URL.startswith("filesystem://"):  # noqa: F405
         "polling_interval": 0.1,
     }
 
+# Tests close each connection at the end of a request, as before persistent connections became
+# the PostgreSQL default: test threads open their own connections, and kept ones would pile up.
+DATABASES["default"]["CONN_MAX_AGE"] = env.int("DJANGO_CONN_MAX_AGE", default=0)  # noqa: F405
+
 # SQLite tests use a file, not the shared-cache in-memory database: there a second writer fails
 # at once ("table is locked") instead of waiting, which the embedded default never does.
 if DATABASES["default"]["ENGINE"].endswith("sqlite3"):  # noqa: F405
