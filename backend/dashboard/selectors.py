@@ -159,8 +159,13 @@ def models(limit: int = 50) -> list[dict[str, Any]]:
 
 
 def storage() -> dict[str, Any]:
+    from motions import storage as media
+
     root = Path(settings.MEDIA_ROOT)
-    used = sum(p.stat().st_size for p in root.rglob("*") if p.is_file()) if root.exists() else 0
+    try:  # the media folder, or the bucket's listing with EMS_MEDIA_STORAGE=s3
+        used: int | None = media.total_bytes()
+    except OSError:
+        used = None  # the object store is unreachable: shown as unknown, not as a 500
     usage = shutil.disk_usage(root if root.exists() else root.parent)
     return {"media_bytes": used, "disk_total": usage.total, "disk_free": usage.free}
 

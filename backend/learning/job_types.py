@@ -300,9 +300,9 @@ def _skeleton(take: Take) -> Any:
 
 
 def _has_stored_spine(take: Take) -> bool:
-    from motions.storage import media_path
+    from motions import storage
 
-    return bool(take.data_path) and media_path(f"{take.data_path}/spine.npz").is_file()
+    return bool(take.data_path) and storage.exists(f"{take.data_path}/spine.npz")
 
 
 def spine_chain_of(take: Take) -> tuple[str, ...]:

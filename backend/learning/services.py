@@ -19,7 +19,8 @@ from django.db.models import F
 from django.utils import timezone
 
 from common.errors import ServiceError, ServiceUnavailable
-from motions.storage import atomic_write, media_path
+from motions import storage
+from motions.storage import media_path
 
 from .job_types import validate_params
 from .models import Job, TrainedModel
@@ -111,14 +112,16 @@ def discard_outputs(job_id: int) -> int:
 
 def _remove_artifact(relpath: str) -> None:
     """A model's JSON artifact and the array file it names, if any (spine models)."""
-    path = media_path(relpath)
     try:
-        arrays = json.loads(path.read_text()).get("arrays")
+        arrays = json.loads(storage.read_bytes(relpath)).get("arrays")
     except (OSError, ValueError, AttributeError):
         arrays = None
-    if isinstance(arrays, str) and arrays.startswith("models/"):
-        media_path(arrays).unlink(missing_ok=True)
-    path.unlink(missing_ok=True)
+    try:
+        if isinstance(arrays, str) and arrays.startswith("models/"):
+            storage.delete(arrays)
+        storage.delete(relpath)
+    except storage.StorageError as exc:
+        log.warning("could not remove the artifact %s: %s", relpath, exc)
 
 
 def set_progress(job_id: int, fraction: float, message: str = "") -> None:
@@ -146,23 +149,31 @@ def succeed_job(
         )
     )
     if not done and plots:
-        plots_path(job_id).unlink(missing_ok=True)
+        storage.delete(plots_name(job_id))
     return done
 
 
+def plots_name(job_id: int) -> str:
+    return f"jobs/{job_id}/plots.json"
+
+
 def plots_path(job_id: int) -> Path:
-    return media_path(f"jobs/{job_id}/plots.json")
+    """Local path of a job's plots (filesystem storage only; see :func:`plots_name`)."""
+    return media_path(plots_name(job_id))
 
 
 def write_plots(job_id: int, plots: list[dict[str, Any]]) -> None:
-    atomic_write(plots_path(job_id), json.dumps({"plots": plots}, allow_nan=False).encode())
+    payload = json.dumps({"plots": plots}, allow_nan=False).encode()
+    storage.atomic_write(storage.key(plots_name(job_id)), payload)
 
 
 def read_plots(job: Job) -> dict[str, Any]:
-    path = plots_path(job.pk)
-    if job.state != Job.State.SUCCEEDED or not path.is_file():
+    if job.state != Job.State.SUCCEEDED:
         return {"plots": []}
-    return json.loads(path.read_text())
+    try:
+        return json.loads(storage.read_bytes(plots_name(job.pk)))
+    except FileNotFoundError:
+        return {"plots": []}
 
 
 def fail_job(job_id: int, *, error: str, detail: str = "") -> None:
@@ -225,8 +236,7 @@ def create_trained_model(
 ) -> TrainedModel:
     """Store a model: its JSON artifact first (atomically), then the row; no pickle anywhere."""
     relpath = f"models/{uuid.uuid4().hex}.json"
-    path = media_path(relpath)
-    atomic_write(path, json.dumps(artifact, allow_nan=False).encode())
+    storage.atomic_write(storage.key(relpath), json.dumps(artifact, allow_nan=False).encode())
     try:
         with transaction.atomic():
             model = TrainedModel.objects.create(
@@ -241,10 +251,10 @@ def create_trained_model(
             if training_takes:
                 model.training_takes.set(training_takes)
     except BaseException:
-        path.unlink(missing_ok=True)
+        storage.delete(relpath)
         raise
     return model
 
 
 def load_model_artifact(model: TrainedModel) -> dict[str, Any]:
-    return json.loads(media_path(model.artifact_path).read_text())
+    return json.loads(storage.read_bytes(model.artifact_path))

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import itertools
 import uuid
 from typing import Any
 
 from django.conf import settings
 from django.http import FileResponse, HttpResponse, StreamingHttpResponse
+from django.http.response import HttpResponseBase
 from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, OpenApiResponse, extend_schema
 from rest_framework import mixins, status, viewsets
@@ -121,11 +123,10 @@ class TakeViewSet(viewsets.ModelViewSet):
 
     def _import_later(self, request: Request, upload: Any, meta: services.TakeMeta) -> Response:
         relpath = f"uploads/{uuid.uuid4().hex}{upload.name[upload.name.rfind('.') :].lower()}"
-        target = storage.media_path(relpath)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        with open(target, "wb") as fh:
-            for chunk in upload.chunks():
-                fh.write(chunk)
+        try:
+            storage.atomic_write(storage.key(relpath), chunks=upload.chunks())
+        except OSError as exc:
+            raise services.StorageUnavailable.from_os_error(exc) from exc
         try:
             job = job_services.submit_job(
                 job_type="import",
@@ -133,7 +134,7 @@ class TakeViewSet(viewsets.ModelViewSet):
                 user=request.user,
             )
         except BaseException:
-            target.unlink(missing_ok=True)
+            storage.delete(relpath)
             raise
         return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
 
@@ -154,10 +155,24 @@ class TakeViewSet(viewsets.ModelViewSet):
         description="World positions as an EMSF v1 stream; see motions/frames.py.",
     )
     @action(detail=True, methods=["get"])
-    def frames(self, request: Request, pk: str | None = None) -> FileResponse:
+    def frames(self, request: Request, pk: str | None = None) -> HttpResponseBase:
         take = self.get_object()
-        path = services.ensure_frames(take=take)
-        response = FileResponse(open(path, "rb"), content_type="application/octet-stream")
+        response: HttpResponseBase
+        try:
+            if storage.is_local():
+                path = storage.media_path(services.ensure_frames(take=take))
+                response = FileResponse(open(path, "rb"), content_type="application/octet-stream")
+            else:
+                # An object store: relay the object's body as it arrives (one GET), so the
+                # bucket stays private and the viewer's request stays same-origin.
+                try:
+                    chunks, length = storage.stream(storage.frames_name(take.data_path))
+                except FileNotFoundError:
+                    chunks, length = storage.stream(services.ensure_frames(take=take))
+                response = StreamingHttpResponse(chunks, content_type="application/octet-stream")
+                response["Content-Length"] = str(length)
+        except storage.StorageError as exc:
+            raise services.StorageUnavailable.for_read(exc) from exc
         response["Cache-Control"] = "private, max-age=3600"
         return response
 
@@ -168,7 +183,12 @@ class TakeViewSet(viewsets.ModelViewSet):
     @action(detail=True, methods=["get"])
     def export(self, request: Request, pk: str | None = None) -> Any:
         take = self.get_object()
-        fmt = request.query_params.get("format", "bvh")
+        try:
+            return self._export(take, request.query_params.get("format", "bvh"))
+        except storage.StorageError as exc:
+            raise services.StorageUnavailable.for_read(exc) from exc
+
+    def _export(self, take: Take, fmt: str) -> Any:
         stem = take.name.replace('"', "").replace("/", "_") or f"take-{take.pk}"
         if fmt == "bvh":
             if take.kind != Take.Kind.SKELETON:
@@ -177,8 +197,10 @@ class TakeViewSet(viewsets.ModelViewSet):
             response["Content-Disposition"] = f'attachment; filename="{stem}.bvh"'
             return response
         if fmt == "csv":
+            rows = services.export_csv(take=take)
+            first = next(rows)  # reads the arrays now, so a storage failure is still a 503
             streaming = StreamingHttpResponse(
-                services.export_csv(take=take), content_type="text/csv"
+                itertools.chain([first], rows), content_type="text/csv"
             )
             streaming["Content-Disposition"] = f'attachment; filename="{stem}.csv"'
             return streaming

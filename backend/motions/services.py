@@ -62,6 +62,15 @@ class StorageUnavailable(ServiceError):
             status_code=503,
         )
 
+    @classmethod
+    def for_read(cls, exc: OSError) -> StorageUnavailable:
+        """Media storage (an object store) cannot be read right now."""
+        return cls(
+            f"media storage cannot be read right now ({exc.strerror or exc}); try again shortly",
+            code="storage_unavailable",
+            status_code=503,
+        )
+
 
 @dataclass
 class TakeMeta:
@@ -450,11 +459,14 @@ def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[d
 
 def ensure_frames(
     *, take: Take, motion: kinematics.Motion | None = None, force: bool = False
-) -> Path:
-    """Precompute the viewer's frame stream for a take (the ``positions`` job does this too)."""
-    path = storage.frames_path(take.data_path)
-    if path.exists() and not force:
-        return path
+) -> str:
+    """Precompute the viewer's frame stream for a take (the ``positions`` job does this too).
+
+    Returns its media name (see :mod:`motions.storage`).
+    """
+    name = storage.frames_name(take.data_path)
+    if not force and storage.exists(name):
+        return name
     meta, positions = world_points(take, motion)
     meta.update(
         frames=int(positions.shape[0]),
@@ -467,7 +479,7 @@ def ensure_frames(
     storage.write_frames(take.data_path, frames.encode_header(meta), positions)
     size = storage.folder_bytes(take.data_path)
     Take.objects.filter(pk=take.pk).update(data_bytes=size)
-    return path
+    return name
 
 
 # ---------------------------------------------------------------------------- export

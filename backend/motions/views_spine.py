@@ -25,6 +25,7 @@ from motionlab.spine import pipeline
 
 from . import selectors, storage
 from .models import Take
+from .services import StorageUnavailable
 
 SPINE_FILE = "spine.npz"
 
@@ -33,10 +34,13 @@ def read_spine(take: Take) -> pipeline.SpineData | None:
     """The stored spine data of a take, or None when it has none."""
     if not take.data_path:
         return None
-    path = storage.media_path(f"{take.data_path}/{SPINE_FILE}")
-    if not path.is_file():
+    try:
+        payload = storage.read_bytes(f"{take.data_path}/{SPINE_FILE}")
+    except FileNotFoundError:
         return None
-    return pipeline.spine_from_bytes(path.read_bytes())
+    except storage.StorageError as exc:
+        raise StorageUnavailable.for_read(exc) from exc
+    return pipeline.spine_from_bytes(payload)
 
 
 def _knob(request: Request, data: pipeline.SpineData) -> tuple[float, str]:

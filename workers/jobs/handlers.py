@@ -9,7 +9,7 @@ through services that are atomic, so a failure leaves earlier results intact.
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 from learning.models import Job
@@ -25,17 +25,17 @@ def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
     params = job.params
     meta_fields = params.get("meta") or {}
     if params.get("upload"):
-        staged = storage.media_path(params["upload"])
+        staged = storage.media_name(params["upload"])
         try:
             ctx.progress(0.1, "parsing")
             take = motion_services.import_motion_bytes(
-                data=staged.read_bytes(),
-                filename=params.get("filename") or staged.name,
+                data=storage.read_bytes(staged),
+                filename=params.get("filename") or PurePosixPath(staged).name,
                 meta=motion_services.TakeMeta(**meta_fields),
                 created_by=job.created_by,
             )
         finally:
-            staged.unlink(missing_ok=True)
+            storage.delete(staged)
         Take.objects.filter(pk=take.pk).update(source_job=job)
         return {"takes": [take.pk], "imported": 1, "failed": []}
     report = motion_services.import_folder(
@@ -50,8 +50,8 @@ def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
 def handle_positions(job: Job, ctx: JobContext) -> dict[str, Any]:
     take = Take.objects.get(pk=job.params["take"])
     ctx.progress(0.2, "forward kinematics")
-    path = motion_services.ensure_frames(take=take, force=bool(job.params.get("force")))
-    return {"take": take.pk, "frames": take.frame_count, "bytes": path.stat().st_size}
+    name = motion_services.ensure_frames(take=take, force=bool(job.params.get("force")))
+    return {"take": take.pk, "frames": take.frame_count, "bytes": storage.size(name)}
 
 
 HANDLERS: dict[str, Callable[[Job, JobContext], dict[str, Any]]] = {

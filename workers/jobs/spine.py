@@ -10,6 +10,7 @@ are stored like every generated take (``laban.save_generated``) plus their spine
 from __future__ import annotations
 
 import uuid
+from pathlib import PurePosixPath
 from typing import Any
 
 import numpy as np
@@ -37,16 +38,18 @@ COLORS = ["#1b4965", "#e4572e", "#76b041", "#ffc914", "#8e5572", "#17bebb", "#2b
 # ---------------------------------------------------------------------------- loading
 
 
-def spine_file(take: Take) -> Any:
-    return storage.media_path(f"{take.data_path}/{SPINE_FILE}")
+def spine_file(take: Take) -> PurePosixPath:
+    """The media name of a take's spine data."""
+    return storage.key(f"{take.data_path}/{SPINE_FILE}")
 
 
 def read_spine(take: Take) -> pipeline.SpineData | None:
     """The stored spine data of a deformable take, or None."""
-    path = spine_file(take)
-    if not path.is_file():
+    try:
+        payload = storage.read_bytes(spine_file(take))
+    except FileNotFoundError:
         return None
-    return pipeline.spine_from_bytes(path.read_bytes())
+    return pipeline.spine_from_bytes(payload)
 
 
 def take_markers(take: Take) -> MarkerData:
@@ -95,7 +98,7 @@ def load_spine_model(row: TrainedModel) -> pipeline.SpineModel:
     art = job_services.load_model_artifact(row)
     if art.get("kind") != "SpineModel":
         raise ValueError(f"model {row.pk} is not a spine model")
-    arrays = pipeline.arrays_from_bytes(storage.media_path(art["arrays"]).read_bytes())
+    arrays = pipeline.arrays_from_bytes(storage.read_bytes(art["arrays"]))
     return pipeline.load_model(art["spec"], arrays)
 
 
@@ -220,8 +223,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
     ctx.progress(0.92, "storing the model")
     spec, arrays = pipeline.save_model(model)
     relpath = f"models/{uuid.uuid4().hex}.npz"
-    path = storage.media_path(relpath)
-    storage.atomic_write(path, pipeline.arrays_to_bytes(arrays))
+    storage.atomic_write(storage.key(relpath), pipeline.arrays_to_bytes(arrays))
     try:
         row = job_services.create_trained_model(
             algorithm="spine",
@@ -240,7 +242,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
             user=job.created_by,
         )
     except BaseException:
-        path.unlink(missing_ok=True)
+        storage.delete(relpath)
         raise
     return {"model": row.pk, "metrics": metrics}
 

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import secrets
 from pathlib import Path
+from typing import Any
 
 import environ
+from django.core.exceptions import ImproperlyConfigured
 
 BACKEND_DIR = Path(__file__).resolve().parent.parent.parent
 REPO_ROOT = BACKEND_DIR.parent
@@ -123,8 +125,57 @@ USE_TZ = True
 STATIC_URL = "/static/"
 STATIC_ROOT = VAR_DIR / "static"
 STATICFILES_DIRS = [d for d in [REPO_ROOT / "frontend" / "dist"] if d.is_dir()]
+
+
+def media_storage(read: environ.Env) -> dict[str, Any]:
+    """``STORAGES["default"]``: where frame arrays, models, plots and staged uploads live.
+
+    ``EMS_MEDIA_STORAGE=filesystem`` (the default): MEDIA_ROOT on this machine (or a shared
+    volume). ``EMS_MEDIA_STORAGE=s3``: a bucket on any S3-protocol server (AWS S3, MinIO, Ceph)
+    through django-storages, so web and worker processes on several machines share one store.
+    Credentials come from the environment only (AWS_ACCESS_KEY_ID / AWS_SECRET_ACCESS_KEY, or an
+    instance role or AWS_S3_SESSION_PROFILE); nothing here has a default.
+    """
+    kind = read.str("EMS_MEDIA_STORAGE", default="filesystem").strip().lower()
+    if kind in ("", "filesystem", "local"):
+        return {"BACKEND": "django.core.files.storage.FileSystemStorage"}
+    if kind != "s3":
+        raise ImproperlyConfigured(f"EMS_MEDIA_STORAGE must be filesystem or s3, not {kind!r}")
+    from botocore.config import Config
+
+    bucket = read.str("AWS_STORAGE_BUCKET_NAME", default="").strip()
+    if not bucket:
+        raise ImproperlyConfigured("EMS_MEDIA_STORAGE=s3 needs AWS_STORAGE_BUCKET_NAME")
+    endpoint = read.str("AWS_S3_ENDPOINT_URL", default="").strip() or None
+    # Self-hosted servers (MinIO...) answer on one host name: path-style addressing by default.
+    style = read.str("AWS_S3_ADDRESSING_STYLE", default="path" if endpoint else "auto")
+    return {
+        "BACKEND": "storages.backends.s3.S3Storage",
+        "OPTIONS": {
+            "bucket_name": bucket,
+            "endpoint_url": endpoint,
+            "region_name": read.str("AWS_S3_REGION_NAME", default="").strip() or None,
+            "location": read.str("AWS_LOCATION", default="").strip("/"),
+            "file_overwrite": True,  # names are fresh UUIDs; a recomputed frame stream replaces
+            "default_acl": None,  # objects stay private: the API relays them
+            "querystring_expire": 300,
+            "max_memory_size": 16 * 1024 * 1024,  # larger reads spill to a temporary file
+            "client_config": Config(
+                s3={"addressing_style": style},
+                signature_version="s3v4",
+                connect_timeout=read.int("AWS_S3_CONNECT_TIMEOUT", default=5),
+                read_timeout=read.int("AWS_S3_READ_TIMEOUT", default=60),
+                retries={
+                    "max_attempts": read.int("AWS_S3_MAX_ATTEMPTS", default=3),
+                    "mode": "standard",
+                },
+            ),
+        },
+    }
+
+
 STORAGES = {
-    "default": {"BACKEND": "django.core.files.storage.FileSystemStorage"},
+    "default": media_storage(env),
     "staticfiles": {"BACKEND": "django.contrib.staticfiles.storage.StaticFilesStorage"},
 }
 MEDIA_ROOT = Path(env.str("MEDIA_ROOT", default=str(VAR_DIR / "media")))
