@@ -7,6 +7,7 @@ is committed and visible to it.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import socket
@@ -120,14 +121,25 @@ def worker(django_db_setup, django_db_blocker, tmp_path_factory):
     redis.Redis.from_url(settings.CELERY_BROKER_URL).flushdb()  # no stale messages from before
     log_path = tmp_path_factory.mktemp("worker") / "worker.log"
     proc, log = start_worker(url, settings.CELERY_BROKER_URL, log_path, hostname="itest@%h")
-    wait_for_ping(proc, log_path)
-    yield proc
-    proc.terminate()
-    try:
-        proc.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-    log.close()
+    try:  # whatever fails from here on, the worker must not outlive the session
+        wait_for_ping(proc, log_path)
+        yield proc
+    finally:
+        children = _children(proc.pid)
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+        for child in children:  # a pool process its parent did not take down
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(child, 9)
+        log.close()
+
+
+def _children(pid: int) -> list[int]:
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True)
+    return [int(p) for p in out.stdout.split()]
 
 
 def wait_for_job(client, job_id: int, timeout: float = 90.0) -> dict:
@@ -220,3 +232,7 @@ def drop_pooled_connections(app) -> None:
         app._pool.force_close_all()
         app._pool = None
     app.amqp._producer_pool = None
+    # The control mailbox (ping, inspect) caches the producer pool too, as Celery's own
+    # after-fork clean-up knows; without this a later ping acquires from the closed pool.
+    with contextlib.suppress(AttributeError):  # not cached yet
+        del app.control.mailbox.producer_pool

@@ -209,7 +209,7 @@ def test_the_compose_services_commands_run_as_written_with_production_settings(
             user = User.objects.create_user(
                 "compose-researcher", password="a-Long-pw-for-compose-7"
             )
-        user.groups.add(Group.objects.get(name="researcher"))
+        user.groups.add(Group.objects.get_or_create(name="researcher")[0])
         status, body = request(
             port,
             "/api/auth/token/",
