@@ -228,9 +228,12 @@ def drop_pooled_connections(app) -> None:
     Celery caches both a connection pool and a producer pool bound to the old URL; neither
     has a public reset (``app.close()`` also unregisters the app), hence the private names.
     """
-    if app._pool is not None:
-        app._pool.force_close_all()
-        app._pool = None
+    from kombu import pools
+
+    # kombu keeps one pool per broker URL in process-wide registries, and the app's pool is
+    # taken from there: closing only the app's would hand the same, closed, pool back later.
+    pools.reset()
+    app._pool = None
     app.amqp._producer_pool = None
     # The control mailbox (ping, inspect) caches the producer pool too, as Celery's own
     # after-fork clean-up knows; without this a later ping acquires from the closed pool.
