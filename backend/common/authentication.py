@@ -6,7 +6,7 @@ every request, which costs more CPU than the database spends answering. Here one
 written once, returns the user's row and one ``EXISTS`` flag per role, and the user object
 comes from ``User.objects.raw`` (the ORM's own field conversions). Nothing outlives the
 request: a role granted or revoked, a user deactivated or a token deleted counts from the next
-request on (tests/backend/test_permissions.py checks this).
+request on (tests/backend/test_request_cost.py checks this).
 """
 
 from __future__ import annotations
