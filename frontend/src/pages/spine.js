@@ -2,7 +2,7 @@ import '../styles/spine.css';
 import { createJob, getFrames, getMe, getSpine, getTake } from '../api/index.js';
 import { TimeChart } from '../charts/TimeChart.js';
 import { badge, el } from '../ui/dom.js';
-import { bindTransport } from '../ui/transport.js';
+import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
 import { jobPageUrl } from '../ui/jobs.js';
 import {
@@ -395,22 +395,10 @@ function bindControls() {
   window.addEventListener('keydown', (e) => {
     if (e.defaultPrevented || e.altKey || e.ctrlKey || e.metaKey) return;
     const t = e.target;
-    const typing = t instanceof HTMLElement && (t.isContentEditable || t.tagName === 'TEXTAREA' || (t.tagName === 'INPUT' && !['range', 'checkbox'].includes(t.type)) || t.tagName === 'SELECT');
+    const typing = isTyping(t);
     // Arrow keys on the knob move the knob, not the timeline.
     if (typing || viewer.actors.length === 0 || (t instanceof HTMLInputElement && t.id === 'knob-slider' && e.key.startsWith('Arrow'))) return;
-    if (e.code === 'Space') {
-      e.preventDefault();
-      viewer.toggle();
-    } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
-      e.preventDefault();
-      viewer.step((e.key === 'ArrowLeft' ? -1 : 1) * (e.shiftKey ? 10 : 1));
-    } else if (e.key === 'Home') {
-      e.preventDefault();
-      viewer.setFrame(0);
-    } else if (e.key === 'End') {
-      e.preventDefault();
-      viewer.setFrame(viewer.frameCount - 1);
-    }
+    handleTransportKey(viewer, e);
   });
   window.addEventListener('keyup', (e) => {
     if (e.code === 'Space' && e.target instanceof HTMLButtonElement) e.preventDefault();

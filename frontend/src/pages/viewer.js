@@ -1,7 +1,7 @@
 import '../styles/viewer.css';
 import { getFrames, getJob, getTake } from '../api/index.js';
 import { badge, el } from '../ui/dom.js';
-import { bindTransport } from '../ui/transport.js';
+import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js';
 import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
 import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
@@ -417,24 +417,9 @@ function bindControls(viewer) {
 
   window.addEventListener('keydown', (e) => {
     if (e.defaultPrevented || e.altKey || e.ctrlKey || e.metaKey) return;
-    const t = e.target;
-    const typing = t instanceof HTMLElement && (t.isContentEditable || t.tagName === 'TEXTAREA' || (t.tagName === 'INPUT' && !['range', 'checkbox'].includes(t.type)) || t.tagName === 'SELECT');
-    if (typing || ui.takes.length === 0) return;
-    if (e.code === 'Space') {
-      e.preventDefault();
-      viewer.toggle();
-    } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
-      e.preventDefault();
-      viewer.step((e.key === 'ArrowLeft' ? -1 : 1) * (e.shiftKey ? 10 : 1));
-    } else if (e.key === 'Home') {
-      e.preventDefault();
-      viewer.setFrame(0);
-    } else if (e.key === 'End') {
-      e.preventDefault();
-      viewer.setFrame(viewer.frameCount - 1);
-    } else if (e.key === 'Escape') {
-      viewer.setPicked(null);
-    }
+    if (isTyping(e.target) || ui.takes.length === 0) return;
+    if (handleTransportKey(viewer, e)) return;
+    if (e.key === 'Escape') viewer.setPicked(null);
   });
   // A focused button would otherwise also "click" on the space keyup.
   window.addEventListener('keyup', (e) => {

@@ -33,3 +33,28 @@ export function bindTransport(viewer, { speeds = SPEEDS, byId = (id) => document
   speed.addEventListener('change', () => viewer.setSpeed(Number(speed.value)));
   byId('loop').addEventListener('change', (e) => viewer.setLoop(e.target.checked));
 }
+
+// True when a key event belongs to a text field or menu rather than to playback.
+export function isTyping(target) {
+  return target instanceof HTMLElement && (
+    target.isContentEditable || target.tagName === 'TEXTAREA' || target.tagName === 'SELECT'
+    || (target.tagName === 'INPUT' && !['range', 'checkbox'].includes(target.type)));
+}
+
+// The playback keys every viewer page shares: Space plays/pauses, arrows step (Shift: 10
+// frames), Home/End jump. Returns true when the key was one of them (and was handled).
+export function handleTransportKey(viewer, e) {
+  if (e.code === 'Space') {
+    viewer.toggle();
+  } else if (e.key === 'ArrowLeft' || e.key === 'ArrowRight') {
+    viewer.step((e.key === 'ArrowLeft' ? -1 : 1) * (e.shiftKey ? 10 : 1));
+  } else if (e.key === 'Home') {
+    viewer.setFrame(0);
+  } else if (e.key === 'End') {
+    viewer.setFrame(viewer.frameCount - 1);
+  } else {
+    return false;
+  }
+  e.preventDefault();
+  return true;
+}
