@@ -183,7 +183,9 @@ def leave_one_subject_out(
         row["final < NN"] = bool(row["final 8.3"] < row["nearest neighbour"])
         row["final / mean"] = row["final 8.3"] / row["mean"]
         rows.append(row)
-        for method in ("final 8.3", "selected"):
+        # When CV selects the final method itself, its filter rows would be listed twice.
+        same = row["selected is"] == row["final is"]
+        for method in ("final 8.3",) if same else ("final 8.3", "selected"):
             est = fitted[method]
             for tk in (rebase(t, template) for t in test_takes):
                 rep = SpineRepresentation.from_output_vectors(
