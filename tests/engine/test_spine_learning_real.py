@@ -87,8 +87,17 @@ def test_the_final_method_is_at_most_045_of_the_mean_predictor(loso) -> None:
 
 
 def test_the_causal_ukf_cuts_jitter_70_percent_raising_the_error_at_most_3(loso) -> None:
-    _, filt = loso
-    assert len(filt) == 8  # 4 test takes x (final, selected)
+    rows, filt = loso
+    # Every test take is filtered with the final method, and with the CV-selected learner
+    # too when that is a different one.
+    expected = {
+        (tk, r[key])
+        for r in rows
+        for tk in {f["take"] for f in filt if f["take"].startswith(r["held-out subject"] + "_")}
+        for key in ("final is", "selected is")
+    }
+    assert len({f["take"] for f in filt}) == 4
+    assert sorted((f["take"], f["method"]) for f in filt) == sorted(expected)
     for r in filt:
         assert r["UKF jitter cut %"] >= 70.0, r
         assert r["UKF error change %"] <= 3.0, r
