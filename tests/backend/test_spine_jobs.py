@@ -15,7 +15,8 @@ from learning import services as job_services
 from learning.models import Job, TrainedModel
 from motionlab import io as mio
 from motionlab import synthetic
-from motionlab.kinematics import motion_world_positions
+from motionlab.kinematics import forward_kinematics, motion_world_positions
+from motionlab.spine import pipeline
 from motions import frames as emsf
 from motions import services as motion_services
 from motions import storage
@@ -383,7 +384,9 @@ def test_spine_reconstruct_puts_a_learned_spine_into_a_rigid_take(researcher, sp
 
 
 @pytest.mark.data
-def test_reconstruct_works_on_a_bandai_bvh_take(spine_model):
+def test_reconstruct_works_on_a_bandai_bvh_take(researcher, spine_model):
+    """Bandai Namco's joint frames run along its bones (pelvis X up), the training rig's are
+    upright: the reconstructed spine still stands on the body, near its rigid trunk."""
     files = data_files("bandai-namco-motiondataset-1/data/*.bvh")
     if not files:
         skip_or_fail("shared Bandai Namco BVH files not found under MOTION_DATA_DIR")
@@ -393,6 +396,17 @@ def test_reconstruct_works_on_a_bandai_bvh_take(spine_model):
     )
     assert job.state == "succeeded", job.error
     assert job.result["frames"] == take.frame_count
+    spine = np.asarray(
+        researcher.get(f"/api/takes/{job.result['take']}/spine/").json()["positions"]
+    )
+    rigid = pipeline.to_standard(motion_services.load_motion(take))
+    pos, _ = forward_kinematics(rigid.skeleton.parents, rigid.rotations, rigid.translations)
+    top, trunk = spine[:, -1] - spine[:, 0], pos[:, 1] - pos[:, 0]
+    cos = np.sum(top * trunk, -1) / np.linalg.norm(top, axis=-1) / np.linalg.norm(trunk, axis=-1)
+    angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    # Measured on the bow take: median 20 degrees (the model learnt a synthetic walk, not a
+    # bow); hung from the rig's own pelvis axes it was 89, the spine lying along the body.
+    assert np.median(angle) < 30, (np.median(angle), angle.max())
 
 
 def test_a_failed_job_keeps_its_error_and_earlier_results(researcher, monkeypatch):
@@ -451,7 +465,6 @@ def test_limbs_follow_the_knob_only_when_asked_and_the_neutral_knob_keeps_them(r
 
 
 def test_every_learner_survives_the_npz_artifact_round_trip():
-    from motionlab.spine import pipeline
 
     from .spine_fixtures import synthetic_cmu_motion
 
@@ -476,3 +489,5 @@ def test_every_learner_survives_the_npz_artifact_round_trip():
         assert_allclose(back.estimator.predict(ds.X), est.predict(ds.X), atol=1e-12, err_msg=key)
     with pytest.raises(ValueError, match="not allowed"):
         pipeline.load_model({**spec, "estimator": {"__estimator__": "os.system", "state": {}}}, {})
+    with pytest.raises(ValueError, match="train it again"):
+        pipeline.load_model({**spec, "format": "motionlab.spine/1"}, {})

@@ -72,12 +72,12 @@ def test_the_final_method_beats_nearest_neighbour_on_most_subjects(loso) -> None
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "final 8.3 / mean measured 0.90 (01), 0.57 (85), 0.32 (02) every 4th frame (0.73, 0.53, "
-        "0.32 every 8th); target <= 0.45. The regularised per-cluster read-out (ridge, all "
-        "components, chosen by subject CV) cut held-out 85 from 127.6 to 56.0 cm² and 02 from "
-        "59.6 to 32.4, but 01's mean is already close (40.7 cm²): 0.45x needs 18.3 and no "
-        "learner measured gets there (ridge 30.6; the final method with left/right mirror "
-        "augmentation of the training takes 20.6, i.e. 0.59 of that set-up's mean, 85 0.50)"
+        "final 8.3 / mean measured 0.85 (01), 0.61 (85), 0.34 (02) every 4th frame (0.71, 0.58, "
+        "0.34 every 8th); target <= 0.45. The regularised per-cluster read-out (ridge, all "
+        "components, chosen by subject CV) cut held-out 85 from 127.6 to about 56 cm² and 02 "
+        "from 59.6 to about 33, but 01's mean is already close (40.7 cm²): 0.45x needs 18.3 and "
+        "no learner measured gets there (the final method with left/right mirror augmentation "
+        "of the training takes 21.1, i.e. 0.60 of that set-up's mean, 85 0.50)"
     ),
 )
 def test_the_final_method_is_at_most_045_of_the_mean_predictor(loso) -> None:

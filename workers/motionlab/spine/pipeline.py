@@ -51,6 +51,7 @@ from motionlab.kinematics import (
     Skeleton,
     detect_rig,
     forward_kinematics,
+    normalize_root,
     reduce_to_standard,
     rest_positions,
     standard_skeleton,
@@ -73,6 +74,7 @@ from .representation import (
     make_dataset,
     rebase,
     rigid_features,
+    spine_frame,
     spine_from_bvh,
     take_from_bvh,
     take_from_markers,
@@ -400,7 +402,9 @@ def _from_points(
     base: SpineBase | None = None,
 ) -> SpineData:  # fmt: skip
     _, wrot = _world(rigid)
-    Q = rot.normalize(wrot[:, 0])
+    norm, _ = normalize_root(rigid)
+    assert isinstance(norm, Motion)
+    Q = spine_frame(norm, wrot[:, 0])
     b = base or fit_base(points, Q, parents, names)
     rep = encode(points, Q, b, rigid.frame_time)
     return SpineData(b, rep.lengths, rep.rotations, points[:, 0].copy(), Q, rigid)
@@ -896,14 +900,14 @@ def reconstruct(
     # Target units -> training units (1 when the model kept no trunk size).
     scale = model.trunk / trunk_size(rigid) if model.trunk > 0 else 1.0
     scaled = Motion(rigid.skeleton, rigid.frame_time, rigid.rotations, rigid.translations * scale)
-    X, _, _ = rigid_features(scaled, model.tau)
+    X, norm, _ = rigid_features(scaled, model.tau)
     raw = model.predict(X, rigid.frame_time)
     raw = SpineRepresentation.from_parts(raw.lengths, raw.rotations, raw.frame_time)
     reps = {"none": raw, "ukf": filter_spine(raw), "smoother": smooth_spine(raw)}
     t = model.template
     base = SpineBase(t.parents, t.rest_lengths / scale, t.rest_rotations, t.names)
     pos, wrot = _world(rigid)
-    Q = rot.normalize(wrot[:, 0])
+    Q = spine_frame(norm, wrot[:, 0])  # the rig's pelvis axes, as in training
     jit = {f: jitter(decode(r, base, pos[:, 0], Q) * scale) for f, r in reps.items()}
     chosen = reps[filter]
     data = SpineData(base, chosen.lengths, chosen.rotations, pos[:, 0].copy(), Q, rigid)
@@ -1031,12 +1035,17 @@ def _decode_value(v: Any, arrays: dict[str, np.ndarray]) -> Any:
     raise ValueError(f"unknown artifact entry {sorted(v)}")
 
 
+#: Version 2: rigid inputs in body axes and the spine hung from the rig-independent pelvis
+#: frame (:func:`~.representation.rigid_features`, :func:`~.representation.spine_frame`).
+MODEL_FORMAT = "motionlab.spine/2"
+
+
 def save_model(model: SpineModel) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """A JSON spec and named arrays for an ``.npz``: everything :func:`load_model` needs."""
     enc = _Encoder()
     t = model.template
     spec = {
-        "format": "motionlab.spine/1",
+        "format": MODEL_FORMAT,
         "algorithm": model.algorithm,
         "params": _finite(model.params),
         "layout": [model.layout.n_segments, model.layout.dynamics],
@@ -1055,7 +1064,12 @@ def save_model(model: SpineModel) -> tuple[dict[str, Any], dict[str, np.ndarray]
 
 
 def load_model(spec: dict[str, Any], arrays: dict[str, np.ndarray]) -> SpineModel:
-    if not isinstance(spec, dict) or spec.get("format") != "motionlab.spine/1":
+    if isinstance(spec, dict) and spec.get("format") == "motionlab.spine/1":
+        raise ValueError(
+            "this spine model predates rig-independent inputs (format motionlab.spine/1) and "
+            "would misread other rigs; train it again"
+        )
+    if not isinstance(spec, dict) or spec.get("format") != MODEL_FORMAT:
         raise ValueError("not a spine model artifact")
     t = spec["template"]
     template = SpineBase(

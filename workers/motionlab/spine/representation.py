@@ -4,16 +4,18 @@ Output (the deformable chain). Control points ``p_0 .. p_{K-1}`` form a tree (``
 rooted at the pelvis centre ``p_0``; segment ``i`` (``i = 1..K-1``) runs from ``p_parent(i)`` to
 ``p_i``. Every segment carries a frame ``G_i`` built down the tree exactly as 8.1.2 writes it::
 
-    G_i(t) = G_parent(i)(t) ∘ R_i(0) ∘ R_i(t),      G_0(t) = pelvis orientation
+    G_i(t) = G_parent(i)(t) ∘ R_i(0) ∘ R_i(t),      G_0(t) = pelvis orientation ∘ C*
     p_i(t) = p_parent(i)(t) + L_i · l_i(t) · rotate(G_i(t), +Y)
 
-with ``R_i(0)`` the base (rest) rotation, ``L_i`` the rest length, ``l_i(t)`` the length ratio
-``|p_i - p_parent(i)| / L_i`` and ``R_i(t)`` the incremental rotation from the base. A point has
-only a direction, so ``R_i(t)`` is taken as the *swing* (minimal rotation, no twist) that turns
-the base direction into the current one in the parent segment's frame; that makes
-:func:`encode` and :func:`decode` exact inverses (test). The base (the dissertation's T-pose)
-is fitted per take/subject by :func:`fit_base` - the median direction and length of each
-segment - since raw captures carry no T-pose; a frame index can be given instead.
+with ``C`` the rig's choice of pelvis axes (:func:`pelvis_convention`; identity for upright
+rigs and C3D fits), ``R_i(0)`` the base (rest) rotation, ``L_i`` the rest length, ``l_i(t)``
+the length ratio ``|p_i - p_parent(i)| / L_i`` and ``R_i(t)`` the incremental rotation from
+the base. A point has only a direction, so ``R_i(t)`` is taken as the *swing* (minimal
+rotation, no twist) that turns the base direction into the current one in the parent
+segment's frame; that makes :func:`encode` and :func:`decode` exact inverses (test). The base
+(the dissertation's T-pose) is fitted per take/subject by :func:`fit_base` - the median
+direction and length of each segment - since raw captures carry no T-pose; a frame index can be
+given instead.
 
 Velocities and accelerations (of the ratios and, as angular velocity/acceleration in the parent
 frame, of the rotations) use central differences with the ends held, in SI units (1/s, 1/s²,
@@ -23,7 +25,8 @@ exactly, which is what the exaggeration recursion of 8.3 builds on (:mod:`.exagg
 Input (the rigid skeleton, 8.1.2). The root is removed and the body turned to face +Z with
 :func:`motionlab.kinematics.normalize_root`; the pelvis keeps its tilt. The features per frame
 are the root velocity and acceleration (in the heading frame), then for every joint the log map
-of its (heading-free) local quaternion, its angular velocity and angular acceleration.
+of its (heading-free) local quaternion, its angular velocity and angular acceleration, in the
+body's axes so that rigs with other joint frames give the same vectors (:func:`rigid_features`).
 
 Feature scaling: learners see vectors, so units must be commensurate. Dynamic quantities are
 multiplied by a horizon ``tau`` (0.1 s by default): a velocity enters as the change it makes in
@@ -33,6 +36,7 @@ of the same size (log maps are half-angles in radians, ratios are dimensionless)
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -69,8 +73,10 @@ __all__ = [
     "encode",
     "fit_base",
     "make_dataset",
+    "pelvis_convention",
     "rebase",
     "rigid_features",
+    "spine_frame",
     "spine_from_bvh",
     "take_from_bvh",
     "take_from_markers",
@@ -434,9 +440,17 @@ def rigid_features(
     come from marker triads, so where a subject's markers sit shifts every frame by a constant
     rotation (measured: thorax log maps averaging 0.08 for one subject and 0.38 for another),
     and a learner trained on other subjects then reads the offset as a posture. Calibrating
-    removes offsets of the parent's frame exactly (and rotates those of the child's); it
-    costs the take's mean posture, which the spine base carries instead. It uses only the
-    rigid take itself, never its spine. The dynamics columns are differences, unaffected.
+    removes offsets of the parent's frame exactly; it costs the take's mean posture, which the
+    spine base carries instead. It uses only the rigid take itself, never its spine.
+
+    Calibrated columns are also *rig-independent*: each log map is expressed in the body's
+    axes (rotated by the joint's mean world orientation in the root-normalised frame), and each
+    ``ω``/``ω̇`` by its parent's. Rigs choose their joint frames freely (Bandai Namco's bones
+    run along their local X, CMU's and a C3D fit's are upright); a constant change of joint
+    frames ``q_j -> C_p* q_j C_j`` rotates the raw log map by ``C_j*`` and ``ω`` by ``C_p*``,
+    which these rotations undo exactly, so a model trained on one rig reads another's motion
+    as the same movement (tested with random frame changes). Without ``calibrate`` the raw log
+    maps are kept, in the rig's own frames.
     """
     if not isinstance(motion, Motion):
         raise ValueError(f"motion must be a Motion; got {type(motion).__name__}")
@@ -454,13 +468,62 @@ def rigid_features(
     if calibrate:
         M = np.stack([rot.mean(q[:, j]) for j in range(q.shape[1])])
         rel = rot.canonicalize(rot.multiply(rot.conjugate(M)[None], q))
-        parts.append(rot.log(rel).reshape(T, -1))
+        joint_axes, parent_axes = _mean_world_frames(norm)
+        parts.append(rot.rotate(joint_axes[None], rot.log(rel)).reshape(T, -1))
     else:
         parts.append(rot.log(q).reshape(T, -1))
     if dynamics:
         w, wd = _rotation_dynamics(q, dt)
+        if calibrate:
+            w, wd = rot.rotate(parent_axes[None], w), rot.rotate(parent_axes[None], wd)
         parts += [tau * w.reshape(T, -1), tau * tau * wd.reshape(T, -1)]
     return np.concatenate(parts, axis=1), norm, removed
+
+
+def _mean_world_frames(norm: Motion) -> tuple[FloatArray, FloatArray]:
+    """Eigen-mean world rotation (J, 4) of every joint of a root-normalised take, and of its
+    parent (identity for a root): the axes :func:`rigid_features` expresses its columns in."""
+    _, W = forward_kinematics(norm.skeleton.parents, norm.rotations, norm.translations)
+    joint = np.stack([rot.mean(W[:, j]) for j in range(W.shape[1])])
+    ident = np.array([1.0, 0.0, 0.0, 0.0])
+    parent = np.stack([joint[p] if p >= 0 else ident for p in norm.skeleton.parents])
+    return joint, parent
+
+
+def _quarter_turns() -> FloatArray:
+    """The 24 rotations that map coordinate axes onto signed coordinate axes (4, as quats)."""
+    mats = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            m = np.zeros((3, 3))
+            m[range(3), perm] = signs
+            if np.linalg.det(m) > 0:
+                mats.append(m)
+    return rot.from_matrix(np.stack(mats))
+
+
+_QUARTER_TURNS = _quarter_turns()
+
+
+def pelvis_convention(norm: Motion) -> FloatArray:
+    """The rig's choice of pelvis axes: the quarter-turn rotation (4,) nearest its mean frame.
+
+    ``norm`` is a root-normalised take (body facing +Z, Y up). A C3D fit and the CMU and
+    Character Creator rigs keep the pelvis upright (identity); Bandai Namco's pelvis has its
+    local X up. The spine hangs from ``Q ∘ C*`` (:func:`_make_take`,
+    :func:`~.pipeline.reconstruct`), so its base means the same on every rig. Only whole
+    quarter turns are removed: a subject's mean pelvic tilt (measured up to 14 degrees on the
+    CMU captures) stays in the data.
+    """
+    mean = rot.mean(rot.canonicalize(norm.rotations[:, norm.skeleton.roots[0]]))
+    return np.asarray(_QUARTER_TURNS[int(np.argmax(np.abs(_QUARTER_TURNS @ mean)))])
+
+
+def spine_frame(norm: Motion, root_rotations: ArrayLike) -> FloatArray:
+    """Pelvis frames ``G_0`` (T, 4) the spine hangs from: ``root_rotations`` with the rig's
+    pelvis convention (:func:`pelvis_convention` of ``norm``) removed."""
+    c = rot.conjugate(pelvis_convention(norm))
+    return rot.normalize(rot.multiply(np.asarray(root_rotations, dtype=np.float64), c[None]))
 
 
 def spine_from_bvh(
@@ -623,7 +686,7 @@ def _make_take(
     X, norm, removed = rigid_features(rigid, tau)
     heading = _heading_quat(removed.yaw)[:, None]
     P = rot.rotate(rot.conjugate(heading), points - removed.translation[:, None])
-    Q = norm.rotations[:, 0]  # the root's local rotation is its world rotation
+    Q = spine_frame(norm, norm.rotations[:, 0])  # root local rotation = its world rotation
     b = base or fit_base(P, Q, parents, names)
     rep = encode(P, Q, b, rigid.frame_time)
     return SpineTake(name, subject, X, rep, b, P, Q, removed, trunk_scale(norm), mirrored)
