@@ -432,6 +432,19 @@ def import_motion_path(*, path: Path, meta: TakeMeta, created_by: Any = None) ->
 # ---------------------------------------------------------------------------- frames
 
 
+def inherited_units(sources: list[Take]) -> dict[str, str]:
+    """``{"units": u}`` for a take generated from ``sources`` that all share known units ``u``.
+
+    Generated motions keep their sources' coordinates, so they keep their length unit too;
+    without it the viewer cannot scale them like their sources and draws the two side by side
+    at different sizes. Empty when the sources disagree or do not know theirs.
+    """
+    units = {str(t.provenance.get("units") or "") for t in sources}
+    if len(units) != 1 or "" in units or "unknown" in units:
+        return {}
+    return {"units": units.pop()}
+
+
 def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[dict, np.ndarray]:
     """World positions of all drawable points (joints then End Sites) and their description."""
     if take.kind == Take.Kind.MARKERS:

@@ -162,6 +162,28 @@ def test_spine_exaggerate_makes_a_generated_take_with_spine_data(researcher):
     assert researcher.get(f"/api/takes/{new.pk}/spine/").json()["c"] == 1.0
 
 
+def test_a_generated_take_keeps_its_sources_length_unit(researcher):
+    """The demo's rigid take is in cm; its deformable take was 'unknown', so the viewer drew it
+    100 times larger than the rigid one beside it."""
+    source = make_rigid_cmu_take()
+    Take.objects.filter(pk=source.pk).update(provenance={"units": "cm"})
+    job = run_job_now("spine_exaggerate", {"take": source.pk, "c": 1.0})
+    assert job.state == "succeeded", job.error
+    new = Take.objects.get(pk=job.result["take"])
+    assert new.provenance["units"] == "cm"
+    meta, _ = emsf.decode(
+        b"".join(researcher.get(f"/api/takes/{new.pk}/frames/").streaming_content)
+    )
+    assert meta["units"] == "cm"
+    other = make_rigid_cmu_take(seed=1)
+    assert motion_services.inherited_units([source, other]) == {}  # one knows, one does not
+    Take.objects.filter(pk=other.pk).update(provenance={"units": "m"})
+    other.refresh_from_db()
+    source.refresh_from_db()
+    assert motion_services.inherited_units([source, other]) == {}  # they disagree
+    assert motion_services.inherited_units([source, source]) == {"units": "cm"}
+
+
 def test_the_neutral_knob_reproduces_the_input_take(researcher):
     first = make_deformable_take(c=0.5)
     job = run_job_now("spine_exaggerate", {"take": first.pk, "c": 0.5})
@@ -238,6 +260,7 @@ def test_spine_exaggerate_on_a_real_c3d_take_widens_ranges_with_c(researcher):
     assert src.kind == Take.Kind.MARKERS
     job = run_job_now("spine_exaggerate", {"take": src.pk, "c": 0.5})
     assert job.state == "succeeded", job.error
+    assert Take.objects.get(pk=job.result["take"]).provenance["units"] == "m"  # the rigid fit's
     url = f"/api/takes/{job.result['take']}/spine/"
     neutral = researcher.get(url).json()
     prev = None

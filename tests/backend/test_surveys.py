@@ -27,6 +27,7 @@ def synthetic_take(level: str, seed: int) -> Take:
         ),
         meta=motion_services.TakeMeta(name=f"synthetic punch {level}", intensity=level),
         source=Take.Source.SYNTHETIC,
+        provenance={"units": "cm"},  # as the demo's synthetic takes
     )
 
 
@@ -85,6 +86,8 @@ def test_creating_a_campaign_generates_clips_and_questions(campaign):
     assert set(second.questions.values_list("factor", "pole")) == {("time", "sudden")}
     clip = Clip.objects.filter(segment=second).first()
     assert clip.take.source == "generated" and clip.take.provenance["campaign"] == campaign.pk
+    # Clips keep their sources' unit, so a clip and its control are drawn at one scale.
+    assert clip.take.provenance["units"] == "cm"
 
 
 def test_clips_at_alpha_0_and_1_equal_the_aligned_low_and_high_takes(campaign, pair):

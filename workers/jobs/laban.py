@@ -315,6 +315,7 @@ def save_generated(
             "type": job.type,
             "params": job.params,
             "source_takes": [t.pk for t in sources],
+            **motion_services.inherited_units(sources),
             **provenance,
         },
         source_takes=sources,

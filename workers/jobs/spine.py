@@ -109,6 +109,8 @@ def save_deformable(
     job: Job, data: pipeline.SpineData, name: str, sources: list[Take], **provenance: Any
 ) -> Take:
     """The deformable take and its spine data, together or not at all."""
+    if sources and all(t.kind == Take.Kind.MARKERS for t in sources):
+        provenance.setdefault("units", "m")  # the rigid fit of a C3D capture is in metres
     motion = pipeline.deformable_motion(data)
     payload = pipeline.spine_to_bytes(data)
     with transaction.atomic():

@@ -67,6 +67,9 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
                             "timing": "aligned",
                             "low_range": [seg.low_start, seg.low_end],
                             "high_range": [seg.high_start, seg.high_end],
+                            **motion_services.inherited_units(
+                                [campaign.low_take, campaign.high_take]
+                            ),
                         },
                         source_takes=[campaign.low_take, campaign.high_take],
                         source_job=job,
