@@ -92,6 +92,16 @@ def test_the_spine_view_draws_both_takes_charts_and_previews_the_knob(
     assert state["curves"]["neutral"] >= 1, state  # the spine curve is drawn
     if state["rigid"] is not None:
         assert page.evaluate("() => __spine.viewer.actors.length") == 2
+        # Side by side the two floating labels stand apart, never one over the other.
+        page.wait_for_timeout(300)
+        boxes = page.evaluate(
+            "() => [...document.querySelectorAll('.mv-label')].filter((e) => e.offsetParent)"
+            ".map((e) => { const r = e.getBoundingClientRect();"
+            " return [r.left, r.top, r.right, r.bottom]; })"
+        )
+        assert len(boxes) == 2, boxes
+        (l1, t1, r1, b1), (l2, t2, r2, b2) = boxes
+        assert r1 <= l2 or r2 <= l1 or b1 <= t2 or b2 <= t1, boxes
 
     # The canvas shows figures (not an empty scene), and they move while playing.
     page.evaluate("() => { __spine.pause(); __spine.setFrame(0); }")

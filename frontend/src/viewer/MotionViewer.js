@@ -610,11 +610,18 @@ export class MotionViewer {
       const visible = v.z > -1 && v.z < 1;
       let x = ((v.x + 1) / 2) * w;
       let y = ((1 - v.y) / 2) * h;
-      // Overlaid takes share a head position: stack their labels instead of piling them up.
-      for (const q of placed) if (Math.abs(q.x - x) < 120 && Math.abs(q.y - y) < 34) y = q.y - 38;
+      // Overlaid takes share a head position, and takes side by side can stand close: stack a
+      // label above any it would cover (sizes measured, y is the label's bottom edge).
+      const lw = a.label.offsetWidth || 160;
+      const lh = a.label.offsetHeight || 34;
+      for (let pass = 0; pass <= placed.length; pass += 1) {
+        const hit = placed.find((q) => Math.abs(q.x - x) < (q.w + lw) / 2 + 6 && Math.abs(q.y - y) < Math.max(q.h, lh) + 2);
+        if (!hit) break;
+        y = hit.y - hit.h - 4;
+      }
       x = Math.min(Math.max(x, 70), w - 70);
       y = Math.min(Math.max(y, 24), h - 10);
-      placed.push({ x, y });
+      placed.push({ x, y, w: lw, h: lh });
       a.label.style.display = visible ? '' : 'none';
       a.label.style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px) translate(-50%, -100%)`;
     }
