@@ -256,6 +256,69 @@ def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
     }
 
 
+#: BVH takes of other rigs for :func:`cross_rig` (path under the data folder, rig).
+OTHER_RIGS = (
+    ("bandai-namco-motiondataset-1/data/dataset-1_walk_normal_001.bvh", "Bandai Namco"),
+    ("bandai-namco-motiondataset-1/data/dataset-1_bow_active_001.bvh", "Bandai Namco"),
+    ("bandai-namco-motiondataset-2/data/dataset-2_raise-up-both-hands_active_001.bvh",
+     "Bandai Namco"),
+    ("cmu-mocap/bvh-iclone-ccrig/001_01.bvh", "Character Creator"),
+    ("cmu-mocap/bvh-cgspeed/walking_136_743.bvh", "CMU (cgspeed)"),
+)  # fmt: skip
+
+
+def _trunk_angle(data: Any, rigid_positions: np.ndarray) -> np.ndarray:
+    """Degrees between the spine's pelvis -> C7 (else its neck or head point) and the rigid
+    pelvis -> thorax, per frame."""
+    spine = data.positions()
+    at = next((data.names.index(n) for n in ("C7", "Neck", "head", "Head") if n in data.names), -1)
+    top = spine[:, at] - spine[:, 0]
+    trunk = rigid_positions[:, 1] - rigid_positions[:, 0]
+    cos = np.sum(top * trunk, -1) / np.linalg.norm(top, axis=-1) / np.linalg.norm(trunk, axis=-1)
+    return np.asarray(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+
+
+def cross_rig(root: Path | None = None) -> list[dict[str, Any]]:
+    """A model learnt from the C3D captures (job defaults, every 8th frame) put into BVH takes
+    of other rigs: the spine must stand on the body. The captured spines' own angle to their
+    rigid fit is the reference (C7 is a marker on the back, the thorax joint sits inside)."""
+    from motionlab.io import read_bvh
+    from motionlab.spine import pipeline
+
+    root = root or data_dir()
+    c3d = [(root / f, s) for f, s in FILES.values()]
+    markers = [read_c3d(f) for f, _ in c3d]
+    train = [
+        pipeline.spine_take(m, name=f.stem, subject=s)
+        for m, (f, s) in zip(markers, c3d, strict=True)
+    ]
+    model, _ = pipeline.train_spine(
+        train[:-1], train[-1:], step=8, tables=False,
+        trunks=[pipeline.source_trunk(m) for m in markers[:-1]],
+    )  # fmt: skip
+    rows: list[dict[str, Any]] = []
+    for m, (f, _) in zip(markers, c3d, strict=True):
+        truth = pipeline.spine_data_from_markers(m)
+        pos, _ = pipeline._world(truth.rigid)
+        a = _trunk_angle(truth, pos)
+        rows.append({"take": f.name, "rig": "C3D capture (its own spine)", "frames":
+                     truth.n_frames, "median angle °": float(np.median(a)),
+                     "max angle °": float(a.max()), "length ratios": "captured"})  # fmt: skip
+    for rel, rig in OTHER_RIGS:
+        path = root / rel
+        if not path.is_file():
+            continue
+        motion = read_bvh(path)
+        data, _ = pipeline.reconstruct(model, motion)
+        pos, _ = pipeline._world(pipeline.to_standard(motion))
+        a = _trunk_angle(data, pos)
+        lr = data.neutral().lengths
+        rows.append({"take": path.name, "rig": rig, "frames": data.n_frames,
+                     "median angle °": float(np.median(a)), "max angle °": float(a.max()),
+                     "length ratios": f"{lr.min():.2f}-{lr.max():.2f}"})  # fmt: skip
+    return rows
+
+
 def main() -> None:
     takes = load_takes(mirror=True)
     if takes is None:
@@ -264,6 +327,7 @@ def main() -> None:
     rows, filt_rows = leave_one_subject_out(takes)
     mirrored, mirrored_filt = leave_one_subject_out(takes, mirror=True)
     sp = speed(takes)
+    rigs = cross_rig()
     print("### Spine engine (deformable skeleton, dissertation ch. 8)\n")
     print("Leave-one-subject-out spine error: mean squared control-point position error after")
     print(f"decode, cm² (CMU C3D, 3 subjects, every {STEP}th frame; template from the training")
@@ -282,6 +346,12 @@ def main() -> None:
     print("spine filter touches). Targets: UKF jitter cut >= 70 % with error change <= +3 %;")
     print("smoother error change <= 0.\n")
     print(markdown_table(filt_rows) + "\n")
+    print("Cross-rig reconstruction: a model learnt from the C3D captures (01, 85; spine_train")
+    print("defaults, every 8th frame) put into BVH takes of other rigs, whose joint frames differ")
+    print("(Bandai Namco's bones run along their local X, its pelvis has X up). Angle between")
+    print("the spine's pelvis -> C7 and the rigid pelvis -> thorax; the captured spines' own")
+    print("angle to their rigid fit is the reference:\n")
+    print(markdown_table(rigs) + "\n")
     print("Speed, one core (targets: training < 60 s, one frame < 0.1 ms, >= 1,200 frames/s):\n")
     print(markdown_table([sp]))
     sys.stdout.flush()
