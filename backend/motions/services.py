@@ -445,6 +445,28 @@ def inherited_units(sources: list[Take]) -> dict[str, str]:
     return {"units": units.pop()}
 
 
+def backfill_generated_units() -> int:
+    """Give generated takes stored without a unit their sources' (:func:`inherited_units`).
+
+    Takes generated before units were inherited are drawn at the wrong scale beside their
+    sources; this sets the unit and rewrites their frame streams. Returns how many changed.
+    """
+    fixed = 0
+    for take in Take.objects.filter(source=Take.Source.GENERATED).prefetch_related(
+        "source_takes"
+    ):
+        if take.provenance.get("units"):
+            continue
+        units = inherited_units(list(take.source_takes.all()))
+        if not units:
+            continue
+        take.provenance = {**take.provenance, **units}
+        Take.objects.filter(pk=take.pk).update(provenance=take.provenance)
+        ensure_frames(take=take, force=True)
+        fixed += 1
+    return fixed
+
+
 def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[dict, np.ndarray]:
     """World positions of all drawable points (joints then End Sites) and their description."""
     if take.kind == Take.Kind.MARKERS:

@@ -8,6 +8,7 @@ import pytest
 from django.core.management import call_command
 
 from learning.models import Job
+from motions import frames, services, storage
 from motions.models import Take
 
 pytestmark = pytest.mark.django_db
@@ -31,7 +32,19 @@ def test_demo_setup_builds_synthetic_takes_and_a_deformable_take_once(monkeypatc
     deformable = Take.objects.get(pk=job.result["take"])
     assert deformable.source == Take.Source.GENERATED
 
+    assert deformable.provenance["units"] == "cm"  # drawn at its rigid source's scale
+
+    # A demo database built before generated takes inherited units gets them on reuse.
+    provenance = {k: v for k, v in deformable.provenance.items() if k != "units"}
+    Take.objects.filter(pk=deformable.pk).update(provenance=provenance)
+    services.ensure_frames(take=Take.objects.get(pk=deformable.pk), force=True)
+
     again = io.StringIO()
     call_command("demo_setup", stdout=again)  # a second `make demo` reuses the first's
     assert "reusing it" in again.getvalue()
     assert Job.objects.filter(type="spine_exaggerate").count() == 1
+    assert "Gave 1 generated take(s)" in again.getvalue()
+    deformable.refresh_from_db()
+    assert deformable.provenance["units"] == "cm"
+    meta, _ = frames.decode(storage.read_bytes(storage.frames_name(deformable.data_path)))
+    assert meta["units"] == "cm"

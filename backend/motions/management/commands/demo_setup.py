@@ -30,6 +30,9 @@ class Command(BaseCommand):
             self.stdout.write(
                 f"Demo database already has {Take.objects.count()} take(s); reusing it."
             )
+            fixed = services.backfill_generated_units()
+            if fixed:
+                self.stdout.write(f"Gave {fixed} generated take(s) their sources' length unit.")
             return
         self._synthetic()
         if data_dir and Path(data_dir).is_dir():
