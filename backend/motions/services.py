@@ -452,9 +452,7 @@ def backfill_generated_units() -> int:
     sources; this sets the unit and rewrites their frame streams. Returns how many changed.
     """
     fixed = 0
-    for take in Take.objects.filter(source=Take.Source.GENERATED).prefetch_related(
-        "source_takes"
-    ):
+    for take in Take.objects.filter(source=Take.Source.GENERATED).prefetch_related("source_takes"):
         if take.provenance.get("units"):
             continue
         units = inherited_units(list(take.source_takes.all()))
