@@ -57,6 +57,8 @@ def rigid_motion(T: int = 300, seed: int = 0, size: float = 1.0) -> Motion:
     off = rng.normal(0, 0.1, (17, 3))
     off[1] = [0, 0.35, 0]
     off[2] = [0, 0.25, 0]
+    off[11] = [0.09, -0.06, 0.0]  # hips: left femur on +X, as the body faces +Z
+    off[14] = [-0.09, -0.06, 0.0]
     t = np.arange(T)[:, None] / 120
     logs = 0.2 * np.sin(2 * np.pi * (0.3 + rng.random((1, 51))) * t + rng.random((1, 51)) * 6)
     R = rot.exp(logs.reshape(T, 17, 3))
@@ -362,6 +364,12 @@ def test_the_pelvis_convention_is_the_nearest_quarter_turn() -> None:
     norm, _ = normalize_root(m)
     assert isinstance(norm, Motion)
     assert_allclose(np.abs(pelvis_convention(norm)), [1, 0, 0, 0], atol=1e-12)
+    # Read from the offsets, so no posture changes it: the same rig lying on its back.
+    lying = rot.from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
+    R = m.rotations.copy()
+    R[:, 0] = rot.multiply(lying[None], R[:, 0])
+    down = Motion(m.skeleton, m.frame_time, R, m.translations)
+    assert_allclose(np.abs(pelvis_convention(down)), [1, 0, 0, 0], atol=1e-12)
     roll = rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)  # local X up
     frames = np.tile([1.0, 0.0, 0.0, 0.0], (17, 1))
     frames[0] = roll

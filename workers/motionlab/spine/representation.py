@@ -491,7 +491,7 @@ def _mean_world_frames(norm: Motion) -> tuple[FloatArray, FloatArray]:
 
 
 def _quarter_turns() -> FloatArray:
-    """The 24 rotations that map coordinate axes onto signed coordinate axes (4, as quats)."""
+    """The 24 rotations (24, 4) that map coordinate axes onto signed coordinate axes."""
     mats = []
     for perm in itertools.permutations(range(3)):
         for signs in itertools.product((1.0, -1.0), repeat=3):
@@ -505,24 +505,38 @@ def _quarter_turns() -> FloatArray:
 _QUARTER_TURNS = _quarter_turns()
 
 
-def pelvis_convention(norm: Motion) -> FloatArray:
-    """The rig's choice of pelvis axes: the quarter-turn rotation (4,) nearest its mean frame.
+def pelvis_convention(motion: Motion) -> FloatArray:
+    """The rig's choice of pelvis axes (4,): the quarter turn nearest the anatomical frame.
 
-    ``norm`` is a root-normalised take (body facing +Z, Y up). A C3D fit and the CMU and
-    Character Creator rigs keep the pelvis upright (identity); Bandai Namco's pelvis has its
-    local X up. The spine hangs from ``Q ∘ C*`` (:func:`_make_take`,
-    :func:`~.pipeline.reconstruct`), so its base means the same on every rig. Only whole
-    quarter turns are removed: a subject's mean pelvic tilt (measured up to 14 degrees on the
-    CMU captures) stays in the data.
+    ``motion`` has the 17-joint standard skeleton. The anatomical pelvis frame (X left, Y up,
+    Z forward, as the root-normalised body faces +Z) is read from the skeleton's *offsets*,
+    which do not depend on the posture: up along the thorax offset, left from the right to the
+    left femur. A C3D fit and the CMU and Character Creator rigs keep it upright (identity);
+    Bandai Namco's pelvis has its local X up. The spine hangs from ``Q ∘ C*``
+    (:func:`spine_frame`), so its base means the same on every rig. Only whole quarter turns
+    are removed: a fit's tilt of the thorax offset (up to 13 degrees on the CMU captures)
+    stays in the data.
     """
-    mean = rot.mean(rot.canonicalize(norm.rotations[:, norm.skeleton.roots[0]]))
-    return np.asarray(_QUARTER_TURNS[int(np.argmax(np.abs(_QUARTER_TURNS @ mean)))])
+    off = np.asarray(motion.skeleton.offsets, dtype=np.float64)
+    up = off[1]
+    left = off[11] - off[14]
+    if np.linalg.norm(up) < 1e-12 or np.linalg.norm(left) < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    up = up / np.linalg.norm(up)
+    left = left - up * float(left @ up)
+    if np.linalg.norm(left) < 1e-12:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    left = left / np.linalg.norm(left)
+    # Columns: the anatomical axes in pelvis-local coordinates; its inverse maps local to
+    # anatomical, which is what the pelvis's world rotation does for an upright body.
+    frame = rot.conjugate(rot.from_matrix(np.column_stack([left, up, np.cross(left, up)])))
+    return np.asarray(_QUARTER_TURNS[int(np.argmax(np.abs(_QUARTER_TURNS @ frame)))])
 
 
-def spine_frame(norm: Motion, root_rotations: ArrayLike) -> FloatArray:
+def spine_frame(motion: Motion, root_rotations: ArrayLike) -> FloatArray:
     """Pelvis frames ``G_0`` (T, 4) the spine hangs from: ``root_rotations`` with the rig's
-    pelvis convention (:func:`pelvis_convention` of ``norm``) removed."""
-    c = rot.conjugate(pelvis_convention(norm))
+    pelvis convention (:func:`pelvis_convention` of ``motion``'s skeleton) removed."""
+    c = rot.conjugate(pelvis_convention(motion))
     return rot.normalize(rot.multiply(np.asarray(root_rotations, dtype=np.float64), c[None]))
 
 
