@@ -488,7 +488,6 @@ def test_limbs_follow_the_knob_only_when_asked_and_the_neutral_knob_keeps_them(r
 
 
 def test_every_learner_survives_the_npz_artifact_round_trip():
-
     from .spine_fixtures import synthetic_cmu_motion
 
     takes = [
