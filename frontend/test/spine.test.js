@@ -17,7 +17,7 @@ import {
   validateSpine,
   valueDomain,
 } from '../src/ui/spine.js';
-import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, spineResultTake, tableColumns } from '../src/ui/spineJobs.js';
+import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, rangeRows, spineResultTake, tableColumns } from '../src/ui/spineJobs.js';
 
 // A 3-frame, 4-point chain: pelvis -> T10 -> C7 plus a sternum branch off the pelvis.
 function payload(overrides = {}) {
@@ -318,5 +318,26 @@ describe('spine job results', () => {
     expect(spineResultTake({ type: 'spine_exaggerate', result: { take: '7' } })).toBe('7');
     expect(spineResultTake({ type: 'spine_train', result: { take: 12 } })).toBe(null);
     expect(spineResultTake({ type: 'spine_exaggerate', result: {} })).toBe(null);
+  });
+
+  it('lays out exaggeration ranges per segment, angles in degrees', () => {
+    const result = {
+      segments: ['Hips-Spine', 'Neck-Head'],
+      ranges: {
+        length_ratios: [[0.9, 1.1], [1, 1]],
+        angles: [[0, Math.PI / 9], [0, Math.PI / 18]],
+        input: { length_ratios: [[0.95, 1.05], [1, 1]], angles: [[0, Math.PI / 18], [0, Math.PI / 18]] },
+      },
+    };
+    const rows = rangeRows(result);
+    expect(rows.map((r) => r.segment)).toEqual(['Hips-Spine', 'Neck-Head']);
+    expect(rows[0].ratioGain).toBeCloseTo(2);
+    expect(rows[0].angleOut[1]).toBeCloseTo(20);
+    expect(rows[0].angleGain).toBeCloseTo(2);
+    expect(rows[1].ratioGain).toBe(null); // a rigid segment has no range to widen
+    expect(rows[1].angleGain).toBeCloseTo(1);
+    expect(rangeRows({ ranges: { length_ratios: [[1, 2]], angles: [[0, 1]] } })[0].segment).toBe('segment 1');
+    expect(rangeRows({})).toEqual([]);
+    expect(rangeRows(null)).toEqual([]);
   });
 });

@@ -151,7 +151,14 @@ def test_spine_exaggerate_makes_a_generated_take_with_spine_data(researcher):
     job = run(r.json()["job"])
     assert job.state == "succeeded", job.error
     res = job.result
-    assert set(res) == {"take", "source_take", "c", "variant", "limbs", "limb_weights", "ranges"}
+    assert set(res) == {
+        "take", "source_take", "c", "variant", "limbs", "limb_weights", "ranges", "segments"
+    }  # fmt: skip
+    assert (
+        len(res["segments"])
+        == len(res["ranges"]["angles"])
+        == len(res["ranges"]["input"]["angles"])
+    )
     assert res["source_take"] == source.pk and res["c"] == 1.0 and res["variant"] == "stable"
     assert {"length_ratios", "angles", "input"} <= set(res["ranges"])
     assert widths(res["ranges"]["angles"]).sum() > widths(res["ranges"]["input"]["angles"]).sum()

@@ -207,6 +207,16 @@ def test_the_job_pages_of_the_spine_jobs(researcher_page, live_server, researche
     )
     assert page.evaluate("() => __spine.state") == "ready"
     assert page.evaluate("() => __spine.rigidTake") == str(takes[2].pk)
+
+    # spine_exaggerate's job page: one row of ranges per spine segment, input vs result.
+    ex = run_job_now("spine_exaggerate", {"take": takes[0].pk, "c": 1.5})
+    assert ex.state == "succeeded", ex.error
+    page.goto(f"{live_server.url}/jobs/{ex.pk}/")
+    page.wait_for_function("() => window.__jobPage && window.__jobPage.ready", timeout=30000)
+    segments = page.eval_on_selector_all(
+        "#ranges-table tbody tr", "rows => rows.map(r => r.dataset.segment)"
+    )
+    assert segments == ex.result["segments"]
     assert page.js_errors == []
 
 

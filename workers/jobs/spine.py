@@ -300,6 +300,8 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
         "limbs": limbs,
         "limb_weights": out.limb_weights() if limbs else {},
         "ranges": {**after, "input": before},
+        # Row names of the ranges (one per spine segment); angles are in radians.
+        "segments": list(out.segments),
     }
 
 

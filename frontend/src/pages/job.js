@@ -24,7 +24,7 @@ import {
 } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { paramsToQuery } from '../ui/params.js';
-import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
+import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, rangeRows, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
 
 /**
  * One job: header (type, state, progress; polled every second until it finishes), params,
@@ -251,9 +251,56 @@ function renderResult() {
   const spineTrain = ui.job.type === 'spine_train' && result.metrics && typeof result.metrics === 'object';
   if (spineTrain) skip.push('metrics');
   const spineTake = ui.job.state === 'succeeded' ? spineResultTake(ui.job) : null;
+  const ranges = ui.job.type === 'spine_exaggerate' ? rangeRows(result) : [];
+  if (ranges.length) skip.push('ranges', 'segments');
   $('job-result').replaceChildren(
-    ...[spineTake ? spineLinkBox(spineTake) : null, kvTable(result, { classes: result.classes, skip }), ...(spineTrain ? spineMetricsView(result.metrics) : [])].filter(Boolean),
+    ...[
+      spineTake ? spineLinkBox(spineTake) : null,
+      kvTable(result, { classes: result.classes, skip }),
+      ...(ranges.length ? spineRangesView(ranges) : []),
+      ...(spineTrain ? spineMetricsView(result.metrics) : []),
+    ].filter(Boolean),
   );
+}
+
+/** spine_exaggerate: input and output range of every segment's length ratio and angle. */
+function spineRangesView(rows) {
+  const span = (p, digits) => (p ? `${formatNumber(p[0], digits)} – ${formatNumber(p[1], digits)}` : '—');
+  const times = (g) => (g === null ? '—' : `${formatNumber(g, 3)}×`);
+  return [
+    el('h3', { class: 'result-subhead', text: 'Ranges per segment' }),
+    el(
+      'div',
+      { class: 'table-wrap table-flat' },
+      el(
+        'table',
+        { class: 'mini-table ranges-table', id: 'ranges-table' },
+        el(
+          'thead',
+          {},
+          el('tr', {}, el('th', { text: 'Segment' }), el('th', { class: 'num', text: 'Length ratio, input' }), el('th', { class: 'num', text: 'result' }), el('th', { class: 'num', text: 'wider' }), el('th', { class: 'num', text: 'Angle °, input' }), el('th', { class: 'num', text: 'result' }), el('th', { class: 'num', text: 'wider' })),
+        ),
+        el(
+          'tbody',
+          {},
+          rows.map((r) =>
+            el(
+              'tr',
+              { dataset: { segment: r.segment } },
+              el('th', { class: 'segment-name' }, el('code', { text: r.segment })),
+              el('td', { class: 'num', text: span(r.ratioIn, 3) }),
+              el('td', { class: 'num', text: span(r.ratioOut, 3) }),
+              el('td', { class: 'num', text: times(r.ratioGain) }),
+              el('td', { class: 'num', text: span(r.angleIn, 3) }),
+              el('td', { class: 'num', text: span(r.angleOut, 3) }),
+              el('td', { class: 'num', text: times(r.angleGain) }),
+            ),
+          ),
+        ),
+      ),
+    ),
+    el('div', { class: 'table-caption', text: 'Minimum – maximum over the take; "wider" is the result\'s range over the input\'s (1× = unchanged; a rigid segment has no range to widen).' }),
+  ];
 }
 
 // ---- spine jobs -----------------------------------------------------------------------

@@ -94,3 +94,43 @@ export function spineResultTake(job) {
   const t = job.result?.take;
   return Number.isInteger(t) || (typeof t === 'string' && /^\d+$/.test(t)) ? String(t) : null;
 }
+
+const pair = (v) => (Array.isArray(v) && v.length === 2 && v.every((x) => num(x) !== null) ? [v[0], v[1]] : null);
+const widthOf = (p) => (p ? p[1] - p[0] : null);
+
+/**
+ * spine_exaggerate's ranges as one row per segment: the length-ratio and angle ranges
+ * ([min, max]) of the input and of the result, angles turned from radians into degrees, and
+ * how many times wider each range became. Empty when the result has no ranges.
+ * @returns {{segment: string, ratioIn, ratioOut, ratioGain, angleIn, angleOut, angleGain}[]}
+ */
+export function rangeRows(result) {
+  const r = result?.ranges;
+  if (!r || typeof r !== 'object' || !Array.isArray(r.length_ratios) || !Array.isArray(r.angles)) return [];
+  const inp = r.input && typeof r.input === 'object' ? r.input : {};
+  const names = Array.isArray(result.segments) ? result.segments : [];
+  const deg = (p) => (p ? [(p[0] * 180) / Math.PI, (p[1] * 180) / Math.PI] : null);
+  const gain = (a, b) => {
+    const wa = widthOf(a);
+    const wb = widthOf(b);
+    return wa !== null && wb !== null && wa > 1e-12 ? wb / wa : null;
+  };
+  const n = Math.max(r.length_ratios.length, r.angles.length);
+  const rows = [];
+  for (let i = 0; i < n; i += 1) {
+    const ratioIn = pair(inp.length_ratios?.[i]);
+    const ratioOut = pair(r.length_ratios[i]);
+    const angleIn = deg(pair(inp.angles?.[i]));
+    const angleOut = deg(pair(r.angles[i]));
+    rows.push({
+      segment: typeof names[i] === 'string' && names[i] ? names[i] : `segment ${i + 1}`,
+      ratioIn,
+      ratioOut,
+      ratioGain: gain(ratioIn, ratioOut),
+      angleIn,
+      angleOut,
+      angleGain: gain(angleIn, angleOut),
+    });
+  }
+  return rows;
+}
