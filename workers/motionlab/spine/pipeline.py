@@ -51,7 +51,6 @@ from motionlab.kinematics import (
     Skeleton,
     detect_rig,
     forward_kinematics,
-    normalize_root,
     reduce_to_standard,
     rest_positions,
     standard_skeleton,
@@ -402,9 +401,7 @@ def _from_points(
     base: SpineBase | None = None,
 ) -> SpineData:  # fmt: skip
     _, wrot = _world(rigid)
-    norm, _ = normalize_root(rigid)
-    assert isinstance(norm, Motion)
-    Q = spine_frame(norm, wrot[:, 0])
+    Q = spine_frame(rigid, wrot[:, 0])
     b = base or fit_base(points, Q, parents, names)
     rep = encode(points, Q, b, rigid.frame_time)
     return SpineData(b, rep.lengths, rep.rotations, points[:, 0].copy(), Q, rigid)
@@ -900,14 +897,14 @@ def reconstruct(
     # Target units -> training units (1 when the model kept no trunk size).
     scale = model.trunk / trunk_size(rigid) if model.trunk > 0 else 1.0
     scaled = Motion(rigid.skeleton, rigid.frame_time, rigid.rotations, rigid.translations * scale)
-    X, norm, _ = rigid_features(scaled, model.tau)
+    X, _, _ = rigid_features(scaled, model.tau)
     raw = model.predict(X, rigid.frame_time)
     raw = SpineRepresentation.from_parts(raw.lengths, raw.rotations, raw.frame_time)
     reps = {"none": raw, "ukf": filter_spine(raw), "smoother": smooth_spine(raw)}
     t = model.template
     base = SpineBase(t.parents, t.rest_lengths / scale, t.rest_rotations, t.names)
     pos, wrot = _world(rigid)
-    Q = spine_frame(norm, wrot[:, 0])  # the rig's pelvis axes, as in training
+    Q = spine_frame(rigid, wrot[:, 0])  # the rig's pelvis axes, as in training
     jit = {f: jitter(decode(r, base, pos[:, 0], Q) * scale) for f, r in reps.items()}
     chosen = reps[filter]
     data = SpineData(base, chosen.lengths, chosen.rotations, pos[:, 0].copy(), Q, rigid)
