@@ -269,33 +269,15 @@ function spineRangesView(rows) {
   const times = (g) => (g === null ? '—' : `${formatNumber(g, 3)}×`);
   return [
     el('h3', { class: 'result-subhead', text: 'Ranges per segment' }),
-    el(
-      'div',
-      { class: 'table-wrap table-flat' },
-      el(
-        'table',
-        { class: 'mini-table ranges-table', id: 'ranges-table' },
+    flatTable(
+      { class: 'mini-table ranges-table', id: 'ranges-table' },
+      ['Segment', 'Length ratio, input', 'result', 'wider', 'Angle °, input', 'result', 'wider'].map((text, i) => el('th', { class: i ? 'num' : '', text })),
+      rows.map((r) =>
         el(
-          'thead',
-          {},
-          el('tr', {}, el('th', { text: 'Segment' }), el('th', { class: 'num', text: 'Length ratio, input' }), el('th', { class: 'num', text: 'result' }), el('th', { class: 'num', text: 'wider' }), el('th', { class: 'num', text: 'Angle °, input' }), el('th', { class: 'num', text: 'result' }), el('th', { class: 'num', text: 'wider' })),
-        ),
-        el(
-          'tbody',
-          {},
-          rows.map((r) =>
-            el(
-              'tr',
-              { dataset: { segment: r.segment } },
-              el('th', { class: 'segment-name' }, el('code', { text: r.segment })),
-              el('td', { class: 'num', text: span(r.ratioIn, 3) }),
-              el('td', { class: 'num', text: span(r.ratioOut, 3) }),
-              el('td', { class: 'num', text: times(r.ratioGain) }),
-              el('td', { class: 'num', text: span(r.angleIn, 3) }),
-              el('td', { class: 'num', text: span(r.angleOut, 3) }),
-              el('td', { class: 'num', text: times(r.angleGain) }),
-            ),
-          ),
+          'tr',
+          { dataset: { segment: r.segment } },
+          el('th', { class: 'segment-name' }, el('code', { text: r.segment })),
+          [span(r.ratioIn, 3), span(r.ratioOut, 3), times(r.ratioGain), span(r.angleIn, 3), span(r.angleOut, 3), times(r.angleGain)].map((text) => el('td', { class: 'num', text })),
         ),
       ),
     ),
@@ -316,6 +298,11 @@ function spineLinkBox(take) {
   );
 }
 
+/** A compact table in the page's flat wrapper: `head` header cells, `body` rows. */
+function flatTable(attrs, head, body) {
+  return el('div', { class: 'table-wrap table-flat' }, el('table', attrs, el('thead', {}, el('tr', {}, ...head)), el('tbody', {}, body)));
+}
+
 function errorCell(v, best) {
   const isBest = v !== null && v === best;
   return el('td', { class: `num${isBest ? ' is-best' : ''}`, title: isBest ? 'lowest' : undefined, text: v === null ? '—' : formatNumber(v) });
@@ -330,27 +317,18 @@ function spineMetricsView(metrics) {
   if (metrics.units) out.push(el('p', { class: 'spine-units', id: 'spine-units' }, el('span', { class: 'muted', text: 'Units: ' }), String(metrics.units)));
   if (rows.length) {
     out.push(
-      el(
-        'div',
-        { class: 'table-wrap table-flat' },
-        el(
-          'table',
-          { class: 'mini-table learner-table', id: 'learner-table' },
-          el('thead', {}, el('tr', {}, el('th', { text: 'Learner' }), el('th', { class: 'num', text: 'Train error' }), el('th', { class: 'num', text: 'Test error' }), el('th', { class: 'num', text: 'Test ÷ global PCA' }), jcols.map((k) => el('th', { class: 'num', text: k ? `Jitter (${k})` : 'Jitter' })))),
+      flatTable(
+        { class: 'mini-table learner-table', id: 'learner-table' },
+        [el('th', { text: 'Learner' }), el('th', { class: 'num', text: 'Train error' }), el('th', { class: 'num', text: 'Test error' }), el('th', { class: 'num', text: 'Test ÷ global PCA' }), jcols.map((k) => el('th', { class: 'num', text: k ? `Jitter (${k})` : 'Jitter' }))],
+        rows.map((r) =>
           el(
-            'tbody',
-            {},
-            rows.map((r) =>
-              el(
-                'tr',
-                { class: r.selected ? 'is-selected' : '', dataset: { learner: r.name } },
-                el('th', { class: 'learner-name' }, el('code', { text: r.name }), r.selected ? el('span', { class: 'badge badge-selected', text: 'selected' }) : null),
-                errorCell(r.train, best.train),
-                errorCell(r.test, best.test),
-                el('td', { class: 'num', text: r.vsPca === null ? '—' : `${formatNumber(r.vsPca, 3)}×` }),
-                jcols.map((k) => el('td', { class: 'num', text: Number.isFinite(r.jitter[k]) ? formatNumber(r.jitter[k]) : '—' })),
-              ),
-            ),
+            'tr',
+            { class: r.selected ? 'is-selected' : '', dataset: { learner: r.name } },
+            el('th', { class: 'learner-name' }, el('code', { text: r.name }), r.selected ? el('span', { class: 'badge badge-selected', text: 'selected' }) : null),
+            errorCell(r.train, best.train),
+            errorCell(r.test, best.test),
+            el('td', { class: 'num', text: r.vsPca === null ? '—' : `${formatNumber(r.vsPca, 3)}×` }),
+            jcols.map((k) => el('td', { class: 'num', text: Number.isFinite(r.jitter[k]) ? formatNumber(r.jitter[k]) : '—' })),
           ),
         ),
       ),
@@ -365,15 +343,10 @@ function spineMetricsView(metrics) {
   for (const t of metricTables(metrics)) {
     out.push(el('h3', { class: 'result-subhead', text: t.name }));
     out.push(
-      el(
-        'div',
-        { class: 'table-wrap table-flat' },
-        el(
-          'table',
-          { class: 'mini-table metric-table', dataset: { table: t.name } },
-          el('thead', {}, el('tr', {}, t.columns.map((k) => el('th', { class: t.rows.some((r) => typeof r[k] === 'number') ? 'num' : '', text: humanizeKey(k) })))),
-          el('tbody', {}, t.rows.map((r) => el('tr', {}, t.columns.map((k) => (typeof r[k] === 'number' ? numberCell(r[k]) : el('td', { class: 'cell-text', text: r[k] === undefined || r[k] === null ? '—' : typeof r[k] === 'object' ? JSON.stringify(r[k]) : String(r[k]) })))))),
-        ),
+      flatTable(
+        { class: 'mini-table metric-table', dataset: { table: t.name } },
+        t.columns.map((k) => el('th', { class: t.rows.some((r) => typeof r[k] === 'number') ? 'num' : '', text: humanizeKey(k) })),
+        t.rows.map((r) => el('tr', {}, t.columns.map((k) => (typeof r[k] === 'number' ? numberCell(r[k]) : el('td', { class: 'cell-text', text: r[k] === undefined || r[k] === null ? '—' : typeof r[k] === 'object' ? JSON.stringify(r[k]) : String(r[k]) }))))),
       ),
     );
   }
