@@ -7,8 +7,8 @@ ratios on the same evaluation (:func:`leave_one_subject_out`), on fewer rows.
 
 Evaluation (issue 6, "trained on the shared C3D captures and tested on takes of subjects it
 has not seen"): leave one subject out; the spine template (8.3's rest-pose template) comes
-from the training subjects only and is scaled to each take's rigid trunk, so no test take is
-decoded with its own spine; hyper-parameters of the selected learner are chosen by
+from the training subjects only and is placed on each take's rigid trunk (SpineAnchors), so no
+test take is decoded with its own spine; hyper-parameters of the selected learner are chosen by
 :func:`~motionlab.spine.learners.choose_by_cv` on the training subjects only (folds grouped
 by subject, with a time gap); every learner is scored with the same metric, the mean squared
 control-point position error after decoding in cm² (pelvis excluded).
@@ -235,15 +235,16 @@ def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
             model.predict_one(X10[i])
         one_cpu = min(one_cpu, (time.process_time() - c0) / 1000 * 1e3)
         one_wall = min(one_wall, (time.perf_counter() - t0) / 1000 * 1e3)
-    tk = rebase(takes[0], template)
+    tk = takes[0]
     z = np.zeros((tk.n_frames, 3))
     fps_cpu = fps_wall = 0.0
     for _ in range(3):
         c0, t0 = time.process_time(), time.perf_counter()
+        base = template.base_for(tk)  # the template placed on the take's rigid trunk
         rep = SpineRepresentation.from_output_vectors(
             model.predict(tk.X), tk.rep.n_segments, tk.rep.frame_time
         )
-        decode(filter_spine(rep), tk.base, z, tk.root_rotations)
+        decode(filter_spine(rep), base, z, tk.root_rotations)
         fps_cpu = max(fps_cpu, tk.n_frames / max(time.process_time() - c0, 1e-9))
         fps_wall = max(fps_wall, tk.n_frames / (time.perf_counter() - t0))
     return {
@@ -331,8 +332,8 @@ def main() -> None:
     print("### Spine engine (deformable skeleton, dissertation ch. 8)\n")
     print("Leave-one-subject-out spine error: mean squared control-point position error after")
     print(f"decode, cm² (CMU C3D, 3 subjects, every {STEP}th frame; template from the training")
-    print("subjects scaled by the rigid trunk; selection by subject-grouped blocked CV on the")
-    print("training subjects). Targets: selected / global PCA <= 0.85, selected < NN,")
+    print("subjects placed on each take's rigid trunk line; selection by subject-grouped blocked")
+    print("CV on the training subjects). Targets: selected / global PCA <= 0.85, selected < NN,")
     print("final < NN, final / mean <= 0.45.\n")
     print(markdown_table(rows) + "\n")
     print("Experiment: the same with the training takes augmented by their left/right mirrored")

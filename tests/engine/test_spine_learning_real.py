@@ -1,10 +1,11 @@
 """Learning quality of the spine engine on real captures (issue 6 acceptance, chapter 8).
 
 Leave one subject out over the CMU C3D captures (01 jumps, 85 breakdance x2, 02 punches):
-template base from the training subjects, hyper-parameters by subject-grouped blocked CV on the
-training subjects only, every learner scored by the same control-point error in cm². The
-evaluation is :func:`tests.bench.bench_spine.leave_one_subject_out` (the benchmark prints the
-same figures); here on every 8th frame to stay well under 90 s on one core.
+template base from the training subjects (placed on each take's rigid trunk line), hyper-
+parameters by subject-grouped blocked CV on the training subjects only, every learner scored by
+the same control-point error in cm². The evaluation is
+:func:`tests.bench.bench_spine.leave_one_subject_out` (the benchmark prints the same figures);
+here on every 8th frame to stay well under 90 s on one core.
 
 Targets the engine does not meet are strict xfails carrying the numbers measured at the time
 (``bench_spine.py``, every 4th frame): if a change makes them pass, the xfail turns red and the
@@ -72,12 +73,14 @@ def test_the_final_method_beats_nearest_neighbour_on_most_subjects(loso) -> None
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "final 8.3 / mean measured 0.85 (01), 0.61 (85), 0.34 (02) every 4th frame (0.71, 0.58, "
-        "0.34 every 8th); target <= 0.45. The regularised per-cluster read-out (ridge, all "
-        "components, chosen by subject CV) cut held-out 85 from 127.6 to about 56 cm² and 02 "
-        "from 59.6 to about 33, but 01's mean is already close (40.7 cm²): 0.45x needs 18.3 and "
-        "no learner measured gets there (the final method with left/right mirror augmentation "
-        "of the training takes 21.1, i.e. 0.60 of that set-up's mean, 85 0.50)"
+        "final 8.3 / mean measured 0.65 (01), 0.47 (85), 0.28 (02) every 4th frame (0.63, 0.46, "
+        "0.27 every 8th); target <= 0.45. Placing the template on each body's rigid trunk line "
+        "(SpineAnchors) cut the final method's error by a fifth to a quarter on every subject "
+        "(01: 30.7 -> 23.3 cm²) but the mean predictor gained too (40.7 -> 36.1). Most of 01's "
+        "remaining error is a constant offset per marker (T10 and RBAC placement): removing "
+        "each test take's mean output error, which no method can know, would leave 15 cm² of "
+        "the mean's 36 and 9 of the final method's 23. With left/right mirror augmentation of "
+        "the training takes 0.57 (01) and 0.42 (85)"
     ),
 )
 def test_the_final_method_is_at_most_045_of_the_mean_predictor(loso) -> None:

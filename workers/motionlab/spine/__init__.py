@@ -4,8 +4,9 @@
   (8.1.1), and left/right mirrored captures for training-data augmentation;
 * :mod:`.representation` - the 8.1.2 data representation (base pose, length ratios, incremental
   rotations, their dynamics), the rigid-skeleton input features (calibrated to the take's mean
-  pose) and the rest-pose template of 8.3 (:class:`~.representation.SpineTemplate`, scaled by
-  the rigid trunk) that lets takes of unseen subjects be decoded without their own spine;
+  pose) and the rest-pose template of 8.3 (:class:`~.representation.SpineTemplate`, placed on
+  each body's rigid trunk line by :class:`~.representation.SpineAnchors`) that lets takes of
+  unseen subjects be decoded without their own spine;
 * :mod:`.learners` - the 8.2 learners and the final 8.3 model as scikit-learn estimators
   (with the 8.4.3 temporal query and binary pose questions as options, a ridge-regularised
   per-cluster read-out for unseen subjects and a single-frame path), the ridge baseline,

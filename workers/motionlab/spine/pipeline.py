@@ -63,6 +63,7 @@ from .representation import (
     BVH_SPINE_JOINTS,
     DEFAULT_TAU,
     OutputLayout,
+    SpineAnchors,
     SpineBase,
     SpineRepresentation,
     SpineTake,
@@ -77,6 +78,7 @@ from .representation import (
     spine_from_bvh,
     take_from_bvh,
     take_from_markers,
+    trunk_line,
 )
 from .ukf import filter_spine, jitter, smooth_spine
 
@@ -611,7 +613,12 @@ GRIDS: dict[str, list[dict[str, Any]]] = {
 
 @dataclass(eq=False)
 class SpineModel:
-    """A fitted spine learner with what reconstruction needs (template base, units, tau)."""
+    """A fitted spine learner with what reconstruction needs (template base, units, tau).
+
+    ``anchors`` (when the training takes carried their trunk line, as every take built here
+    does) place the rest-pose template on the target's own rigid trunk line; ``template`` is the
+    training base scaled to the median training trunk, used without anchors.
+    """
 
     estimator: Any
     algorithm: str
@@ -620,6 +627,7 @@ class SpineModel:
     template: SpineBase
     trunk: float
     tau: float = DEFAULT_TAU
+    anchors: SpineAnchors | None = None
 
     def predict(self, X: FloatArray, frame_time: float) -> SpineRepresentation:
         Y = np.asarray(self.estimator.predict(X), dtype=np.float64)
@@ -704,9 +712,10 @@ def train_spine(
         raise ValueError("train_takes and test_takes must both be non-empty")
     if step < 1:
         raise ValueError(f"step must be >= 1; got {step}")
-    # One rest-pose template from the training subjects, scaled to each take's trunk: every
-    # take's ratios and rotations share one origin, and a test take is decoded without its
-    # own spine (a per-take base would leak its median spine and make "mean" look unbeatable).
+    # One rest-pose template from the training subjects, placed on each take's trunk line:
+    # every take's ratios and rotations share one origin, and a test take is decoded without
+    # its own spine (a per-take base would leak its median spine and make "mean" look
+    # unbeatable).
     tm = SpineTemplate.fit(list(train_takes))
     train_takes = [rebase(t, tm) for t in train_takes]
     test_takes = [rebase(t, tm) for t in test_takes]
@@ -780,8 +789,9 @@ def train_spine(
         trunk if trunk > 0 else float(np.median([t.trunk_scale for t in train_takes]))
     )
     model = SpineModel(
-        fitted[selected], selected, dict(cv[selected]["best"]), layout, base, trunk, train.tau
-    )
+        fitted[selected], selected, dict(cv[selected]["best"]), layout, base, trunk, train.tau,
+        tm.anchors,
+    )  # fmt: skip
     metrics = {
         "train_mse": train_mse,
         "test_mse": test_mse,
@@ -885,7 +895,8 @@ def reconstruct(
     Inputs come from the rigid body with its translations scaled to the training units; the
     learner predicts each frame, the temporal ``filter`` (``"ukf"`` causal, ``"smoother"``
     zero-phase, ``"none"``) smooths it, and forward kinematics from the rest-pose template of the
-    target (the training base scaled by the target's trunk size) places the points, hung from the
+    target (the model's anchors placed on the target's rigid trunk line, or for a model without
+    them the training base scaled by the target's trunk size) places the points, hung from the
     target's pelvis. Returns the :class:`SpineData` and the jitter of each filter (in the
     training units, mm²/frame² when those are metres).
     """
@@ -901,10 +912,13 @@ def reconstruct(
     raw = model.predict(X, rigid.frame_time)
     raw = SpineRepresentation.from_parts(raw.lengths, raw.rotations, raw.frame_time)
     reps = {"none": raw, "ukf": filter_spine(raw), "smoother": smooth_spine(raw)}
-    t = model.template
-    base = SpineBase(t.parents, t.rest_lengths / scale, t.rest_rotations, t.names)
     pos, wrot = _world(rigid)
     Q = spine_frame(rigid, wrot[:, 0])  # the rig's pelvis axes, as in training
+    if model.anchors is not None:  # the template placed on this body's own trunk line
+        base = model.anchors.base_for(trunk_line(rigid), Q, trunk_size(rigid))
+    else:
+        t = model.template
+        base = SpineBase(t.parents, t.rest_lengths / scale, t.rest_rotations, t.names)
     jit = {f: jitter(decode(r, base, pos[:, 0], Q) * scale) for f, r in reps.items()}
     chosen = reps[filter]
     data = SpineData(base, chosen.lengths, chosen.rotations, pos[:, 0].copy(), Q, rigid)
@@ -1034,7 +1048,10 @@ def _decode_value(v: Any, arrays: dict[str, np.ndarray]) -> Any:
 
 #: Version 2: rigid inputs in body axes and the spine hung from the rig-independent pelvis
 #: frame (:func:`~.representation.rigid_features`, :func:`~.representation.spine_frame`).
-MODEL_FORMAT = "motionlab.spine/2"
+#: Version 3 adds the template's anchors on the rigid trunk line (:class:`SpineAnchors`); a
+#: version-2 model still loads and reconstructs with its scaled template.
+MODEL_FORMAT = "motionlab.spine/3"
+_READABLE_FORMATS = ("motionlab.spine/2", MODEL_FORMAT)
 
 
 def save_model(model: SpineModel) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
@@ -1054,6 +1071,11 @@ def save_model(model: SpineModel) -> tuple[dict[str, Any], dict[str, np.ndarray]
             "rest_lengths": np.asarray(t.rest_lengths).tolist(),
             "rest_rotations": np.asarray(t.rest_rotations).tolist(),
         },
+        "anchors": None
+        if model.anchors is None
+        else {
+            "coords": np.asarray(model.anchors.coords).tolist(),
+        },
         "estimator": enc.estimator(model.estimator),
     }
     json.dumps(spec, allow_nan=False)
@@ -1066,16 +1088,21 @@ def load_model(spec: dict[str, Any], arrays: dict[str, np.ndarray]) -> SpineMode
             "this spine model predates rig-independent inputs (format motionlab.spine/1) and "
             "would misread other rigs; train it again"
         )
-    if not isinstance(spec, dict) or spec.get("format") != MODEL_FORMAT:
+    if not isinstance(spec, dict) or spec.get("format") not in _READABLE_FORMATS:
         raise ValueError("not a spine model artifact")
     t = spec["template"]
     template = SpineBase(
         np.asarray(t["parents"], dtype=np.int64), np.asarray(t["rest_lengths"]),
         np.asarray(t["rest_rotations"]), tuple(t["names"]),
     )  # fmt: skip
+    a = spec.get("anchors")
+    anchors = None
+    if a is not None:
+        anchors = SpineAnchors(template.parents, np.asarray(a["coords"]), template.names)
     est = _decode_value(spec["estimator"], arrays)
     n, dyn = spec["layout"]
     return SpineModel(
         est, str(spec["algorithm"]), dict(spec.get("params") or {}),
         OutputLayout(int(n), bool(dyn)), template, float(spec["trunk"]), float(spec["tau"]),
+        anchors,
     )  # fmt: skip

@@ -64,6 +64,7 @@ from .markersets import (
 __all__ = [
     "BVH_SPINE_JOINTS",
     "OutputLayout",
+    "SpineAnchors",
     "SpineBase",
     "SpineDataset",
     "SpineRepresentation",
@@ -80,6 +81,8 @@ __all__ = [
     "spine_from_bvh",
     "take_from_bvh",
     "take_from_markers",
+    "trunk_frame",
+    "trunk_line",
     "trunk_scale",
 ]
 
@@ -590,25 +593,131 @@ def trunk_scale(motion: Motion) -> float:
     return s
 
 
+# ------------------------------------------------------------------- rigid-trunk anchoring
+
+
+def trunk_line(motion: Motion) -> FloatArray:
+    """The rigid trunk line (T, 3): THORAX minus PELVIS position, in ``motion``'s axes.
+
+    ``motion`` is a rigid body mapping to the 17 standard joints; the line comes from its own
+    forward kinematics, never from a spine capture.
+    """
+    if not isinstance(motion, Motion):
+        raise ValueError(f"motion must be a Motion; got {type(motion).__name__}")
+    if motion.n_joints != 17:
+        motion = reduce_to_standard(motion)
+    pos, _ = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
+    return np.asarray(pos[:, 1] - pos[:, 0], dtype=np.float64)
+
+
+def trunk_frame(line: ArrayLike, root_rotations: ArrayLike) -> FloatArray:
+    """Axes (T, 3, 3) of the trunk frame, as matrix columns: Y along the rigid trunk line
+    (:func:`trunk_line`), X the spine frame's X (``root_rotations``, :func:`spine_frame`) made
+    perpendicular to it, Z = X x Y."""
+    u = np.asarray(line, dtype=np.float64)
+    Q = np.asarray(root_rotations, dtype=np.float64)
+    if u.ndim != 2 or u.shape[1] != 3 or Q.shape != (u.shape[0], 4):
+        raise ValueError(
+            f"line must be (T, 3) and root_rotations (T, 4); got {u.shape} and {Q.shape}"
+        )
+    y = _unit(u)
+    x = rot.rotate(Q, np.array([1.0, 0.0, 0.0]))
+    x = x - np.sum(x * y, axis=-1, keepdims=True) * y
+    if np.any(np.linalg.norm(x, axis=-1) < 1e-9):
+        raise ValueError("the rigid trunk line lies along the pelvis's left-right axis")
+    x = _unit(x)
+    return np.stack([x, y, np.cross(x, y)], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class SpineAnchors:
+    """The spine template turned onto each body's own rigid trunk line (8.3 step 6).
+
+    ``coords`` (K, 3) place every control point in the trunk frame (:func:`trunk_frame`:
+    pelvis at the origin, Y along the rigid pelvis -> thorax line) in units of the body's
+    :func:`trunk_scale`. For a target, the points are placed on *its* trunk line frame by frame
+    and the base is fitted to them (:meth:`base_for`), so the base follows how that body
+    carries its trunk while nothing of its spine is used; only the trunk line's direction and
+    the trunk size enter, both of which every rig provides (joint axes differ between rigs,
+    and where a rig puts its thorax joint along the back differs too).
+
+    Why: :func:`rigid_features` describes a take relative to its own mean pose, so a base that
+    is the same for every take leaves a take's mean spine posture unexplained. On the CMU
+    captures the mean C7 position in the pelvis frame spreads over 17 % of the trunk size
+    between takes; placed on the trunk line, the final method's error on held-out subjects fell
+    by a fifth to a quarter (see ``BENCHMARKS.md``). A richer variant anchoring the upper
+    points on a thorax -> head frame did no better and moved with where a rig's thorax and
+    head joints sit, which BVH rigs and C3D fits place differently.
+    """
+
+    parents: IntArray
+    coords: FloatArray
+    names: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        p = np.asarray(self.parents, dtype=np.int64)
+        c = np.asarray(self.coords, dtype=np.float64)
+        if c.shape != (p.shape[0], 3) or not np.all(np.isfinite(c)):
+            raise ValueError(f"coords must be finite with shape ({p.shape[0]}, 3)")
+        object.__setattr__(self, "parents", p)
+        object.__setattr__(self, "coords", c)
+        object.__setattr__(self, "names", tuple(self.names))
+
+    @classmethod
+    def fit(cls, takes: Sequence[SpineTake]) -> SpineAnchors:
+        """Mean trunk-frame coordinates of every point: per take over frames, then per
+        subject, subjects weighing equally."""
+        if not takes or any(t.trunk_line is None for t in takes):
+            raise ValueError("anchoring needs takes with their rigid trunk line")
+        by_subject: dict[str, list[FloatArray]] = {}
+        for t in takes:
+            A = trunk_frame(t.trunk_line, t.root_rotations)  # type: ignore[arg-type]
+            c = np.einsum("tji,tkj->tki", A, t.points - t.points[:, :1]) / t.trunk_scale
+            by_subject.setdefault(t.subject or t.name, []).append(c.mean(axis=0))
+        coords = np.mean([np.mean(v, axis=0) for v in by_subject.values()], axis=0)
+        coords[0] = 0.0
+        return cls(takes[0].base.parents, coords, takes[0].base.names)
+
+    def points(self, line: ArrayLike, root_rotations: ArrayLike, scale: float) -> FloatArray:
+        """Template control points (T, K, 3) on a trunk line, pelvis at the origin."""
+        if not (np.isfinite(scale) and scale > 0):
+            raise ValueError(f"trunk scale must be positive; got {scale}")
+        A = trunk_frame(line, root_rotations)
+        return np.einsum("tij,kj->tki", A, self.coords) * scale
+
+    def base_for(self, line: ArrayLike, root_rotations: ArrayLike, scale: float) -> SpineBase:
+        """The base (:func:`fit_base`: median lengths and directions) of the placed points."""
+        Q = np.asarray(root_rotations, dtype=np.float64)
+        P = self.points(line, Q, scale)
+        return fit_base(P, Q, self.parents.tolist(), self.names)
+
+
 @dataclass(frozen=True, eq=False)
 class SpineTemplate:
-    """A rest-pose template of the deformable spine in trunk units (8.3 step 6).
+    """A rest-pose template of the deformable spine (8.3 step 6).
 
     8.3 reconstructs the spine by forward kinematics "from a rest-pose template of the target
     skeleton". A take reconstructed from a rigid skeleton has no spine markers, so its base
-    cannot be fitted to itself: the template holds the training subjects' average base with
-    rest lengths divided by each subject's :func:`trunk_scale` (``unit_lengths``) and the
-    eigen mean of their base rotations; :meth:`base_for` scales it to a target skeleton.
+    cannot be fitted to itself. The template keeps the training subjects' spine in two forms:
 
-    Fitting the base per take instead (the old default) leaks the test take's own median
-    spine into its decoding and, worse, gives every take a different origin for its ratios
-    and rotations, so the same rigid pose maps to different outputs in different takes.
+    * ``anchors`` (:class:`SpineAnchors`, the default whenever the takes carry their rigid
+      trunk line): each control point's place in the frame of the rigid trunk line;
+      :meth:`base_for` a take or a motion fits the base to the points placed on *its* trunk
+      line, so the base follows how the target carries its trunk;
+    * the average base with rest lengths divided by each subject's :func:`trunk_scale`
+      (``unit_lengths``) and the eigen mean of their base rotations, scaled to a trunk size:
+      what :meth:`base_for` gives for a bare number, or when there are no anchors.
+
+    Fitting the base per take to its own spine instead (the old default) leaks the test take's
+    median spine into its decoding and gives every take a different origin for its ratios and
+    rotations, so the same rigid pose maps to different outputs in different takes.
     """
 
     parents: IntArray
     unit_lengths: FloatArray
     rest_rotations: FloatArray
     names: tuple[str, ...] = ()
+    anchors: SpineAnchors | None = None
 
     def __post_init__(self) -> None:
         # Validate through SpineBase (same rules).
@@ -616,10 +725,16 @@ class SpineTemplate:
         object.__setattr__(self, "parents", np.asarray(self.parents, dtype=np.int64))
         object.__setattr__(self, "unit_lengths", np.asarray(self.unit_lengths, dtype=float))
         object.__setattr__(self, "rest_rotations", rot.normalize(self.rest_rotations))
+        if self.anchors is not None and not np.array_equal(self.anchors.parents, self.parents):
+            raise ValueError("the anchors must have the template's chain (parents)")
 
     @classmethod
-    def fit(cls, takes: Sequence[SpineTake]) -> SpineTemplate:
-        """Average the takes' own bases (per take, subject-scaled); subjects weigh equally."""
+    def fit(cls, takes: Sequence[SpineTake], anchored: bool = True) -> SpineTemplate:
+        """Average the takes' own bases (per take, subject-scaled); subjects weigh equally.
+
+        With ``anchored`` (default) and every take carrying its trunk line, also fit the
+        :class:`SpineAnchors` that :meth:`base_for` then uses for takes and motions.
+        """
         if not takes:
             raise ValueError("takes must not be empty")
         par = takes[0].base.parents
@@ -635,10 +750,25 @@ class SpineTemplate:
                                for s in range(par.shape[0] - 1)]))  # fmt: skip
         Bs = np.stack(B)
         mean_rot = np.stack([rot.mean(Bs[:, s]) for s in range(Bs.shape[1])])
-        return cls(par, np.mean(L, axis=0), mean_rot, takes[0].base.names)
+        anchors = None
+        if anchored and all(t.trunk_line is not None for t in takes):
+            anchors = SpineAnchors.fit(takes)
+        return cls(par, np.mean(L, axis=0), mean_rot, takes[0].base.names, anchors)
 
     def base_for(self, scale: float | SpineTake | Motion) -> SpineBase:
-        """The base of a target skeleton: ``scale`` is a trunk size (m), a take or a motion."""
+        """The base of a target: a take or a motion (anchored when possible) or a trunk size."""
+        if self.anchors is not None:
+            if isinstance(scale, SpineTake) and scale.trunk_line is not None:
+                return self.anchors.base_for(
+                    scale.trunk_line, scale.root_rotations, scale.trunk_scale
+                )
+            if isinstance(scale, Motion):
+                rigid = scale if scale.n_joints == 17 else reduce_to_standard(scale)
+                _, W = forward_kinematics(
+                    rigid.skeleton.parents, rigid.rotations, rigid.translations
+                )
+                Q = spine_frame(rigid, W[:, 0])
+                return self.anchors.base_for(trunk_line(rigid), Q, trunk_scale(rigid))
         if isinstance(scale, SpineTake):
             s = scale.trunk_scale
         elif isinstance(scale, Motion):
@@ -658,7 +788,7 @@ def rebase(take: SpineTake, base: SpineBase | SpineTemplate) -> SpineTake:
     rep = encode(take.points, take.root_rotations, b, take.rep.frame_time)
     return SpineTake(
         take.name, take.subject, take.X, rep, b, take.points, take.root_rotations, take.removed,
-        take.trunk_scale, take.mirrored,
+        take.trunk_scale, take.mirrored, take.trunk_line,
     )  # fmt: skip
 
 
@@ -674,7 +804,9 @@ class SpineTake:
     ``trunk_scale`` is the rigid skeleton's trunk size in metres (:func:`trunk_scale`), the
     only body measure a take without spine markers offers for scaling a template base.
     ``mirrored`` marks a left/right mirrored copy made for training (:func:`take_from_markers`
-    with ``mirror=True``): train on it, never test on it.
+    with ``mirror=True``): train on it, never test on it. ``trunk_line`` (T, 3) is the rigid
+    body's :func:`trunk_line` in the same coordinates as ``points``, on which a template is
+    placed (:class:`SpineAnchors`); None for takes built without it.
     """
 
     name: str
@@ -687,6 +819,7 @@ class SpineTake:
     removed: RootTransform
     trunk_scale: float = 1.0
     mirrored: bool = False
+    trunk_line: FloatArray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -703,7 +836,8 @@ def _make_take(
     Q = spine_frame(norm, norm.rotations[:, 0])  # root local rotation = its world rotation
     b = base or fit_base(P, Q, parents, names)
     rep = encode(P, Q, b, rigid.frame_time)
-    return SpineTake(name, subject, X, rep, b, P, Q, removed, trunk_scale(norm), mirrored)
+    line = trunk_line(norm)
+    return SpineTake(name, subject, X, rep, b, P, Q, removed, trunk_scale(norm), mirrored, line)
 
 
 def take_from_markers(
