@@ -639,7 +639,11 @@ class SpineAnchors:
     and the base is fitted to them (:meth:`base_for`), so the base follows how that body
     carries its trunk while nothing of its spine is used; only the trunk line's direction and
     the trunk size enter, both of which every rig provides (joint axes differ between rigs,
-    and where a rig puts its thorax joint along the back differs too).
+    and where a rig puts its thorax joint along the back differs too). The thorax hangs from
+    the pelvis by a fixed offset, so in the spine frame the trunk line is constant: the base is
+    the template turned onto the direction of the body's pelvis -> thorax offset (for a C3D
+    fit, the median over the take of where the thorax sits on the pelvis, which carries the
+    subject's posture and marker placement).
 
     Why: :func:`rigid_features` describes a take relative to its own mean pose, so a base that
     is the same for every take leaves a take's mean spine posture unexplained. On the CMU
