@@ -380,6 +380,11 @@ class SpineTrainParams(serializers.Serializer):
         default=4, min_value=1, max_value=120, help_text="keep every step-th frame for learning"
     )
     tables = serializers.BooleanField(default=True, help_text="compute the 8.1-8.4 tables")
+    mirror = serializers.BooleanField(
+        default=False,
+        help_text="also train on the left/right mirrored copy of every training capture "
+        "(C3D takes only; data augmentation, never tested on)",
+    )
 
     def get_fields(self) -> dict[str, serializers.Field]:
         from motionlab.spine.pipeline import algorithms
@@ -397,6 +402,13 @@ class SpineTrainParams(serializers.Serializer):
             raise serializers.ValidationError(
                 {"test_takes": f"takes {overlap} are also training takes"}
             )
+        if attrs.get("mirror"):
+            bvh = [t.pk for t in train if t.kind != Take.Kind.MARKERS]
+            if bvh:
+                raise serializers.ValidationError(
+                    {"mirror": f"mirrored copies are made from C3D captures only; takes {bvh} "
+                     "are BVH takes"}
+                )  # fmt: skip
         chains = {}
         for field in ("takes", "test_takes"):
             for t in attrs[field]:

@@ -262,6 +262,24 @@ def test_spine_train_on_real_c3d_captures_of_two_subjects(researcher):
 
 
 @pytest.mark.data
+def test_spine_train_with_mirrored_copies_trains_on_them_and_tests_on_captures(researcher):
+    train = real_c3d("cmu-mocap-c3d-extra/85_02.c3d", "cmu-85")
+    test = real_c3d("cmu-mocap-c3d-extra/cmu_02_05.c3d", "cmu-02")
+    params = {"takes": [train.pk], "test_takes": [test.pk], "step": 8, "tables": False}
+    plain = run_job_now("spine_train", params)
+    job = run_job_now("spine_train", {**params, "mirror": True})
+    assert plain.state == job.state == "succeeded", (plain.error, job.error)
+    frames = job.result["metrics"]["frames"]
+    assert frames["train"] == frames["train_mirrored"] == -(-train.frame_count // 8)
+    assert plain.result["metrics"]["frames"]["train_mirrored"] == 0
+    assert TrainedModel.objects.get(pk=job.result["model"]).params["mirror"] is True
+    # The copies change what every learner is fitted on, never the test takes or their count.
+    a, b = plain.result["metrics"]["test_mse"], job.result["metrics"]["test_mse"]
+    assert set(a) == set(b) and a["ridge"] != b["ridge"]
+    assert job.result["metrics"]["frames"]["test"] == plain.result["metrics"]["frames"]["test"]
+
+
+@pytest.mark.data
 def test_spine_exaggerate_on_a_real_c3d_take_widens_ranges_with_c(researcher):
     src = real_c3d("cmu-mocap-c3d-extra/cmu_02_05.c3d", "cmu-02")
     assert src.kind == Take.Kind.MARKERS
@@ -304,6 +322,8 @@ def test_bad_spine_params_are_400_and_create_no_job(researcher):
             "no parameters",
         ),
         ("spine_train", {"takes": [], "test_takes": [b.pk]}, "takes"),
+        ("spine_train", {"takes": [a.pk], "test_takes": [b.pk], "mirror": True}, "C3D captures"),
+        ("spine_train", {"takes": [a.pk], "test_takes": [b.pk], "mirror": "sometimes"}, "mirror"),
         ("spine_reconstruct", {"model": other.pk, "take": a.pk}, "not a spine model"),
         ("spine_reconstruct", {"model": 424242, "take": a.pk}, "not a spine model"),
         ("spine_exaggerate", {"take": a.pk, "c": "nan"}, "valid number"),

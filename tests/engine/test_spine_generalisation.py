@@ -529,3 +529,38 @@ def test_a_trained_model_keeps_its_anchors_through_the_artifact_and_reads_versio
     assert v2.anchors is None
     c, _ = pipeline.reconstruct(v2, target)
     assert np.all(np.isfinite(c.positions())) and c.positions().shape == a.positions().shape
+
+
+# ------------------------------------------------------------------ mirrored training copies
+
+
+def test_cv_folds_keep_a_mirrored_copy_out_with_its_original_and_test_originals_only() -> None:
+    """SYNTHETIC: a mirrored copy is the same movement frame by frame, so a fold that tests a
+    block of the original must not train on that block (plus the gap) of the copy."""
+    m = rigid_motion(T=600, seed=12)
+    a = spine_take(m, "a", "A", 0.3)
+    copy = replace(a, name="a~", mirrored=True)
+    b = spine_take(rigid_motion(T=600, seed=13), "b", "A", 0.3)
+    ds = make_dataset([a, copy, b], step=2)
+    folds = pipeline._cv_folds(ds, step=2, frame_time=1 / 120)
+    for train, test in folds:
+        assert not np.any([ds.takes[i].mirrored for i in ds.take_index[test]])
+        test_a = ds.frame_index[test][ds.take_index[test] == 0]
+        train_a = ds.frame_index[train][ds.take_index[train] == 0]
+        train_copy = ds.frame_index[train][ds.take_index[train] == 1]
+        assert test_a.size and train_copy.size
+        # The copy trains on exactly the original's training frames: the test block and the
+        # gap around it are left out of both.
+        assert_allclose(train_copy, train_a)
+        assert np.min(np.abs(train_copy[:, None] - test_a[None, :])) > 2
+    # Subject folds train on a subject's copies but never test on them.
+    c = spine_take(rigid_motion(T=600, seed=14), "c", "C", 0.3)
+    ds2 = make_dataset([a, copy, c], step=2)
+    folds = pipeline._subject_folds(ds2)
+    assert len(folds) == 2
+    for train, test in folds:
+        assert not np.any([ds2.takes[i].mirrored for i in ds2.take_index[test]])
+        testing_c = set(ds2.subjects[test]) == {"C"}
+        assert np.any([ds2.takes[i].mirrored for i in ds2.take_index[train]]) == testing_c
+    with pytest.raises(ValueError, match="no original"):
+        pipeline._cv_folds(make_dataset([copy, b], step=2), step=2, frame_time=1 / 120)

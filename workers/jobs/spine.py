@@ -155,10 +155,13 @@ def _data_plot(plot_id: str, title: str, data: pipeline.SpineData) -> dict[str, 
 # ---------------------------------------------------------------------------- handlers
 
 
-def _train_item(take: Take) -> tuple[Any, float, Any]:
+def _train_item(take: Take, mirror: bool = False) -> tuple[list[Any], float, Any]:
+    """The take's spine data (and, with ``mirror``, its mirrored copy's), trunk and source."""
     source = take_source(take)
     subject = take.performer.name if take.performer else f"take-{take.pk}"
-    st = pipeline.spine_take(source, name=take.name, subject=subject)
+    st = [pipeline.spine_take(source, name=take.name, subject=subject)]
+    if mirror:
+        st.append(pipeline.spine_take(source, name=take.name, subject=subject, mirror=True))
     return st, pipeline.source_trunk(source), source
 
 
@@ -174,8 +177,8 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
     trunks: list[float] = []
     for k, i in enumerate(ids + test_ids):
         ctx.progress(0.02 + 0.1 * k / len(ids + test_ids), f"spine data of {rows[i].name}")
-        st, trunk, _ = _train_item(rows[i])
-        (train if i in ids else test).append(st)
+        st, trunk, _ = _train_item(rows[i], mirror=bool(p.get("mirror")) and i in ids)
+        (train if i in ids else test).extend(st)
         if i in ids:
             trunks.append(trunk)
 
@@ -236,6 +239,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
                 "selected": metrics["selected"],
                 "params": model.params,
                 "test_takes": test_ids,
+                "mirror": bool(p.get("mirror")),
                 "chain": list(model.template.names),
             },
             metrics=metrics,

@@ -199,10 +199,20 @@ def source_trunk(source: MarkerData | Motion) -> float:
     return trunk_size(to_standard(source))
 
 
-def spine_take(source: MarkerData | Motion, name: str = "", subject: str = "") -> SpineTake:
-    """A :class:`~.representation.SpineTake` for learning from a C3D capture or a BVH rig."""
+def spine_take(
+    source: MarkerData | Motion, name: str = "", subject: str = "", mirror: bool = False
+) -> SpineTake:
+    """A :class:`~.representation.SpineTake` for learning from a C3D capture or a BVH rig.
+
+    With ``mirror`` it is the capture's left/right mirrored copy (training-data augmentation,
+    :func:`~.markersets.mirror_markers`; C3D captures only), named ``name + "~"``.
+    """
     if isinstance(source, MarkerData):
-        return take_from_markers(source, name=name, subject=subject)
+        return take_from_markers(
+            source, name=name + ("~" if mirror else ""), subject=subject, mirror=mirror
+        )
+    if mirror:
+        raise ValueError("mirrored copies are made from C3D captures only, not BVH rigs")
     if isinstance(source, Motion):
         names = bvh_spine_names(source.skeleton)
         if names is None or len(names) < 3:
@@ -636,6 +646,21 @@ class SpineModel:
         )
 
 
+def _twins(ds: Any) -> dict[int, list[int]]:
+    """Each original take's index with its mirrored copies' (same name plus ``~``)."""
+    originals = {
+        (t.subject, t.name): i for i, t in enumerate(ds.takes) if not t.mirrored
+    }  # fmt: skip
+    out: dict[int, list[int]] = {i: [] for i in originals.values()}
+    for i, t in enumerate(ds.takes):
+        if t.mirrored:
+            twin = originals.get((t.subject, t.name.removesuffix("~")))
+            if twin is None:
+                raise ValueError(f"mirrored take {t.name!r} has no original among the takes")
+            out[twin].append(i)
+    return out
+
+
 def _cv_folds(
     ds: Any, step: int, frame_time: float, n_splits: int = 3
 ) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -645,19 +670,22 @@ def _cv_folds(
     tests block ``k`` of every take and trains on the rest minus ``gap`` rows on each side
     *within that take*, so no test frame has a near copy among the training frames and the gap
     never reaches across a take boundary. Leave-one-out (8.2.5) would pick the adjacent frame.
+    A mirrored copy of a take is cut like its original and leaves out the same block (it is the
+    same movement, frame by frame); folds test original rows only.
     """
     gap = max(1, round(1.0 / (frame_time * step)))
     folds: list[tuple[list[np.ndarray], list[np.ndarray]]] = [([], []) for _ in range(n_splits)]
-    for t in np.unique(ds.take_index):
+    for t, copies in _twins(ds).items():
         take_rows = np.flatnonzero(ds.take_index == t)
+        copy_rows = [np.flatnonzero(ds.take_index == c) for c in copies]
         k = min(n_splits, take_rows.size)
         g = min(gap, max(0, take_rows.size // (4 * max(k, 1))))
         if k < 2:
             for train_parts, _ in folds:
-                train_parts.append(take_rows)
+                train_parts.extend([take_rows, *copy_rows])
             continue
         for f, (tr, te) in enumerate(ln.blocked_time_splits(take_rows.size, k, gap=g)):
-            folds[f][0].append(take_rows[tr])
+            folds[f][0].extend([take_rows[tr], *(rows[tr] for rows in copy_rows)])
             folds[f][1].append(take_rows[te])
     out = [(np.concatenate(tr), np.concatenate(te)) for tr, te in folds if te]
     if not out:
@@ -676,7 +704,14 @@ def _subject_folds(ds: Any) -> list[tuple[np.ndarray, np.ndarray]]:
     names = [s for s in np.unique(subjects) if s]
     if len(names) < 2 or np.any(subjects == ""):
         return []
-    return [(np.flatnonzero(subjects != s), np.flatnonzero(subjects == s)) for s in names]
+    original = ~_mirrored_rows(ds)  # a subject's mirrored copies train, never test
+    return [
+        (np.flatnonzero(subjects != s), np.flatnonzero((subjects == s) & original)) for s in names
+    ]
+
+
+def _mirrored_rows(ds: Any) -> NDArray[np.bool_]:
+    return np.array([ds.takes[i].mirrored for i in ds.take_index], dtype=bool)
 
 
 def _cv_error(est: Any, ds: Any, folds: list) -> float:
@@ -701,6 +736,9 @@ def train_spine(
     """Fit, tune, select and evaluate the spine learners; see the module docstring.
 
     ``train_takes`` / ``test_takes`` are :func:`spine_take` results with one chain layout;
+    training takes may include mirrored copies (``spine_take(..., mirror=True)``) of training
+    captures: they join every learner's training rows, while the template, the CV scores and
+    ``train_mse`` use the original takes only;
     ``step`` thins the rows (dynamics are computed at full rate first); ``trunks`` are the
     training takes' rigid trunk sizes (:func:`trunk_size`), used to scale the template to a
     target skeleton; ``params`` are hyper-parameters of ``algorithm`` (``set_params`` names).
@@ -716,11 +754,15 @@ def train_spine(
     # every take's ratios and rotations share one origin, and a test take is decoded without
     # its own spine (a per-take base would leak its median spine and make "mean" look
     # unbeatable).
-    tm = SpineTemplate.fit(list(train_takes))
+    if any(t.mirrored for t in test_takes):
+        raise ValueError("test takes must be captures, not mirrored copies")
+    tm = SpineTemplate.fit([t for t in train_takes if not t.mirrored] or list(train_takes))
     train_takes = [rebase(t, tm) for t in train_takes]
     test_takes = [rebase(t, tm) for t in test_takes]
     train = make_dataset(train_takes, step=step)
     test = make_dataset(test_takes, step=step)
+    _twins(train)  # every mirrored copy needs its original
+    original = ~_mirrored_rows(train)
     if train.X.shape[0] < MIN_TRAIN_ROWS:
         raise ValueError(
             f"spine training needs at least {MIN_TRAIN_ROWS} training frames after keeping every "
@@ -773,7 +815,8 @@ def train_spine(
         say(0.55 + 0.3 * i / len(names), f"fitting {key} on all training frames")
         est = chosen[key].fit(train.X, train.Y)
         fitted[key] = est
-        train_mse[key] = ln.spine_position_mse(train, est.predict(train.X))
+        own = train.subset(np.flatnonzero(original))
+        train_mse[key] = ln.spine_position_mse(own, est.predict(own.X))
         test_mse[key] = ln.spine_position_mse(test, est.predict(test.X))
         jit[key] = _jitter_on(est, test_takes, layout)
     filt = _filter_effect(fitted[selected], test_takes, layout)
@@ -809,7 +852,8 @@ def train_spine(
         "tables": tabs,
         "cv": cv,
         "frames": {
-            "train": int(train.X.shape[0]),
+            "train": int(original.sum()),
+            "train_mirrored": int((~original).sum()),
             "test": int(test.X.shape[0]),
             "step": step,
             "jitter_window": JITTER_WINDOW,
