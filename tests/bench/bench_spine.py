@@ -144,7 +144,8 @@ def leave_one_subject_out(
     With ``mirror`` the mirrored copies among ``takes`` (:func:`load_takes` with ``mirror``)
     augment the training subjects for every learner alike; the template comes from the
     original takes, CV folds are scored on original rows only, and no mirrored take is ever
-    tested on. Without it (default, what the ``spine_train`` job does) the copies are dropped.
+    tested on. Without it (default, as the ``spine_train`` job without ``mirror``) the copies are
+    dropped.
     """
     rows, filt_rows = [], []
     if not mirror:
@@ -338,7 +339,7 @@ def main() -> None:
     print(markdown_table(rows) + "\n")
     print("Experiment: the same with the training takes augmented by their left/right mirrored")
     print("copies (mirror_markers; every learner alike, CV scored and tests run on original")
-    print("takes only; the spine_train job does not augment):\n")
+    print('takes only; what spine_train does with "mirror": true, off by default):\n')
     print(markdown_table(mirrored) + "\n")
     print("Temporal filters of the mirror-augmented models (columns as below):\n")
     print(markdown_table(mirrored_filt) + "\n")
