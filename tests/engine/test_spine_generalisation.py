@@ -564,3 +564,7 @@ def test_cv_folds_keep_a_mirrored_copy_out_with_its_original_and_test_originals_
         assert np.any([ds2.takes[i].mirrored for i in ds2.take_index[train]]) == testing_c
     with pytest.raises(ValueError, match="no original"):
         pipeline._cv_folds(make_dataset([copy, b], step=2), step=2, frame_time=1 / 120)
+    # Two takes sharing a name and subject each keep their own copy, and both are tested.
+    a2 = replace(b, name="a")
+    twins = pipeline._twins(make_dataset([a, copy, a2, replace(a2, name="a~", mirrored=True)]))
+    assert twins == {0: [1], 2: [3]}

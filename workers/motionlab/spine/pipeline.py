@@ -647,17 +647,25 @@ class SpineModel:
 
 
 def _twins(ds: Any) -> dict[int, list[int]]:
-    """Each original take's index with its mirrored copies' (same name plus ``~``)."""
-    originals = {
-        (t.subject, t.name): i for i, t in enumerate(ds.takes) if not t.mirrored
-    }  # fmt: skip
-    out: dict[int, list[int]] = {i: [] for i in originals.values()}
-    for i, t in enumerate(ds.takes):
-        if t.mirrored:
-            twin = originals.get((t.subject, t.name.removesuffix("~")))
-            if twin is None:
-                raise ValueError(f"mirrored take {t.name!r} has no original among the takes")
-            out[twin].append(i)
+    """Each original take's index with its mirrored copies' indices.
+
+    A copy (name plus ``~``) belongs to the nearest original before it with the same subject
+    and name, so takes that share a name keep their own copies.
+    """
+    takes = ds.takes
+    out: dict[int, list[int]] = {i: [] for i, t in enumerate(takes) if not t.mirrored}
+    for i, t in enumerate(takes):
+        if not t.mirrored:
+            continue
+        key = (t.subject, t.name.removesuffix("~"))
+        twin = next(
+            (j for j in range(i - 1, -1, -1)
+             if not takes[j].mirrored and (takes[j].subject, takes[j].name) == key),
+            None,
+        )  # fmt: skip
+        if twin is None:
+            raise ValueError(f"mirrored take {t.name!r} has no original before it")
+        out[twin].append(i)
     return out
 
 
