@@ -455,6 +455,10 @@ def test_the_trunk_frame_follows_the_rigid_trunk_line() -> None:
     assert_allclose(A[:, :, 1], line / np.linalg.norm(line, axis=-1, keepdims=True), atol=1e-12)
     with pytest.raises(ValueError, match="line must be"):
         trunk_frame(line[:, :2], rot.identity(len(line)))
+    with pytest.raises(ValueError, match="zero length"):
+        trunk_frame(np.zeros_like(line), rot.identity(len(line)))
+    with pytest.raises(ValueError, match="left-right axis"):
+        trunk_frame(np.tile([1.0, 0.0, 0.0], (len(line), 1)), rot.identity(len(line)))
 
 
 def test_anchors_recover_a_spine_fixed_to_the_trunk_line_and_encode_it_as_rest() -> None:

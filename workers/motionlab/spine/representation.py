@@ -620,6 +620,8 @@ def trunk_frame(line: ArrayLike, root_rotations: ArrayLike) -> FloatArray:
         raise ValueError(
             f"line must be (T, 3) and root_rotations (T, 4); got {u.shape} and {Q.shape}"
         )
+    if np.any(np.linalg.norm(u, axis=-1) < 1e-12):
+        raise ValueError("the rigid thorax sits on the pelvis: the trunk line has zero length")
     y = _unit(u)
     x = rot.rotate(Q, np.array([1.0, 0.0, 0.0]))
     x = x - np.sum(x * y, axis=-1, keepdims=True) * y
