@@ -399,6 +399,10 @@ def test_spine_train_reports_the_metrics_contract_and_stores_a_safe_model(resear
         assert z.files  # plain arrays only; loading with allow_pickle=False succeeds
     plots = researcher.get(f"/api/jobs/{spine_model.job_id}/plots/").json()["plots"]
     assert {"spine-errors", "length-ratios"} <= {p["id"] for p in plots}
+    # True and reconstructed curves share a colour per segment; the true ones are dashed.
+    ratios = next(p for p in plots if p["id"] == "length-ratios")["series"]
+    assert {s["name"].endswith(" true") for s in ratios} == {True, False}
+    assert all(bool(s.get("dash")) == s["name"].endswith(" true") for s in ratios)
 
 
 def test_spine_reconstruct_puts_a_learned_spine_into_a_rigid_take(researcher, spine_model):

@@ -20,7 +20,13 @@ def _clean(values: Any) -> list[float | None]:
 
 
 def series(
-    name: str, x: Any, y: Any, *, band: tuple[Any, Any] | None = None, color: str | None = None
+    name: str,
+    x: Any,
+    y: Any,
+    *,
+    band: tuple[Any, Any] | None = None,
+    color: str | None = None,
+    dash: str | None = None,
 ) -> dict[str, Any]:
     x = np.asarray(x, dtype=np.float64).ravel()
     y = np.asarray(y, dtype=np.float64).ravel()
@@ -31,6 +37,8 @@ def series(
         out["band"] = {"lower": _clean(lo), "upper": _clean(hi)}
     if color:
         out["color"] = color
+    if dash:  # an SVG dash pattern, e.g. "5 4"
+        out["dash"] = dash
     return out
 
 

@@ -141,7 +141,7 @@ def _ratio_plot(
         color = COLORS[k % len(COLORS)]
         label = segments[s]
         if truth is not None:
-            series.append(plots.series(f"{label} true", t, truth[:, s], color=color))
+            series.append(plots.series(f"{label} true", t, truth[:, s], color=color, dash="5 4"))
             label += " reconstructed"
         series.append(plots.series(label, t, lengths[:, s], color=color))
     return plots.plot(plot_id, title, "line", "time (s)", "length ratio l_i", series)

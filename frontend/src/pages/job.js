@@ -340,7 +340,13 @@ function spineMetricsView(metrics) {
   if (Object.keys(rest).length) {
     out.push(el('details', { class: 'more-metrics' }, el('summary', { class: 'result-subhead', text: `More metrics: ${Object.keys(rest).map(humanizeKey).join(', ')}` }), kvTable(rest, { depth: 1 })));
   }
-  for (const t of metricTables(metrics)) {
+  const tables = metricTables(metrics);
+  if (tables.length) {
+    out.push(
+      el('p', { class: 'muted tables-note', id: 'tables-note', text: "Tables in the manner of the dissertation's 8.1-8.4: each algorithm with the dissertation's settings (every input column, pose and dynamics; the final method's d = 9 least-squares read-out) over its parameter. The learner table above uses the settings cross-validation chose on the training subjects." }),
+    );
+  }
+  for (const t of tables) {
     out.push(el('h3', { class: 'result-subhead', text: t.name }));
     out.push(
       flatTable(
