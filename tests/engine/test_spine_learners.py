@@ -15,6 +15,7 @@ from sklearn.model_selection import GridSearchCV, cross_val_score
 
 from motionlab import rotations as rot
 from motionlab.spine.learners import (
+    POSE_WIDTH,
     FinalSpineModel,
     GlobalPCARegressor,
     LocalLinearPCA,
@@ -122,7 +123,16 @@ def test_quaternion_kmeans_subdivides_until_members_are_within_the_threshold() -
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_mlp_and_posture_weights() -> None:
     X, Y = synthetic(300)
-    assert make_mlp((16,)).fit(X, Y).predict(X[:5]).shape == (5, 8)
+    assert make_mlp((16,), pose_only=False).fit(X, Y).predict(X[:5]).shape == (5, 8)
+    # By default the network reads the pose columns of rigid-feature rows only.
+    rng = np.random.default_rng(3)
+    F = rng.normal(size=(300, 159))
+    net = make_mlp((16,)).fit(F, Y)
+    G = F.copy()
+    G[:, POSE_WIDTH:] = rng.normal(size=(300, 159 - POSE_WIDTH))
+    np.testing.assert_allclose(net.predict(G), net.predict(F), atol=1e-12)
+    with pytest.raises(ValueError, match="pose_only"):
+        make_mlp((16,)).fit(X, Y)
     w = posture_weights()
     assert w.shape == (159,) and w.sum() == pytest.approx(1.0)
     assert posture_weights(dynamics=False).shape == (57,)

@@ -50,6 +50,7 @@ __all__ = [
     "MeanPredictor",
     "MixtureOfGaussiansRegressor",
     "NearestNeighbour",
+    "PoseColumns",
     "QuaternionKMeans",
     "QuaternionPCA",
     "SpineRidge",
@@ -286,18 +287,39 @@ class SpineRidge(RegressorMixin, BaseEstimator):
         return _select(Xa, self.pose_only) @ self.coef_ + self.intercept_
 
 
-def make_mlp(hidden: tuple[int, ...] = (128,), random_state: int = 0) -> TransformedTargetRegressor:
+class PoseColumns(TransformerMixin, BaseEstimator):
+    """Keeps the pose columns (:data:`POSE_WIDTH`) of rigid-feature rows; stateless."""
+
+    def fit(self, X: ArrayLike, y: ArrayLike | None = None) -> PoseColumns:
+        _select(np.asarray(X, dtype=np.float64), True)  # checks the width
+        return self
+
+    def transform(self, X: ArrayLike) -> FloatArray:
+        return np.asarray(_select(np.asarray(X, dtype=np.float64), True))
+
+
+def make_mlp(
+    hidden: tuple[int, ...] = (128,),
+    random_state: int = 0,
+    pose_only: bool = True,
+    alpha: float = 1e-2,
+) -> TransformedTargetRegressor:
     """The learner the dissertation could not make work (8.1): a small neural network.
 
     8.1 blames the failure on representing quaternions for a network; here it sees log maps
     (the tangent space, where linear operations are valid) and standardised inputs/outputs.
+    With ``pose_only`` (default) it reads the pose columns only, like the other learners. With
+    the dynamics columns too, a network trained on CMU subjects 01 and 85 (every 8th frame) was
+    twice as far off as the mean predictor on subject 02 (196.7 against 92.8 cm²) with a
+    jitter of 32,020 mm²/frame²; on the pose columns 57.6 cm² and 738 mm²/frame².
     """
     net = MLPRegressor(
-        hidden_layer_sizes=hidden, alpha=1e-2, early_stopping=True, max_iter=300,
+        hidden_layer_sizes=hidden, alpha=alpha, early_stopping=True, max_iter=300,
         random_state=random_state,
     )  # fmt: skip
+    steps = [PoseColumns()] if pose_only else []
     return TransformedTargetRegressor(
-        regressor=make_pipeline(StandardScaler(), net), transformer=StandardScaler()
+        regressor=make_pipeline(*steps, StandardScaler(), net), transformer=StandardScaler()
     )
 
 
@@ -1320,13 +1342,13 @@ def spine_position_mse(dataset: SpineDataset, Y_pred: ArrayLike) -> float:
 def default_learners(layout: OutputLayout, n_train: int = 10_000) -> dict[str, Any]:
     """The learners compared in :func:`evaluate_learners`, with sensible defaults.
 
-    All but the MLP read the pose columns of the input only (``pose_only``): on unseen
-    subjects the dynamics columns added error for every learner measured (nearest neighbour
-    and the final method most). The final method keeps the dissertation's structure
-    (k-means on the spine, PCA per cluster, Gaussian probabilities, slime blending) with the
-    per-cluster read-out regularised (``ridge``, all components kept): chosen by
-    leave-one-subject-out CV on the CMU C3D subjects, where the plain least-squares read-out
-    (``n_components=9, ridge=None``) extrapolated badly to unseen subjects.
+    All of them read the pose columns of the input only (``pose_only``; the default of ridge and
+    the MLP): on unseen subjects the dynamics columns added error for every learner measured
+    (nearest neighbour, the final method and the MLP most). The final method keeps the
+    dissertation's structure (k-means on the spine, PCA per cluster, Gaussian probabilities,
+    slime blending) with the per-cluster read-out regularised (``ridge``, all components kept):
+    chosen by leave-one-subject-out CV on the CMU C3D subjects, where the plain least-squares
+    read-out (``n_components=9, ridge=None``) extrapolated badly to unseen subjects.
     """
     qb = layout.quaternion_blocks
     w = posture_weights(dynamics=False) * POSE_WIDTH

@@ -618,6 +618,8 @@ GRIDS: dict[str, list[dict[str, Any]]] = {
     # The dissertation's read-out (d=9, plain least squares) beside the regularised one (all
     # components, ridge-regularised PCA weights; see FinalSpineModel), for 2, 4 and 8 clusters.
     "final": [{"n_clusters": k, **dr} for k in (2, 4, 8) for dr in _FINAL_READOUTS],
+    # The network's weight decay (make_mlp: TransformedTargetRegressor -> pipeline -> MLP).
+    "mlp": [{"regressor__mlpregressor__alpha": a} for a in (0.01, 1.0)],
 }
 
 
@@ -803,7 +805,7 @@ def train_spine(
         if key == algorithm and params:
             grid = [params]
         else:
-            have = set(est.get_params(deep=False))
+            have = set(est.get_params(deep=True))
             grid = [g for g in GRIDS.get(key, []) if set(g) <= have] or [{}]
             # Neighbour counts a fold cannot hold are left out (short takes), not crashed on.
             grid = [g for g in grid if g.get("n_neighbors", 0) < fold_rows] or grid[:1]
