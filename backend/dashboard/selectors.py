@@ -141,6 +141,21 @@ def agreement_overview(limit: int = 20) -> list[dict[str, Any]]:
     return rows
 
 
+def _headline(metrics: dict[str, Any]) -> dict[str, Any]:
+    """The scalar metrics, the confusion matrix, and per-learner metrics ({learner: value},
+    as a spine model reports its errors) narrowed to the learner the model uses."""
+    selected = metrics.get("selected")
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if isinstance(v, int | float | str) or k in ("confusion",):
+            out[k] = v
+        elif isinstance(selected, str) and isinstance(v, dict):
+            value = v.get(selected)
+            if isinstance(value, int | float) and not isinstance(value, bool):
+                out[k] = {selected: value}
+    return out
+
+
 def models(limit: int = 50) -> list[dict[str, Any]]:
     return [
         {
@@ -148,11 +163,7 @@ def models(limit: int = 50) -> list[dict[str, Any]]:
             "algorithm": m.algorithm,
             "name": m.name,
             "created_at": m.created_at,
-            "metrics": {
-                k: v
-                for k, v in m.metrics.items()
-                if isinstance(v, int | float | str) or k in ("confusion",)
-            },
+            "metrics": _headline(m.metrics),
         }
         for m in TrainedModel.objects.order_by("-created_at")[:limit]
     ]

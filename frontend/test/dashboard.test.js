@@ -71,6 +71,12 @@ describe('dashboard summaries', () => {
     ]);
     expect(headlineMetrics({ loss: 0.3, note: 'x' })).toEqual([{ key: 'loss', value: 0.3 }]);
     expect(headlineMetrics(null)).toEqual([]);
+    // Per-learner errors (a spine model) are shown for the learner the model uses.
+    expect(headlineMetrics({ selected: 'final', test_mse: { final: 25.5, mean: 92 }, train_mse: { final: 8.6 }, frames: { train: 900 } })).toEqual([
+      { key: 'test_mse (final)', value: 25.5 },
+      { key: 'train_mse (final)', value: 8.6 },
+    ]);
+    expect(headlineMetrics({ selected: 'ridge', test_mse: { final: 25.5 } })).toEqual([]);
   });
   it('reports worker health', () => {
     expect(workerStatus({ reachable: true, workers: ['a', 'b'], count: 2 })).toMatchObject({ ok: true, label: '2 workers' });

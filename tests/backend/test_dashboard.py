@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from learning.models import Job
+from learning.models import Job, TrainedModel
 from motionlab import synthetic
 from motions import services as motion_services
 from motions.models import Take
@@ -35,6 +35,19 @@ def test_the_dashboard_counts_what_the_lab_has(researcher, client_for):
     assert body["storage"]["media_bytes"] > 0
     assert_error_shape(client_for("viewer").get("/api/dashboard/"), 403)
     assert_error_shape(client_for("laban_expert").get("/api/dashboard/"), 403)
+
+
+def test_the_model_registry_shows_per_learner_errors_for_the_learner_in_use(researcher):
+    TrainedModel.objects.create(
+        algorithm="spine", artifact_path="models/x.npz",
+        metrics={
+            "selected": "final", "test_mse": {"final": 25.5, "mean": 92.0},
+            "jitter": {"final": {"none": 12.6}}, "tables": {"8.3 final": [{"clusters": 8}]},
+            "cv_accuracy": 0.5,
+        },
+    )  # fmt: skip
+    (row,) = researcher.get("/api/dashboard/").json()["models"]
+    assert row["metrics"] == {"selected": "final", "test_mse": {"final": 25.5}, "cv_accuracy": 0.5}
 
 
 def test_the_dashboard_page_is_for_researchers_and_admins(client, users):

@@ -106,10 +106,21 @@ export function takesBySourcePlot(bySource) {
 /** Metrics shown in the model table, in this order, when the model has them. */
 export const HEADLINE_METRICS = ['accuracy', 'cv_accuracy', 'balanced_accuracy', 'f1_macro', 'test_mse', 'train_mse', 'r2'];
 
-/** [{key, value}] of the headline metrics a model has (numbers only), at most `limit`. */
+/**
+ * [{key, value}] of the headline metrics a model has (numbers only), at most `limit`. A metric
+ * given per learner (a spine model's {learner: error}) is shown for the learner the model
+ * uses (`selected`), as "test_mse (final)".
+ */
 export function headlineMetrics(metrics, limit = 3) {
   const m = metrics && typeof metrics === 'object' ? metrics : {};
-  const out = HEADLINE_METRICS.filter((k) => typeof m[k] === 'number' && Number.isFinite(m[k])).map((key) => ({ key, value: m[key] }));
+  const finite = (v) => typeof v === 'number' && Number.isFinite(v);
+  const sel = typeof m.selected === 'string' ? m.selected : null;
+  const out = [];
+  for (const key of HEADLINE_METRICS) {
+    const v = m[key];
+    if (finite(v)) out.push({ key, value: v });
+    else if (sel && v && typeof v === 'object' && finite(v[sel])) out.push({ key: `${key} (${sel})`, value: v[sel] });
+  }
   if (out.length === 0) {
     // Nothing we know: fall back to the first numeric ones so the column is not empty.
     for (const [key, value] of Object.entries(m)) if (typeof value === 'number' && Number.isFinite(value)) out.push({ key, value });
