@@ -417,11 +417,17 @@ def test_spine_reconstruct_puts_a_learned_spine_into_a_rigid_take(researcher, sp
         job = run(r.json()["job"])
         assert job.state == "succeeded", job.error
         res = job.result
-        assert set(res) == {"take", "model", "source_take", "frames", "jitter"}
+        assert set(res) == {
+            "take", "model", "source_take", "frames", "jitter", "jitter_pelvis_frame"
+        }  # fmt: skip
         assert res["model"] == spine_model.pk and res["source_take"] == target.pk
         assert res["frames"] == target.frame_count
         assert {"none", "ukf", "smoother"} <= set(res["jitter"])
         assert res["jitter"]["ukf"] < res["jitter"]["none"]
+        # In the pelvis frame only the spine's own shape counts: the filters act there.
+        own = res["jitter_pelvis_frame"]
+        assert set(own) == {"none", "ukf", "smoother"}
+        assert own["smoother"] < own["ukf"] < own["none"]
         new = Take.objects.get(pk=res["take"])
         assert new.provenance["model"] == spine_model.pk and new.provenance["filter"] == filt
         body = researcher.get(f"/api/takes/{new.pk}/spine/").json()

@@ -262,7 +262,7 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
     model = load_spine_model(row)
     motion = rigid_input(take)
     ctx.progress(0.3, f"reconstructing the spine ({filt})")
-    data, jit = pipeline.reconstruct(model, motion, filt)
+    data, jit = pipeline.reconstruct_with_jitter(model, motion, filt)
     data.meta = {"rigid_take": take.pk, "model": row.pk, "filter": filt}
     ctx.progress(0.7, "storing the deformable take")
     new = save_deformable(
@@ -275,7 +275,8 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
         "model": row.pk,
         "source_take": take.pk,
         "frames": data.n_frames,
-        "jitter": jit,
+        "jitter": jit["world"],
+        "jitter_pelvis_frame": jit["pelvis"],
     }
 
 

@@ -96,6 +96,7 @@ __all__ = [
     "learner_param_names",
     "load_model",
     "reconstruct",
+    "reconstruct_with_jitter",
     "save_model",
     "spine_data_from_bvh",
     "spine_data_from_markers",
@@ -944,6 +945,14 @@ def _filter_effect(est: Any, takes: Sequence[SpineTake], layout: OutputLayout) -
 def reconstruct(
     model: SpineModel, motion: Motion, filter: str = "ukf"
 ) -> tuple[SpineData, dict[str, float]]:
+    """:func:`reconstruct_with_jitter` with the jitter in world coordinates only."""
+    data, jit = reconstruct_with_jitter(model, motion, filter)
+    return data, jit["world"]
+
+
+def reconstruct_with_jitter(
+    model: SpineModel, motion: Motion, filter: str = "ukf"
+) -> tuple[SpineData, dict[str, dict[str, float]]]:
     """The deformable spine of any take mapping to the 17 joints (8.3 reconstruction).
 
     Inputs come from the rigid body with its translations scaled to the training units; the
@@ -952,7 +961,10 @@ def reconstruct(
     target (the model's anchors placed on the target's rigid trunk line, or for a model without
     them the training base scaled by the target's trunk size) places the points, hung from the
     target's pelvis. Returns the :class:`SpineData` and the jitter of each filter (in the
-    training units, mm²/frame² when those are metres).
+    training units, mm²/frame² when those are metres) in two frames: ``"world"``, what the
+    viewer shows, where the body's own motion the spine hangs from often dominates, and
+    ``"pelvis"``, the spine's own shape (:func:`~.ukf.jitter` with the pelvis frames), where
+    the filters act.
     """
     if filter not in FILTERS:
         raise ValueError(f"filter must be one of {', '.join(FILTERS)}; got {filter!r}")
@@ -973,7 +985,11 @@ def reconstruct(
     else:
         t = model.template
         base = SpineBase(t.parents, t.rest_lengths / scale, t.rest_rotations, t.names)
-    jit = {f: jitter(decode(r, base, pos[:, 0], Q) * scale) for f, r in reps.items()}
+    points = {f: decode(r, base, pos[:, 0], Q) * scale for f, r in reps.items()}
+    jit = {
+        "world": {f: jitter(P) for f, P in points.items()},
+        "pelvis": {f: jitter(P, Q) for f, P in points.items()},
+    }
     chosen = reps[filter]
     data = SpineData(base, chosen.lengths, chosen.rotations, pos[:, 0].copy(), Q, rigid)
     return data, jit
