@@ -65,7 +65,10 @@ training takes (LOO 0.95-1.0) but its scores on the CMU walks were offset by the
 positive or all negative), so it was not taken to the transfer set. A post-hoc variant, found
 after the run miss was seen and therefore not a fair test, which pools the movement's 13 other
 renditions (normal and 12 other styles) as the reference, fixes run but misses bow and guide
-(12/14).
+(12/14). More training movements do not change the picture either: training on
+raise-up-both-hands plus five of the six dataset-1 movements and testing the sixth, each in
+turn (parameters chosen by leave-one-movement-out CV inside the training movements), again
+gives 13/14, the tired run still high (0.51 of its moving frames); the baseline 8/14.
 
 Models serialise with :meth:`IntensityClassifier.to_dict` / :meth:`~IntensityClassifier.from_dict`
 to JSON-able dicts, never pickle.
