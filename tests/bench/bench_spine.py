@@ -213,7 +213,8 @@ def leave_one_subject_out(
 
 
 def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
-    """Training on 10,000 frames, one-frame inference and reconstruction with the UKF.
+    """Training on 10,000 frames, one-frame inference and reconstruction with the UKF (the
+    core loop, and the whole path the spine_reconstruct job runs).
 
     Times are the process's CPU time (:func:`time.process_time`, one BLAS thread, so one
     core), best of a few repeats: on a shared machine wall-clock time also counts the waits
@@ -248,6 +249,22 @@ def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
         decode(filter_spine(rep), base, z, tk.root_rotations)
         fps_cpu = max(fps_cpu, tk.n_frames / max(time.process_time() - c0, 1e-9))
         fps_wall = max(fps_wall, tk.n_frames / (time.perf_counter() - t0))
+    # The whole spine_reconstruct path on a rigid body (features, prediction, UKF and smoother,
+    # decoding, jitter in both frames): pipeline.reconstruct_with_jitter on the first capture.
+    from motionlab.spine import pipeline
+    from motionlab.spine.markersets import fit_rigid_skeleton
+
+    first = next(f for f, _ in FILES.values())
+    rigid = fit_rigid_skeleton(read_c3d(data_dir() / first))
+    spine_model = pipeline.SpineModel(
+        model, "final", {}, full.layout, template.base_for(takes[0]), takes[0].trunk_scale,
+        full.tau, template.anchors,
+    )  # fmt: skip
+    job_cpu = np.inf
+    for _ in range(2):
+        c0 = time.process_time()
+        pipeline.reconstruct_with_jitter(spine_model, rigid)
+        job_cpu = min(job_cpu, time.process_time() - c0)
     return {
         "training on 10,000 frames s (CPU)": train_cpu,
         "(wall)": train_wall,
@@ -255,6 +272,7 @@ def speed(takes: list[SpineTake], n_train: int = 10_000) -> dict[str, float]:
         "(wall) ": one_wall,
         "reconstruction + UKF + decode frames/s (CPU)": fps_cpu,
         "(wall)  ": fps_wall,
+        "spine_reconstruct path frames/s (CPU)": rigid.n_frames / max(job_cpu, 1e-9),
     }
 
 
@@ -321,6 +339,18 @@ def cross_rig(root: Path | None = None) -> list[dict[str, Any]]:
     return rows
 
 
+def pooled(rows: list[dict[str, Any]]) -> str:
+    """The usual leave-one-subject-out summary: errors averaged over the held-out subjects."""
+    avg = {k: float(np.mean([r[k] for r in rows])) for k in ("mean", "global PCA", "final 8.3")}
+    sel = float(np.mean([r["selected"] for r in rows]))
+    return (
+        f"Averaged over the {len(rows)} held-out subjects: final 8.3 {avg['final 8.3']:.1f}, "
+        f"mean {avg['mean']:.1f}, global PCA {avg['global PCA']:.1f}, selected {sel:.1f} cm²; "
+        f"final / mean {avg['final 8.3'] / avg['mean']:.2f}, selected / global PCA "
+        f"{sel / avg['global PCA']:.2f} (the per-subject ratios above are the strict reading)."
+    )
+
+
 def main() -> None:
     takes = load_takes(mirror=True)
     if takes is None:
@@ -337,10 +367,12 @@ def main() -> None:
     print("CV on the training subjects). Targets: selected / global PCA <= 0.85, selected < NN,")
     print("final < NN, final / mean <= 0.45.\n")
     print(markdown_table(rows) + "\n")
+    print(pooled(rows) + "\n")
     print("Experiment: the same with the training takes augmented by their left/right mirrored")
     print("copies (mirror_markers; every learner alike, CV scored and tests run on original")
     print('takes only; what spine_train does with "mirror": true, off by default):\n')
     print(markdown_table(mirrored) + "\n")
+    print(pooled(mirrored) + "\n")
     print("Temporal filters of the mirror-augmented models (columns as below):\n")
     print(markdown_table(mirrored_filt) + "\n")
     print("Temporal filters on full-rate test predictions (jitter in the pelvis frame; the last")
