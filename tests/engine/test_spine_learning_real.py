@@ -75,7 +75,7 @@ def test_the_final_method_beats_nearest_neighbour_on_most_subjects(loso) -> None
     reason=(
         "final 8.3 / mean measured 0.65 (01), 0.47 (85), 0.28 (02) every 4th frame (0.63, 0.46, "
         "0.27 every 8th); target <= 0.45. Placing the template on each body's rigid trunk line "
-        "(SpineAnchors) cut the final method's error by a fifth to a quarter on every subject "
+        "(SpineAnchors) cut the final method's error by about a quarter on every subject "
         "(01: 30.7 -> 23.3 cm²) but the mean predictor gained too (40.7 -> 36.1). Most of 01's "
         "remaining error is a constant offset per marker (T10 and RBAC placement): removing "
         "each test take's mean output error, which no method can know, would leave 15 cm² of "

@@ -651,7 +651,7 @@ class SpineAnchors:
     is the same for every take leaves a take's mean spine posture unexplained. On the CMU
     captures the mean C7 position in the pelvis frame spreads over 17 % of the trunk size
     between takes; placed on the trunk line, the final method's error on held-out subjects fell
-    by a fifth to a quarter (see ``BENCHMARKS.md``). A richer variant anchoring the upper
+    by about a quarter (see ``BENCHMARKS.md``). A richer variant anchoring the upper
     points on a thorax -> head frame did no better and moved with where a rig's thorax and
     head joints sit, which BVH rigs and C3D fits place differently.
     """
