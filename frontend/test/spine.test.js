@@ -1,5 +1,6 @@
 import { describe, expect, it } from 'vitest';
 import {
+  hasCapturedSpine,
   catmullRom,
   chainPaths,
   chartSeries,
@@ -339,5 +340,17 @@ describe('spine job results', () => {
     expect(rangeRows({ ranges: { length_ratios: [[1, 2]], angles: [[0, 1]] } })[0].segment).toBe('segment 1');
     expect(rangeRows({})).toEqual([]);
     expect(rangeRows(null)).toEqual([]);
+  });
+});
+
+describe('hasCapturedSpine', () => {
+  it('recognises trunk markers and multi-joint BVH spines', () => {
+    expect(hasCapturedSpine({ kind: 'markers', joints: ['LFWT', 'C7', 'T10', 'CLAV'] })).toBe(true);
+    expect(hasCapturedSpine({ kind: 'markers', joints: ['Sub:C7', 'Sub:T10'] })).toBe(true);
+    expect(hasCapturedSpine({ kind: 'markers', joints: ['LSHO', 'RSHO'] })).toBe(false);
+    expect(hasCapturedSpine({ kind: 'skeleton', joints: ['Hips', 'LowerBack', 'Spine', 'Spine1', 'Neck'] })).toBe(true);
+    expect(hasCapturedSpine({ kind: 'skeleton', joints: ['CC_Base_Pelvis', 'CC_Base_Spine02'] })).toBe(true);
+    expect(hasCapturedSpine({ kind: 'skeleton', joints: ['Hips', 'Spine', 'Chest', 'Neck', 'Head'] })).toBe(false);
+    expect(hasCapturedSpine(null)).toBe(false);
   });
 });

@@ -162,6 +162,10 @@ def test_a_take_without_spine_data_explains_how_to_get_one(
     assert "No deformable spine yet" in page.inner_text("#viewer-message")
     href = page.get_attribute("#link-reconstruct", "href") or ""
     assert "type=spine_reconstruct" in href and f"take={take.pk}" in href
+    # The CMU-named rig carries its own multi-joint spine: the view offers to use it.
+    captured = page.get_attribute("#link-captured", "href") or ""
+    assert "type=spine_exaggerate" in captured and f"take={take.pk}" in captured
+    assert "c=0.5" in captured
     assert page.js_errors == []
 
 

@@ -9,6 +9,7 @@ import {
   chartSeries,
   clampKnob,
   debounce,
+  hasCapturedSpine,
   isNeutral,
   KNOB,
   knobDirection,
@@ -500,10 +501,20 @@ function addSlot(slot, role) {
 function noSpine(take) {
   setState('no-spine');
   const name = take ? `${take.name || `Take ${ui.takeId}`} (#${ui.takeId})` : `Take #${ui.takeId}`;
+  const captured = hasCapturedSpine(take);
   showMessage('info', 'No deformable spine yet', [
     el('div', {}, `${name} has no spine data. Run `, el('code', { text: 'spine_reconstruct' }), ' on it with a trained spine model (', el('code', { text: 'spine_train' }), ') to add one.'),
-    el('div', { class: 'message-actions' }, el('a', { class: 'btn btn-primary', id: 'link-reconstruct', href: newJobUrl('spine_reconstruct', ui.takeId), text: 'Run spine_reconstruct…' }), ' ', el('a', { class: 'btn', href: viewerUrl([ui.takeId]), text: 'Open in the take viewer' })),
-  ]);
+    captured ? el('div', {}, 'Its own data carries a spine (trunk markers or a multi-joint BVH spine): ', el('code', { text: 'spine_exaggerate' }), ' at c = 0.5 (neutral) makes a deformable take of that captured spine.') : null,
+    el(
+      'div',
+      { class: 'message-actions' },
+      el('a', { class: 'btn btn-primary', id: 'link-reconstruct', href: newJobUrl('spine_reconstruct', ui.takeId), text: 'Run spine_reconstruct…' }),
+      ' ',
+      captured ? el('a', { class: 'btn', id: 'link-captured', href: `${newJobUrl('spine_exaggerate', ui.takeId)}&c=0.5`, text: 'Use its captured spine…' }) : null,
+      captured ? ' ' : null,
+      el('a', { class: 'btn', href: viewerUrl([ui.takeId]), text: 'Open in the take viewer' }),
+    ),
+  ].filter(Boolean));
 }
 
 async function main() {

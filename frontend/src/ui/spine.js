@@ -353,3 +353,13 @@ export function latestOnly() {
     isCurrent: (ticket) => ticket === serial,
   };
 }
+
+/**
+ * Whether a take's own data carries a deformable spine: C3D trunk markers (C7 and T10), or a
+ * CMU / Character Creator BVH spine. A hint for the spine view; the job form checks for real.
+ */
+export function hasCapturedSpine(take) {
+  const joints = Array.isArray(take?.joints) ? take.joints.map(String) : [];
+  if (take?.kind === 'markers') return ['C7', 'T10'].every((m) => joints.some((j) => j === m || j.endsWith(`:${m}`)));
+  return joints.includes('Spine1') || joints.includes('CC_Base_Spine02');
+}
