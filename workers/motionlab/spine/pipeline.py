@@ -981,7 +981,7 @@ def reconstruct_with_jitter(
     pos, wrot = _world(rigid)
     Q = spine_frame(rigid, wrot[:, 0])  # the rig's pelvis axes, as in training
     if model.anchors is not None:  # the template placed on this body's own trunk line
-        base = model.anchors.base_for(trunk_line(rigid), Q, trunk_size(rigid))
+        base = model.anchors.base_for(trunk_line(rigid, pos), Q, trunk_size(rigid))
     else:
         t = model.template
         base = SpineBase(t.parents, t.rest_lengths / scale, t.rest_rotations, t.names)

@@ -596,18 +596,24 @@ def trunk_scale(motion: Motion) -> float:
 # ------------------------------------------------------------------- rigid-trunk anchoring
 
 
-def trunk_line(motion: Motion) -> FloatArray:
+def trunk_line(motion: Motion, positions: ArrayLike | None = None) -> FloatArray:
     """The rigid trunk line (T, 3): THORAX minus PELVIS position, in ``motion``'s axes.
 
-    ``motion`` is a rigid body mapping to the 17 standard joints; the line comes from its own
-    forward kinematics, never from a spine capture.
+    ``motion`` is a rigid body with the 17 standard joints (others are reduced first); the line
+    comes from its own forward kinematics, never from a spine capture. ``positions`` are those
+    world positions (T, 17, 3) when the caller has already computed them.
     """
     if not isinstance(motion, Motion):
         raise ValueError(f"motion must be a Motion; got {type(motion).__name__}")
-    if motion.n_joints != 17:
-        motion = reduce_to_standard(motion)
-    pos, _ = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
-    return np.asarray(pos[:, 1] - pos[:, 0], dtype=np.float64)
+    if positions is None:
+        if motion.n_joints != 17:
+            motion = reduce_to_standard(motion)
+        sk = motion.skeleton
+        positions, _ = forward_kinematics(sk.parents, motion.rotations, motion.translations)
+    pos = np.asarray(positions, dtype=np.float64)
+    if pos.shape != (motion.n_frames, 17, 3):
+        raise ValueError(f"positions must have shape ({motion.n_frames}, 17, 3); got {pos.shape}")
+    return pos[:, 1] - pos[:, 0]
 
 
 def trunk_frame(line: ArrayLike, root_rotations: ArrayLike) -> FloatArray:
@@ -770,11 +776,11 @@ class SpineTemplate:
                 )
             if isinstance(scale, Motion):
                 rigid = scale if scale.n_joints == 17 else reduce_to_standard(scale)
-                _, W = forward_kinematics(
+                pos, W = forward_kinematics(
                     rigid.skeleton.parents, rigid.rotations, rigid.translations
                 )
                 Q = spine_frame(rigid, W[:, 0])
-                return self.anchors.base_for(trunk_line(rigid), Q, trunk_scale(rigid))
+                return self.anchors.base_for(trunk_line(rigid, pos), Q, trunk_scale(rigid))
         if isinstance(scale, SpineTake):
             s = scale.trunk_scale
         elif isinstance(scale, Motion):
