@@ -63,7 +63,7 @@ def take_list(**kwargs: Any) -> serializers.ManyRelatedField:
 
 class ModelRef(serializers.PrimaryKeyRelatedField):
     default_error_messages = {
-        "does_not_exist": "model {pk_value} does not exist or is not a {algorithm} model",
+        "does_not_exist": "model {pk_value} does not exist or is not {article} {algorithm} model",
         "incorrect_type": "expected a model id, got {data_type}",
     }
 
@@ -73,7 +73,8 @@ class ModelRef(serializers.PrimaryKeyRelatedField):
         super().__init__(**kwargs)
 
     def fail(self, key: str, **kwargs: Any) -> Any:
-        return super().fail(key, algorithm=self.algorithm, **kwargs)
+        article = "an" if self.algorithm[:1].lower() in "aeiou" else "a"
+        return super().fail(key, algorithm=self.algorithm, article=article, **kwargs)
 
 
 class TakeParam(serializers.Serializer):
@@ -575,7 +576,8 @@ def describe_job_types() -> list[dict[str, Any]]:
             if isinstance(field, serializers.ChoiceField):
                 entry["choices"] = [str(c) for c in field.choices]
             fields.append(entry)
-        doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+        # The first paragraph of the docstring, without reST literal markup (shown to users).
+        doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ").replace("``", "")
         out.append(
             {
                 "type": name,

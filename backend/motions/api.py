@@ -9,6 +9,7 @@ from typing import Any
 from django.conf import settings
 from django.http import FileResponse, HttpResponse, StreamingHttpResponse
 from django.http.response import HttpResponseBase
+from django.utils.http import content_disposition_header
 from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, OpenApiResponse, extend_schema
 from rest_framework import mixins, status, viewsets
@@ -194,7 +195,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             if take.kind != Take.Kind.SKELETON:
                 raise ServiceError("this take holds markers only; export it as csv", code="invalid")
             response = HttpResponse(services.export_bvh(take=take), content_type="text/plain")
-            response["Content-Disposition"] = f'attachment; filename="{stem}.bvh"'
+            response["Content-Disposition"] = content_disposition_header(True, f"{stem}.bvh")
             return response
         if fmt == "csv":
             rows = services.export_csv(take=take)
@@ -202,7 +203,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             streaming = StreamingHttpResponse(
                 itertools.chain([first], rows), content_type="text/csv"
             )
-            streaming["Content-Disposition"] = f'attachment; filename="{stem}.csv"'
+            streaming["Content-Disposition"] = content_disposition_header(True, f"{stem}.csv")
             return streaming
         raise ServiceError(
             "format must be bvh or csv", code="invalid", fields={"format": ["bvh or csv"]}

@@ -8,8 +8,8 @@ bytes      content
 8..11      uint32 ``H``: header length in bytes
 12..12+H   UTF-8 JSON header, space-padded so that ``12 + H`` is a multiple of 4:
            ``frames`` T, ``points`` P, ``fps``, ``names`` [P], ``parents`` [P] (-1 for a
-           root), ``end_site`` [P] booleans, ``units``, ``up`` ("y"), ``source``, ``layout``
-           ("positions")
+           root), ``end_site`` [P] booleans, ``units``, ``up`` ("y", or "z" for a Z-up capture),
+           ``source``, ``layout`` ("positions")
 12+H..     float32 world positions, T * P * 3 values, frame-major (t, p, xyz)
 =========  ==========================================================================
 

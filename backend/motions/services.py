@@ -27,6 +27,7 @@ from django.db import transaction
 from common.errors import ServiceError
 from motionlab import io as mio
 from motionlab import kinematics
+from motionlab.spine.markersets import vertical_axis
 
 from . import frames, storage
 from .models import CaptureSession, MarkerData, Performer, Segment, Skeleton, Take
@@ -475,6 +476,7 @@ def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[d
             "parents": [-1] * len(labels),
             "end_site": [False] * len(labels),
             "units": take.markers.units,
+            "up": vertical_axis(labels, positions),
         }
         return meta, positions
     motion = motion or load_motion(take)
@@ -486,6 +488,7 @@ def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[d
         "parents": [int(p) for p in skel.parents] + [int(p) for p in skel.end_site_parents],
         "end_site": [False] * skel.n_joints + [True] * n_end,
         "units": str(take.provenance.get("units") or "unknown"),
+        "up": "y",  # the engine's convention for skeletons (BVH)
     }
     return meta, positions
 
@@ -505,7 +508,6 @@ def ensure_frames(
         frames=int(positions.shape[0]),
         points=int(positions.shape[1]),
         fps=float(take.fps),
-        up="y",
         source=take.source,
         layout="positions",
     )

@@ -15,7 +15,7 @@ from django.core.files.uploadedfile import SimpleUploadedFile
 from django.core.management import call_command
 
 from motionlab import io as mio
-from motions import services
+from motions import frames, services
 from motions.models import Take
 from tests.conftest import data_files
 
@@ -83,6 +83,11 @@ def test_every_c3d_imports_through_the_api(path, researcher, motion_data_dir):
         assert body["frame_count"] == int(row["frames"])
     frames_response = researcher.get(f"/api/takes/{body['id']}/frames/")
     assert frames_response.status_code == 200
+    meta, _ = frames.decode(b"".join(frames_response.streaming_content))
+    up = row.get("up_axis", "").lstrip("+").lower()
+    # Every capture here is Z-up but DART's (its manifest says +Y; CMU 01_01 and pyomeca give
+    # no axis): the viewer stands the markers up by this header.
+    assert meta["up"] == (up if up in ("y", "z") else "z")
 
 
 def test_the_whole_folder_imports_through_the_command(motion_data_dir):

@@ -150,6 +150,25 @@ def test_bvh_export_reimports_to_the_same_local_rotations(researcher, synthetic_
     assert_allclose(again.translations, original.translations, atol=1e-6)
 
 
+def test_export_names_the_file_after_the_take_also_when_the_name_is_not_ascii(
+    researcher, synthetic_bvh
+):
+    """Generated takes are named like "walk alpha=1.5 -> high" in Greek letters and arrows;
+    Django would wrap such a header in
+    RFC 2047, which browsers ignore (the file came down as download.txt)."""
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    Take.objects.filter(pk=take_id).update(name='walk α=1.5 → "high"/x')
+    for fmt in ("bvh", "csv"):
+        response = researcher.get(f"/api/takes/{take_id}/export/", {"format": fmt})
+        assert response.status_code == 200
+        header = response["Content-Disposition"]
+        assert header.startswith("attachment; filename*=utf-8''")
+        assert header.endswith(f"walk%20%CE%B1%3D1.5%20%E2%86%92%20high_x.{fmt}")
+    Take.objects.filter(pk=take_id).update(name="plain")
+    response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "bvh"})
+    assert response["Content-Disposition"] == 'attachment; filename="plain.bvh"'
+
+
 def test_csv_export_has_a_row_per_frame_and_xyz_per_point(researcher, synthetic_bvh):
     take_id = upload(researcher, synthetic_bvh).json()["id"]
     response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "csv"})

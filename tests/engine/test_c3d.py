@@ -12,6 +12,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from motionlab.io import MarkerData, read_c3d, read_c3d_bytes
+from motionlab.spine.markersets import CMU_41, DART_53, vertical_axis
 from tests.conftest import data_files
 
 
@@ -159,3 +160,53 @@ def test_a_real_c3d_with_a_corrupt_header_is_rejected(
         path.write_bytes(bad)
         with pytest.raises(ValueError, match="C3D"):
             read_c3d(path)
+
+
+# --------------------------------------------------------------------------- up axis
+
+
+def _standing_cloud(up: int, frames: int = 30, seed: int = 0) -> np.ndarray:
+    """Markers of a 1.7 m tall, 0.5 m wide, 0.3 m deep body walking along the first axis."""
+    rng = np.random.default_rng(seed)
+    body = rng.uniform([-0.25, -0.15, 0.0], [0.25, 0.15, 1.7], size=(40, 3))
+    walk = np.linspace(0.0, 1.2, frames)[:, None, None] * np.array([1.0, 0.0, 0.0])
+    cloud = body[None] + walk  # (T, M, 3), height on the third axis
+    if up == 1:
+        cloud = cloud[..., [0, 2, 1]]
+    return cloud
+
+
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_vertical_axis_reads_the_height_off_unknown_markers(up: str) -> None:
+    cloud = _standing_cloud(1 if up == "y" else 2)
+    cloud[3:6, :20] = np.nan  # gaps do not matter
+    labels = [f"m{i}" for i in range(cloud.shape[1])]
+    assert vertical_axis(labels, cloud) == up
+    assert vertical_axis(labels, np.full((4, 3, 3), np.nan)) == "y"  # nothing to go by
+
+
+def test_vertical_axis_trusts_a_known_marker_set_over_the_data() -> None:
+    labels = sorted(CMU_41.markers)
+    lying = _standing_cloud(1)[:, : len(labels)]  # tallest along y, but CMU captures are Z-up
+    assert vertical_axis(labels, lying) == "z"
+    assert vertical_axis(sorted(DART_53.markers), lying) == "y"
+    with pytest.raises(ValueError, match=r"\(T, M, 3\)"):
+        vertical_axis(["a"], np.zeros((3, 3)))
+
+
+@pytest.mark.data
+@pytest.mark.parametrize("path", C3D_FILES, ids=lambda p: p.name)
+def test_vertical_axis_agrees_with_the_manifests_on_every_real_capture(
+    path: Path, motion_data_dir: Path
+) -> None:
+    """Also with the labels withheld, so the data alone decide (breakdance included)."""
+    row = _manifest_rows().get(path.resolve(), {})
+    # CMU 01_01's manifest has no up_axis column and the pyomeca one says "?": both are Z-up
+    # (CMU's protocol; pyomeca's T1 sits 0.43 m above its ASIS markers along z).
+    expected = row.get("up_axis", "").lstrip("+").lower()
+    if expected not in ("y", "z"):
+        expected = "z"
+    data = read_c3d(path)
+    anonymous = [f"m{i}" for i in range(data.n_markers)]
+    assert vertical_axis(data.labels, data.positions) == expected
+    assert vertical_axis(anonymous, data.positions) == expected

@@ -58,6 +58,7 @@ __all__ = [
     "mirror_markers",
     "spine_chain",
     "to_y_up",
+    "vertical_axis",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -316,6 +317,32 @@ def detect_marker_set(labels: tuple[str, ...] | list[str]) -> MarkerSet:
         f"no known marker set fits these labels; closest {best.name!r} lacks "
         f"{sorted(best.markers - have)}"
     )
+
+
+def vertical_axis(labels: tuple[str, ...] | list[str], positions: FloatArray) -> str:
+    """The up axis (``"y"`` or ``"z"``) of marker ``positions`` ``(T, M, 3)`` (NaN = gap).
+
+    A known marker set (:func:`detect_marker_set`) answers with its protocol's axis. Otherwise
+    the data do: for a body that stands or moves about, its height is its largest extent most
+    of the time, so the axis (of y and z, the two any capture software uses for up) with the
+    larger median per-frame extent wins; a take with no usable frame is taken as y-up.
+    """
+    try:
+        return detect_marker_set(labels).up_axis
+    except ValueError:
+        pass
+    p = np.asarray(positions, dtype=np.float64)
+    if p.ndim != 3 or p.shape[-1] != 3:
+        raise ValueError(f"positions must have shape (T, M, 3); got {p.shape}")
+    seen = ~np.isnan(p[..., 0])
+    usable = seen.sum(axis=1) >= 2
+    if not usable.any():
+        return "y"
+    q = p[usable]
+    with np.errstate(invalid="ignore"):
+        extent = np.nanmax(q, axis=1) - np.nanmin(q, axis=1)  # (T', 3)
+    y, z = np.median(extent[:, 1]), np.median(extent[:, 2])
+    return "z" if z > y else "y"
 
 
 # ------------------------------------------------------------------------------- marker access
