@@ -182,6 +182,22 @@ def test_band_gain_of_one_reproduces_the_take(researcher):
     assert list(out.source_takes.values_list("pk", flat=True)) == [take.pk]
     original = motion_services.load_motion(take)
     assert max_angle(motion_services.load_motion(out).rotations, original.rotations) < 1e-6
+    plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert "gain-energy" in plots and sum(i.startswith("gain-") for i in plots) >= 2
+    heat = plots["gain-energy"]
+    assert [t.split(" · ")[1] for t in heat["y_ticks"][:2]] == ["input", "output"]
+    assert heat["z"][0] == pytest.approx(heat["z"][1], rel=1e-6)  # gains of 1: the same bands
+
+
+def test_band_gain_plots_show_the_gained_band_change(researcher):
+    take = synthetic_take("wave", "high", 2)
+    job = submit(researcher, "band_gain", take=take.pk, gains=[2, 1, 1, 1], joints=["RightArm"])
+    assert job.state == "succeeded", job.error
+    plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert {"gain-RightArm", "gain-energy"} <= set(plots)
+    before, after = plots["gain-energy"]["z"]
+    assert after[0] > 3 * before[0]  # the highest band doubled in amplitude
+    assert after[-1] == pytest.approx(before[-1], rel=0.05)
 
 
 def test_band_mix_makes_a_generated_take_from_both_inputs(researcher):
@@ -190,6 +206,10 @@ def test_band_mix_makes_a_generated_take_from_both_inputs(researcher):
     assert job.state == "succeeded", job.error
     out = Take.objects.get(pk=job.result["takes"][0])
     assert set(out.source_takes.values_list("pk", flat=True)) == {a.pk, b.pk}
+    plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert "mix-energy" in plots and sum(i.startswith("mix-") for i in plots) == 4
+    line = next(p for i, p in plots.items() if i != "mix-energy")
+    assert [s["name"] for s in line["series"]] == ["a", "b", "mix"]
 
 
 def test_interpolate_reproduces_the_inputs_at_alpha_0_and_1(researcher):

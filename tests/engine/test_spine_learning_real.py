@@ -111,3 +111,44 @@ def test_the_offline_smoother_does_not_raise_the_error(loso) -> None:
     for r in filt:
         assert r["smoother error change %"] <= 0.0, r
         assert r["smoother jitter cut %"] > 70.0, r
+
+
+def test_the_8_1_to_8_4_tables_show_both_inputs_and_the_pose_rows_read_the_body() -> None:
+    """Trained on subject 01, tested on 02 (as a spine_train job with its default grids would).
+
+    With 8.1.2's whole input (dynamics columns unscaled) PCA's leading joint components hold
+    almost no spine, so every PCA row sits at the mean predictor's error whatever its number of
+    components (measured: 89-91 cm² against the mean's 89); on the pose input the spine is read
+    off the body (51-62 cm²) and more components fit the training takes better.
+    """
+    from motionlab.spine.learners import MeanPredictor, dissertation_tables, spine_position_mse
+    from motionlab.spine.representation import SpineTemplate, make_dataset
+
+    takes = load_takes(data_dir())
+    if takes is None:
+        skip_or_fail(f"the CMU C3D captures {sorted(f for f, _ in FILES.values())} are absent")
+    assert takes is not None
+    train = [t for t in takes if t.subject == "01"]
+    test = [t for t in takes if t.subject == "02"]
+    template = SpineTemplate.fit(train)
+    tr = make_dataset(train, step=STEP, template=template)
+    te = make_dataset(test, step=STEP, template=template)
+    tables = dissertation_tables(
+        tr, te, pca_components=(4, 16), kmeans_clusters=(8,), local=((25, 3),),
+        final_clusters=(8,),
+    )  # fmt: skip
+    assert set(tables) == {"8.1/8.2 PCA", "8.3 k-means", "8.4 local linear PCA", "8.3 final"}
+    for rows in tables.values():
+        assert {r["input"] for r in rows} == {"pose", "pose + dynamics (8.1.2)"}
+    mean = MeanPredictor().fit(tr.X, tr.Y)
+    mean_test = spine_position_mse(te, mean.predict(te.X))
+    pca = {(r["input"], r["components"]): r for r in tables["8.1/8.2 PCA"]}
+    for d in (4, 16):
+        assert pca["pose + dynamics (8.1.2)", d]["mse_test_cm2"] > 0.95 * mean_test
+        assert pca["pose", d]["mse_test_cm2"] < 0.8 * mean_test
+    assert pca["pose", 16]["mse_train_cm2"] < pca["pose", 4]["mse_train_cm2"]
+    for name in ("8.3 k-means", "8.4 local linear PCA", "8.3 final"):
+        by_input = {r["input"]: r["mse_test_cm2"] for r in tables[name]}
+        assert by_input["pose"] < by_input["pose + dynamics (8.1.2)"], name
+    with pytest.raises(ValueError, match="inputs"):
+        dissertation_tables(tr, te, inputs=("velocity",))

@@ -371,6 +371,69 @@ def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
     }
 
 
+def _compare_bands(
+    ctx: JobContext,
+    prefix: str,
+    motions: dict[str, Any],
+    joints: list[str],
+    levels: int | None,
+    colors: dict[str, str],
+) -> None:
+    """Plots of a band job's inputs beside its output, for the result page.
+
+    Per joint, the log-map magnitude over normalised time (takes of different lengths, e.g.
+    a DTW-aligned mix, share one axis), and one heatmap of the mean squared magnitude per band.
+    Every take is decomposed about the same tangent points, the first take's mean rotations,
+    so that equal bands mean the same thing in each (as the mix itself is computed).
+    """
+    from motionlab.laban import style
+    from motionlab.signal import bands as sbands
+
+    first = next(iter(motions.values()))
+    n = min(sbands.band_count(m.n_frames) for m in motions.values())
+    lv = min(levels, n) if levels is not None else n
+    mean = style.band_decompose(first, joints, lv).pyramid.mean
+    tables = {
+        k: style.band_table(m, joints, magnitude=True, levels=lv, mean=mean)
+        for k, m in motions.items()
+    }
+    rows, ticks = [], []
+    for name in joints:
+        ctx.plots.append(
+            plots.plot(
+                f"{prefix}-{name}",
+                f"{name}: log-map magnitude about the input's mean rotation",
+                "line",
+                "normalised time",
+                "|log map| (rad/2)",
+                [
+                    plots.series(
+                        k,
+                        np.linspace(0.0, 1.0, t.time.size),
+                        t.signal[name],
+                        color=colors[k],
+                        dash="5 4" if i < len(tables) - 1 else None,
+                    )
+                    for i, (k, t) in enumerate(tables.items())
+                ],
+            )
+        )
+        for k, t in tables.items():
+            rows.append([float(np.mean(t.values[name][b] ** 2)) for b in range(len(t.band_labels))])
+            ticks.append(f"{name} · {k}")
+    ctx.plots.append(
+        plots.heatmap(
+            f"{prefix}-energy",
+            "Mean squared magnitude per band",
+            rows,
+            list(next(iter(tables.values())).band_labels),
+            ticks,
+            "band",
+            "joint · take",
+        )
+    )
+
+
 def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
     from motionlab.laban import style
 
@@ -384,6 +447,11 @@ def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
         [a_take, b_take],
         deltas=job.params["deltas"],
     )
+    ctx.progress(0.8, "plots")
+    _compare_bands(
+        ctx, "mix", {"a": a, "b": b, "mix": mixed}, most_active_joints(a, 3),
+        job.params.get("levels"), {"a": "#2e86ab", "b": "#e4572e", "mix": "#111111"},
+    )  # fmt: skip
     return {"takes": [take.pk], "frames": mixed.n_frames}
 
 
@@ -397,6 +465,11 @@ def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
     ctx.progress(0.2, "equalising bands")
     out = style.band_gain(motion, job.params["gains"], joints=joints)
     take = save_generated(job, out, f"{src.name} (band gains)", [src], gains=job.params["gains"])
+    ctx.progress(0.8, "plots")
+    _compare_bands(
+        ctx, "gain", {"input": motion, "output": out}, (joints or most_active_joints(motion))[:4],
+        None, {"input": "#888888", "output": "#2e86ab"},
+    )  # fmt: skip
     return {"takes": [take.pk], "frames": out.n_frames}
 
 

@@ -43,6 +43,7 @@ from motionlab.kinematics import STANDARD_JOINTS
 from .representation import OutputLayout, SpineDataset
 
 __all__ = [
+    "TABLE_INPUTS",
     "BinaryPoseQuestions",
     "FinalSpineModel",
     "GlobalPCARegressor",
@@ -1401,6 +1402,13 @@ def evaluate_learners(
     return rows
 
 
+#: The ``input`` column of :func:`dissertation_tables`: what each row's algorithm reads.
+TABLE_INPUTS = {
+    "pose": "pose",  # the 17 joint rotations and root velocity/acceleration (as the learners)
+    "pose+dynamics": "pose + dynamics (8.1.2)",  # plus joint angular velocities/accelerations
+}
+
+
 def dissertation_tables(
     train: SpineDataset,
     test: SpineDataset,
@@ -1408,15 +1416,27 @@ def dissertation_tables(
     kmeans_clusters: Iterable[int] = (8, 16, 32, 64),
     local: Iterable[tuple[int, int]] = ((25, 3), (50, 9), (75, 9), (75, 12)),
     final_clusters: Iterable[int] = (16, 32, 64),
+    inputs: Iterable[str] = tuple(TABLE_INPUTS),
 ) -> dict[str, list[dict[str, Any]]]:
     """Tables in the manner of 8.1-8.4: train/test spine error per algorithm and parameter.
 
     "8.1/8.2 PCA" (components), "8.3 k-means" (clusters of the mixture of Gaussians), "8.4 local
-    linear PCA" (neighbours, dimension), plus "8.3 final" (clusters of :class:`FinalSpineModel`).
-    Errors in cm² (:func:`spine_position_mse`).
+    linear PCA" (neighbours, dimension), plus "8.3 final" (clusters of :class:`FinalSpineModel`
+    with the dissertation's d = 9 least-squares read-out). Errors in cm²
+    (:func:`spine_position_mse`).
+
+    Every row is run once per ``inputs`` entry (the ``input`` column, :data:`TABLE_INPUTS`):
+    ``"pose+dynamics"`` is 8.1.2's whole input vector, unscaled, as the dissertation stacks
+    it; ``"pose"`` drops the joint angular velocities and accelerations, as every learner of
+    the learner table does. With the dynamics columns (159 inputs, some with a spread of 10
+    where the spine's is 0.04) the leading joint components describe the input almost only,
+    so the spine read off them stays near its mean for any number of components; the pose
+    rows show what each algorithm does once that is out of the way.
     """
     qb = train.layout.quaternion_blocks
-    w = posture_weights()
+    for name in inputs:
+        if name not in TABLE_INPUTS:
+            raise ValueError(f"inputs must be among {sorted(TABLE_INPUTS)}; got {name!r}")
 
     def run(est: Any) -> tuple[float, float]:
         est.fit(train.X, train.Y)
@@ -1431,20 +1451,35 @@ def dissertation_tables(
         "8.4 local linear PCA": [],
         "8.3 final": [],
     }
-    for d in pca_components:
-        tr, te = run(GlobalPCARegressor(d, qb))
-        out["8.1/8.2 PCA"].append({"components": d, "mse_train_cm2": tr, "mse_test_cm2": te})
-    for k in kmeans_clusters:
-        tr, te = run(MixtureOfGaussiansRegressor(k))
-        out["8.3 k-means"].append({"clusters": k, "mse_train_cm2": tr, "mse_test_cm2": te})
-    for k, d in local:
-        tr, te = run(LocalLinearPCA(k, d, w))
-        out["8.4 local linear PCA"].append(
-            {"neighbours": k, "dimension": d, "mse_train_cm2": tr, "mse_test_cm2": te}
-        )
-    for k in final_clusters:
-        tr, te = run(FinalSpineModel(k, None, 9, quaternion_blocks=qb))
-        out["8.3 final"].append({"clusters": k, "mse_train_cm2": tr, "mse_test_cm2": te})
+    for name in inputs:
+        pose = name == "pose"
+        label = TABLE_INPUTS[name]
+        w = posture_weights(dynamics=not pose)
+        for d in pca_components:
+            tr, te = run(GlobalPCARegressor(d, qb, pose_only=pose))
+            out["8.1/8.2 PCA"].append(
+                {"input": label, "components": d, "mse_train_cm2": tr, "mse_test_cm2": te}
+            )
+        for k in kmeans_clusters:
+            tr, te = run(MixtureOfGaussiansRegressor(k, pose_only=pose))
+            out["8.3 k-means"].append(
+                {"input": label, "clusters": k, "mse_train_cm2": tr, "mse_test_cm2": te}
+            )
+        for k, d in local:
+            tr, te = run(LocalLinearPCA(k, d, w * (POSE_WIDTH if pose else 1), pose_only=pose))
+            out["8.4 local linear PCA"].append(
+                {"input": label, "neighbours": k, "dimension": d, "mse_train_cm2": tr,
+                 "mse_test_cm2": te}
+            )  # fmt: skip
+        for k in final_clusters:
+            est = FinalSpineModel(
+                k, None, 9, quaternion_blocks=qb, pose_only=pose,
+                feature_weights=w * POSE_WIDTH if pose else None,
+            )  # fmt: skip
+            tr, te = run(est)
+            out["8.3 final"].append(
+                {"input": label, "clusters": k, "mse_train_cm2": tr, "mse_test_cm2": te}
+            )
     return out
 
 
