@@ -14,6 +14,8 @@ describe('dashboard formatting', () => {
   });
   it('formats hours', () => {
     expect(formatHours(0.5)).toBe('30 min');
+    expect(formatHours(0.05)).toBe('3 min');
+    expect(formatHours(10 / 3600)).toBe('10 s');
     expect(formatHours(6.372)).toBe('6.4 h');
     expect(formatHours(1234.5)).toBe('1,235 h');
   });

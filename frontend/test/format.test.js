@@ -26,3 +26,11 @@ describe('format helpers', () => {
     expect(viewerUrl(['1', '2'])).toBe('/viewer/?takes=1,2');
   });
 });
+
+describe('frame rates from float headers', () => {
+  it('rounds binary noise away (the annotate header showed 30.000030000029998 fps)', () => {
+    expect(formatFps(30.000030000029998)).toBe('30');
+    expect(formatFps(119.88)).toBe('119.88');
+    expect(formatFps(Number.NaN)).toBe('—');
+  });
+});

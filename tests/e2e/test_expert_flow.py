@@ -63,6 +63,18 @@ def ready_campaign(researcher, low: Take, high: Take) -> Campaign:
     return campaign
 
 
+def assert_pair_framed_alike(page) -> None:
+    """Left and Right at the same scale and camera distance, mirrored about the centre: a
+    figure drawn nearer (bigger) than the other could bias the pairwise judgement."""
+    left, right = page.evaluate("() => window.__survey.framing()")
+    assert (left["name"], right["name"]) == ("Left", "Right")
+    assert right["scale"] == pytest.approx(left["scale"], rel=0.01)
+    assert right["distance"] == pytest.approx(left["distance"], rel=0.01)
+    width = page.evaluate("() => document.getElementById('sv-stage').clientWidth")
+    assert left["centreX"] < width / 2 < right["centreX"]
+    assert left["centreX"] + right["centreX"] == pytest.approx(width, abs=0.02 * width)
+
+
 def test_an_expert_annotates_answers_twenty_questions_and_the_analysis_shows_them(
     browser, live_server, django_user_model
 ):
@@ -106,6 +118,8 @@ def test_an_expert_annotates_answers_twenty_questions_and_the_analysis_shows_the
             f" && window.__survey.answered === {i}",
             timeout=30000,
         )
+        if i == 0:
+            assert_pair_framed_alike(page)
         page.keyboard.press(keys[i % len(keys)])
     page.wait_for_function("() => window.__survey.answered === 20", timeout=30000)
     assert Response.objects.filter(expert=expert, question__campaign=campaign).count() == 20

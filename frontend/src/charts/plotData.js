@@ -9,8 +9,15 @@
 
 export const KINDS = ['line', 'scatter', 'bar', 'heatmap'];
 
-/** Tableau-10: distinct, colour-blind tolerable, fine on white. */
-export const SERIES_COLORS = ['#4e79a7', '#f28e2b', '#e15759', '#76b7b2', '#59a14f', '#edc948', '#b07aa1', '#ff9da7', '#9c755f', '#bab0ac'];
+/**
+ * Ten distinct hues after Tableau-10, each darkened where needed so a 1.75 px line has at
+ * least 3:1 contrast on the white plot area (WCAG non-text contrast); Tableau's yellow,
+ * pink, light teal and grey did not.
+ */
+export const SERIES_COLORS = ['#4e79a7', '#d9711c', '#2f8f89', '#c2407a', '#4f9a45', '#7b5ea7', '#a6800f', '#d6493f', '#8c6d5c', '#6e6e6e'];
+
+/** Lines and points need this contrast ratio against the white plot background. */
+export const MIN_CONTRAST = 3;
 
 const num = (v) => (v === null || v === undefined || v === '' || typeof v === 'boolean' ? NaN : Number(v));
 
@@ -86,6 +93,21 @@ export function stepDecimals(step) {
   return 10;
 }
 
+/**
+ * A value to `digits` significant digits, for labels that have no common step (heatmap
+ * cells): 0.0014 -> "0.0014", 0.02284 -> "0.023", 3.3e-4 -> "3.3e-4", 1234.5 -> "1,235".
+ * Integers print whole; below 1e-3 (and from 1e6) the exponent form keeps it short.
+ */
+export function formatSignificant(v, digits = 2) {
+  if (!Number.isFinite(v)) return '';
+  if (v === 0) return '0';
+  const a = Math.abs(v);
+  const d = Math.min(Math.max(Math.round(digits), 1), 6);
+  if (a >= 1e6 || a < 1e-3) return v.toExponential(d - 1).replace(/\.?0+e/, 'e').replace('e+', 'e');
+  if (Number.isInteger(v) || a >= 10 ** d) return Math.round(v).toLocaleString('en-US');
+  return String(Number(v.toPrecision(d)));
+}
+
 /** Tick label with as many decimals as the step needs; exponents for huge/tiny values. */
 export function formatTick(v, step = 1) {
   if (!Number.isFinite(v)) return '';
@@ -112,6 +134,110 @@ export function viridis(t) {
   const a = hexToRgb(VIRIDIS[i]);
   const b = hexToRgb(VIRIDIS[i + 1]);
   return `#${a.map((c, k) => Math.round(c + (b[k] - c) * f).toString(16).padStart(2, '0')).join('')}`;
+}
+
+/** '#rgb' / '#rrggbb' -> [r, g, b] (0..255), or null for anything else (named colours...). */
+export function parseHex(color) {
+  const m = /^#([0-9a-f]{3}|[0-9a-f]{6})$/i.exec(String(color ?? '').trim());
+  if (!m) return null;
+  const h = m[1].length === 3 ? [...m[1]].map((c) => c + c).join('') : m[1];
+  return [0, 2, 4].map((i) => parseInt(h.slice(i, i + 2), 16));
+}
+
+const toHex = (rgb) => `#${rgb.map((c) => Math.round(Math.min(Math.max(c, 0), 255)).toString(16).padStart(2, '0')).join('')}`;
+
+/** WCAG contrast ratio of a colour against white (1 .. 21), or null if it cannot be read. */
+export function contrastOnWhite(color) {
+  const rgb = parseHex(color);
+  return rgb ? 1.05 / (luminance(toHex(rgb)) + 0.05) : null;
+}
+
+/**
+ * The colour darkened (same hue, mixed towards black) just enough to reach `min` contrast
+ * on white; colours that already do, or that are not hex, come back unchanged.
+ */
+export function readableOnWhite(color, min = MIN_CONTRAST) {
+  const rgb = parseHex(color);
+  if (!rgb || contrastOnWhite(color) >= min) return color;
+  for (let k = 0.97; k > 0; k -= 0.03) {
+    const c = toHex(rgb.map((v) => v * k));
+    if (contrastOnWhite(c) >= min) return c;
+  }
+  return '#000000';
+}
+
+function colorDistance(a, b) {
+  const x = parseHex(a);
+  const y = parseHex(b);
+  if (!x || !y) return a === b ? 0 : Infinity;
+  return Math.hypot(x[0] - y[0], x[1] - y[1], x[2] - y[2]);
+}
+
+/**
+ * Series colours for lines/points on white: each readable (see readableOnWhite); a colour
+ * that darkening made hard to tell from an earlier series' (when the given colours differed)
+ * is replaced by the palette colour farthest from those in use. Equal given colours stay
+ * equal: a plot may colour by class on purpose.
+ * @param {string[]} given the series' colours in order
+ */
+export function readableSeriesColors(given) {
+  const out = given.map((g) => (contrastOnWhite(g) === null || contrastOnWhite(g) >= MIN_CONTRAST ? g : null));
+  const done = new Map();
+  given.forEach((g, i) => {
+    if (out[i] !== null) return;
+    if (done.has(g)) {
+      out[i] = done.get(g);
+      return;
+    }
+    let c = readableOnWhite(g);
+    const others = out.filter((o, j) => o !== null && given[j] !== g);
+    if (others.some((o) => colorDistance(o, c) < 56)) {
+      let best = -1;
+      for (const p of SERIES_COLORS) {
+        const d = Math.min(...out.filter((o) => o !== null).map((u) => colorDistance(u, p)));
+        if (d > best) {
+          best = d;
+          c = p;
+        }
+      }
+    }
+    out[i] = c;
+    done.set(g, c);
+  });
+  return out;
+}
+
+/**
+ * An axis title as at most `maxLines` lines of about `maxWidth` px (11-12 px system font):
+ * broken after spaces, "_", "-", "/" or "·" (take names have few spaces); what still does
+ * not fit loses its middle to "…" so the start and the unit at the end both stay.
+ */
+export function labelLines(text, maxWidth, { size = 12, maxLines = 2 } = {}) {
+  const s = String(text ?? '').replace(/\s+/g, ' ').trim();
+  if (!s) return [];
+  const cw = size * 0.56;
+  const fits = (t) => t.length * cw <= maxWidth;
+  const maxChars = Math.max(4, Math.floor(maxWidth / cw));
+  const squeeze = (t) => {
+    if (t.length <= maxChars) return t;
+    const head = Math.ceil((maxChars - 1) / 2);
+    return `${t.slice(0, head).trimEnd()}…${t.slice(t.length - (maxChars - 1 - head)).trimStart()}`;
+  };
+  if (fits(s)) return [s];
+  const tokens = s.match(/[^\s_\-/·]+[\s_\-/·]*|[\s_\-/·]+/g) ?? [s];
+  // Lines keep their separators ("hands_"), so the rest of an overlong label rejoins as it was.
+  const lines = [];
+  let cur = '';
+  for (const tok of tokens) {
+    if (cur.trim() && !fits((cur + tok).trimEnd())) {
+      lines.push(cur);
+      cur = tok;
+    } else cur += tok;
+  }
+  if (cur.trim()) lines.push(cur);
+  const n = Math.max(1, maxLines);
+  const kept = lines.length > n ? [...lines.slice(0, n - 1), lines.slice(n - 1).join('')] : lines;
+  return kept.map((l) => squeeze(l.trim()));
 }
 
 /** Relative luminance of '#rrggbb' (0 dark .. 1 light), to pick readable text on a cell. */
@@ -200,6 +326,14 @@ export function normalisePlot(raw, index = 0) {
     });
   });
 
+  if (kind === 'line' || kind === 'scatter') {
+    // Thin lines and small points must stand out on white, whatever colours the data chose.
+    const colors = readableSeriesColors(out.series.map((s) => s.color));
+    out.series.forEach((s, i) => {
+      s.color = colors[i];
+    });
+  }
+
   const xe = [Infinity, -Infinity];
   const ye = [Infinity, -Infinity];
   for (const s of out.series) {
@@ -255,12 +389,20 @@ export function normalisePlot(raw, index = 0) {
   }
 
   // line: x exactly spans the data; y expands to nice ticks (or the fixed y_range).
+  // A reference value (ref_y, or a classifier's `threshold`) is drawn as a horizontal rule,
+  // so the axis reaches it too.
+  const ref = [p.ref_y, p.threshold].find((v) => v !== null && v !== undefined && v !== '' && typeof v !== 'boolean' && Number.isFinite(Number(v)));
+  if (ref !== undefined) {
+    out.refY = Number(ref);
+    const label = p.ref_label ?? (ref === p.threshold ? `threshold ${formatSignificant(out.refY, 3)}` : '');
+    if (label) out.refLabel = String(label);
+    if (!out.empty) extentOf([out.refY], ye);
+  }
   out.xDomain = safeDomain(xe);
   const [y0, y1] = safeDomain(ye);
   out.yDomain = niceDomain(y0, y1);
   const range = Array.isArray(p.y_range) ? p.y_range.map(Number) : null;
   if (range && range.length === 2 && range.every(Number.isFinite) && range[1] > range[0]) out.yDomain = range;
-  if (Number.isFinite(Number(p.ref_y)) && p.ref_y !== null) out.refY = Number(p.ref_y);
   return out;
 }
 

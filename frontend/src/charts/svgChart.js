@@ -1,4 +1,4 @@
-import { finiteRuns, formatTick, luminance, niceTicks, viridis } from './plotData.js';
+import { finiteRuns, formatSignificant, formatTick, labelLines, luminance, niceTicks, viridis } from './plotData.js';
 
 /**
  * Draws a normalised plot (see plotData.js) as one SVG string: axes with ticks and labels,
@@ -56,18 +56,32 @@ export function plotSvg(plot, { width = 520, height = 300 } = {}) {
   const yLabels = yAxisLabels(plot);
   const yLabelWidth = Math.max(16, ...yLabels.map((t) => textWidth(t.text)));
   const colorBar = heat ? 64 : 0;
-  const m = { top: 10, right: 14 + colorBar, bottom: 40, left: Math.ceil(yLabelWidth) + 14 + (plot.yLabel ? 18 : 0) };
-  let pw = Math.max(40, width - m.left - m.right);
-  let xLabels = xAxisLabels(plot, pw);
-  const slot = pw / Math.max(xLabels.length, 1);
-  const longest = Math.max(0, ...xLabels.map((t) => textWidth(t.text)));
-  // Categorical labels that do not fit side by side are turned 35 degrees.
-  const rotate = (heat || plot.kind === 'bar' || plot.xTicks) && longest > slot - 6;
-  if (rotate) m.bottom += Math.min(70, longest * 0.6);
-  if (!plot.xLabel) m.bottom -= 14;
-  const ph = Math.max(40, height - m.top - m.bottom);
-  pw = Math.max(40, width - m.left - m.right);
-  xLabels = xAxisLabels(plot, pw);
+  // Margins for `titleLines` lines of y-axis title (rotated, 14 px apart).
+  const frame = (titleLines) => {
+    const m = { top: 10, right: 14 + colorBar, bottom: 40, left: Math.ceil(yLabelWidth) + 14 + (titleLines ? 4 + 14 * titleLines : 0) };
+    let pw = Math.max(40, width - m.left - m.right);
+    let xLabels = xAxisLabels(plot, pw);
+    const slot = pw / Math.max(xLabels.length, 1);
+    const longest = Math.max(0, ...xLabels.map((t) => textWidth(t.text)));
+    // Categorical labels that do not fit side by side are turned 35 degrees.
+    const rotate = (heat || plot.kind === 'bar' || plot.xTicks) && longest > slot - 6;
+    if (rotate) m.bottom += Math.min(70, longest * 0.6);
+    if (!plot.xLabel) m.bottom -= 14;
+    const ph = Math.max(40, height - m.top - m.bottom);
+    pw = Math.max(40, width - m.left - m.right);
+    xLabels = xAxisLabels(plot, pw);
+    return { m, pw, ph, rotate, xLabels };
+  };
+  // The y title runs along the plot's height: a long one (a take name + "frame", a unit
+  // note) wraps onto a second line, and only then loses its middle.
+  let layout = frame(plot.yLabel ? 1 : 0);
+  let yTitle = plot.yLabel ? labelLines(plot.yLabel, layout.ph - 4) : [];
+  if (yTitle.length > 1) {
+    layout = frame(yTitle.length);
+    yTitle = labelLines(plot.yLabel, layout.ph - 4, { maxLines: yTitle.length });
+  }
+  const { m, pw, ph, rotate, xLabels } = layout;
+  const xTitle = plot.xLabel ? labelLines(plot.xLabel, pw, { maxLines: 1 }) : [];
 
   const x = linear(plot.xDomain, [m.left, m.left + pw]);
   // Heatmap rows run top to bottom like the matrix they come from.
@@ -95,7 +109,7 @@ export function plotSvg(plot, { width = 520, height = 300 } = {}) {
   }
 
   parts.push(`<g clip-path="url(#clip-${esc(plot.domId)})">`);
-  if (plot.refY !== undefined) {
+  if (plot.refY !== undefined && !plot.refLabel) {
     const ry = f1(y(plot.refY));
     parts.push(`<line x1="${m.left}" x2="${f1(m.left + pw)}" y1="${ry}" y2="${ry}" stroke="#98a2b3" stroke-dasharray="2 3"/>`);
   }
@@ -104,16 +118,26 @@ export function plotSvg(plot, { width = 520, height = 300 } = {}) {
   else if (plot.kind === 'bar') parts.push(...drawBars(plot, x, y, pw));
   else parts.push(...drawHeatmap(plot, x, y, pw, ph));
   parts.push('</g>');
+  // A labelled reference (a classifier's threshold) is drawn over the lines, so it stays visible.
+  if (plot.refY !== undefined && plot.refLabel) {
+    const ry = y(plot.refY);
+    if (ry >= m.top - 0.5 && ry <= m.top + ph + 0.5) {
+      parts.push(`<line class="ref-rule" x1="${m.left}" x2="${f1(m.left + pw)}" y1="${f1(ry)}" y2="${f1(ry)}" stroke="#344054" stroke-width="1.25" stroke-dasharray="6 4"><title>${esc(plot.refLabel)}</title></line>`);
+      const above = ry - m.top > 16;
+      parts.push(`<text class="ref-label" x="${f1(m.left + pw - 4)}" y="${f1(above ? ry - 4 : ry + 12)}" text-anchor="end" font-size="11" fill="#344054" stroke="#fff" stroke-width="3" paint-order="stroke">${esc(plot.refLabel)}</text>`);
+    }
+  }
 
   // Axes frame: left and bottom lines.
   parts.push(`<path d="M${m.left},${m.top}V${f1(m.top + ph)}H${f1(m.left + pw)}" fill="none" stroke="${AXIS}"/>`);
   parts.push(`<g fill="${TEXT}" font-size="11">${yl.join('')}${xl.join('')}</g>`);
-  if (plot.xLabel) {
-    parts.push(`<text x="${f1(m.left + pw / 2)}" y="${height - 6}" text-anchor="middle" font-size="12" fill="#344054">${esc(plot.xLabel)}</text>`);
+  if (xTitle.length) {
+    parts.push(`<text class="x-title" x="${f1(m.left + pw / 2)}" y="${height - 6}" text-anchor="middle" font-size="12" fill="#344054"><title>${esc(plot.xLabel)}</title>${esc(xTitle[0])}</text>`);
   }
-  if (plot.yLabel) {
+  if (yTitle.length) {
     const cy = f1(m.top + ph / 2);
-    parts.push(`<text x="12" y="${cy}" text-anchor="middle" font-size="12" fill="#344054" transform="rotate(-90 12 ${cy})">${esc(plot.yLabel)}</text>`);
+    const lines = yTitle.map((line, i) => `<tspan x="0" dy="${i ? 14 : 0}">${esc(line)}</tspan>`).join('');
+    parts.push(`<text class="y-title" transform="translate(12 ${cy}) rotate(-90)" text-anchor="middle" font-size="12" fill="#344054"><title>${esc(plot.yLabel)}</title>${lines}</text>`);
   }
   if (heat) parts.push(...drawColorBar(plot, m.left + pw + 16, m.top, ph));
 
@@ -244,9 +268,12 @@ function drawHeatmap(plot, x, y, pw, ph) {
       const label = `${plot.yTicks?.[r] ?? r} × ${plot.xTicks?.[c] ?? c}: ${Number.isFinite(v) ? v : 'n/a'}`;
       out.push(`<rect x="${f1(left)}" y="${f1(top)}" width="${f1(cw + 0.4)}" height="${f1(chh + 0.4)}" fill="${fill}"><title>${esc(label)}</title></rect>`);
       if (showText && Number.isFinite(v)) {
-        const txt = formatTick(v, Math.abs(v) >= 100 || Number.isInteger(v) ? 1 : Math.abs(v) >= 10 ? 0.1 : 0.01);
+        // Significant digits, not fixed decimals: energies of 1e-4..1e-3 must not read "0.00".
+        const size = cw < 40 ? 10 : 11;
+        const txt = [2, 1].map((d) => formatSignificant(v, d)).find((t) => textWidth(t, size) <= cw - 4);
+        if (txt === undefined) continue;
         const ink = luminance(fill) > 0.35 ? '#1d2330' : '#ffffff';
-        out.push(`<text x="${f1(left + cw / 2)}" y="${f1(top + chh / 2)}" text-anchor="middle" dominant-baseline="central" font-size="${cw < 40 ? 10 : 11}" fill="${ink}">${esc(txt)}</text>`);
+        out.push(`<text x="${f1(left + cw / 2)}" y="${f1(top + chh / 2)}" text-anchor="middle" dominant-baseline="central" font-size="${size}" fill="${ink}">${esc(txt)}</text>`);
       }
     }
   }

@@ -15,7 +15,7 @@ import {
   updateAnnotation,
   updateSegment,
 } from '../api/index.js';
-import { el } from '../ui/dom.js';
+import { el, setChildren } from '../ui/dom.js';
 import {
   BODY_REGIONS,
   DRIVES,
@@ -29,7 +29,7 @@ import {
   snapValue,
   valueToPct,
 } from '../ui/effort.js';
-import { formatClock, formatCount } from '../ui/format.js';
+import { formatClock, formatCount, formatFps } from '../ui/format.js';
 import { IDLE, liveSpan, markReducer } from '../ui/marking.js';
 import { annotatorColors, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../ui/timeline.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
@@ -375,7 +375,8 @@ function renderTimeline() {
       : null,
   );
   const othersHidden = annotators.length <= 1 && state.annotations.length > 0 && annotators[0] === state.me?.username;
-  root.replaceChildren(
+  setChildren(
+    root,
     head,
     el('div', { class: 'tl-body', id: 'tl-body' }, ...rows, el('div', { class: 'tl-playhead', id: 'tl-playhead' })),
     othersHidden ? el('p', { class: 'tl-note muted', text: 'Only your own annotations are shown: other annotators’ stay hidden while a panel is open (blind annotation).' }) : null,
@@ -773,7 +774,8 @@ function renderSegments() {
       state.canSegment ? el('button', { type: 'button', class: 'btn btn-small btn-danger', 'aria-label': `Delete segment ${s.name}`, title: 'Delete segment', text: '×', onclick: () => removeSegment(s) }) : null,
     ),
   );
-  root.replaceChildren(
+  setChildren(
+    root,
     el('div', { class: 'panel-head' }, el('h2', { id: 'segments-title', text: 'Segments' }), el('span', { class: 'muted', text: `${sorted.length} phrase component${sorted.length === 1 ? '' : 's'}` })),
     rows.length ? el('ul', { class: 'seg-list' }, rows) : el('p', { class: 'muted seg-empty', text: 'The take has no segments.' }),
     state.canSegment
@@ -823,7 +825,7 @@ function renderAgreement() {
     'thead',
     {},
     el('tr', {}, el('th', { rowspan: '2', text: 'Segment' }), el('th', { rowspan: '2', class: 'num', text: 'Frames' }), FACTORS.map((f) => el('th', { colspan: '3', class: 'ag-group', text: f.label })), el('th', { colspan: '3', class: 'ag-group', text: 'State / drive' })),
-    el('tr', {}, FACTORS.map(() => [el('th', { class: 'num', text: 'mean' }), el('th', { class: 'num', text: 'median' }), el('th', { class: 'num', text: 'α' })]), el('th', { class: 'num', text: 'κ' }), el('th', { class: 'num', text: 'α nom.' }), el('th', { text: 'consensus' })),
+    el('tr', {}, FACTORS.map(() => [el('th', { class: 'num', text: 'mean' }), el('th', { class: 'num', text: 'median' }), el('th', { class: 'num ag-greek', text: 'α' })]), el('th', { class: 'num ag-greek', text: 'κ' }), el('th', { class: 'num ag-greek', text: 'α nom.' }), el('th', { text: 'consensus' })),
   );
   const rows = segs.map((s, i) =>
     el(
@@ -1118,7 +1120,7 @@ async function main() {
   document.title = `Annotate ${take.name || `take ${state.takeId}`} · Expressive Motion Studio`;
   $('an-take-title').replaceChildren(
     el('div', { class: 'an-take-name', text: take.name || `Take ${state.takeId}` }),
-    el('div', { class: 'an-take-meta', text: [`#${state.takeId}`, `${formatCount(frames.frames)} frames`, `${frames.fps} fps`, formatClock(frames.frames / frames.fps), take.performer, take.content, take.style].filter(Boolean).join(' · ') }),
+    el('div', { class: 'an-take-meta', text: [`#${state.takeId}`, `${formatCount(frames.frames)} frames`, `${formatFps(frames.fps)} fps`, formatClock(frames.frames / frames.fps), take.performer, take.content, take.style].filter(Boolean).join(' · ') }),
   );
   viewer.addTake(frames, { name: take.name || `Take ${state.takeId}` });
   viewer.setFrame(0);

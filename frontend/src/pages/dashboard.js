@@ -112,7 +112,7 @@ function renderTiles(d) {
     : el('div', { class: `meter${st.usedFraction > 0.9 ? ' is-full' : ''}`, title: `disk ${Math.round(st.usedFraction * 100)} % used of ${st.total}` }, el('div', { class: 'meter-fill', style: `width:${(st.usedFraction * 100).toFixed(1)}%` }));
   $('tiles').replaceChildren(
     tile('Takes', formatCount(c.takes ?? 0), sources.length ? `${formatCount(sources[0][1])} ${sources[0][0]}${sources.length > 1 ? ` · ${formatCount((c.takes ?? 0) - sources[0][1])} other` : ''}` : 'none yet'),
-    tile('Hours of motion', formatHours(c.hours_of_motion ?? 0), `${formatBytes(c.take_data_bytes ?? 0)} of take data`),
+    tile('Motion captured', formatHours(c.hours_of_motion ?? 0), `${formatBytes(c.take_data_bytes ?? 0)} of take data`),
     tile('Performers', formatCount(c.performers ?? 0)),
     tile('Annotations', formatCount(c.annotations ?? 0), `${formatCount(c.annotators ?? 0)} annotators`),
     tile('Survey responses', formatCount(c.survey_responses ?? 0), `${(d.surveys ?? []).length} campaigns`),
@@ -270,9 +270,9 @@ function renderModels(d) {
             { dataset: { model: String(m.id) } },
             el('td', { class: 'num' }, el('a', { href: url, text: `#${m.id}` })),
             el('td', {}, el('code', { class: 'algo', text: m.algorithm || '—' })),
-            el('td', {}, el('a', { href: url, text: m.name || `Model ${m.id}` })),
+            el('td', { class: 'col-name' }, el('a', { href: url, text: m.name || `Model ${m.id}` })),
             el('td', { title: formatDateTime(m.created_at) }, formatRelative(m.created_at)),
-            el('td', {}, metrics.length ? el('div', { class: 'metrics' }, metrics.map((x) => el('span', { class: 'metric', dataset: { metric: x.key } }, el('span', { class: 'metric-key', text: humanizeKey(x.key) }), el('span', { class: 'metric-value', text: formatNumber(x.value, 3) })))) : el('span', { class: 'muted', text: '—' })),
+            el('td', { class: 'col-metrics' }, metrics.length ? el('div', { class: 'metrics' }, metrics.map((x) => el('span', { class: 'metric', dataset: { metric: x.key } }, el('span', { class: 'metric-key', text: humanizeKey(x.key) }), el('span', { class: 'metric-value', text: formatNumber(x.value, 3) })))) : el('span', { class: 'muted', text: '—' })),
             el('td', { class: 'col-actions' }, el('a', { class: 'btn btn-small', href: url, text: 'JSON' })),
           );
         })

@@ -6,22 +6,26 @@ import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../
 import {
   canCancel,
   canRetry,
+  classificationRows,
   classifyValue,
   familyUrl,
   formatAlpha,
   formatDateTime,
   formatNumber,
   formatProgress,
+  hasGeneratedTakes,
   humanizeKey,
   isActive,
   isFinished,
   jobDuration,
   jobPageUrl,
   matrixLabels,
+  resultTakeIds,
   splitError,
   takeExportUrl,
   typeTitle,
 } from '../ui/jobs.js';
+import { adaptJobPlots } from '../ui/jobPlots.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { paramsToQuery } from '../ui/params.js';
 import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, rangeRows, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
@@ -232,9 +236,9 @@ function renderParams() {
   $('job-params').replaceChildren(Object.keys(params).length ? kvTable(params, { depth: 1 }) : el('p', { class: 'muted', text: 'No parameters.' }));
 }
 
-function resultTakeIds() {
-  const r = ui.job?.result;
-  return Array.isArray(r?.takes) ? r.takes.map(String) : [];
+/** Ids of the takes the job generated (result.takes as a list of ids). */
+function generatedTakeIds() {
+  return hasGeneratedTakes(ui.job?.result) ? resultTakeIds(ui.job.result) : [];
 }
 
 function renderResult() {
@@ -247,7 +251,9 @@ function renderResult() {
     return;
   }
   panel.hidden = false;
-  const skip = resultTakeIds().length ? ['takes'] : [];
+  // result.takes is shown on its own: generated takes below, per-take verdicts as a table.
+  const verdicts = classificationRows(result);
+  const skip = generatedTakeIds().length || verdicts.length ? ['takes'] : [];
   const spineTrain = ui.job.type === 'spine_train' && result.metrics && typeof result.metrics === 'object';
   if (spineTrain) skip.push('metrics');
   const spineTake = ui.job.state === 'succeeded' ? spineResultTake(ui.job) : null;
@@ -257,10 +263,51 @@ function renderResult() {
     ...[
       spineTake ? spineLinkBox(spineTake) : null,
       kvTable(result, { classes: result.classes, skip }),
+      ...(verdicts.length ? classificationView(verdicts) : []),
       ...(ranges.length ? spineRangesView(ranges) : []),
       ...(spineTrain ? spineMetricsView(result.metrics) : []),
     ].filter(Boolean),
   );
+}
+
+/** intensity_classify: one row per take with its label, high fraction and moving frames. */
+function classificationView(rows) {
+  const showMoving = rows.some((r) => r.moving !== null);
+  const extraKeys = [...new Set(rows.flatMap((r) => Object.keys(r.extra)))];
+  const ids = [...new Set(rows.map((r) => r.take))];
+  const percent = (f) => `${formatNumber(f * 100, 3)} %`;
+  return [
+    el(
+      'div',
+      { class: 'result-subhead-row' },
+      el('h3', { class: 'result-subhead', text: rows.some((r) => r.label !== null) ? 'Classification per take' : 'Per take' }),
+      el('a', { class: 'btn btn-small', id: 'open-classified', href: viewerUrl(ids), text: ids.length === 1 ? 'Open in viewer' : `Open all ${ids.length} in viewer` }),
+    ),
+    flatTable(
+      { class: 'mini-table classify-table', id: 'classify-table' },
+      [
+        el('th', { text: 'Take' }),
+        el('th', { text: 'Label' }),
+        el('th', { class: 'num', text: 'High fraction' }),
+        showMoving ? el('th', { class: 'num', text: 'Moving frames' }) : null,
+        extraKeys.map((k) => el('th', { title: k, text: humanizeKey(k) })),
+      ],
+      rows.map((r) =>
+        el(
+          'tr',
+          { dataset: { take: r.take, label: r.label ?? '' } },
+          el('td', { class: 'cell-take' }, takeLink(r.take)),
+          el('td', {}, r.label ? el('span', { class: `class-label class-${r.label.replace(/[^A-Za-z0-9_-]/g, '_')}`, text: r.label }) : el('span', { class: 'muted', text: '—' })),
+          r.highFraction === null
+            ? el('td', { class: 'num muted', text: '—' })
+            : el('td', { class: 'num', title: String(r.highFraction) }, el('span', { class: 'fraction-bar', style: `--f:${Math.min(Math.max(r.highFraction, 0), 1).toFixed(3)}` }), percent(r.highFraction)),
+          showMoving ? el('td', { class: 'num', text: r.moving === null ? '—' : formatCount(r.moving) }) : null,
+          extraKeys.map((k) => (typeof r.extra[k] === 'number' ? numberCell(r.extra[k]) : el('td', { class: 'cell-text', text: r.extra[k] === undefined || r.extra[k] === null ? '—' : String(r.extra[k]) }))),
+        ),
+      ),
+    ),
+    el('div', { class: 'table-caption', text: 'High fraction: the share of the take\'s moving frames (enough arm motion) that the model classifies as high intensity.' }),
+  ];
 }
 
 /** spine_exaggerate: input and output range of every segment's length ratio and angle. */
@@ -343,7 +390,7 @@ function spineMetricsView(metrics) {
   const tables = metricTables(metrics);
   if (tables.length) {
     out.push(
-      el('p', { class: 'muted tables-note', id: 'tables-note', text: "Tables in the manner of the dissertation's 8.1-8.4: each algorithm with the dissertation's settings (every input column, pose and dynamics; the final method's d = 9 least-squares read-out) over its parameter. The learner table above uses the settings cross-validation chose on the training subjects." }),
+      el('p', { class: 'muted tables-note', id: 'tables-note', text: "Tables in the manner of the dissertation's 8.1-8.4: each algorithm over its parameter (the final method with its d = 9 least-squares read-out), run twice: on 8.1.2's whole input, pose and dynamics unscaled, as the dissertation stacks it (its rows stay near the mean predictor's error: the dynamics columns swamp the spine in the joint components), and on the pose input the learners use. The learner table above uses the settings cross-validation chose on the training subjects." }),
     );
   }
   for (const t of tables) {
@@ -378,7 +425,7 @@ function provenanceView(p) {
 }
 
 function renderTakes() {
-  const ids = resultTakeIds();
+  const ids = generatedTakeIds();
   const panel = $('takes-panel');
   if (ids.length === 0) {
     panel.hidden = true;
@@ -417,7 +464,7 @@ function renderTakes() {
               el('td', {}, badge(sourceBadge(t.source)) ?? el('span', { class: 'muted', text: t.source || 'captured' })),
               el('td', {}, provenanceView(t.provenance)),
               el('td', { class: 'num', text: len }),
-              el('td', { class: 'row-actions' }, el('a', { class: 'btn btn-small', href: viewerUrl([id]), text: 'Open in viewer' }), el('a', { class: 'btn btn-small', href: takeExportUrl(id, 'bvh'), download: '', text: 'Export BVH' })),
+              el('td', { class: 'col-actions' }, el('div', { class: 'row-actions' }, el('a', { class: 'btn btn-small', href: viewerUrl([id]), text: 'Open in viewer' }), el('a', { class: 'btn btn-small', href: takeExportUrl(id, 'bvh'), download: '', text: 'Export BVH' }))),
             );
           }),
         ),
@@ -457,7 +504,7 @@ function renderAll() {
 
 async function loadTakes() {
   const r = ui.job.result || {};
-  const ids = new Set(resultTakeIds());
+  const ids = new Set(resultTakeIds(r));
   for (const k of Object.keys(r)) if (isTakeKey(k) && Number.isFinite(r[k])) ids.add(String(r[k]));
   for (const [k, v] of Object.entries(ui.job.params || {})) {
     if (isTakeKey(k) && (typeof v === 'number' || typeof v === 'string')) ids.add(String(v));
@@ -478,7 +525,7 @@ async function onFinished() {
   if (ui.finishedLoaded) return;
   ui.finishedLoaded = true;
   const [plots] = await Promise.allSettled([getJobPlots(ui.id), loadTakes()]);
-  if (plots.status === 'fulfilled') ui.plots = plots.value;
+  if (plots.status === 'fulfilled') ui.plots = adaptJobPlots(ui.job, plots.value);
   else ui.plotsError = plots.reason?.message || String(plots.reason);
   renderAll();
   renderPlots();

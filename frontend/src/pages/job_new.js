@@ -1,6 +1,6 @@
 import '../styles/job_new.css';
 import { createJob, listJobTypes, listModels } from '../api/index.js';
-import { el } from '../ui/dom.js';
+import { el, setChildren } from '../ui/dom.js';
 import { humanizeKey, jobPageUrl } from '../ui/jobs.js';
 import { apiFieldErrors, collectParams, initialRaw, parseField } from '../ui/params.js';
 import { createTakePicker } from '../ui/takePicker.js';
@@ -130,7 +130,7 @@ function renderFields() {
     box.replaceChildren();
     return;
   }
-  intro.replaceChildren(el('h2', { class: 'form-title', text: type.title || type.type }), el('code', { class: 'type-code', text: type.type }), type.description ? el('p', { class: 'type-description', text: type.description }) : null);
+  setChildren(intro, el('h2', { class: 'form-title', text: type.title || type.type }), el('code', { class: 'type-code', text: type.type }), type.description ? el('p', { class: 'type-description', text: type.description }) : null);
   const raw = ui.raw[type.type];
   box.replaceChildren(
     ...(type.fields.length ? [] : [el('p', { class: 'muted', text: 'This job type has no parameters.' })]),

@@ -22,6 +22,7 @@ import {
   valueDomain,
   VARIANTS,
 } from '../ui/spine.js';
+import { gridLabel } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 import { SpineOverlay } from '../viewer/SpineOverlay.js';
 
@@ -167,7 +168,7 @@ function renderControls() {
 function updateHud() {
   const g = viewer.gridInfo;
   $('viewer-hud').textContent = viewer.actors.length
-    ? `grid ${g.cell < 1 && g.units === 'm' ? `${Math.round(g.cell * 100)} cm` : `${g.cell} ${g.units}`} · ${viewer.layout === 'overlay' ? 'overlaid' : 'side by side'} · drag to orbit, right-drag to pan`
+    ? `${gridLabel(g)} · ${viewer.layout === 'overlay' ? 'overlaid' : 'side by side'} · drag to orbit, right-drag to pan`
     : '';
 }
 

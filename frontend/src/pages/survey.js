@@ -6,7 +6,8 @@ import { MotionViewer } from '../viewer/MotionViewer.js';
 
 /**
  * Survey player (/survey/<campaign>/): one MotionViewer with the question's two takes side
- * by side on one clock (same camera and scale, looping), labelled only "Left" and "Right":
+ * by side on one clock (same camera and scale, looping), labelled only "Left" and "Right",
+ * mirrored about the centre and seen from straight ahead so both are framed identically:
  * no names, badges or legend that could reveal which motion is generated. The expert
  * answers with buttons or keys; the response time runs from when both motions started
  * playing. While a pair plays, the next question (?ahead=1) and its frames are prefetched,
@@ -233,6 +234,8 @@ function exposeHooks() {
     },
     answer: (choice) => answer(choice),
     viewer: () => viewer,
+    /** [{name: 'Left'|'Right', height, scale, centreX, distance}]: how each figure is framed (px). */
+    framing: () => viewer?.framing() ?? [],
   };
 }
 
@@ -244,7 +247,9 @@ async function main() {
     return;
   }
   state.id = m[1];
-  viewer = new MotionViewer($('sv-stage'));
+  // Front view of a mirrored pair: both figures at the same distance and scale, each centred
+  // in its half, so neither looks nearer (a bigger figure could bias the choice).
+  viewer = new MotionViewer($('sv-stage'), { view: 'front', layout: 'pair' });
   bindInput();
   try {
     state.survey = await getSurvey(state.id);

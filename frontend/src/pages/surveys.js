@@ -1,6 +1,6 @@
 import '../styles/surveys.css';
 import { createSurvey, getJob, getMe, getSurvey, listSurveys, surveyAnalysisUrl, surveyPlayUrl } from '../api/index.js';
-import { el } from '../ui/dom.js';
+import { el, setChildren } from '../ui/dom.js';
 import { FACTORS, capitalize, polesFor } from '../ui/effort.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { formatDateTime, formatRelative, jobPageUrl } from '../ui/jobs.js';
@@ -300,7 +300,8 @@ async function followGeneration(created) {
       done(s);
       return;
     }
-    box.replaceChildren(
+    setChildren(
+      box,
       el('div', { class: 'gen-head' }, stateBadge(s.state), el('strong', { text: ` ${s.name}` }), job ? el('a', { href: jobPageUrl(job.id), text: ` job #${job.id}` }) : null),
       job ? progressBar(job) : null,
       el('div', { class: 'muted small', text: job?.message || 'Generating the interpolated motions…' }),

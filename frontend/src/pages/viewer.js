@@ -5,6 +5,7 @@ import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js'
 import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
 import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
+import { gridLabel } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 
 /**
@@ -446,7 +447,7 @@ function syncFromViewer(viewer) {
 function updateHud(viewer) {
   const g = viewer.gridInfo;
   $('viewer-hud').textContent = ui.takes.length
-    ? `grid ${g.cell < 1 && g.units === 'm' ? `${Math.round(g.cell * 100)} cm` : `${g.cell} ${g.units}`} · ${ui.layout === 'overlay' ? 'overlaid' : 'side by side'} · drag to orbit, right-drag to pan, click a joint`
+    ? `${gridLabel(g)} · ${ui.layout === 'overlay' ? 'overlaid' : 'side by side'} · drag to orbit, right-drag to pan, click a joint`
     : '';
 }
 

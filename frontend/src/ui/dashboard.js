@@ -17,10 +17,11 @@ export function formatBytes(n) {
   return `${x >= 100 ? Math.round(x) : x.toFixed(1)} ${units[u]}`;
 }
 
-/** 2.345 -> "2.3 h"; under an hour in minutes. */
+/** 2.345 -> "2.3 h"; under an hour in minutes, under a minute in seconds. */
 export function formatHours(h) {
   const v = Number(h);
   if (!Number.isFinite(v) || v < 0) return '—';
+  if (v * 60 < 1) return `${Math.round(v * 3600)} s`;
   if (v < 1) return `${Math.round(v * 60)} min`;
   return `${v >= 100 ? Math.round(v).toLocaleString('en-US') : v.toFixed(1)} h`;
 }

@@ -152,8 +152,83 @@ export function matrixLabels(matrix, classes) {
   };
 }
 
-/** "mean_abs_error" -> "Mean abs error" for result keys. */
+/**
+ * Words of result keys that are abbreviations or units, in their written form. Matched
+ * whole and case-insensitively, so "mse_train_cm2" reads "MSE train cm²" and "cv" "CV".
+ */
+export const KEY_WORDS = {
+  mse: 'MSE', rmse: 'RMSE', mae: 'MAE', sd: 'SD', std: 'SD', ci: 'CI', r2: 'R²', auc: 'AUC',
+  cv: 'CV', ukf: 'UKF', ekf: 'EKF', rts: 'RTS', pca: 'PCA', lda: 'LDA', dtw: 'DTW', lle: 'LLE',
+  nn: 'NN', knn: 'k-NN', mlp: 'MLP', gmm: 'GMM', gplvm: 'GPLVM', svm: 'SVM', lma: 'LMA',
+  id: 'ID', ids: 'IDs', bvh: 'BVH', c3d: 'C3D', csv: 'CSV', json: 'JSON', fps: 'fps',
+  '2d': '2D', '3d': '3D', cm: 'cm', mm: 'mm', cm2: 'cm²', mm2: 'mm²', m2: 'm²', cm3: 'cm³',
+  rad: 'rad', hz: 'Hz', ms: 'ms', kb: 'kB', mb: 'MB', gb: 'GB',
+};
+
+/** "mean_abs_error" -> "Mean abs error", "mse_train_cm2" -> "MSE train cm²" for result keys. */
 export function humanizeKey(key) {
-  const s = String(key).replace(/[_-]+/g, ' ').trim();
-  return s ? s.charAt(0).toUpperCase() + s.slice(1) : s;
+  const words = String(key).replace(/[_-]+/g, ' ').trim().split(/\s+/).filter(Boolean);
+  if (words.length === 0) return '';
+  let mappedFirst = false;
+  const out = words.map((w, i) => {
+    // Keep punctuation around a word ("(final)", "ukf,") and map what is inside.
+    const m = /^([^A-Za-z0-9]*)([A-Za-z0-9]+)([^A-Za-z0-9]*)$/.exec(w);
+    const known = m ? KEY_WORDS[m[2].toLowerCase()] : undefined;
+    if (known === undefined) return w;
+    if (i === 0) mappedFirst = true;
+    return `${m[1]}${known}${m[3]}`;
+  });
+  const s = out.join(' ');
+  return mappedFirst ? s : s.charAt(0).toUpperCase() + s.slice(1);
+}
+
+const ID_RE = /^[A-Za-z0-9_-]+$/;
+
+/** Take id of one `result.takes` entry: an id itself, or a per-take record's `take`. */
+export function takeIdOf(entry) {
+  const v = entry !== null && typeof entry === 'object' && !Array.isArray(entry) ? (entry.take ?? entry.take_id) : entry;
+  if (typeof v === 'number' && Number.isFinite(v)) return String(v);
+  if (typeof v === 'string' && ID_RE.test(v)) return v;
+  return null;
+}
+
+/** Ids of `result.takes`, whether a list of ids or of records with `take`; unique, in order. */
+export function resultTakeIds(result) {
+  const list = Array.isArray(result?.takes) ? result.takes : [];
+  return [...new Set(list.map(takeIdOf).filter((id) => id !== null))];
+}
+
+/** True when `result.takes` is a list of take ids (the takes a job generated). */
+export function hasGeneratedTakes(result) {
+  const list = result?.takes;
+  return Array.isArray(list) && list.length > 0 && list.every((t) => typeof t === 'number' || typeof t === 'string');
+}
+
+const MOVING_KEYS = ['moving_frames', 'n_moving', 'n_moving_frames'];
+
+/**
+ * intensity_classify's per-take verdicts (`result.takes` = [{take, label, high_fraction,
+ * n_moving?}]) as table rows; [] when `result.takes` is not such a list. `extra` holds any
+ * other scalar fields, so a richer result still shows.
+ * @returns {{take: string, label: string|null, highFraction: number|null, moving: number|null, extra: object}[]}
+ */
+export function classificationRows(result) {
+  const list = Array.isArray(result?.takes) ? result.takes : [];
+  if (list.length === 0 || !list.every((t) => t !== null && typeof t === 'object' && !Array.isArray(t) && takeIdOf(t) !== null)) return [];
+  return list.map((t) => {
+    const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? v : null);
+    const movingKey = MOVING_KEYS.find((k) => k in t);
+    const extra = {};
+    for (const [k, v] of Object.entries(t)) {
+      if (['take', 'take_id', 'label', 'high_fraction', ...MOVING_KEYS].includes(k)) continue;
+      if (v === null || typeof v !== 'object') extra[k] = v;
+    }
+    return {
+      take: takeIdOf(t),
+      label: t.label === undefined || t.label === null ? null : String(t.label),
+      highFraction: num(t.high_fraction),
+      moving: movingKey ? num(t[movingKey]) : null,
+      extra,
+    };
+  });
 }

@@ -1,7 +1,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildGrid, majorEveryFor } from './grid.js';
-import { arrange, niceStep } from './layout.js';
+import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels } from './layout.js';
 import { SkeletonActor } from './SkeletonActor.js';
 import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './timing.js';
 
@@ -14,15 +14,17 @@ import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './t
 export const TAKE_COLORS = ['#4cc2ff', '#ffa94d', '#69db7c', '#f783ac', '#b197fc', '#ffe066', '#63e6be', '#ff8787'];
 
 const BACKGROUND = '#16191f';
-const VIEW_DIRECTION = new THREE.Vector3(0.42, 0.4, 1).normalize();
 const PICK_RADIUS_PX = 14;
 const CLICK_SLOP_PX = 5;
 
 export class MotionViewer {
   /**
    * @param {HTMLElement} container element the canvas fills (should be position: relative)
+   * @param {{view?: 'three-quarter'|'front', layout?: 'side'|'overlay'|'pair'}} options `view`:
+   *   the camera direction frameCamera uses; `layout`: see setLayout (the survey uses a
+   *   front view of a mirrored pair, so Left and Right are framed identically)
    */
-  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1, labels = true } = {}) {
+  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1, labels = true, view = 'three-quarter', layout = 'side' } = {}) {
     this.container = container;
     // Pixels of the viewport covered by overlays (a legend, a panel): frameCamera centres
     // the takes in the rest. See setInsets().
@@ -30,7 +32,8 @@ export class MotionViewer {
     this.showLabels = labels;
     this.actors = [];
     this.listeners = new Map();
-    this.layout = 'side';
+    this.layout = MotionViewer.layoutMode(layout);
+    this.viewDirection = VIEW_DIRECTIONS[view] ?? VIEW_DIRECTIONS['three-quarter'];
     this.time = 0;
     this.speed = 1;
     this.loop = true;
@@ -204,8 +207,17 @@ export class MotionViewer {
     if (reframe) this.frameCamera();
   }
 
+  /** 'overlay', 'pair' (equal slots mirrored about the centre) or else 'side'. */
+  static layoutMode(mode) {
+    return mode === 'overlay' || mode === 'pair' ? mode : 'side';
+  }
+
+  /**
+   * 'side': takes in a row by their widths; 'overlay': all on one spot; 'pair': equal
+   * slots mirrored about the centre, framed symmetrically (the survey's Left / Right).
+   */
   setLayout(mode) {
-    this.layout = mode === 'overlay' ? 'overlay' : 'side';
+    this.layout = MotionViewer.layoutMode(mode);
     this._relayout();
     this.frameCamera();
     this._applyTime(true);
@@ -278,19 +290,13 @@ export class MotionViewer {
   frameCamera() {
     if (this.actors.length === 0) return;
     const box = this.sceneBounds();
-    const size = new THREE.Vector3();
-    const centre = new THREE.Vector3();
-    box.getSize(size);
-    box.getCenter(centre);
-    const height = Math.max(size.y, this._characterHeight());
-    const vfov = THREE.MathUtils.degToRad(this.camera.fov);
-    const hfov = 2 * Math.atan(Math.tan(vfov / 2) * this.camera.aspect);
-    const dist =
-      1.3 * Math.max(height / 2 / Math.tan(vfov / 2), Math.max(size.x, size.z * 0.6) / 2 / Math.tan(hfov / 2)) +
-      size.z / 2;
-    const target = new THREE.Vector3(centre.x, box.min.y + height * 0.52, centre.z);
+    const pose = framingPose(
+      { min: box.min.toArray(), max: box.max.toArray() },
+      { height: this._characterHeight(), fov: this.camera.fov, aspect: this.camera.aspect, direction: this.viewDirection, symmetricX: this.layout === 'pair' },
+    );
+    const target = new THREE.Vector3(...pose.target);
     this.controls.target.copy(target);
-    this.camera.position.copy(target).addScaledVector(VIEW_DIRECTION, dist);
+    this.camera.position.set(...pose.position);
     this.camera.lookAt(target);
     this.controls.update();
     this._followLast = null;
@@ -601,30 +607,50 @@ export class MotionViewer {
     const w = this.container.clientWidth;
     const h = this.container.clientHeight;
     const v = new THREE.Vector3();
-    const placed = [];
+    const shown = [];
     for (const a of this.actors) {
       if (!a.label || a.hidden) continue;
       a.headWorld(v);
       v.y += a.bounds.height * 0.07;
       v.project(this.camera);
       const visible = v.z > -1 && v.z < 1;
-      let x = ((v.x + 1) / 2) * w;
-      let y = ((1 - v.y) / 2) * h;
-      // Overlaid takes share a head position, and takes side by side can stand close: stack a
-      // label above any it would cover (sizes measured, y is the label's bottom edge).
-      const lw = a.label.offsetWidth || 160;
-      const lh = a.label.offsetHeight || 34;
-      for (let pass = 0; pass <= placed.length; pass += 1) {
-        const hit = placed.find((q) => Math.abs(q.x - x) < (q.w + lw) / 2 + 6 && Math.abs(q.y - y) < Math.max(q.h, lh) + 2);
-        if (!hit) break;
-        y = hit.y - hit.h - 4;
-      }
-      x = Math.min(Math.max(x, 70), w - 70);
-      y = Math.min(Math.max(y, 24), h - 10);
-      placed.push({ x, y, w: lw, h: lh });
       a.label.style.display = visible ? '' : 'none';
-      a.label.style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px) translate(-50%, -100%)`;
+      if (!visible) continue;
+      // Sizes measured; y is the label's bottom edge.
+      shown.push({ a, x: ((v.x + 1) / 2) * w, y: ((1 - v.y) / 2) * h, w: a.label.offsetWidth || 160, h: a.label.offsetHeight || 34 });
     }
+    // Overlaid takes share a head position and takes side by side can stand close: labels
+    // are kept apart and wholly inside the stage (a tall one is not cut off at the top).
+    const spots = placeLabels(shown, { width: w, height: h });
+    shown.forEach(({ a }, i) => {
+      a.label.style.transform = `translate(${spots[i].x.toFixed(1)}px, ${spots[i].y.toFixed(1)}px) translate(-50%, -100%)`;
+    });
+  }
+
+  /**
+   * How each visible take is framed on screen (CSS px of the container): the projected
+   * height of its standing box (feet to the top of its whole-take bounds, at the box centre)
+   * and the screen x of that centre; `scale` = px per world unit there (the height over the
+   * take's own height, so takes of different heights compare). Tests compare Left and Right.
+   * @returns {{name: string, height: number, scale: number, centreX: number, distance: number}[]}
+   */
+  framing() {
+    const w = this.container.clientWidth;
+    const h = this.container.clientHeight;
+    this.camera.updateMatrixWorld();
+    const foot = new THREE.Vector3();
+    const head = new THREE.Vector3();
+    return this.visibleActors.map((a) => {
+      const cx = (a.bounds.min[0] + a.bounds.max[0]) / 2 + a.offset.x;
+      const cz = (a.bounds.min[2] + a.bounds.max[2]) / 2 + a.offset.z;
+      foot.set(cx, a.bounds.min[1] + a.offset.y, cz);
+      head.set(cx, a.bounds.min[1] + a.bounds.height + a.offset.y, cz);
+      const distance = foot.clone().lerp(head, 0.5).distanceTo(this.camera.position);
+      foot.project(this.camera);
+      head.project(this.camera);
+      const px = ((head.y - foot.y) / 2) * h;
+      return { name: a.info.name ?? '', height: px, scale: px / a.bounds.height, centreX: ((foot.x + 1) / 2) * w, distance };
+    });
   }
 
   resize() {

@@ -1,0 +1,106 @@
+import * as THREE from 'three';
+import { describe, expect, it } from 'vitest';
+import { arrange, framingPose, gridLabel, placeLabels, VIEW_DIRECTIONS } from '../src/viewer/layout.js';
+
+// Two survey takes of one performer: same height, different reach and placement (an
+// extrapolated motion swings wider and drifts), as the Left / Right pair gets them.
+const left = { min: [-0.3, 0, -0.2], max: [0.5, 1.75, 0.3], height: 1.7 };
+const right = { min: [2.0, 0, 1.0], max: [3.4, 1.75, 1.9], height: 1.7 };
+
+/** Projected height (px) and centre x (px) of each take's standing box, as the viewer would draw them. */
+function framed(bounds, layout, view, { width = 1248, height = 554, fov = 40 } = {}) {
+  const offsets = arrange(bounds, layout);
+  const box = { min: [Infinity, Infinity, Infinity], max: [-Infinity, -Infinity, -Infinity] };
+  bounds.forEach((b, i) => {
+    for (let k = 0; k < 3; k += 1) {
+      box.min[k] = Math.min(box.min[k], b.min[k] + offsets[i][k]);
+      box.max[k] = Math.max(box.max[k], b.max[k] + offsets[i][k]);
+    }
+  });
+  const pose = framingPose(box, { height: Math.max(...bounds.map((b) => b.height)), fov, aspect: width / height, direction: VIEW_DIRECTIONS[view], symmetricX: layout === 'pair' });
+  const camera = new THREE.PerspectiveCamera(fov, width / height, 0.01, 1000);
+  camera.position.set(...pose.position);
+  camera.lookAt(new THREE.Vector3(...pose.target));
+  camera.updateMatrixWorld();
+  return bounds.map((b, i) => {
+    const cx = (b.min[0] + b.max[0]) / 2 + offsets[i][0];
+    const cz = (b.min[2] + b.max[2]) / 2 + offsets[i][2];
+    const foot = new THREE.Vector3(cx, b.min[1], cz).project(camera);
+    const head = new THREE.Vector3(cx, b.min[1] + b.height, cz).project(camera);
+    return { height: ((head.y - foot.y) / 2) * height, x: ((foot.x + 1) / 2) * width };
+  });
+}
+
+describe('survey pair framing', () => {
+  it('draws Left and Right at the same size, each centred in its own half', () => {
+    const [l, r] = framed([left, right], 'pair', 'front');
+    expect(r.height / l.height).toBeCloseTo(1, 3);
+    expect(l.x).toBeCloseTo(1248 - r.x, 1);
+    expect(l.x).toBeLessThan(1248 / 2);
+    expect(r.x).toBeGreaterThan(1248 / 2);
+    expect(l.height).toBeGreaterThan(554 * 0.4); // and not lost in the distance
+  });
+
+  it('is symmetric whichever take is the wider one', () => {
+    const [l, r] = framed([right, left], 'pair', 'front');
+    expect(r.height / l.height).toBeCloseTo(1, 3);
+    expect(l.x).toBeCloseTo(1248 - r.x, 1);
+  });
+
+  it('(the old framing: a row by widths seen from the right made Right ~25 % bigger)', () => {
+    const [l, r] = framed([left, right], 'side', 'three-quarter');
+    expect(r.height / l.height).toBeGreaterThan(1.1);
+  });
+
+  it('places a pair in equal slots mirrored about x = 0', () => {
+    const [a, b] = arrange([left, right], 'pair');
+    const ca = (left.min[0] + left.max[0]) / 2 + a[0];
+    const cb = (right.min[0] + right.max[0]) / 2 + b[0];
+    expect(ca).toBeCloseTo(-cb);
+    expect(cb - ca).toBeGreaterThan(right.max[0] - right.min[0]); // no overlap
+    expect(a[2]).toBeCloseTo(-0.05);
+    expect(b[2]).toBeCloseTo(-1.45);
+  });
+});
+
+describe('take labels', () => {
+  const viewport = { width: 1280, height: 410 };
+  const inside = (p, it) => p.y - it.h >= 0 && p.y <= viewport.height && p.x - it.w / 2 >= 0 && p.x + it.w / 2 <= viewport.width;
+  const apart = (p, q, a, b) => Math.abs(p.x - q.x) >= (a.w + b.w) / 2 || p.y <= q.y - b.h || q.y <= p.y - a.h;
+
+  it('keeps a tall label whole at the top of the stage instead of clipping it (spine page)', () => {
+    // rigid and deformable heads near the top edge, labels wider than the gap between them
+    const items = [
+      { x: 705, y: 60, w: 270, h: 38 },
+      { x: 985, y: 50, w: 390, h: 38 },
+    ];
+    const spots = placeLabels(items, viewport);
+    spots.forEach((p, i) => expect(inside(p, items[i])).toBe(true));
+    expect(apart(spots[0], spots[1], items[0], items[1])).toBe(true);
+  });
+
+  it('stacks overlaid labels above each other when there is room', () => {
+    const items = [
+      { x: 640, y: 200, w: 160, h: 34 },
+      { x: 640, y: 200, w: 160, h: 34 },
+    ];
+    const [a, b] = placeLabels(items, viewport);
+    expect(b.y).toBeLessThanOrEqual(a.y - 34);
+    expect(b.x).toBe(a.x);
+  });
+
+  it('pulls labels at the side edges into the stage', () => {
+    const [p] = placeLabels([{ x: 5, y: 100, w: 200, h: 30 }], viewport);
+    expect(p.x - 100).toBeGreaterThanOrEqual(0);
+  });
+});
+
+describe('grid readout', () => {
+  it('reads well for metres, known units and unknown (BVH) units', () => {
+    expect(gridLabel({ cell: 0.5, units: 'm' })).toBe('grid 50 cm');
+    expect(gridLabel({ cell: 2, units: 'm' })).toBe('grid 2 m');
+    expect(gridLabel({ cell: 50, units: 'unknown' })).toBe('grid 50 (file units)');
+    expect(gridLabel({ cell: 50, units: '' })).toBe('grid 50 (file units)');
+    expect(gridLabel({ cell: 0.30000000000000004, units: 'm' })).toBe('grid 30 cm');
+  });
+});
