@@ -5,6 +5,7 @@ from rest_framework import serializers
 from laban.models import FACTORS
 from motions.models import Take
 
+from . import services
 from .models import Campaign, Response
 
 
@@ -15,9 +16,26 @@ class CampaignSerializer(serializers.ModelSerializer):
     high_take = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
         queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
     )
-    alphas = serializers.ListField(child=serializers.FloatField(), required=False)
+    # Bounds of a real study (why these numbers: surveys.services, above MAX_ALPHAS); the
+    # service checks them again together with the total number of questions.
+    alphas = serializers.ListField(
+        child=serializers.FloatField(min_value=-2.0, max_value=2.0),
+        required=False,
+        max_length=services.MAX_ALPHAS,
+    )
     factor = serializers.ChoiceField(choices=FACTORS)
-    segments = serializers.ListField(child=serializers.DictField(), required=False, write_only=True)
+    questions_per_segment = serializers.IntegerField(
+        required=False,
+        min_value=1,
+        max_value=services.MAX_REPETITIONS,
+        help_text="Repetitions of each (alpha, control) pair",
+    )
+    segments = serializers.ListField(
+        child=serializers.DictField(),
+        required=False,
+        write_only=True,
+        max_length=services.MAX_SEGMENTS,
+    )
     segment_list = serializers.SerializerMethodField()
     questions = serializers.SerializerMethodField()
 

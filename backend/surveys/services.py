@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import hmac
+import logging
 import random
 from contextlib import nullcontext
 from typing import Any
 
+from django.conf import settings
 from django.db import IntegrityError, connection, transaction
+from django.db.models import ProtectedError
 
 from common.errors import ServiceError
 from laban.models import FACTORS, POLES
@@ -17,7 +21,34 @@ from motions.models import Take
 
 from .models import Campaign, Clip, Question, Response, Serve, SurveySegment
 
+log = logging.getLogger(__name__)
+
 DEFAULT_ALPHAS = [-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
+
+# Bounds of a campaign. They are generous for a real study and keep one generation job (and
+# its one transaction, which holds SQLite's write lock) to seconds and megabytes:
+# - alphas: the dissertation's grid (7.5) is 9 values in [-2, 2]; 16, as the interpolate job
+#   allows (learning.job_types.MAX_ALPHAS).
+# - segments: a phrase splits into a handful of components (7.2); 50 is far beyond that.
+# - questions_per_segment (repetitions of each alpha/control pair): repeated items measure an
+#   expert's consistency, and 2-3 repetitions do; 20 is generous.
+# - MAX_QUESTIONS: an expert answers "hundreds of questions" in a sitting (7.5); 5,000 at
+#   ~5 s each is 7 hours of one expert's answering, beyond any real campaign.
+# - MAX_DTW_CELLS: each segment's DTW costs low x high frames in time and memory (measured:
+#   3,000 x 3,000 frames 6 s and 260 MB, 6,000 x 6,000 31 s and 700 MB); 16 million cells is
+#   one 4,000-frame pair (33 s a side at 120 fps; a phrase of 7.2 lasts about 10 s).
+# - MAX_CLIP_FRAMES: frames stored over all clips (each segment's aligned length, at most
+#   low + high - 1, per alpha; about 1 kB a frame with its frame stream): 10 s phrases at
+#   120 fps with the default alphas store about 22,000; 200,000 bounds the media a campaign
+#   can add to some 200 MB.
+MAX_ALPHAS = 16
+MAX_SEGMENTS = 50
+MAX_REPETITIONS = 20
+MAX_QUESTIONS = 5_000
+MAX_DTW_CELLS = 16_000_000
+MAX_CLIP_FRAMES = 200_000
+SEGMENT_NAME_MAX = 200  # SurveySegment.name's max_length
+CONTROL_ALPHAS = {"high": [1.0], "low": [0.0], "both": [1.0, 0.0]}
 
 
 def prompt(factor: str, pole: str) -> str:
@@ -50,6 +81,125 @@ def _check_range(rng: Any, take: Take, what: str) -> tuple[int, int]:
     return int(rng[0]), int(rng[1])
 
 
+def question_count(
+    *, alphas: list[float], controls: str, repetitions: int, segments: int, attention_checks: bool
+) -> int:
+    """How many questions :func:`build_questions` makes for these settings."""
+    pairs = sum(1 for a in set(alphas) for c in CONTROL_ALPHAS[controls] if a != c)
+    return segments * (pairs * repetitions + (2 if attention_checks else 0))
+
+
+def check_regenerable(campaign: Campaign, *, job: Job | None = None) -> None:
+    """Refuse (409) to generate a campaign's clips again once an expert has seen any of it.
+
+    Generating replaces the campaign's clips and questions; a question served to an expert (let
+    alone answered) would go with its serves and responses. Also refused while another
+    generation job of the campaign is queued or running (``job`` is the caller's own, if any).
+    """
+    if Serve.objects.filter(question__campaign=campaign).exists() or (
+        Response.objects.filter(question__campaign=campaign).exists()
+    ):
+        raise ServiceError(
+            f"campaign {campaign.pk} has been shown to experts; its clips and questions cannot "
+            "be generated again (that would delete their answers). Create a new campaign.",
+            code="conflict",
+            status_code=409,
+            fields={"campaign": ["already served to experts"]},
+        )
+    others = Job.objects.filter(
+        type="survey_generate",
+        params__campaign=campaign.pk,
+        state__in=[Job.State.QUEUED, Job.State.RUNNING],
+    )
+    if job is not None:
+        others = others.exclude(pk=job.pk)
+    running = others.values_list("pk", flat=True).first()
+    if running is not None:
+        raise ServiceError(
+            f"job {running} is already generating campaign {campaign.pk}",
+            code="conflict",
+            status_code=409,
+            fields={"campaign": ["being generated"]},
+        )
+
+
+def discard_clips(campaign: Campaign) -> int:
+    """Delete a campaign's questions, clips and the clips' takes with their media files.
+
+    Call inside the transaction that stores the new clips: the files go only once it commits.
+    A clip take something else protects (another campaign uses it as its low or high take) is
+    kept, without its clip. Returns how many takes went.
+    """
+    from motions import storage
+    from motions.models import Take
+
+    take_ids = list(
+        Clip.objects.filter(segment__campaign=campaign).values_list("take_id", flat=True)
+    )
+    campaign.questions.all().delete()
+    Clip.objects.filter(segment__campaign=campaign).delete()
+    takes = Take.objects.filter(pk__in=take_ids)
+    dirs = list(takes.values_list("data_path", flat=True))
+    try:
+        # One delete for all (what motions.services.delete_take does for one take): deleting
+        # hundreds one by one would hold SQLite's write lock for seconds.
+        with transaction.atomic():
+            takes.delete()
+    except ProtectedError:
+        return _discard_one_by_one(campaign, take_ids)
+    for take_dir in dirs:
+        transaction.on_commit(functools.partial(storage.remove_take_dir, take_dir))
+    return len(dirs)
+
+
+def _discard_one_by_one(campaign: Campaign, take_ids: list[int]) -> int:
+    from motions import storage
+    from motions.models import Take
+
+    removed = 0
+    for take in Take.objects.filter(pk__in=take_ids):
+        try:
+            with transaction.atomic():
+                take.delete()
+        except ProtectedError:
+            log.warning("campaign %s: clip take %s is used elsewhere; kept", campaign.pk, take.pk)
+            continue
+        transaction.on_commit(functools.partial(storage.remove_take_dir, take.data_path))
+        removed += 1
+    return removed
+
+
+def clip_order(campaign: Campaign, segment: SurveySegment, alphas: list[float]) -> list[float]:
+    """The order in which a segment's clips are created: shuffled, so take ids (which experts
+    see) do not follow alpha. Seeded per campaign and segment with the server's secret (see
+    :func:`_seed`): a regeneration makes the same order, and nobody can recompute it from the
+    ids."""
+    order = list(alphas)
+    random.Random(_seed("clips", campaign.pk, segment.pk)).shuffle(order)
+    return order
+
+
+def _check_generation_cost(rows: list[dict[str, Any]], alphas: list[float]) -> None:
+    """Refuse segments whose alignment or clips would exceed the job's budget (see above)."""
+    cells = sum((r["low_end"] - r["low_start"]) * (r["high_end"] - r["high_start"]) for r in rows)
+    if cells > MAX_DTW_CELLS:
+        raise ServiceError(
+            f"the segments' alignments would cost {cells} DTW cells (low x high frames, summed); "
+            f"at most {MAX_DTW_CELLS}: use shorter or fewer segments",
+            fields={"segments": [f"{cells} DTW cells; at most {MAX_DTW_CELLS}"]},
+        )
+    per_alpha = sum(
+        r["low_end"] - r["low_start"] + r["high_end"] - r["high_start"] - 1 for r in rows
+    )
+    frames = per_alpha * len(set(alphas) | {0.0, 1.0})
+    if frames > MAX_CLIP_FRAMES:
+        raise ServiceError(
+            f"the clips could hold up to {frames} frames; at most {MAX_CLIP_FRAMES}: use "
+            "shorter or fewer segments, or fewer alphas",
+            fields={"segments": [f"up to {frames} clip frames; at most {MAX_CLIP_FRAMES}"]},
+        )
+
+
 def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
     """Campaign, segments and its generation job in one transaction; the job runs on commit."""
     from learning.services import enqueue_on_commit
@@ -63,6 +213,10 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
     alphas = data.get("alphas") or DEFAULT_ALPHAS
     if any(not -2.0 <= a <= 2.0 for a in alphas):
         raise ServiceError("alphas must lie in [-2, 2]", fields={"alphas": ["in [-2, 2]"]})
+    if len(set(alphas)) > MAX_ALPHAS:
+        raise ServiceError(
+            f"at most {MAX_ALPHAS} alphas", fields={"alphas": [f"at most {MAX_ALPHAS} values"]}
+        )
     check_factor_pole(data["factor"], data["pole"])
     segments = data.get("segments") or [
         {
@@ -71,10 +225,40 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
             "high_range": [0, high.frame_count],
         }
     ]
+    if len(segments) > MAX_SEGMENTS:
+        raise ServiceError(
+            f"at most {MAX_SEGMENTS} segments",
+            fields={"segments": [f"at most {MAX_SEGMENTS} segments"]},
+        )
+    repetitions = data.get("questions_per_segment", 1)
+    if not 1 <= repetitions <= MAX_REPETITIONS:
+        raise ServiceError(
+            f"questions_per_segment must lie in [1, {MAX_REPETITIONS}]",
+            fields={"questions_per_segment": [f"in [1, {MAX_REPETITIONS}]"]},
+        )
+    controls = data.get("controls", Campaign.Controls.BOTH)
+    total = question_count(
+        alphas=alphas,
+        controls=controls,
+        repetitions=repetitions,
+        segments=len(segments),
+        attention_checks=data.get("attention_checks", True),
+    )
+    if total > MAX_QUESTIONS:
+        raise ServiceError(
+            f"the campaign would have {total} questions; at most {MAX_QUESTIONS} "
+            "(fewer segments, alphas or questions_per_segment)",
+            fields={"questions_per_segment": [f"{total} questions; at most {MAX_QUESTIONS}"]},
+        )
     rows = []
     for i, seg in enumerate(segments):
-        if not isinstance(seg, dict) or not seg.get("name"):
+        if not isinstance(seg, dict) or not seg.get("name") or not isinstance(seg["name"], str):
             raise ServiceError(f"segment {i + 1} needs a name", fields={"segments": [i]})
+        if len(seg["name"]) > SEGMENT_NAME_MAX:
+            raise ServiceError(
+                f"segment {i + 1}'s name is longer than {SEGMENT_NAME_MAX} characters",
+                fields={"segments": [i]},
+            )
         factor = seg.get("factor") or data["factor"]
         pole = seg.get("pole") or data["pole"]
         check_factor_pole(factor, pole, f"segment {seg['name']!r}: ")
@@ -92,14 +276,15 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
                 order=i,
             )
         )
+    _check_generation_cost(rows, alphas)
     with transaction.atomic():
         campaign = Campaign.objects.create(
             name=data["name"],
             low_take=low,
             high_take=high,
             alphas=sorted(set(alphas)),
-            controls=data.get("controls", Campaign.Controls.BOTH),
-            questions_per_segment=data.get("questions_per_segment", 1),
+            controls=controls,
+            questions_per_segment=repetitions,
             factor=data["factor"],
             pole=data["pole"],
             attention_checks=data.get("attention_checks", True),
@@ -117,19 +302,23 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
 
 
 def build_questions(campaign: Campaign) -> int:
-    """Questions for every segment, alpha, control and repetition, plus attention checks."""
-    controls = {"high": [1.0], "low": [0.0], "both": [1.0, 0.0]}[campaign.controls]
-    made = 0
-    with transaction.atomic():
-        campaign.questions.all().delete()
-        for seg in campaign.segments.all():
-            clips = {c.alpha: c for c in seg.clips.all()}
-            for alpha in campaign.alphas:
-                for control_alpha in controls:
-                    if alpha == control_alpha:
-                        continue  # a clip against itself is the identical-pair check
-                    for rep in range(campaign.questions_per_segment):
-                        Question.objects.create(
+    """Questions for every segment, alpha, control and repetition, plus attention checks.
+
+    Stored in a shuffled order (seeded like :func:`clip_order`): experts see question ids, and
+    ids in creation order would tell each question's alpha, control and which ones are the
+    attention checks, from the campaign's public settings.
+    """
+    controls = CONTROL_ALPHAS[campaign.controls]
+    rows: list[Question] = []
+    for seg in campaign.segments.all():
+        clips = {c.alpha: c for c in seg.clips.all()}
+        for alpha in campaign.alphas:
+            for control_alpha in controls:
+                if alpha == control_alpha:
+                    continue  # a clip against itself is the identical-pair check
+                for rep in range(campaign.questions_per_segment):
+                    rows.append(
+                        Question(
                             campaign=campaign,
                             segment=seg,
                             generated=clips[alpha],
@@ -140,9 +329,10 @@ def build_questions(campaign: Campaign) -> int:
                             pole=seg.pole,
                             repetition=rep,
                         )
-                        made += 1
-            if campaign.attention_checks:
-                Question.objects.create(
+                    )
+        if campaign.attention_checks:
+            rows.append(
+                Question(
                     campaign=campaign,
                     segment=seg,
                     kind=Question.Kind.IDENTICAL,
@@ -153,9 +343,11 @@ def build_questions(campaign: Campaign) -> int:
                     factor=seg.factor,
                     pole=seg.pole,
                 )
-                top = max(campaign.alphas)
-                # The most extrapolated clip against the low control: the high pole is obvious.
-                Question.objects.create(
+            )
+            top = max(campaign.alphas)
+            # The most extrapolated clip against the low control: the high pole is obvious.
+            rows.append(
+                Question(
                     campaign=campaign,
                     segment=seg,
                     kind=Question.Kind.OBVIOUS,
@@ -166,12 +358,25 @@ def build_questions(campaign: Campaign) -> int:
                     factor=seg.factor,
                     pole=seg.pole,
                 )
-                made += 2
-    return made
+            )
+    random.Random(_seed("questions", campaign.pk)).shuffle(rows)
+    with transaction.atomic():
+        campaign.questions.all().delete()
+        # Inserted in the shuffled order (ids follow it; whatever order a database gave them
+        # in a batch, it could not bring back the alpha order it never saw).
+        Question.objects.bulk_create(rows, batch_size=500)
+    return len(rows)
 
 
 def _seed(*parts: Any) -> int:
-    return int(hashlib.sha256(":".join(map(str, parts)).encode()).hexdigest()[:12], 16)
+    """A seed from ``parts`` keyed with the server's secret key.
+
+    Orders, sides and clip ids must be stable (a sitting is resumable) but not computable by an
+    expert who reads this code and knows the ids: a plain hash of the ids would be.
+    """
+    key = settings.SECRET_KEY.encode()
+    digest = hmac.new(key, ":".join(map(str, parts)).encode(), hashlib.sha256).hexdigest()
+    return int(digest[:12], 16)
 
 
 def question_order(campaign: Campaign, expert: Any) -> list[int]:
