@@ -9,7 +9,14 @@ from __future__ import annotations
 
 from typing import Any
 
+from django.conf import settings
 from django.core.exceptions import PermissionDenied as DjangoPermissionDenied
+from django.core.exceptions import (
+    RequestDataTooBig,
+    SuspiciousOperation,
+    TooManyFieldsSent,
+    TooManyFilesSent,
+)
 from django.http import Http404, JsonResponse
 from rest_framework import exceptions, status
 from rest_framework.response import Response
@@ -89,11 +96,29 @@ def _first_message(fields: Any) -> str:
     return str(fields)
 
 
+def request_refusal(exc: BaseException) -> ServiceError | None:
+    """Django's refusals of a request body (raised when the body is first read) as API errors."""
+    if isinstance(exc, RequestDataTooBig):
+        limit = settings.DATA_UPLOAD_MAX_MEMORY_SIZE
+        return PayloadTooLarge(
+            f"the request body is larger than the limit of {limit} bytes "
+            "(files go in a multipart upload)",
+            code="request_too_large",
+        )
+    if isinstance(exc, TooManyFieldsSent | TooManyFilesSent):
+        return ServiceError(f"the request has too many fields or files: {exc}")
+    if isinstance(exc, SuspiciousOperation):
+        return ServiceError("the request was refused as malformed", code="bad_request")
+    return None
+
+
 def api_exception_handler(exc: Exception, context: dict[str, Any]) -> Response | None:
     if isinstance(exc, Http404):
         exc = exceptions.NotFound()
     elif isinstance(exc, DjangoPermissionDenied):
         exc = exceptions.PermissionDenied()
+    elif (refusal := request_refusal(exc)) is not None:
+        exc = refusal
     response = exception_handler(exc, context)
     if response is None:
         return None  # unexpected: Django's 500 handling takes over (and logs it)

@@ -2,16 +2,88 @@
 
 from __future__ import annotations
 
+import json
 import logging
 from collections.abc import Callable
 from typing import Any
 
+from django.core import signals
 from django.db import DataError, InterfaceError, OperationalError, close_old_connections
-from django.http import HttpRequest, HttpResponse, JsonResponse
+from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
+from django.utils.log import log_response
 
-from .errors import error_body
+from .errors import _CODES, error_body, request_refusal
 
 log = logging.getLogger(__name__)
+
+_GENERIC_MESSAGES = {
+    400: "The request could not be understood.",
+    403: "You may not do this.",
+    404: "No such page or object.",
+    405: "Method not allowed.",
+    413: "The request body is too large.",
+    500: "An unexpected error occurred; it has been logged.",
+}
+
+
+def is_api(request: HttpRequest) -> bool:
+    return request.path.startswith("/api/")
+
+
+class ApiErrorsAsJsonMiddleware:
+    """Every ``/api/`` answer is JSON, in the one error shape, whatever ``DEBUG`` says.
+
+    DRF's handler covers what views raise on purpose. This covers the rest: an exception no
+    handler knows (a 500, whose traceback goes to the log, never to the client), Django's own
+    error pages for unknown API URLs and, with ``DEBUG`` on (``make demo``), its HTML debug
+    pages, which show settings and source. Pages outside ``/api/`` keep Django's behaviour,
+    debug pages included.
+    """
+
+    def __init__(self, get_response: Callable[[HttpRequest], HttpResponse]) -> None:
+        self.get_response = get_response
+
+    def __call__(self, request: HttpRequest) -> HttpResponse:
+        response = self.get_response(request)
+        if not is_api(request) or response.status_code < 400:
+            return response
+        if "json" in response.get("Content-Type", "") or hasattr(response, "data"):
+            return response  # already in the error shape (or a DRF response rendered by it)
+        status = response.status_code
+        code = _CODES.get(status, "server_error" if status >= 500 else "error")
+        message = _GENERIC_MESSAGES.get(status) or response.reason_phrase or "error"
+        body = json.dumps(error_body(code, message)).encode()
+        if response.streaming:
+            return JsonResponse(error_body(code, message), status=status)
+        # Rewritten in place: the headers and cookies other middleware set on it stay.
+        response.content = body
+        response["Content-Type"] = "application/json"
+        if response.has_header("Content-Length"):
+            response["Content-Length"] = str(len(body))
+        return response
+
+    def process_exception(self, request: HttpRequest, exception: Exception) -> Any:
+        if not is_api(request):
+            return None
+        refusal = request_refusal(exception)
+        if refusal is not None:
+            body = error_body(refusal.error_code, str(refusal.detail))
+            return JsonResponse(body, status=refusal.status_code)
+        if isinstance(exception, Http404):
+            return JsonResponse(error_body("not_found", _GENERIC_MESSAGES[404]), status=404)
+        # What Django would do for an uncaught exception, minus the HTML page: tell listeners
+        # (the test client re-raises from this signal), log with the traceback, answer 500.
+        signals.got_request_exception.send(sender=None, request=request)
+        response = JsonResponse(error_body("server_error", _GENERIC_MESSAGES[500]), status=500)
+        log_response(
+            "%s: %s",
+            "Internal Server Error",
+            request.path,
+            response=response,
+            request=request,
+            exception=exception,
+        )
+        return response
 
 
 class DatabaseUnavailableMiddleware:

@@ -75,3 +75,37 @@ def has_role(user: Any, *roles: str) -> bool:
 
 def can_read(user: Any) -> bool:
     return bool(role_names(user))
+
+
+def grant_admin_staff(user_ids: Iterable[int]) -> None:
+    """The admin role includes Django's admin site (``/admin/``), whose login asks for
+    ``is_staff``: joining the ``admin`` group sets it (``common.signals`` calls this)."""
+    from django.contrib.auth import get_user_model
+
+    get_user_model().objects.filter(
+        pk__in=set(user_ids), groups__name=ADMIN, is_staff=False
+    ).update(is_staff=True)
+
+
+def revoke_admin_staff(user_ids: Iterable[int]) -> None:
+    """Leaving the ``admin`` group clears ``is_staff`` again, except for superusers (whose
+    flags an admin sets by hand) and users still in the group."""
+    from django.contrib.auth import get_user_model
+
+    get_user_model().objects.filter(
+        pk__in=set(user_ids), is_staff=True, is_superuser=False
+    ).exclude(groups__name=ADMIN).update(is_staff=False)
+
+
+class AdminRoleBackend:
+    """Authorization only (it authenticates nobody): the admin role holds every permission of
+    Django's admin site, as superusers do, so "admin: everything" holds there too."""
+
+    def authenticate(self, request: Any, **credentials: Any) -> None:
+        return None
+
+    def has_perm(self, user_obj: Any, perm: str, obj: Any = None) -> bool:
+        return ADMIN in role_names(user_obj)
+
+    def has_module_perms(self, user_obj: Any, app_label: str) -> bool:
+        return ADMIN in role_names(user_obj)

@@ -28,7 +28,7 @@ ERRORS = {
     "405": "Method not allowed",
     "406": "Not acceptable",
     "409": "Conflict with the current state",
-    "413": "Upload too large",
+    "413": "Request body or upload too large",
     "415": "Unsupported media or file type",
     "429": "Too many requests",
     "503": "A service (database, broker, storage) is unavailable",

@@ -6,6 +6,7 @@ from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
 from rest_framework.routers import DefaultRouter
 
 from common.api import Healthz, Me, ObtainToken, Readyz
+from common.throttling import throttle_login
 from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView
 from learning.api import JobTypesView, JobViewSet, TrainedModelViewSet
 from motions.api import (
@@ -44,12 +45,15 @@ api: list = [
     path("", include(router.urls)),
 ]
 
+# The browser login forms share the token endpoint's throttle (common/throttling.py).
+admin.site.login = throttle_login(admin.site.login)  # type: ignore[method-assign,assignment]
+
 urlpatterns = [
     path("api/", include(api)),
     path("healthz", Healthz.as_view(), name="healthz"),
     path("readyz", Readyz.as_view(), name="readyz"),
     path("admin/", admin.site.urls),
-    path("login/", auth_views.LoginView.as_view(), name="login"),
+    path("login/", throttle_login(auth_views.LoginView.as_view()), name="login"),
     path("logout/", auth_views.LogoutView.as_view(), name="logout"),
     path("", pages.home, name="home"),
     path("takes/", pages.takes, name="takes"),

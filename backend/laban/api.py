@@ -16,6 +16,7 @@ from rest_framework.response import Response
 from rest_framework.views import APIView
 
 from common.errors import ServiceError
+from common.params import int_param
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
 from motions.models import Take
 
@@ -38,9 +39,12 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
             return EffortAnnotation.objects.none()
         qs = selectors.visible_annotations(self.request.user)
         params = self.request.query_params
-        for key in ("take", "body_region", "panel"):
-            if params.get(key):
-                qs = qs.filter(**{key: params[key]})
+        for key in ("take", "panel"):
+            value = int_param(params, key)
+            if value is not None:
+                qs = qs.filter(**{f"{key}_id": value})
+        if params.get("body_region"):
+            qs = qs.filter(body_region=params["body_region"])
         if params.get("annotator"):
             qs = qs.filter(annotator__username=params["annotator"])
         if params.get("mine") in ("1", "true"):

@@ -5,17 +5,18 @@ from typing import Any
 from django.contrib.auth import get_user_model
 from rest_framework import serializers
 
+from common.params import MAX_ID
 from motions.models import Segment, Take
 
 from .models import BodyRegion, EffortAnnotation, Panel, StateDrive
 
+#: The Effort values an annotation holds, in the order the API and the import files list them.
+EFFORT_FIELDS = ("body_region", "space", "weight", "time", "flow", "state_drive", "confidence")
 
-class EffortAnnotationSerializer(serializers.ModelSerializer):
-    annotator = serializers.SlugRelatedField(slug_field="username", read_only=True)  # type: ignore[var-annotated]
-    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all())  # type: ignore[var-annotated]
-    segment = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
-        queryset=Segment.objects.all(), required=False, allow_null=True
-    )
+
+class _EffortValuesSerializer(serializers.ModelSerializer):
+    """The values of an annotation, checked one way for the API and for imported files."""
+
     body_region = serializers.ChoiceField(choices=BodyRegion.choices, default="whole_body")
     state_drive = serializers.ChoiceField(
         choices=StateDrive.choices, required=False, allow_blank=True
@@ -28,6 +29,14 @@ class EffortAnnotationSerializer(serializers.ModelSerializer):
         required=False, allow_null=True, min_value=0.0, max_value=1.0
     )
 
+
+class EffortAnnotationSerializer(_EffortValuesSerializer):
+    annotator = serializers.SlugRelatedField(slug_field="username", read_only=True)  # type: ignore[var-annotated]
+    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all())  # type: ignore[var-annotated]
+    segment = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+        queryset=Segment.objects.all(), required=False, allow_null=True
+    )
+
     class Meta:
         model = EffortAnnotation
         fields = [
@@ -38,13 +47,7 @@ class EffortAnnotationSerializer(serializers.ModelSerializer):
             "annotator",
             "start_frame",
             "end_frame",
-            "body_region",
-            "space",
-            "weight",
-            "time",
-            "flow",
-            "state_drive",
-            "confidence",
+            *EFFORT_FIELDS,
             "comment",
             "created_at",
             "updated_at",
@@ -65,6 +68,23 @@ class EffortAnnotationSerializer(serializers.ModelSerializer):
         if segment is not None and take is not None and segment.take_id != take.pk:
             raise serializers.ValidationError({"segment": ["belongs to another take"]})
         return attrs
+
+
+class AnnotationImportRowSerializer(_EffortValuesSerializer):
+    """One row of an imported file: the API's rules, with the take given by id (the service
+    loads every row's take at once and checks the frame range against it)."""
+
+    take = serializers.IntegerField(min_value=0, max_value=MAX_ID)
+
+    class Meta:
+        model = EffortAnnotation
+        fields = [
+            "take",
+            "start_frame",
+            "end_frame",
+            *EFFORT_FIELDS,
+            "comment",
+        ]
 
 
 class PanelSerializer(serializers.ModelSerializer):

@@ -11,9 +11,12 @@ from django.db import transaction
 from django.utils import timezone
 
 from common.errors import ServiceError
+from common.params import MAX_ID
+from common.roles import ADMIN, role_names
 from motions.models import Take
 
 from .models import FACTORS, BodyRegion, EffortAnnotation, Panel, StateDrive
+from .serializers import AnnotationImportRowSerializer
 
 EXPORT_FIELDS = (
     "id",
@@ -81,10 +84,15 @@ _WRITABLE = {
 }
 
 
+def may_change(annotation: EffortAnnotation, user: Any) -> bool:
+    """Experts edit and delete their own annotations; admins (group or superuser) any."""
+    return annotation.annotator_id == user.pk or ADMIN in role_names(user)
+
+
 def update_annotation(
     *, annotation: EffortAnnotation, user: Any, data: dict[str, Any]
 ) -> EffortAnnotation:
-    if annotation.annotator_id != user.pk:
+    if not may_change(annotation, user):
         raise ServiceError(
             "you can only edit your own annotations", code="permission_denied", status_code=403
         )
@@ -99,7 +107,7 @@ def update_annotation(
 
 
 def delete_annotation(*, annotation: EffortAnnotation, user: Any) -> None:
-    if annotation.annotator_id != user.pk:
+    if not may_change(annotation, user):
         raise ServiceError(
             "you can only delete your own annotations", code="permission_denied", status_code=403
         )
@@ -164,31 +172,29 @@ def parse_import(text: str, fmt: str) -> list[dict[str, Any]]:
     out = []
     for i, row in enumerate(rows, start=1):
         if not isinstance(row, dict):
-            raise ServiceError(f"row {i} is not an object")
-        try:
-            item = {
-                "take": int(row["take"]),
-                "start_frame": int(row["start_frame"]),
-                "end_frame": int(row["end_frame"]),
-                "body_region": row.get("body_region") or BodyRegion.WHOLE_BODY,
-                **{f: float(row.get(f) or 0.0) for f in FACTORS},
-                "state_drive": row.get("state_drive") or "",
-                "confidence": (
-                    None if row.get("confidence") in (None, "") else float(row["confidence"])
-                ),
-                "comment": row.get("comment") or "",
-            }
-        except (KeyError, TypeError, ValueError) as exc:
+            raise ServiceError(f"row {i} is not an object", fields={"row": [i]})
+        # An empty cell (CSV) or null (JSON) means "not given": the field's default applies.
+        given = {
+            key: row[key]
+            for key in AnnotationImportRowSerializer.Meta.fields
+            if row.get(key) not in (None, "")
+        }
+        form = AnnotationImportRowSerializer(data=given)
+        if not form.is_valid():
+            field, problems = next(iter(form.errors.items()))
+            problem = str(problems[0]) if isinstance(problems, list) and problems else str(problems)
             raise ServiceError(
-                f"row {i}: {exc!s} is missing or not a number", fields={"row": [i]}
-            ) from exc
-        out.append(item)
+                f"row {i}: {field}: {problem}", fields={"row": [i], str(field): [problem]}
+            )
+        out.append(dict(form.validated_data))
     return out
 
 
 def import_annotations(*, annotator: Any, rows: list[dict[str, Any]]) -> list[EffortAnnotation]:
     """All rows or none: one bad row (range, value) rejects the whole file."""
-    takes = {t.pk: t for t in Take.objects.filter(pk__in={r["take"] for r in rows})}
+    # An id no column can hold names no take (and would overflow the query): "no such take".
+    ids = {r["take"] for r in rows if isinstance(r.get("take"), int) and 0 <= r["take"] <= MAX_ID}
+    takes = {t.pk: t for t in Take.objects.filter(pk__in=ids)}
     with transaction.atomic():
         created = []
         for i, row in enumerate(rows, start=1):

@@ -11,10 +11,17 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
+from common.roles import RESEARCHER, has_role
+
 from . import services
 from .job_types import describe_job_types
 from .models import Job, TrainedModel
 from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer
+
+# Job types whose params and results map survey clips to their alphas (the clip take ids in
+# alpha order, the campaign they belong to): hidden from whoever is not a researcher or admin,
+# since Laban experts answer those surveys blind. Researchers see them unchanged.
+BLIND_JOB_TYPES = ("survey_generate",)
 
 
 class JobViewSet(
@@ -28,6 +35,8 @@ class JobViewSet(
 
     def get_queryset(self) -> Any:
         qs = Job.objects.select_related("created_by")
+        if not has_role(self.request.user, RESEARCHER):
+            qs = qs.exclude(type__in=BLIND_JOB_TYPES)
         for key in ("state", "type"):
             value = self.request.query_params.get(key)
             if value:
@@ -43,19 +52,25 @@ class JobViewSet(
             params=form.validated_data.get("params") or {},
             user=request.user,
         )
-        return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+        return Response(
+            {"job": job.pk, **JobSerializer(job, context={"request": request}).data},
+            status=status.HTTP_202_ACCEPTED,
+        )
 
     @extend_schema(request=None, responses=JobSerializer)
     @action(detail=True, methods=["post"])
     def cancel(self, request: Request, pk: str | None = None) -> Response:
         job = services.cancel_job(job=self.get_object())
-        return Response(JobSerializer(job).data)
+        return Response(JobSerializer(job, context={"request": request}).data)
 
     @extend_schema(request=None, responses={202: JobSerializer})
     @action(detail=True, methods=["post"])
     def retry(self, request: Request, pk: str | None = None) -> Response:
         job = services.retry_job(job=self.get_object(), user=request.user)
-        return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+        return Response(
+            {"job": job.pk, **JobSerializer(job, context={"request": request}).data},
+            status=status.HTTP_202_ACCEPTED,
+        )
 
     @extend_schema(responses={200: dict})
     @action(detail=True, methods=["get"])

@@ -6,6 +6,8 @@ has one handler per name. Adding a job type means adding both.
 
 from __future__ import annotations
 
+import dataclasses
+import re
 from pathlib import Path
 from typing import Any
 
@@ -14,19 +16,47 @@ from django.db import models
 from rest_framework import serializers
 
 from motions.models import Take
+from motions.services import ImportRejected, TakeMeta
 
 from .models import TrainedModel
 
+#: A staged upload's name as ``POST /api/takes/`` makes it (motions.api ``_import_later``).
+STAGED_UPLOAD = re.compile(r"uploads/[0-9a-f]{32}\.(bvh|c3d)")
+
 
 class ImportParams(serializers.Serializer):
-    """Import a staged upload (``upload``, made by ``POST /api/takes/``) or a server folder."""
+    """Import a server folder (``path``), or a large upload that ``POST /api/takes/`` staged."""
 
     title = "Import motion files"
 
-    upload = serializers.CharField(required=False, help_text="Media-relative staged upload")
+    upload = serializers.CharField(
+        required=False, help_text="set by POST /api/takes/ for large files; not for clients"
+    )
     path = serializers.CharField(required=False, help_text="File or folder under an import root")
-    filename = serializers.CharField(required=False)
+    filename = serializers.CharField(required=False, max_length=255)
     meta = serializers.DictField(required=False)
+
+    def validate_upload(self, value: str) -> str:
+        # Only the upload endpoint stages files and names them; a client naming any media file
+        # here would have the worker read it as a take and then delete it.
+        if not self.context.get("internal"):
+            raise serializers.ValidationError(
+                "upload files with POST /api/takes/ (large ones are imported by a job there)"
+            )
+        if not STAGED_UPLOAD.fullmatch(value):
+            raise serializers.ValidationError("not a staged upload name")
+        return value
+
+    def validate_meta(self, value: dict[str, Any]) -> dict[str, Any]:
+        fields = {f.name for f in dataclasses.fields(TakeMeta)}
+        unknown = sorted(set(value) - fields)
+        if unknown:
+            raise serializers.ValidationError(f"unknown fields {unknown}; known: {sorted(fields)}")
+        try:
+            TakeMeta(**value).validate()
+        except ImportRejected as exc:
+            raise serializers.ValidationError(str(exc)) from exc
+        return value
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         if bool(attrs.get("upload")) == bool(attrs.get("path")):
@@ -91,6 +121,37 @@ class PositionsParams(TakeParam):
 SIDES = ("right", "left", "both")
 
 
+#: Styles that mark a take as its movement's neutral rendition (``reference="neutral"``).
+NEUTRAL_STYLES = ("normal", "neutral")
+
+
+def neutral_reference_takes(take: Take) -> list[Take]:
+    """The captured or synthetic takes of ``take``'s content in a neutral style, the same
+    performer's when there are any; ValueError naming the take when there is none."""
+    refs = list(
+        Take.objects.filter(content=take.content, style__in=NEUTRAL_STYLES)
+        .exclude(pk=take.pk)
+        .exclude(source=Take.Source.GENERATED)
+        .select_related("skeleton")
+    )
+    if take.performer_id is not None:
+        refs = [t for t in refs if t.performer_id == take.performer_id] or refs
+    if not take.content or not refs:
+        raise ValueError(
+            f"take {take.pk} ({take.name!r}) has no neutral reference: no other take of "
+            f"content {take.content!r} has style 'normal' or 'neutral'; pass neutral_takes"
+        )
+    return refs
+
+
+def _check_neutral_references(takes: list[Take], field: str) -> None:
+    for take in takes:
+        try:
+            neutral_reference_takes(take)
+        except ValueError as exc:
+            raise serializers.ValidationError({field: str(exc)}) from exc
+
+
 class IntensityTrainParams(serializers.Serializer):
     """Learn to tell high from low intensity (7.4): LDA/Fisher on arm features, grouped CV."""
 
@@ -145,6 +206,8 @@ class IntensityTrainParams(serializers.Serializer):
             raise serializers.ValidationError("a neutral reference take cannot also be high or low")
         if neutral and attrs.get("reference") != "neutral":
             raise serializers.ValidationError("neutral_takes need reference='neutral'")
+        if attrs.get("reference") == "neutral" and not neutral:
+            _check_neutral_references([*attrs["high_takes"], *attrs["low_takes"]], "neutral_takes")
         return attrs
 
 
@@ -162,13 +225,68 @@ class IntensityClassifyParams(serializers.Serializer):
         ),
     )
 
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        clf = (attrs["model"].params or {}).get("reference")
+        if clf == "neutral" and not attrs.get("neutral_takes"):
+            _check_neutral_references(attrs["takes"], "neutral_takes")
+        return attrs
 
-def numbers(**kwargs: Any) -> serializers.ListField:
-    return serializers.ListField(child=serializers.FloatField(), **kwargs)
+
+#: Upper bounds on list parameters. A pyramid has at most 16 levels here (``levels``), so 17
+#: per-band values; 16 alphas are a generous family (the survey design uses 9); 64 joints cover
+#: every rig in the shared data (the largest has 62). Anything longer is a typo or an attack
+#: (5,000 alphas made 5,000 takes and held the database for minutes).
+MAX_BAND_VALUES = 17
+MAX_ALPHAS = 16
+MAX_JOINTS = 64
+
+
+def numbers(*, lo: float = -1e3, hi: float = 1e3, **kwargs: Any) -> serializers.ListField:
+    """A list of finite numbers within ``[lo, hi]``."""
+    kwargs.setdefault("max_length", MAX_BAND_VALUES)
+    return serializers.ListField(child=serializers.FloatField(min_value=lo, max_value=hi), **kwargs)
 
 
 def joint_names(**kwargs: Any) -> serializers.ListField:
-    return serializers.ListField(child=serializers.CharField(), required=False, **kwargs)
+    return serializers.ListField(
+        child=serializers.CharField(max_length=128), required=False, max_length=MAX_JOINTS, **kwargs
+    )
+
+
+def _check_joints(takes: list[Take], joints: list[str] | None) -> None:
+    """Every named joint exists in every take's skeleton (names checked at submit, not in the
+    worker, so a typo is a 400 naming it)."""
+    for take in takes:
+        names = list(take.skeleton.joint_names) if take.skeleton else []
+        unknown = [j for j in joints or [] if j not in names]
+        if unknown:
+            raise serializers.ValidationError(
+                {"joints": f"take {take.pk} has no joints {unknown}; it has {names}"}
+            )
+
+
+def _band_count(frames: int) -> int:
+    from motionlab.signal.bands import band_count
+
+    return band_count(max(int(frames), 1))
+
+
+def _check_band_values(name: str, values: list[float], frames: int) -> None:
+    """``values`` (gains or deltas, one per band, highest first) fit a take of ``frames``."""
+    most = _band_count(frames) + 1
+    if not values:
+        raise serializers.ValidationError({name: "give at least one value (the highest band)"})
+    if len(values) > most:
+        raise serializers.ValidationError(
+            {name: f"{len(values)} values, but {frames} frames make at most {most} bands"}
+        )
+
+
+def _check_levels(levels: int | None, frames: int) -> None:
+    if levels is not None and levels > _band_count(frames):
+        raise serializers.ValidationError(
+            {"levels": f"{frames} frames allow at most {_band_count(frames)} levels"}
+        )
 
 
 class BandsParams(serializers.Serializer):
@@ -179,6 +297,11 @@ class BandsParams(serializers.Serializer):
     joints = joint_names(help_text="joint names (default: a few arm and trunk joints)")
     levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
 
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        _check_joints([attrs["take"]], attrs.get("joints"))
+        _check_levels(attrs.get("levels"), attrs["take"].frame_count)
+        return attrs
+
 
 class BandMixParams(serializers.Serializer):
     """Mix two DTW-aligned takes band by band with the 7.3 formula into a generated take."""
@@ -186,12 +309,18 @@ class BandMixParams(serializers.Serializer):
     title = "Band mixing of two takes"
     take_a = SkeletonTake(help_text="take whose low bands and root are kept (e.g. low intensity)")
     take_b = SkeletonTake(help_text="take mixed in (e.g. high intensity)")
-    deltas = numbers(help_text="per band, highest first: 0 keeps take_a, 1 takes take_b")
+    deltas = numbers(
+        lo=-2.0, hi=3.0, help_text="per band, highest first: 0 keeps take_a, 1 takes take_b"
+    )
     levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
-        if attrs["take_a"].skeleton_id != attrs["take_b"].skeleton_id:
+        a, b = attrs["take_a"], attrs["take_b"]
+        if a.skeleton_id != b.skeleton_id:
             raise serializers.ValidationError("take_a and take_b must share one skeleton")
+        aligned = a.frame_count + b.frame_count - 1  # the longest a DTW path can be
+        _check_levels(attrs.get("levels"), aligned)
+        _check_band_values("deltas", attrs["deltas"], aligned)
         return attrs
 
 
@@ -200,8 +329,13 @@ class BandGainParams(serializers.Serializer):
 
     title = "Band equalizer"
     take = SkeletonTake(help_text="the take")
-    gains = numbers(help_text="per band, highest first (missing bands keep gain 1)")
+    gains = numbers(lo=0.0, hi=10.0, help_text="per band, highest first (missing bands keep 1)")
     joints = joint_names(help_text="joints to equalise (default: all)")
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        _check_joints([attrs["take"]], attrs.get("joints"))
+        _check_band_values("gains", attrs["gains"], attrs["take"].frame_count)
+        return attrs
 
 
 class TimenormParams(serializers.Serializer):
@@ -214,6 +348,15 @@ class TimenormParams(serializers.Serializer):
     length = serializers.IntegerField(default=1000, min_value=10, max_value=10000)
     joints = joint_names(help_text="joints to plot (default: arm and trunk joints)")
 
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        skeletons = {t.skeleton_id for t in attrs["takes"]}
+        if len(skeletons) > 1:
+            raise serializers.ValidationError(
+                {"takes": "time normalisation averages joint angles: the takes need one skeleton"}
+            )
+        _check_joints(attrs["takes"][:1], attrs.get("joints"))
+        return attrs
+
 
 class InterpolateParams(serializers.Serializer):
     """Interpolate and extrapolate between a low and a high take (7.5): alpha in [-2, 2]."""
@@ -223,7 +366,8 @@ class InterpolateParams(serializers.Serializer):
     high_take = SkeletonTake(help_text="high-intensity take (alpha 1)")
     alphas = numbers(
         default=[-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0],
-        help_text="alphas in [-2, 2]",
+        max_length=MAX_ALPHAS,
+        help_text=f"alphas in [-2, 2] (at most {MAX_ALPHAS})",
     )
     timing = serializers.ChoiceField(choices=("low", "high", "blend"), default="blend")
 
@@ -251,6 +395,27 @@ class PersonalityTrainParams(serializers.Serializer):
         help_text="cross-validation leaves one of these out at a time",
     )
 
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        takes = attrs["takes"]
+        if attrs["label"] == "style":
+            unlabelled = [t.pk for t in takes if not (t.style or "").strip()]
+            if unlabelled:
+                raise serializers.ValidationError(
+                    {"takes": f"takes {unlabelled} have no style (label='style' reads it)"}
+                )
+            if len({t.style.strip().lower() for t in takes}) < 2:
+                raise serializers.ValidationError({"takes": "the takes need two styles or more"})
+        if attrs["group_by"] == "content":
+            groups = {(t.content or "").strip().lower() for t in takes}
+        else:
+            groups = {t.performer_id for t in takes}
+        if len(groups) < 2:
+            raise serializers.ValidationError(
+                {"group_by": f"cross-validation by {attrs['group_by']} needs two groups or more; "
+                 "the takes have one"}
+            )  # fmt: skip
+        return attrs
+
 
 class PersonalityApplyParams(serializers.Serializer):
     """Give a take the personality of a class (7.6, Pullen-style band transfer)."""
@@ -261,6 +426,15 @@ class PersonalityApplyParams(serializers.Serializer):
     target = serializers.CharField(help_text="class to move towards (e.g. a style name)")
     amount = serializers.FloatField(default=1.0, min_value=0.0, max_value=2.0)
 
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        metrics = attrs["model"].metrics or {}
+        classes = [str(c) for c in metrics.get("classes") or metrics.get("labels") or []]
+        if classes and attrs["target"] not in classes:
+            raise serializers.ValidationError(
+                {"target": f"model {attrs['model'].pk} knows the classes {classes}"}
+            )
+        return attrs
+
 
 class SurveyGenerateParams(serializers.Serializer):
     """Generate a survey campaign's clips and questions (started by POST /api/surveys/)."""
@@ -270,9 +444,12 @@ class SurveyGenerateParams(serializers.Serializer):
 
     def validate_campaign(self, value: int) -> int:
         from surveys.models import Campaign
+        from surveys.services import check_regenerable
 
-        if not Campaign.objects.filter(pk=value).exists():
+        campaign = Campaign.objects.filter(pk=value).first()
+        if campaign is None:
             raise serializers.ValidationError(f"campaign {value} does not exist")
+        check_regenerable(campaign)  # 409 once experts have seen or answered its questions
         return value
 
 
@@ -435,7 +612,27 @@ class SpineTrainParams(serializers.Serializer):
             bad = [k for k, v in params.items() if not isinstance(v, int | float | str | bool)]
             if bad or any(isinstance(v, float) and v != v for v in params.values()):
                 raise serializers.ValidationError({"params": f"values must be scalars: {bad}"})
+            from motionlab.spine.pipeline import learner_param_defaults
+
+            defaults = learner_param_defaults(algo)
+            for key, value in params.items():
+                want = _scalar_kind(defaults.get(key))
+                if want and _scalar_kind(value) not in want:
+                    raise serializers.ValidationError(
+                        {"params": f"{algo} {key} must be {' or '.join(want)}, not {value!r}"}
+                    )
         return attrs
+
+
+def _scalar_kind(value: Any) -> tuple[str, ...]:
+    """What kind of value a hyper-parameter takes, judged by its default (``()``: any)."""
+    if isinstance(value, bool):
+        return ("a boolean",)
+    if isinstance(value, int | float):
+        return ("a number",)
+    if isinstance(value, str):
+        return ("a string",)
+    return ()
 
 
 class SpineReconstructParams(serializers.Serializer):
@@ -515,7 +712,12 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def validate_params(job_type: str, params: Any) -> dict[str, Any]:
+def validate_params(job_type: str, params: Any, *, internal: bool = False) -> dict[str, Any]:
+    """The cleaned ``params`` of a ``job_type`` job, or a ValidationError (400).
+
+    ``internal`` marks a job the server submits itself (an upload's import), which may set
+    parameters no client may (``upload``).
+    """
     if job_type not in JOB_TYPES:
         known = ", ".join(sorted(JOB_TYPES))
         raise serializers.ValidationError(
@@ -523,7 +725,12 @@ def validate_params(job_type: str, params: Any) -> dict[str, Any]:
         )
     if not isinstance(params, dict):
         raise serializers.ValidationError({"params": "must be an object"})
-    ser = JOB_TYPES[job_type](data=params)
+    ser = JOB_TYPES[job_type](data=params, context={"internal": internal})
+    unknown = sorted(set(params) - set(ser.fields))
+    if unknown:
+        raise serializers.ValidationError(
+            {"params": {k: f"{job_type} has no parameter {k!r}" for k in unknown}}
+        )
     if not ser.is_valid():
         raise serializers.ValidationError({"params": ser.errors})
     return _plain(dict(ser.validated_data))

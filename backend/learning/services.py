@@ -39,9 +39,14 @@ def _publish(job: Job) -> None:
     Job.objects.filter(pk=job.pk).update(celery_task_id=result.id or "")
 
 
-def submit_job(*, job_type: str, params: dict[str, Any], user: Any = None) -> Job:
-    """Validate, store and enqueue a job. If the broker is unreachable nothing is kept (503)."""
-    clean = validate_params(job_type, params)
+def submit_job(
+    *, job_type: str, params: dict[str, Any], user: Any = None, internal: bool = False
+) -> Job:
+    """Validate, store and enqueue a job. If the broker is unreachable nothing is kept (503).
+
+    ``internal``: the server's own submission (see :func:`~.job_types.validate_params`).
+    """
+    clean = validate_params(job_type, params, internal=internal)
     with transaction.atomic():
         job = Job.objects.create(type=job_type, params=clean, created_by=user)
     try:
@@ -87,8 +92,6 @@ def discard_outputs(job_id: int) -> int:
     failed job removes them; a take that a survey already uses is kept. Returns how many
     rows went.
     """
-    from django.db.models import ProtectedError
-
     from motions import services as motion_services
     from motions.models import Take
 
@@ -102,7 +105,7 @@ def discard_outputs(job_id: int) -> int:
     for take in Take.objects.filter(source_job_id=job_id, source=Take.Source.GENERATED):
         try:
             motion_services.delete_take(take=take)
-        except ProtectedError:
+        except ServiceError:  # a 409: a survey uses it
             continue
         removed += 1
     if removed:
@@ -176,11 +179,28 @@ def read_plots(job: Job) -> dict[str, Any]:
         return {"plots": []}
 
 
+# The stored error text is the one-line message for everyone, then (after this marker) the
+# worker's traceback for the admin; the API shows the part after it only to admins.
+ERROR_DETAIL_MARKER = "\n\n--- worker traceback (shown to admins only) ---\n"
+# Errors stored before the marker existed put the traceback after a blank line.
+_LEGACY_DETAIL_STARTS = ("\n\nTraceback (", "\n\n  + Exception Group Traceback (")
+
+
 def fail_job(job_id: int, *, error: str, detail: str = "") -> None:
-    text = error if not detail else f"{error}\n\n{detail}"
+    text = error if not detail else f"{error}{ERROR_DETAIL_MARKER}{detail}"
     Job.objects.filter(pk=job_id).exclude(state__in=Job.FINISHED).update(
         state=Job.State.FAILED, error=text[:20000], message="failed", finished_at=timezone.now()
     )
+
+
+def public_error(text: str) -> str:
+    """A job's stored error without the admin-only detail (the worker traceback)."""
+    cut = len(text)
+    for marker in (ERROR_DETAIL_MARKER, *_LEGACY_DETAIL_STARTS):
+        at = text.find(marker)
+        if at != -1:
+            cut = min(cut, at)
+    return text[:cut]
 
 
 def describe_exception(exc: BaseException) -> tuple[str, str]:
@@ -216,6 +236,12 @@ def retry_job(*, job: Job, user: Any = None) -> Job:
     if job.state not in (Job.State.FAILED, Job.State.CANCELLED):
         raise ServiceError(
             "only failed or cancelled jobs can be retried", code="conflict", status_code=409
+        )
+    if job.type == "import" and job.params.get("upload"):
+        raise ServiceError(
+            "an uploaded file is not kept after its import ran; upload it again",
+            code="conflict",
+            status_code=409,
         )
     return submit_job(job_type=job.type, params=job.params, user=user or job.created_by)
 

@@ -19,6 +19,7 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 
 from common.errors import PayloadTooLarge, ServiceError
+from common.params import int_param
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from learning import services as job_services
 from learning.serializers import JobSerializer
@@ -133,11 +134,15 @@ class TakeViewSet(viewsets.ModelViewSet):
                 job_type="import",
                 params={"upload": relpath, "filename": upload.name, "meta": meta.__dict__},
                 user=request.user,
+                internal=True,
             )
         except BaseException:
             storage.delete(relpath)
             raise
-        return Response({"job": job.pk, **JobSerializer(job).data}, status=status.HTTP_202_ACCEPTED)
+        return Response(
+            {"job": job.pk, **JobSerializer(job, context={"request": request}).data},
+            status=status.HTTP_202_ACCEPTED,
+        )
 
     @extend_schema(request=TakeUpdateSerializer, responses=TakeSerializer)
     def partial_update(self, request: Request, *args: Any, **kwargs: Any) -> Response:
@@ -232,8 +237,8 @@ class SegmentViewSet(viewsets.ModelViewSet):
 
     def get_queryset(self) -> Any:
         qs = Segment.objects.select_related("take")
-        take = self.request.query_params.get("take")
-        return qs.filter(take_id=take) if take and take.isdigit() else qs
+        take = int_param(self.request.query_params, "take")
+        return qs if take is None else qs.filter(take_id=take)
 
     def perform_create(self, serializer: Any) -> None:
         serializer.save(created_by=self.request.user)

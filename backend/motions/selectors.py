@@ -6,6 +6,8 @@ from typing import Any
 
 from django.db.models import QuerySet
 
+from common.params import int_param, is_integer, parse_int
+
 from .models import Take
 
 TAKE_FILTERS = ("content", "style", "intensity", "source", "kind")
@@ -21,14 +23,15 @@ def takes(params: Any) -> QuerySet[Take]:
             qs = qs.filter(**{key: value})
     performer = params.get("performer")
     if performer:
+        # A performer is named by id or by name: whatever is written as a number is an id.
         qs = (
-            qs.filter(performer__id=performer)
-            if performer.isdigit()
+            qs.filter(performer__id=parse_int("performer", performer))
+            if is_integer(performer)
             else qs.filter(performer__name=performer)
         )
-    skeleton = params.get("skeleton")
-    if skeleton and skeleton.isdigit():
-        qs = qs.filter(skeleton_id=int(skeleton))
+    skeleton = int_param(params, "skeleton")
+    if skeleton is not None:
+        qs = qs.filter(skeleton_id=skeleton)
     search = params.get("search")
     if search:
         qs = qs.filter(name__icontains=search)

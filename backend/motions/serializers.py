@@ -96,10 +96,20 @@ class TakeSerializer(serializers.ModelSerializer):
         }
 
 
+def labels_object(value: Any) -> dict[str, Any]:
+    """Free labels are a JSON object on upload and on edit alike (filters read its keys)."""
+    if not isinstance(value, dict):
+        raise serializers.ValidationError("labels must be a JSON object")
+    return value
+
+
 class TakeUpdateSerializer(serializers.ModelSerializer):
     class Meta:
         model = Take
         fields = ["name", "content", "style", "intensity", "labels"]
+
+    def validate_labels(self, value: Any) -> dict[str, Any]:
+        return labels_object(value)
 
 
 class TakeUploadSerializer(serializers.Serializer):
@@ -113,9 +123,7 @@ class TakeUploadSerializer(serializers.Serializer):
     labels = serializers.JSONField(required=False)
 
     def validate_labels(self, value: Any) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            raise serializers.ValidationError("labels must be a JSON object")
-        return value
+        return labels_object(value)
 
 
 class SegmentSerializer(serializers.ModelSerializer):

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from django.db import transaction
+from django.db.models import ProtectedError
 
 from common.errors import ServiceError
 from motionlab import io as mio
@@ -399,25 +400,38 @@ def import_motion_bytes(
         for key, value in _read_sidecar(sidecar_from).items():
             if not getattr(meta, key):
                 setattr(meta, key, value)
-    if not meta.name:
-        meta.name = Path(filename).stem
+    # The name columns hold 255 characters (SQLite would store more, PostgreSQL would refuse):
+    # a longer file name is shortened, keeping its extension, rather than failing the import.
+    original_filename = _fit_filename(Path(filename).name)
+    meta.name = (meta.name or Path(original_filename).stem)[:_NAME_MAX]
     digest = hashlib.sha256(data).hexdigest()
     if kind == "bvh":
         return create_take_from_motion(
             motion=parsed,
             meta=meta,
             file_format="bvh",
-            original_filename=Path(filename).name,
+            original_filename=original_filename,
             file_sha256=digest,
             created_by=created_by,
         )
     return create_take_from_markers(
         markers=parsed,
         meta=meta,
-        original_filename=Path(filename).name,
+        original_filename=original_filename,
         file_sha256=digest,
         created_by=created_by,
     )
+
+
+_NAME_MAX = Take._meta.get_field("name").max_length or 255
+_FILENAME_MAX = Take._meta.get_field("original_filename").max_length or 255
+
+
+def _fit_filename(name: str) -> str:
+    if len(name) <= _FILENAME_MAX:
+        return name
+    suffix = Path(name).suffix[:16]
+    return name[: _FILENAME_MAX - len(suffix)] + suffix
 
 
 def import_motion_path(*, path: Path, meta: TakeMeta, created_by: Any = None) -> Take:
@@ -545,10 +559,37 @@ def export_csv(*, take: Take) -> Iterator[str]:
 
 
 def delete_take(*, take: Take) -> None:
+    """Delete a take and its files; 409 naming what still uses it (a survey's controls or
+    clips are protected: deleting them would break the campaign's questions and answers)."""
     take_dir = take.data_path
-    with transaction.atomic():
-        take.delete()
+    try:
+        with transaction.atomic():
+            take.delete()
+    except ProtectedError as exc:
+        users = _describe_protectors(exc.protected_objects)
+        raise ServiceError(
+            f"take {take.pk} is used by {users}; delete or change that first",
+            code="conflict",
+            status_code=409,
+            fields={"take": [f"used by {users}"]},
+        ) from exc
     transaction.on_commit(lambda: storage.remove_take_dir(take_dir))
+
+
+def _describe_protectors(objects: Any) -> str:
+    names: list[str] = []
+    for obj in objects:
+        campaign = getattr(getattr(obj, "segment", None), "campaign", None)  # a survey clip
+        if obj._meta.label == "surveys.Campaign":
+            label = f"survey campaign {obj.name!r} (id {obj.pk}) as its low or high take"
+        elif campaign is not None:
+            label = f"a clip of survey campaign {campaign.name!r} (id {campaign.pk})"
+        else:
+            label = f"{obj._meta.verbose_name} {obj.pk}"
+        if label not in names:
+            names.append(label)
+    shown = ", ".join(names[:5])
+    return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
 
 
 def create_segment(

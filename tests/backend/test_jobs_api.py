@@ -58,6 +58,47 @@ def test_import_by_path_is_confined_to_the_import_roots(researcher, settings, tm
     assert "params" in error["fields"]
 
 
+def test_a_client_cannot_name_a_media_file_for_the_import_job(researcher, settings, tmp_path):
+    """The worker reads a staged upload and then deletes it: a client naming any media file
+    (a job's plots, a take's arrays) would have lost it. Only POST /api/takes/ stages."""
+    from motions import storage
+
+    storage.write_bytes("jobs/1/plots.json", b'{"plots": []}')
+    for upload in ("jobs/1/plots.json", "uploads/" + "a" * 32 + ".bvh", "../etc/passwd"):
+        error = assert_error_shape(
+            researcher.post(
+                "/api/jobs/",
+                {"type": "import", "params": {"upload": upload, "filename": "x.bvh"}},
+            ),
+            400,
+        )
+        assert "POST /api/takes/" in str(error["fields"]["params"]["upload"])
+    assert storage.exists("jobs/1/plots.json") and not Job.objects.exists()
+
+
+def test_the_import_job_checks_its_take_fields_at_submit(researcher, settings, tmp_path):
+    settings.EMS_IMPORT_ROOTS = [str(tmp_path)]
+    for meta, word in (({"bogus": 1}, "bogus"), ({"intensity": "loud"}, "intensity")):
+        error = assert_error_shape(
+            researcher.post(
+                "/api/jobs/", {"type": "import", "params": {"path": str(tmp_path), "meta": meta}}
+            ),
+            400,
+        )
+        assert word in str(error["fields"]["params"]["meta"])
+    assert not Job.objects.exists()
+
+
+def test_a_staged_upload_is_a_server_parameter_and_its_import_cannot_be_retried(take):
+    from learning.job_types import validate_params
+
+    name = "uploads/" + "0" * 32 + ".c3d"
+    assert validate_params("import", {"upload": name}, internal=True)["upload"] == name
+    job = Job.objects.create(type="import", params={"upload": name}, state=Job.State.FAILED)
+    with pytest.raises(Exception, match="upload it again"):
+        services.retry_job(job=job)
+
+
 def test_a_queued_job_can_be_cancelled_once(researcher, take):
     job_id = researcher.post(
         "/api/jobs/", {"type": "positions", "params": {"take": take.pk}}

@@ -6,6 +6,8 @@ runs synchronously so each job's params, results, plots and stored models are ch
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -168,9 +170,29 @@ def test_bands_plots_every_chosen_joint(researcher):
     assert {"bands-RightForeArm", "bands-Chest", "band-energy"} <= ids
 
 
-def test_bands_names_an_unknown_joint(researcher):
-    job = submit(researcher, "bands", take=synthetic_take("wave", "low", 1).pk, joints=["Tail"])
-    assert job.state == "failed" and "Tail" in job.error
+def test_bad_band_parameters_are_400s_at_submit_naming_the_field(researcher):
+    """Checked before anything is queued: a typo'd joint, too many levels or values for the
+    take's frames, non-finite or out-of-range gains, an unknown parameter name."""
+    take = synthetic_take("wave", "low", 1)  # 120 frames: 6 levels, 7 bands
+    other = synthetic_take("wave", "high", 2)
+    cases = [
+        ("bands", {"take": take.pk, "joints": ["Tail"]}, "Tail"),
+        ("bands", {"take": take.pk, "levels": 16}, "at most 6 levels"),
+        ("band_gain", {"take": take.pk, "gains": []}, "at least one"),
+        ("band_gain", {"take": take.pk, "gains": [1.0] * 8}, "at most 7 bands"),
+        ("band_gain", {"take": take.pk, "gains": [1e308]}, "less than or equal to 10"),
+        ("band_gain", {"take": take.pk, "gains": [1.0], "joints": ["Nope"]}, "Nope"),
+        ("band_mix", {"take_a": take.pk, "take_b": other.pk, "deltas": [1.0] * 17}, "bands"),
+        ("timenorm", {"takes": [take.pk, other.pk], "joints": ["Nope"]}, "Nope"),
+        ("interpolate", {"low_take": take.pk, "high_take": other.pk, "alphas": [0.5] * 5000},
+         "no more than 16"),
+        ("bands", {"take": take.pk, "jionts": ["Chest"]}, "no parameter 'jionts'"),
+    ]  # fmt: skip
+    for job_type, params, words in cases:
+        response = researcher.post("/api/jobs/", {"type": job_type, "params": params})
+        assert response.status_code == 400, (job_type, params)
+        assert words in json.dumps(response.json()), (job_type, response.json())
+    assert not Job.objects.exists()
 
 
 def test_band_gain_of_one_reproduces_the_take(researcher):
@@ -340,14 +362,33 @@ def test_a_neutral_reference_model_compares_each_take_with_its_movements_normal_
     assert done.state == "succeeded", done.error
     assert [t["label"] for t in done.result["takes"]] == ["high", "low"]
 
+    # A take whose movement has no neutral rendition is refused at submit, naming it.
     orphan = styled_take("wave", "high", 22, content="a movement nobody did normally")
-    failed = run(
+    n_jobs = Job.objects.count()
+    error = assert_error_shape(
         researcher.post(
             "/api/jobs/",
             {"type": "intensity_classify", "params": {"model": model.pk, "takes": [orphan.pk]}},
-        ).json()["job"]
+        ),
+        400,
     )
-    assert failed.state == "failed" and "no neutral reference" in failed.error
+    assert "no neutral reference" in str(error["fields"]) and f"take {orphan.pk}" in str(error)
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {
+                "type": "intensity_train",
+                "params": {
+                    "high_takes": [orphan.pk, high[0].pk],
+                    "low_takes": [low[0].pk],
+                    "reference": "neutral",
+                },
+            },
+        ),
+        400,
+    )
+    assert "no neutral reference" in str(error["fields"]["params"]["neutral_takes"])
+    assert Job.objects.count() == n_jobs
 
 
 def test_neutral_takes_need_the_neutral_reference_and_cannot_be_training_takes(

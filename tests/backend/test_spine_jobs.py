@@ -167,6 +167,14 @@ def test_spine_exaggerate_makes_a_generated_take_with_spine_data(researcher):
     assert new.provenance["c"] == 1.0 and new.provenance["rigid_take"] == source.pk
     assert storage.media_path(f"{new.data_path}/spine.npz").is_file()
     assert researcher.get(f"/api/takes/{new.pk}/spine/").json()["c"] == 1.0
+    # Every segment's length ratio is plotted, the input dashed in the same colour beside it.
+    plot = researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"][0]
+    names = [s["name"] for s in plot["series"]]
+    assert len(names) == 2 * len(res["segments"])
+    assert {n.rsplit(" ", 1)[0] for n in names} == set(res["segments"])
+    for inp, out in zip(plot["series"][::2], plot["series"][1::2], strict=True):
+        assert inp["name"].endswith(" input") and inp["dash"] and not out.get("dash")
+        assert inp["color"] == out["color"]
 
 
 def test_a_generated_take_keeps_its_sources_length_unit(researcher):
@@ -321,6 +329,17 @@ def test_bad_spine_params_are_400_and_create_no_job(researcher):
             {"takes": [a.pk], "test_takes": [b.pk], "algorithm": "ridge", "params": {"k": 1}},
             "no parameters",
         ),
+        (
+            "spine_train",
+            {
+                "takes": [a.pk],
+                "test_takes": [b.pk],
+                "algorithm": "ridge",
+                "params": {"alpha": "lots"},
+            },
+            "alpha must be a number",
+        ),
+        ("spine_train", {"takes": [a.pk], "test_takes": [b.pk], "stepp": 2}, "no parameter"),
         ("spine_train", {"takes": [], "test_takes": [b.pk]}, "takes"),
         ("spine_train", {"takes": [a.pk], "test_takes": [b.pk], "mirror": True}, "C3D captures"),
         ("spine_train", {"takes": [a.pk], "test_takes": [b.pk], "mirror": "sometimes"}, "mirror"),

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path, PurePosixPath
 from typing import Any
 
+from learning.job_types import STAGED_UPLOAD
 from learning.models import Job
 from motions import services as motion_services
 from motions import storage
@@ -25,6 +26,8 @@ def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
     params = job.params
     meta_fields = params.get("meta") or {}
     if params.get("upload"):
+        if not STAGED_UPLOAD.fullmatch(params["upload"]):  # validated at submit; never delete
+            raise ValueError(f"{params['upload']!r} is not a staged upload")  # another file
         staged = storage.media_name(params["upload"])
         try:
             ctx.progress(0.1, "parsing")

@@ -8,6 +8,7 @@ import numpy as np
 from django.db import transaction
 
 from learning import services as job_services
+from learning.job_types import neutral_reference_takes
 from learning.models import Job, TrainedModel
 from motionlab.laban import features as lf
 from motionlab.laban import intensity as li
@@ -29,7 +30,6 @@ def load_takes(ids: list[int]) -> list[tuple[Take, Any]]:
 
 
 #: Styles that mark a take as the neutral rendition of its movement (Bandai: "normal").
-NEUTRAL_STYLES = ("normal", "neutral")
 
 
 def neutral_references(
@@ -39,8 +39,9 @@ def neutral_references(
 
     With ``explicit`` (the job's ``neutral_takes``) a take gets those of its own content, or all
     of them when none shares it. Otherwise the database is asked for captured or synthetic
-    takes of the same content whose style is in :data:`NEUTRAL_STYLES`, preferring the same
-    performer. A take with no reference is a clear error, not a silent fallback.
+    takes of the same content whose style is ``normal`` or ``neutral``, preferring the same
+    performer (:func:`learning.job_types.neutral_reference_takes`). A take with no reference
+    is a clear error, not a silent fallback.
     """
     out: list[list[Any]] = []
     cache: dict[int, Any] = {}
@@ -49,20 +50,7 @@ def neutral_references(
             same = [m for t, m in explicit if t.content == take.content]
             out.append(same or [m for _, m in explicit])
             continue
-        qs = (
-            Take.objects.filter(content=take.content, style__in=NEUTRAL_STYLES)
-            .exclude(pk=take.pk)
-            .exclude(source=Take.Source.GENERATED)
-            .select_related("skeleton")
-        )
-        refs = list(qs)
-        if take.performer_id is not None:
-            refs = [t for t in refs if t.performer_id == take.performer_id] or refs
-        if not take.content or not refs:
-            raise ValueError(
-                f"take {take.pk} ({take.name!r}) has no neutral reference: no other take of "
-                f"content {take.content!r} has style 'normal' or 'neutral'; pass neutral_takes"
-            )
+        refs = neutral_reference_takes(take)
         for t in refs:
             if t.pk not in cache:
                 cache[t.pk] = motion_services.load_motion(t)
@@ -102,6 +90,7 @@ def _projection_plot(
         "w · x (above the threshold: high)",
         lines,
         note=f"threshold {float(model.threshold_):.3g}",
+        threshold=float(model.threshold_),
     )
 
 
@@ -230,6 +219,7 @@ def handle_intensity_classify(job: Job, ctx: JobContext) -> dict[str, Any]:
                 "take": take.pk,
                 "label": verdict["label"],
                 "high_fraction": float(verdict["high_fraction"]),
+                "n_moving": int(verdict.get("n_moving", int(np.sum(frames["moving"])))),
             }
         )
         score = np.where(frames["moving"], frames["score"], np.nan)
@@ -249,6 +239,7 @@ def handle_intensity_classify(job: Job, ctx: JobContext) -> dict[str, Any]:
             "time (s)",
             "score",
             lines,
+            threshold=0.0,
         )
     )
     return {"model": model_row.pk, "takes": out}
@@ -265,13 +256,13 @@ HANDLERS = {
 BAND_COLORS = [
     "#1b4965",
     "#5fa8d3",
-    "#62b6cb",
-    "#cae9ff",
-    "#f4a259",
+    "#2a7f8f",
+    "#7b6fb0",
+    "#d9822b",
     "#e76f51",
     "#bc4749",
     "#6a994e",
-    "#a7c957",
+    "#7c9a2e",
     "#386641",
     "#8d99ae",
     "#2b2d42",

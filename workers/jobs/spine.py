@@ -32,7 +32,8 @@ from .context import JobContext
 from .laban import save_generated
 
 SPINE_FILE = "spine.npz"
-COLORS = ["#1b4965", "#e4572e", "#76b041", "#ffc914", "#8e5572", "#17bebb", "#2b2d42"]
+#: Series colours, each at least 3:1 against the page's white.
+COLORS = ["#1b4965", "#e4572e", "#4f8a1f", "#b8860b", "#8e5572", "#12857f", "#2b2d42"]
 
 
 # ---------------------------------------------------------------------------- loading
@@ -131,25 +132,38 @@ def _ratio_plot(
     frame_time: float,
     lengths: np.ndarray,
     truth: np.ndarray | None = None,
+    truth_label: str = "true",
+    label: str = "reconstructed",
 ) -> dict[str, Any]:
-    """Length ratios over time of the three segments that stretch most (true vs reconstructed)."""
+    """Length ratios over time of every segment, the most stretching first; with ``truth``
+    (the captured spine, or the input of an exaggeration) dashed beside each in its colour."""
     t = np.arange(lengths.shape[0]) * frame_time
     ref = lengths if truth is None else truth
-    order = np.argsort(-np.var(ref, axis=0))[:3]
+    order = np.argsort(-np.var(ref, axis=0), kind="stable")
     series = []
     for k, s in enumerate(order):
         color = COLORS[k % len(COLORS)]
-        label = segments[s]
+        name = segments[s]
         if truth is not None:
-            series.append(plots.series(f"{label} true", t, truth[:, s], color=color, dash="5 4"))
-            label += " reconstructed"
-        series.append(plots.series(label, t, lengths[:, s], color=color))
+            series.append(
+                plots.series(f"{name} {truth_label}", t, truth[:, s], color=color, dash="5 4")
+            )
+            name += f" {label}"
+        series.append(plots.series(name, t, lengths[:, s], color=color))
     return plots.plot(plot_id, title, "line", "time (s)", "length ratio l_i", series)
 
 
-def _data_plot(plot_id: str, title: str, data: pipeline.SpineData) -> dict[str, Any]:
+def _data_plot(
+    plot_id: str, title: str, data: pipeline.SpineData, before: pipeline.SpineData | None = None
+) -> dict[str, Any]:
+    """``data``'s length ratios; with ``before`` (an exaggeration's input) dashed beside them."""
     rep = data.representation()
-    return _ratio_plot(plot_id, title, data.segments, data.frame_time, rep.lengths)
+    if before is None:
+        return _ratio_plot(plot_id, title, data.segments, data.frame_time, rep.lengths)
+    return _ratio_plot(
+        plot_id, title, data.segments, data.frame_time, rep.lengths,
+        before.representation().lengths, "input", "result",
+    )  # fmt: skip
 
 
 # ---------------------------------------------------------------------------- handlers
@@ -296,7 +310,9 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
         c=c, variant=variant, limbs=limbs, rigid_take=data.meta.get("rigid_take"),
         model=data.meta.get("model"),
     )  # fmt: skip
-    ctx.plots.append(_data_plot("length-ratios", f"Length ratios at c={c:g} ({variant})", out))
+    ctx.plots.append(
+        _data_plot("length-ratios", f"Length ratios at c={c:g} ({variant})", out, before=data)
+    )
     return {
         "take": new.pk,
         "source_take": take.pk,

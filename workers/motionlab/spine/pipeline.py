@@ -93,6 +93,7 @@ __all__ = [
     "canonical_name",
     "deformable_motion",
     "has_bvh_spine",
+    "learner_param_defaults",
     "learner_param_names",
     "load_model",
     "reconstruct",
@@ -592,6 +593,12 @@ def learner_param_names(algorithm: str) -> set[str]:
     if algorithm not in found:
         raise ValueError(f"unknown algorithm {algorithm!r}; one of {', '.join(sorted(found))}")
     return set(found[algorithm].get_params(deep=True))
+
+
+def learner_param_defaults(algorithm: str) -> dict[str, Any]:
+    """The default hyper-parameters of a learner key (``get_params``, nested names too)."""
+    learner_param_names(algorithm)  # ValueError for an unknown key
+    return dict(learners_by_key(OutputLayout(6))[algorithm].get_params(deep=True))
 
 
 def algorithms() -> list[str]:
