@@ -239,6 +239,19 @@ class IntensityClassifyParams(serializers.Serializer):
 MAX_BAND_VALUES = 17
 MAX_ALPHAS = 16
 MAX_JOINTS = 64
+#: DTW between two takes costs (frames of one) x (frames of the other) in time and memory; 16
+#: million cells is one 4,000-frame pair, some 15 s of worker time (the survey budget too,
+#: see surveys.services).
+MAX_DTW_CELLS = 16_000_000
+
+
+def _check_alignment(a: Take, b: Take, names: str) -> None:
+    cells = int(a.frame_count) * int(b.frame_count)
+    if cells > MAX_DTW_CELLS:
+        raise serializers.ValidationError(
+            f"aligning {names} ({a.frame_count} x {b.frame_count} frames) is beyond the "
+            f"{MAX_DTW_CELLS:,} frame pairs one job may align; cut the takes into segments"
+        )
 
 
 def numbers(*, lo: float = -1e3, hi: float = 1e3, **kwargs: Any) -> serializers.ListField:
@@ -318,6 +331,7 @@ class BandMixParams(serializers.Serializer):
         a, b = attrs["take_a"], attrs["take_b"]
         if a.skeleton_id != b.skeleton_id:
             raise serializers.ValidationError("take_a and take_b must share one skeleton")
+        _check_alignment(a, b, "take_a and take_b")
         aligned = a.frame_count + b.frame_count - 1  # the longest a DTW path can be
         _check_levels(attrs.get("levels"), aligned)
         _check_band_values("deltas", attrs["deltas"], aligned)
@@ -379,6 +393,7 @@ class InterpolateParams(serializers.Serializer):
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         if attrs["low_take"].skeleton_id != attrs["high_take"].skeleton_id:
             raise serializers.ValidationError("low_take and high_take must share one skeleton")
+        _check_alignment(attrs["low_take"], attrs["high_take"], "low_take and high_take")
         return attrs
 
 

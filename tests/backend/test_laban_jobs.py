@@ -192,6 +192,14 @@ def test_bad_band_parameters_are_400s_at_submit_naming_the_field(researcher):
         response = researcher.post("/api/jobs/", {"type": job_type, "params": params})
         assert response.status_code == 400, (job_type, params)
         assert words in json.dumps(response.json()), (job_type, response.json())
+    long = synthetic_take("wave", "high", 3)
+    Take.objects.filter(pk=long.pk).update(frame_count=5000)
+    for job_type, params in (
+        ("interpolate", {"low_take": long.pk, "high_take": long.pk}),
+        ("band_mix", {"take_a": long.pk, "take_b": long.pk, "deltas": [1.0]}),
+    ):
+        response = researcher.post("/api/jobs/", {"type": job_type, "params": params})
+        assert response.status_code == 400 and "frame pairs" in json.dumps(response.json())
     assert not Job.objects.exists()
 
 

@@ -167,7 +167,7 @@ function buildForm() {
   alphas.addEventListener('input', updateAlphas);
   updateAlphas();
   const controls = el('select', { id: 'f-controls' }, CONTROLS.map((c) => el('option', { value: c.value, text: c.label })));
-  const reps = el('input', { type: 'number', id: 'f-questions_per_segment', min: '1', step: '1', value: '2', class: 'input-number' });
+  const reps = el('input', { type: 'number', id: 'f-questions_per_segment', min: '1', max: '20', step: '1', value: '2', class: 'input-number' });
   const factor = el('select', { id: 'f-factor' }, FACTORS.map((f) => el('option', { value: f.key, text: `${f.label} (${f.negative} – ${f.positive})` })));
   const pole = el('select', { id: 'f-pole' });
   factor.value = 'weight';
