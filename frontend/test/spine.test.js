@@ -337,6 +337,18 @@ describe('spine job results', () => {
     expect(rows[0].angleGain).toBeCloseTo(2);
     expect(rows[1].ratioGain).toBe(null); // a rigid segment has no range to widen
     expect(rows[1].angleGain).toBeCloseTo(1);
+    expect(rows[0].axesGain).toBe(null); // no axis_angles in this result
+    const withAxes = rangeRows({
+      segments: ['a'],
+      ranges: {
+        length_ratios: [[1, 1]],
+        angles: [[0.1, 0.2]],
+        axis_angles: [[[0, 0.4], [-0.2, 0.2], [0, 0]]],
+        input: { length_ratios: [[1, 1]], angles: [[0.1, 0.3]], axis_angles: [[[0, 0.2], [-0.1, 0.1], [0, 0]]] },
+      },
+    });
+    expect(withAxes[0].angleGain).toBeCloseTo(0.5); // the bend angle narrowed ...
+    expect(withAxes[0].axesGain).toEqual([2, 2]); // ... while both moving axes doubled
     expect(rangeRows({ ranges: { length_ratios: [[1, 2]], angles: [[0, 1]] } })[0].segment).toBe('segment 1');
     expect(rangeRows({})).toEqual([]);
     expect(rangeRows(null)).toEqual([]);

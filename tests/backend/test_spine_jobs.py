@@ -299,11 +299,20 @@ def test_spine_exaggerate_on_a_real_c3d_take_widens_ranges_with_c(researcher):
     prev = None
     for c in (0.5, 0.75, 1.0, 1.5, 2.0):
         body = researcher.get(url, {"c": c, "variant": "stable"}).json()
+        axes = np.asarray(body["ranges"]["axis_angles"])  # (segments, 3, [min, max])
+        assert axes.shape == (len(body["segments"]), 3, 2)
         w = np.concatenate(
-            [widths(body["ranges"]["length_ratios"]), widths(body["ranges"]["angles"])]
+            [
+                widths(body["ranges"]["length_ratios"]),
+                widths(body["ranges"]["angles"]),
+                (axes[..., 1] - axes[..., 0]).ravel(),
+            ]
         )
         if prev is not None:
-            assert np.all(w > prev), c  # every ratio and every angle, strictly
+            # A segment between two points bends about two axes; it has no twist (its y).
+            moving = prev > 1e-9
+            assert moving.sum() == moving.size - len(body["segments"])
+            assert np.all(w[moving] > prev[moving]), c  # every ratio, angle and axis, strictly
         prev = w
     # The literal 8.3 recursion is neutral at 1/2 too, but on real 120 Hz data it only adds a
     # fraction of one frame's change, so its ranges are not monotone per segment (see

@@ -106,3 +106,39 @@ def test_amplification_widens_ratio_and_angle_ranges_monotonically_on_real_data(
             assert rs[0][k] < rs[1][k] < rs[2][k], (knob.__name__, rs)
     # Below one half (towards 0) the literal recursion diminishes the ratios.
     assert ranges(exaggerate(rep, 0.0))[0] < ranges(rep)[0]
+
+
+@pytest.mark.parametrize(
+    "path", data_files("cmu-mocap-c3d-extra/cmu_02_05.c3d"), ids=lambda p: p.name
+)
+def test_on_short_takes_the_bend_axes_follow_the_knob_more_reliably_than_the_bend_angle(
+    motion_data_dir, path
+) -> None:
+    """Short 30 fps windows (38 frames, the length of a reconstructed Bandai take on which a
+    reviewer saw one segment's bend angle narrow at c = 1.5). The bend angle is the length of
+    the per-axis rotation vector, so it folds where a segment passes its rest direction.
+    Measured on 02_05's 12 windows x 4 knob steps: per-axis ranges widen on 46 of 48, the bend
+    angle's on 43 (over the CMU captures 01, 85 and 02: 238 and 223 of 240). Whole captures
+    widen on both measures (the test above and the spine_exaggerate job tests)."""
+    from motionlab.spine.exaggeration import spine_axis_angles
+    from motionlab.spine.pipeline import exaggerate_spine
+
+    rep = take_from_markers(read_c3d(path)).rep
+    axis_ok = angle_ok = steps = 0
+    for start in range(0, rep.n_frames - 4 * 39, 4 * 37):
+        cut = slice(start, start + 4 * 38, 4)
+        short = SpineRepresentation.from_parts(
+            rep.lengths[cut], rep.rotations[cut], rep.frame_time * 4
+        )
+        prev = None
+        for c in (0.5, 0.75, 1.0, 1.5, 2.0):
+            out = exaggerate_spine(short, c, "stable")
+            axes, bend = np.ptp(spine_axis_angles(out), axis=0), np.ptp(spine_angles(out), axis=0)
+            if prev is not None:
+                moving = prev[0] > 1e-6
+                steps += 1
+                axis_ok += bool(np.all(axes[moving] > prev[0][moving]))
+                angle_ok += bool(np.all(bend > prev[1]))
+            prev = (axes, bend)
+    assert steps >= 40
+    assert axis_ok >= 0.95 * steps and axis_ok > angle_ok, (axis_ok, angle_ok, steps)

@@ -314,21 +314,23 @@ function classificationView(rows) {
 function spineRangesView(rows) {
   const span = (p, digits) => (p ? `${formatNumber(p[0], digits)} – ${formatNumber(p[1], digits)}` : '—');
   const times = (g) => (g === null ? '—' : `${formatNumber(g, 3)}×`);
+  const timesRange = (p) => (p === null ? '—' : p[1] - p[0] < 5e-4 ? times(p[0]) : `${formatNumber(p[0], 3)}–${formatNumber(p[1], 3)}×`);
+  const showAxes = rows.some((r) => r.axesGain !== null);
   return [
     el('h3', { class: 'result-subhead', text: 'Ranges per segment' }),
     flatTable(
       { class: 'mini-table ranges-table', id: 'ranges-table' },
-      ['Segment', 'Length ratio, input', 'result', 'wider', 'Angle °, input', 'result', 'wider'].map((text, i) => el('th', { class: i ? 'num' : '', text })),
+      ['Segment', 'Length ratio, input', 'result', 'wider', 'Angle °, input', 'result', 'wider', ...(showAxes ? ['per bend axis'] : [])].map((text, i) => el('th', { class: i ? 'num' : '', text })),
       rows.map((r) =>
         el(
           'tr',
           { dataset: { segment: r.segment } },
           el('th', { class: 'segment-name' }, el('code', { text: r.segment })),
-          [span(r.ratioIn, 3), span(r.ratioOut, 3), times(r.ratioGain), span(r.angleIn, 3), span(r.angleOut, 3), times(r.angleGain)].map((text) => el('td', { class: 'num', text })),
+          [span(r.ratioIn, 3), span(r.ratioOut, 3), times(r.ratioGain), span(r.angleIn, 3), span(r.angleOut, 3), times(r.angleGain), ...(showAxes ? [timesRange(r.axesGain)] : [])].map((text) => el('td', { class: 'num', text })),
         ),
       ),
     ),
-    el('div', { class: 'table-caption', text: 'Minimum – maximum over the take; "wider" is the result\'s range over the input\'s (1× = unchanged; a rigid segment has no range to widen).' }),
+    el('div', { class: 'table-caption', text: 'Minimum – maximum over the take; "wider" is the result\'s range over the input\'s (1× = unchanged; a rigid segment has no range to widen). The angle is the segment\'s bend from its rest direction; "per bend axis" gives the least and most widening of the bend about each axis of the segment: the knob scales those, while the bend angle, their combined size, can narrow on a short take when a segment swings through its rest direction.' }),
   ];
 }
 

@@ -102,7 +102,8 @@ const widthOf = (p) => (p ? p[1] - p[0] : null);
  * spine_exaggerate's ranges as one row per segment: the length-ratio and angle ranges
  * ([min, max]) of the input and of the result, angles turned from radians into degrees, and
  * how many times wider each range became. Empty when the result has no ranges.
- * @returns {{segment: string, ratioIn, ratioOut, ratioGain, angleIn, angleOut, angleGain}[]}
+ * `axesGain` is [least, most] of the per-axis widenings of the bend (`ranges.axis_angles`).
+ * @returns {{segment: string, ratioIn, ratioOut, ratioGain, angleIn, angleOut, angleGain, axesGain}[]}
  */
 export function rangeRows(result) {
   const r = result?.ranges;
@@ -122,6 +123,11 @@ export function rangeRows(result) {
     const ratioOut = pair(r.length_ratios[i]);
     const angleIn = deg(pair(inp.angles?.[i]));
     const angleOut = deg(pair(r.angles[i]));
+    // Per bend axis (the segment frame's x, y, z): how much wider each axis's range became;
+    // the bend angle above is their vector's length, which can fold (see spine_axis_angles).
+    const axisGains = [0, 1, 2]
+      .map((k) => gain(pair(inp.axis_angles?.[i]?.[k]), pair(r.axis_angles?.[i]?.[k])))
+      .filter((g) => g !== null);
     rows.push({
       segment: typeof names[i] === 'string' && names[i] ? names[i] : `segment ${i + 1}`,
       ratioIn,
@@ -130,6 +136,7 @@ export function rangeRows(result) {
       angleIn,
       angleOut,
       angleGain: gain(angleIn, angleOut),
+      axesGain: axisGains.length ? [Math.min(...axisGains), Math.max(...axisGains)] : null,
     });
   }
   return rows;

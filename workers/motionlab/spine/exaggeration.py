@@ -56,7 +56,14 @@ from motionlab.signal.cleaning import lowpass
 
 from .representation import SpineRepresentation
 
-__all__ = ["exaggerate", "exaggerate_deviation", "exaggerate_limbs", "limb_weights", "spine_angles"]
+__all__ = [
+    "exaggerate",
+    "exaggerate_deviation",
+    "exaggerate_limbs",
+    "limb_weights",
+    "spine_angles",
+    "spine_axis_angles",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -125,6 +132,22 @@ def spine_angles(rep: SpineRepresentation) -> FloatArray:
     """Bend angle of each segment from its base direction, radians (T, S)."""
     _check(rep)
     return rot.distance(rep.rotations, rot.IDENTITY)
+
+
+def spine_axis_angles(rep: SpineRepresentation) -> FloatArray:
+    """Each segment's rotation from its base as a rotation vector (angle x axis), radians
+    (T, S, 3): the bend about each axis of the segment's frame (a segment between two control
+    points swings about two of them and never twists about its own direction).
+
+    The bend angle of :func:`spine_angles` is this vector's length. Scaling the deviations of
+    the log maps (:func:`exaggerate_deviation`) widens every component's range, but a length
+    can fold: a segment that passes its rest direction gets a larger smallest angle too, so
+    on a short take its range of bend angles can narrow while every axis's widens (measured
+    on a 38-frame take at 30 fps, c = 1.5: 0.93x). Ranges per axis are the measure that
+    follows the knob.
+    """
+    _check(rep)
+    return 2.0 * rot.log(rot.canonicalize(rep.rotations))
 
 
 def _speed(q: FloatArray, dt: float) -> FloatArray:

@@ -321,12 +321,15 @@ class SpineData:
         )
         return Motion(r.skeleton, r.frame_time, q, r.translations)
 
-    def ranges(self, rep: SpineRepresentation | None = None) -> dict[str, list[list[float]]]:
+    def ranges(self, rep: SpineRepresentation | None = None) -> dict[str, Any]:
         rep = self.representation() if rep is None else rep
         ang = ex.spine_angles(rep)
+        axes = ex.spine_axis_angles(rep)  # (T, S, 3)
         return {
             "length_ratios": np.stack([rep.lengths.min(0), rep.lengths.max(0)], 1).tolist(),
             "angles": np.stack([ang.min(0), ang.max(0)], 1).tolist(),
+            # per segment, per axis of its frame (x, y, z): [min, max] of the bend, radians
+            "axis_angles": np.stack([axes.min(0), axes.max(0)], -1).tolist(),
         }
 
     def summary(self, c: float | None = None, variant: str | None = None) -> dict[str, Any]:
