@@ -87,6 +87,16 @@ class TakeMeta:
     labels: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> None:
+        limits = {
+            "performer": Performer._meta.get_field("name").max_length,
+            "session": CaptureSession._meta.get_field("name").max_length,
+            "content": Take._meta.get_field("content").max_length,
+            "style": Take._meta.get_field("style").max_length,
+        }
+        for key, most in limits.items():
+            value = getattr(self, key) or ""
+            if most is not None and len(str(value)) > most:
+                raise ImportRejected(f"{key} is longer than {most} characters", field=key)
         if self.intensity not in Take.Intensity.values:
             allowed = ", ".join(Take.Intensity.values)
             raise ImportRejected(
@@ -119,7 +129,9 @@ def get_or_create_skeleton(*, skeleton: kinematics.Skeleton, name: str = "") -> 
     row, _ = Skeleton.objects.get_or_create(
         signature=sig,
         defaults={
-            "name": name or (skeleton.names[0] if skeleton.names else "skeleton"),
+            "name": (name or (skeleton.names[0] if skeleton.names else "skeleton"))[
+                : Skeleton._meta.get_field("name").max_length
+            ],
             "joint_names": list(skeleton.names),
             "parents": [int(p) for p in skeleton.parents],
             "offsets": np.asarray(skeleton.offsets, dtype=float).tolist(),

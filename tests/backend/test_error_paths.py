@@ -259,6 +259,14 @@ def test_a_file_name_longer_than_the_name_columns_is_shortened_keeping_its_exten
     take.refresh_from_db()
     assert len(take.name) <= 255 and take.name.startswith("www")
     assert len(take.original_filename) <= 255 and take.original_filename.endswith(".bvh")
+    assert len(take.skeleton.name) <= 200  # named after the file too (PostgreSQL refused it)
+
+
+def test_take_fields_longer_than_their_columns_are_refused_naming_the_field(synthetic_bvh):
+    for key, most in (("content", 100), ("style", 100), ("performer", 200), ("session", 200)):
+        meta = motion_services.TakeMeta(**{key: "x" * (most + 1)})
+        with pytest.raises(motion_services.ImportRejected, match=key):
+            motion_services.import_motion_bytes(data=synthetic_bvh, filename="a.bvh", meta=meta)
 
 
 @pytest.mark.parametrize("labels", ["just a string", ["a", "list"], 3])
