@@ -233,12 +233,13 @@ class IntensityClassifyParams(serializers.Serializer):
 
 
 #: Upper bounds on list parameters. A pyramid has at most 16 levels here (``levels``), so 17
-#: per-band values; 16 alphas are a generous family (the survey design uses 9); 64 joints cover
-#: every rig in the shared data (the largest has 62). Anything longer is a typo or an attack
-#: (5,000 alphas made 5,000 takes and held the database for minutes).
+#: per-band values; 16 alphas are a generous family (the survey design uses 9); 256 joints
+#: cover every rig in the shared data (the largest, Character Creator's, has 100). Anything
+#: longer is a typo or an attack (5,000 alphas made 5,000 takes and held the database for
+#: minutes).
 MAX_BAND_VALUES = 17
 MAX_ALPHAS = 16
-MAX_JOINTS = 64
+MAX_JOINTS = 256
 #: DTW between two takes costs (frames of one) x (frames of the other) in time and memory; 16
 #: million cells is one 4,000-frame pair, some 15 s of worker time (the survey budget too,
 #: see surveys.services).
