@@ -620,17 +620,15 @@ class SpineTrainParams(serializers.Serializer):
             algo = attrs.get("algorithm")
             if not algo:
                 raise serializers.ValidationError({"params": "params need an algorithm"})
-            from motionlab.spine.pipeline import learner_param_names
+            from motionlab.spine.pipeline import learner_param_defaults
 
-            unknown = sorted(set(params) - learner_param_names(algo))
+            defaults = learner_param_defaults(algo)
+            unknown = sorted(set(params) - set(defaults))
             if unknown:
                 raise serializers.ValidationError({"params": f"{algo} has no parameters {unknown}"})
             bad = [k for k, v in params.items() if not isinstance(v, int | float | str | bool)]
             if bad or any(isinstance(v, float) and v != v for v in params.values()):
                 raise serializers.ValidationError({"params": f"values must be scalars: {bad}"})
-            from motionlab.spine.pipeline import learner_param_defaults
-
-            defaults = learner_param_defaults(algo)
             for key, value in params.items():
                 want = _scalar_kind(defaults.get(key))
                 if want and _scalar_kind(value) not in want:

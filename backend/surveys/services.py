@@ -16,6 +16,7 @@ from django.db.models import ProtectedError
 
 from common.errors import ServiceError
 from laban.models import FACTORS, POLES
+from learning.job_types import MAX_ALPHAS, MAX_DTW_CELLS  # one bound for jobs and surveys
 from learning.models import Job
 from motions.models import Take
 
@@ -41,11 +42,9 @@ DEFAULT_ALPHAS = [-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
 #   low + high - 1, per alpha; about 1 kB a frame with its frame stream): 10 s phrases at
 #   120 fps with the default alphas store about 22,000; 200,000 bounds the media a campaign
 #   can add to some 200 MB.
-MAX_ALPHAS = 16
 MAX_SEGMENTS = 50
 MAX_REPETITIONS = 20
 MAX_QUESTIONS = 5_000
-MAX_DTW_CELLS = 16_000_000
 MAX_CLIP_FRAMES = 200_000
 SEGMENT_NAME_MAX = 200  # SurveySegment.name's max_length
 CONTROL_ALPHAS = {"high": [1.0], "low": [0.0], "both": [1.0, 0.0]}

@@ -590,18 +590,18 @@ def learners_by_key(layout: OutputLayout) -> dict[str, Any]:
     return {canonical_name(n): est for n, est in ln.default_learners(layout).items()}
 
 
-def learner_param_names(algorithm: str) -> set[str]:
-    """Hyper-parameter names of a learner key; ``ValueError`` for an unknown key."""
+def learner_param_defaults(algorithm: str) -> dict[str, Any]:
+    """The default hyper-parameters of a learner key (``get_params``, nested names too);
+    ``ValueError`` for an unknown key."""
     found = learners_by_key(OutputLayout(6))
     if algorithm not in found:
         raise ValueError(f"unknown algorithm {algorithm!r}; one of {', '.join(sorted(found))}")
-    return set(found[algorithm].get_params(deep=True))
+    return dict(found[algorithm].get_params(deep=True))
 
 
-def learner_param_defaults(algorithm: str) -> dict[str, Any]:
-    """The default hyper-parameters of a learner key (``get_params``, nested names too)."""
-    learner_param_names(algorithm)  # ValueError for an unknown key
-    return dict(learners_by_key(OutputLayout(6))[algorithm].get_params(deep=True))
+def learner_param_names(algorithm: str) -> set[str]:
+    """Hyper-parameter names of a learner key; ``ValueError`` for an unknown key."""
+    return set(learner_param_defaults(algorithm))
 
 
 def algorithms() -> list[str]:
