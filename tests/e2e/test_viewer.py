@@ -78,6 +78,32 @@ def test_playing_advances_the_frame_and_the_label_says_synthetic(logged_in_page,
     assert page.js_errors == []
 
 
+def test_a_paused_viewer_stops_drawing_and_draws_again_when_orbited(logged_in_page, live_server):
+    """Rendering is on demand: no GPU work while paused and still, a redraw on a drag."""
+    page = logged_in_page
+    take = make_take("synthetic wave", "wave")
+    open_viewer(page, live_server, [take])
+    page.evaluate("() => { window.__viewer.pause(); window.__viewer.setFrame(10); }")
+    page.wait_for_timeout(1500)  # let the orbit damping settle
+    before = page.evaluate("() => window.__viewer.renders")
+    page.wait_for_timeout(1000)
+    assert page.evaluate("() => window.__viewer.renders") == before
+    assert page.evaluate(CANVAS_PROBE)["drawn"] > 500  # the last frame stays on screen
+
+    box = page.locator("canvas").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 120, y + 10, steps=6)
+    page.mouse.up()
+    page.wait_for_timeout(300)
+    assert page.evaluate("() => window.__viewer.renders") > before
+    page.evaluate("() => window.__viewer.play()")
+    page.wait_for_function("() => window.__viewer.frame > 15", timeout=10000)
+    assert page.evaluate("() => window.__viewer.renders") > before + 3
+    assert page.js_errors == []
+
+
 def test_a_missing_take_shows_an_error_instead_of_a_blank_page(logged_in_page, live_server):
     page = logged_in_page
     page.goto(f"{live_server.url}/viewer/?takes=987654")

@@ -197,6 +197,9 @@ function exposeTestHooks(viewer) {
     get layout() {
       return viewer.layout;
     },
+    get renders() {
+      return viewer.renderCount;
+    },
     setFrame: (n) => viewer.setFrame(n),
     play: () => viewer.play(),
     pause: () => viewer.pause(),

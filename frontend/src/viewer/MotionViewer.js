@@ -45,6 +45,11 @@ export class MotionViewer {
     this._lastFrame = -1;
     this._followLast = null;
     this._disposed = false;
+    // Rendering is on demand: the loop draws while playing, while the orbit controls move
+    // (damping included) or when something asked for it (invalidate); a paused viewer costs
+    // no GPU time. Methods that change the picture call render() themselves.
+    this._needsRender = true;
+    this.renderCount = 0;
 
     // preserveDrawingBuffer keeps the last frame readable for screenshots and readPixels.
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
@@ -239,6 +244,7 @@ export class MotionViewer {
     }
     this._rebuildGrid(floor);
     this._followLast = null;
+    this._needsRender = true;
   }
 
   /** World-space box around every take over its whole motion, with current offsets. */
@@ -300,6 +306,7 @@ export class MotionViewer {
     this.camera.lookAt(target);
     this.controls.update();
     this._followLast = null;
+    this._needsRender = true;
     this._emit('camera', null);
   }
 
@@ -417,6 +424,7 @@ export class MotionViewer {
     this.followRoot = Boolean(on);
     this._followLast = null;
     if (this.followRoot) this._follow(true);
+    this._needsRender = true;
     this._emit('state', this.state());
   }
 
@@ -444,9 +452,11 @@ export class MotionViewer {
     const frame = this.frame;
     if (changed || force || frame !== this._lastFrame) {
       this._lastFrame = frame;
+      this._needsRender = true;
       if (this.followRoot) this._follow(false);
       this._updateMarker();
       this._emit('frame', { frame, time: this.time, frames: this.actors.map((a) => a.frame) });
+      return true;
     }
     return changed;
   }
@@ -498,12 +508,19 @@ export class MotionViewer {
       }
     }
     this._lastTick = now;
-    this._applyTime(false);
-    this.controls.update();
-    this.render();
+    const moved = this._applyTime(false);
+    const orbited = this.controls.update();
+    if (this.playing || moved || orbited || this._needsRender) this.render();
+  }
+
+  /** Ask for a redraw on the next animation frame (after changing the scene from outside). */
+  invalidate() {
+    this._needsRender = true;
   }
 
   render() {
+    this._needsRender = false;
+    this.renderCount += 1;
     this.renderer.render(this.scene, this.camera);
     this._updateLabels();
   }
