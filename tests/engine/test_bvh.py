@@ -187,6 +187,14 @@ def test_it_accepts_crlf_tabs_blank_lines_a_bom_and_odd_spacing() -> None:
     assert_same_motion(plain, read_bvh(messy.encode()), tol=1e-12)
 
 
+def test_it_accepts_end_site_in_lower_case_as_other_tools_do() -> None:
+    rows = two_joint_rows(3)
+    plain = read_bvh(bvh_text(TWO_JOINTS, rows))
+    lower = read_bvh(bvh_text(TWO_JOINTS.replace("End Site", "End site"), rows))
+    assert_same_motion(plain, lower, tol=1e-12)
+    assert "End Site" in write_bvh(lower)
+
+
 def test_it_accepts_any_frame_time() -> None:
     for ft in ["0.008333", "1", "2.5e-3", "0.041667"]:
         m = read_bvh(bvh_text(TWO_JOINTS, two_joint_rows(2), frame_time=ft))
@@ -293,6 +301,57 @@ def test_write_round_trips_rotations_near_gimbal_lock() -> None:
     rows[:, 7] = [90, -90, 89.9999999, -90]  # middle (X) angle of the ZXY joint
     m = read_bvh(bvh_text(TWO_JOINTS, rows))
     assert_same_motion(m, read_bvh(write_bvh(m)))
+
+
+def motion_rows(text: str) -> np.ndarray:
+    """The MOTION section's frame rows of a BVH text as a (T, C) array."""
+    body = text.split("Frame Time:", 1)[1].split("\n", 1)[1]
+    return np.loadtxt(io.StringIO(body), ndmin=2)
+
+
+def rotation_columns(motion: Motion) -> list[int]:
+    cols = [
+        c
+        for chans in (motion.skeleton.channels[j] for j in bvh_module._depth_first(motion.skeleton))
+        for c in chans
+    ]
+    return [i for i, c in enumerate(cols) if c.endswith("rotation")]
+
+
+def test_written_euler_curves_neither_wrap_nor_flip_branch() -> None:
+    """A root spinning past 180 degrees and a middle angle swinging past 90: the text keeps
+    continuous curves (an "Euler filter"), and reading it back gives the same rotations."""
+    t = np.linspace(0.0, 4.0, 241)
+    rows = np.zeros((t.size, 9))
+    rows[:, 3] = 200.0 * t  # Z: two turns over the take
+    rows[:, 4] = 100.0 * np.sin(1.3 * t)  # X (the middle of ZXY): past +-90
+    rows[:, 5] = 60.0 * np.cos(0.8 * t)
+    rows[:, 6:] = np.column_stack([150 * np.sin(2 * t), 40 * np.sin(t), 170 + 30 * t])
+    m = read_bvh(bvh_text(TWO_JOINTS, rows))
+    text = write_bvh(m)
+    out = motion_rows(text)[:, rotation_columns(m)]
+    source_step = np.abs(np.diff(rows[:, 3:], axis=0)).max()
+    assert np.abs(np.diff(out, axis=0)).max() <= source_step + 1e-6
+    assert np.abs(np.diff(out, axis=0)).max() < 20.0
+    assert_same_motion(m, read_bvh(text))
+
+
+@pytest.mark.parametrize("order", ["ZXY", "XYZ", "YZX", "ZYX", "XZY", "YXZ"])
+def test_continuous_euler_keeps_each_rotation_and_the_smooth_curve(order: str) -> None:
+    t = np.linspace(0.0, 20.0, 2000)
+    smooth = np.stack([3 * np.sin(0.7 * t) + t, 2.0 * np.sin(0.3 * t), 4 * np.cos(0.5 * t)], -1)
+    q = rot.from_euler(smooth, order)
+    principal = rot.to_euler(q, order)
+    assert np.abs(np.diff(principal, axis=0)).max() > 6.0  # wraps and flips to undo
+    cont = rot.continuous_euler(principal, order)
+    assert rot.distance(rot.from_euler(cont, order), q).max() < 1e-9
+    # The smooth curve itself, up to whole turns fixed by the first frame.
+    assert_allclose(cont - cont[0] + principal[0], smooth - smooth[0] + principal[0], atol=1e-9)
+    assert_allclose(
+        rot.continuous_euler(np.degrees(principal), order, degrees=True),
+        np.degrees(cont),
+        atol=1e-7,
+    )
 
 
 def test_write_bvh_rejects_something_that_is_not_a_motion() -> None:
@@ -521,4 +580,9 @@ def test_every_real_bvh_reads_with_manifest_counts_and_round_trips(
         assert m.n_frames == int(row["bvh_frames"])
     if row.get("bvh_frame_time_s"):
         assert m.frame_time == pytest.approx(float(row["bvh_frame_time_s"]), rel=1e-4)
-    assert_same_motion(m, read_bvh(write_bvh(m)))
+    text = write_bvh(m)
+    assert_same_motion(m, read_bvh(text))
+    # The exported curves do not jump by half a turn or more between frames (no wraps, no
+    # branch flips), as no real capture's own curves do.
+    written = motion_rows(text)[:, rotation_columns(m)]
+    assert (np.abs(np.diff(written, axis=0)) < 180.0).all()

@@ -34,6 +34,7 @@ __all__ = [
     "canonicalize",
     "chordal_distance",
     "conjugate",
+    "continuous_euler",
     "distance",
     "exp",
     "from_axis_angle",
@@ -377,6 +378,50 @@ def to_euler(q: ArrayLike, order: str, degrees: bool = False) -> FloatArray:
         third = np.where(locked, 0.0, third)
     out = np.stack([first, mid, third], axis=-1)
     return np.rad2deg(out) if degrees else out
+
+
+def continuous_euler(angles: ArrayLike, order: str, degrees: bool = False) -> FloatArray:
+    """Euler angle curves ``(T, ..., 3)`` made continuous over the first axis (frames).
+
+    :func:`to_euler` gives each frame its principal angles, so a curve that passes 180 degrees
+    jumps by 360, and one whose middle angle passes its limit flips to the other of the two
+    triples that give the same rotation. This "Euler filter" keeps every frame's rotation and
+    picks, frame by frame, the equivalent triple nearest the previous frame's: first between
+    the two branches, ``(a, b, c)`` and ``(a + pi, pi - b, c + pi)`` (``(a + pi, -b, c + pi)``
+    for proper Euler orders), then by whole turns on each angle (``numpy.unwrap``). The first
+    frame keeps its principal angles.
+    """
+    a0, _, c0 = _check_order(order)
+    x = np.array(angles, dtype=np.float64)
+    if x.ndim < 2 or x.shape[-1] != 3:
+        raise ValueError(f"angles must have shape (T, ..., 3); got {x.shape}")
+    half = 180.0 if degrees else np.pi
+    turn = 2.0 * half
+    if x.shape[0] < 2:
+        return x
+    other = np.empty_like(x)
+    other[..., 0] = x[..., 0] + half
+    other[..., 1] = (-x[..., 1]) if a0 == c0 else (half - x[..., 1])
+    other[..., 2] = x[..., 2] + half
+
+    def wrapped(d: FloatArray) -> FloatArray:
+        return np.remainder(d + half, turn) - half  # by the nearest whole turn
+
+    # Between consecutive frames, staying on a branch costs the same from either branch, and
+    # so does crossing (the branch offsets cancel or recur in each angle's difference, up to
+    # sign and whole turns). So the branch only changes at a step where crossing is nearer,
+    # and each frame's branch is the parity of such steps so far.
+    step = np.diff(x, axis=0)
+    stay = np.sum(wrapped(step) ** 2, axis=-1)
+    cross_step = other[1:] - x[:-1]
+    cross = np.sum(wrapped(cross_step) ** 2, axis=-1)
+    flips = np.cumsum(cross < stay, axis=0) % 2 == 1
+    flipped = np.concatenate([np.zeros((1, *x.shape[1:-1]), dtype=bool), flips])
+    chosen = np.where(flipped[..., None], other, x)
+    # Whole turns: numpy.unwrap's rule, written out to skip its generality's cost.
+    d = np.diff(chosen, axis=0)
+    chosen[1:] += np.cumsum(wrapped(d) - d, axis=0)
+    return chosen
 
 
 # --------------------------------------------------------------------- exponential / log map

@@ -317,7 +317,8 @@ def _parse_hierarchy(header: str) -> _Hierarchy:
         elif tok == "End":
             if top.kind == "end":
                 raise ValueError(f"line {line}: End Site inside an End Site; missing '}}'?")
-            if i + 2 >= n or tokens[i + 1][0] != "Site" or tokens[i + 2][0] != "{":
+            # "End site" (lower case) is written by some exporters and read by other tools.
+            if i + 2 >= n or tokens[i + 1][0].lower() != "site" or tokens[i + 2][0] != "{":
                 raise ValueError(f"line {line}: expected 'End Site' followed by '{{'")
             stack.append(_Open("end", "End Site", line, top.joint))
             i += 3
@@ -714,6 +715,16 @@ def _local_to_channels(motion: Motion, order_of_joints: list[int]) -> tuple[Floa
     lay = _layout(skel)
     for order, (joints, _cols) in lay.rot_groups.items():
         angles = rot.to_euler(motion.rotations[:, joints], order, degrees=True)
+        # Curves without 360-degree wraps or branch flips (an "Euler filter"), as a curve
+        # editor or a resampling tool expects. A joint with fewer than three rotation channels
+        # can only take whole turns: the other branch would need the axes it lacks.
+        full = np.array(
+            [sum(c in ROTATION_CHANNELS for c in skel.channels[j]) == 3 for j in joints]
+        )
+        if full.any():
+            angles[:, full] = rot.continuous_euler(angles[:, full], order, degrees=True)
+        if (~full).any():
+            angles[:, ~full] = np.unwrap(angles[:, ~full], axis=0, period=360.0)
         for g, j in enumerate(joints):
             per_joint[int(j)] = angles[:, g]
     columns: list[FloatArray] = []
