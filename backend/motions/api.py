@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import re
 import uuid
 from typing import Any
 
@@ -195,7 +196,9 @@ class TakeViewSet(viewsets.ModelViewSet):
             raise services.StorageUnavailable.for_read(exc) from exc
 
     def _export(self, take: Take, fmt: str) -> Any:
-        stem = take.name.replace('"', "").replace("/", "_") or f"take-{take.pk}"
+        stem = take.name.replace('"', "").replace("/", "_")
+        # A take named after its file ("walk.bvh") downloads as walk.bvh, not walk.bvh.bvh.
+        stem = re.sub(r"\.(bvh|c3d|csv)$", "", stem, flags=re.IGNORECASE) or f"take-{take.pk}"
         if fmt == "bvh":
             if take.kind != Take.Kind.SKELETON:
                 raise ServiceError("this take holds markers only; export it as csv", code="invalid")

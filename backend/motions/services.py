@@ -107,11 +107,32 @@ class TakeMeta:
 # ---------------------------------------------------------------------------- skeletons
 
 
+def offsets_in_use(skel: kinematics.Skeleton) -> np.ndarray:
+    """The skeleton's offsets with every component a position channel replaces set to 0.
+
+    Position channels replace the offset (:mod:`motionlab.io.bvh`), so a take's root OFFSET
+    (Bandai Namco files hold each capture's start place there, metres apart) or any joint's
+    offset under six channels says nothing about the rig.
+    """
+    offsets = np.array(skel.offsets, dtype=np.float64).reshape(-1, 3)
+    for j, channels in enumerate(skel.channels):
+        for axis, name in enumerate(kinematics.POSITION_CHANNELS):
+            if name in channels:
+                offsets[j, axis] = 0.0
+    return offsets
+
+
 def skeleton_signature(skel: kinematics.Skeleton) -> str:
+    """The hash that makes identical rigs share one :class:`Skeleton` row.
+
+    Names, parents, channels, end sites and the offsets in use (:func:`offsets_in_use`):
+    two files of one rig whose only difference is an offset their position channels replace
+    share a row, so jobs that need "one skeleton" (interpolate, band_mix, timenorm) take them.
+    """
     h = hashlib.sha256()
     h.update(json.dumps([list(skel.names), [int(p) for p in skel.parents]]).encode())
     h.update(json.dumps([list(c) for c in skel.channels]).encode())
-    h.update(np.round(np.asarray(skel.offsets, dtype=np.float64), 9).tobytes())
+    h.update(np.round(offsets_in_use(skel), 9).tobytes())
     h.update(np.round(np.asarray(skel.end_sites, dtype=np.float64), 9).tobytes())
     h.update(np.asarray(skel.end_site_parents, dtype=np.int64).tobytes())
     return h.hexdigest()

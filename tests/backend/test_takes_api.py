@@ -97,6 +97,63 @@ def test_identical_hierarchies_share_one_skeleton(researcher, synthetic_bvh):
     assert Skeleton.objects.count() == 1
 
 
+def test_files_differing_only_in_offsets_their_channels_replace_share_one_skeleton(researcher):
+    """Bandai Namco files keep each capture's start place in the root OFFSET (metres apart);
+    the root's position channels replace it, so the rig is the same and so is the row. An
+    offset that is read (a joint without position channels) still tells rigs apart."""
+    rows = ["1 90 2 0 0 0 10 0 0", "2 91 3 5 0 0 12 0 0"]
+    moved = GOOD_HIERARCHY.replace("OFFSET 0 0 0", "OFFSET 0.85 93.9 -452.2", 1)
+    longer = GOOD_HIERARCHY.replace("OFFSET 0 10 0", "OFFSET 0 12 0", 1)
+    ids = [upload(researcher, bvh(rows, hierarchy=h), f"{i}.bvh").json()["id"]
+           for i, h in enumerate([GOOD_HIERARCHY, moved, longer])]  # fmt: skip
+    a, b, c = (Take.objects.get(pk=i) for i in ids)
+    assert a.skeleton_id == b.skeleton_id != c.skeleton_id
+    # Each take still reads as its own file: world positions from the shared row.
+    for take, text in ((a, GOOD_HIERARCHY), (b, moved)):
+        expected = kinematics.motion_world_positions(mio.read_bvh(bvh(rows, hierarchy=text)), True)
+        got = kinematics.motion_world_positions(services.load_motion(take), True)
+        assert_allclose(got, expected, atol=1e-9)
+    from learning.job_types import validate_params
+
+    cleaned = validate_params("interpolate", {"low_take": a.pk, "high_take": b.pk})
+    assert (cleaned["low_take"], cleaned["high_take"]) == (a.pk, b.pk)
+
+
+def test_the_signature_migration_merges_rows_that_differ_only_in_replaced_offsets(
+    researcher,
+):
+    """Rows signed the old way (every offset hashed) are re-signed and merged, takes kept."""
+    import importlib
+
+    from django.apps import apps
+
+    migration = importlib.import_module(
+        "motions.migrations.0003_skeleton_signature_ignores_replaced_offsets"
+    )
+    rows = ["1 90 2 0 0 0 10 0 0", "2 91 3 5 0 0 12 0 0"]
+    moved = GOOD_HIERARCHY.replace("OFFSET 0 0 0", "OFFSET 0.85 93.9 -452.2", 1)
+    a = Take.objects.get(pk=upload(researcher, bvh(rows), "a.bvh").json()["id"])
+    # A second row as the old signature made it: a copy with the file's root offset.
+    old = Skeleton.objects.get(pk=a.skeleton_id)
+    offsets = [list(o) for o in old.offsets]
+    offsets[0] = [0.85, 93.9, -452.2]
+    twin = Skeleton.objects.create(
+        name=old.name, signature="old-style-" + "0" * 54, joint_names=old.joint_names,
+        parents=old.parents, offsets=offsets, channels=old.channels, end_sites=old.end_sites,
+        end_site_parents=old.end_site_parents,
+    )  # fmt: skip
+    b = Take.objects.get(pk=upload(researcher, bvh(rows, hierarchy=moved), "b.bvh").json()["id"])
+    Take.objects.filter(pk=b.pk).update(skeleton=twin)
+    migration.resign_and_merge(apps, None)
+    a.refresh_from_db()
+    b.refresh_from_db()
+    assert a.skeleton_id == b.skeleton_id == old.pk
+    assert not Skeleton.objects.filter(pk=twin.pk).exists()
+    assert Skeleton.objects.get(pk=old.pk).signature == services.skeleton_signature(
+        services.load_motion(a).skeleton
+    )
+
+
 def test_the_take_list_is_paginated_and_filtered(researcher, synthetic_bvh):
     for i, intensity in enumerate(["low", "high", "high"]):
         upload(
@@ -167,6 +224,9 @@ def test_export_names_the_file_after_the_take_also_when_the_name_is_not_ascii(
     Take.objects.filter(pk=take_id).update(name="plain")
     response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "bvh"})
     assert response["Content-Disposition"] == 'attachment; filename="plain.bvh"'
+    Take.objects.filter(pk=take_id).update(name="walking_136_743.BVH")  # named after its file
+    response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "bvh"})
+    assert response["Content-Disposition"] == 'attachment; filename="walking_136_743.bvh"'
 
 
 def test_csv_export_has_a_row_per_frame_and_xyz_per_point(researcher, synthetic_bvh):

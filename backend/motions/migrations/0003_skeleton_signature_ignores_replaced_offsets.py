@@ -1,0 +1,47 @@
+"""Merge skeleton rows that differ only in offsets their position channels replace.
+
+Until this revision the signature hashed every OFFSET, so each Bandai Namco file (its root
+OFFSET is the capture's start place) got a skeleton row of its own and jobs that need two takes
+on one skeleton refused every pair. Rows are re-signed with ``services.skeleton_signature`` and
+rows that now share a signature are merged into the oldest: its takes gain the others' takes.
+Lossless: the merged rows agree on every offset component a take's frames read (the replaced
+ones come from each take's own stored translations).
+"""
+
+from collections import defaultdict
+
+import numpy as np
+from django.db import migrations
+
+
+def resign_and_merge(apps, schema_editor):
+    from motionlab import kinematics
+    from motions.services import skeleton_signature
+
+    Skeleton = apps.get_model("motions", "Skeleton")
+    Take = apps.get_model("motions", "Take")
+    groups = defaultdict(list)
+    for row in Skeleton.objects.order_by("id"):
+        skel = kinematics.Skeleton(
+            names=tuple(row.joint_names),
+            parents=np.asarray(row.parents, dtype=np.int64),
+            offsets=np.asarray(row.offsets, dtype=np.float64).reshape(-1, 3),
+            channels=tuple(tuple(c) for c in row.channels),
+            end_sites=np.asarray(row.end_sites, dtype=np.float64).reshape(-1, 3),
+            end_site_parents=np.asarray(row.end_site_parents, dtype=np.int64),
+        )
+        groups[skeleton_signature(skel)].append(row)
+    for signature, rows in groups.items():
+        keep, others = rows[0], rows[1:]
+        if others:
+            Take.objects.filter(skeleton__in=others).update(skeleton=keep)
+            Skeleton.objects.filter(pk__in=[r.pk for r in others]).delete()
+        if keep.signature != signature:
+            keep.signature = signature
+            keep.save(update_fields=["signature"])
+
+
+class Migration(migrations.Migration):
+    dependencies = [("motions", "0002_marker_frames_up_axis")]
+
+    operations = [migrations.RunPython(resign_and_merge, migrations.RunPython.noop)]
