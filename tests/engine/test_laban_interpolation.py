@@ -11,8 +11,9 @@ from numpy.testing import assert_allclose
 
 from motionlab import rotations, synthetic
 from motionlab.io import read_bvh
-from motionlab.kinematics import Motion, Skeleton
+from motionlab.kinematics import Motion, Skeleton, motion_world_positions
 from motionlab.laban.interpolation import (
+    Alignment,
     align_takes,
     blend_durations,
     interpolate,
@@ -210,3 +211,51 @@ def test_alpha_two_on_exhausted_and_active_raise_up_both_hands_beats_the_active_
         reference = mean_arm_speed(high, BANDAI_ARMS)
         assert mean_arm_speed(m2_high, BANDAI_ARMS) > 1.3 * reference
         assert mean_arm_speed(m2_blend, BANDAI_ARMS) > 1.3 * reference
+
+
+def ground_speed(m: Motion, joint: int) -> np.ndarray:
+    """Per-frame ground-plane (x, z) speed of a joint's world position, per second."""
+    x = motion_world_positions(m)[:, joint][:, [0, 2]]
+    return np.linalg.norm(np.diff(x, axis=0), axis=1) / m.frame_time
+
+
+def test_on_an_output_clock_the_root_never_jumps_where_one_take_runs_on_alone() -> None:
+    """A path whose high take dwells for 40 low frames (the low walk's extra steps): merging
+    those frames onto one output frame used to move the root by their whole extrapolated
+    travel at once. Speeds stay within (|1 - alpha| + |alpha|) times the takes'."""
+    low = synthetic.phrase("walk", intensity=0.5, seconds=4.0, seed=1)
+    high = synthetic.phrase("walk", intensity=1.5, seconds=2.0, seed=2)
+    n, m = low.n_frames, high.n_frames
+    run = [(i, 20) for i in range(20, 60)]  # high dwells on frame 20
+    path = [(i, i) for i in range(20)] + run
+    rest_low, rest_high = np.arange(60, n), np.linspace(21, m - 1, n - 60).round().astype(int)
+    path += list(zip(rest_low.tolist(), rest_high.tolist(), strict=True))
+    al = Alignment(low=low, high=high, path=np.array(path), distance=0.0)
+    top = max(ground_speed(low, 0).max(), ground_speed(high, 0).max())
+    for timing in ("low", "high", "blend"):
+        for alpha in (-2.0, -1.0, 0.0, 0.5, 1.0, 1.5, 2.0):
+            (out,) = interpolate(low, high, alpha, timing=timing, alignment=al)
+            bound = (abs(1 - alpha) + abs(alpha)) * top
+            assert ground_speed(out, 0).max() <= bound * 1.05 + 1e-9, (timing, alpha)
+    # Exact where the clock is a take's own: alpha 0 on the low clock is the low take.
+    (zero,) = interpolate(low, high, 0.0, timing="low", alignment=al)
+    assert_allclose(zero.translations, low.translations, atol=1e-9)
+
+
+@pytest.mark.data
+def test_extrapolated_bandai_walks_travel_without_jumps(motion_data_dir: Path) -> None:
+    """dataset-1 walk normal vs active (the travel is in Hips under a fixed joint_Root): the
+    largest ground speed of any result stays within 1.5x the faster take's at alpha -2..2
+    (a 2 m jump in one frame before)."""
+    paths = [data_files(f"bandai-namco-motiondataset-1/data/dataset-1_walk_{s}_001.bvh")
+             for s in ("normal", "active")]  # fmt: skip
+    if not all(paths):
+        pytest.fail(f"expected the Bandai Namco dataset-1 walks under {motion_data_dir}")
+    low, high = (read_bvh(p[0]) for p in paths)
+    al = align_takes(low, high)
+    hips = low.skeleton.index("Hips")
+    top = max(ground_speed(low, hips).max(), ground_speed(high, hips).max())
+    for timing in ("low", "high", "blend"):
+        for alpha in (-2.0, -1.5, 1.5, 2.0):
+            (out,) = interpolate(low, high, alpha, timing=timing, alignment=al)
+            assert ground_speed(out, hips).max() < 1.5 * top, (timing, alpha)

@@ -265,6 +265,84 @@ def _resample_blend(
     return rotations.normalize(q_out), t_out, frame_time
 
 
+def _travel_joints(low: Motion, high: Motion) -> list[int]:
+    """The joints that carry the travel: the shallowest whose translation varies in either
+    take, below ancestors that hold still in both (a root, or the Hips under a fixed
+    ``joint_Root`` as in Bandai Namco files)."""
+    parents = low.skeleton.parents
+    still = np.ones(low.skeleton.n_joints, dtype=bool)
+    out: list[int] = []
+    for j in range(low.skeleton.n_joints):  # parents come before their children
+        p = int(parents[j])
+        if p >= 0 and not still[p]:
+            still[j] = False
+            continue
+        moves = any(np.ptp(m.translations[:, j], axis=0).max() > 1e-9 for m in (low, high))
+        if moves:
+            out.append(j)
+            still[j] = False
+        else:
+            turns = any(rotations.distance(m.rotations[:, j], m.rotations[:1, j]).max() > 1e-9
+                        for m in (low, high))  # fmt: skip
+            still[j] = not turns
+    return out
+
+
+def _travel_on_clock(
+    alignment: Alignment,
+    t: FloatArray,
+    alpha: float,
+    timing: Timing,
+    min_duration_fraction: float,
+) -> FloatArray:
+    """Root travel on the warped axis as blended *velocity* times the output clock's time.
+
+    Step 3's displacement rule is exact on the warped axis, but an output clock merges the
+    warped frames where the other take runs on while the clock's take dwells (a longer
+    walk's extra steps), and extrapolating those merged displacements made the root jump
+    (up to 2 m in one frame at alpha = -2 on two real walks). Here each path step moves the
+    roots' ground-plane position (x, z; y is up) by its duration on the output clock times
+    ``(1 - alpha) v_low + alpha v_high``, each take's own velocity at its frame on the path:
+    a step that takes no time moves nothing, so no merge can jump, and speeds stay within
+    ``|1 - alpha| + |alpha|`` times the takes'. Exact where it must be: on the low clock
+    at ``alpha = 0`` every low step lasts one low frame and moves by the low take's own
+    displacement (likewise high; ``"blend"`` at 0 and 1 runs on those clocks). Height and
+    other joints keep step 3.
+    """
+    path = alignment.path
+    low, high = alignment.low, alignment.high
+    if path.shape[0] < 2:
+        return t
+    steps = np.diff(path, axis=0).astype(np.float64)
+    if timing == "low":
+        durations = steps[:, 0] * low.frame_time
+    elif timing == "high":
+        durations = steps[:, 1] * high.frame_time
+    else:
+        durations = blend_durations(
+            path, low.frame_time, high.frame_time, alpha, min_duration_fraction
+        )
+    roots = _travel_joints(low, high)
+    if not roots:
+        return t
+    ground = [0, 2]
+
+    def velocity(m: Motion, frames: IntArray) -> FloatArray:
+        x = m.translations[:, roots][:, :, ground]
+        if m.n_frames < 2:
+            return np.zeros((frames.shape[0], *x.shape[1:]))
+        v = np.diff(x, axis=0) / m.frame_time  # forward difference: exact on advancing steps
+        return v[np.minimum(frames, m.n_frames - 2)]
+
+    v = (1.0 - alpha) * velocity(low, path[:-1, 0]) + alpha * velocity(high, path[:-1, 1])
+    out = t.copy()
+    moved = np.cumsum(durations[:, None, None] * v, axis=0)
+    for k, j in enumerate(roots):
+        for g, axis in enumerate(ground):
+            out[1:, j, axis] = t[0, j, axis] + moved[:, k, g]
+    return out
+
+
 def interpolate(
     low: Motion,
     high: Motion,
@@ -309,6 +387,8 @@ def interpolate(
     out: list[Motion] = []
     for alpha in a:
         q, t = interpolate_aligned(alignment, float(alpha))
+        if timing != "aligned":
+            t = _travel_on_clock(alignment, t, float(alpha), timing, min_duration_fraction)
         frame_time = low.frame_time
         if timing == "low":
             q, t = collapse(q, t, path[:, 0])
