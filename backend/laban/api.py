@@ -17,7 +17,7 @@ from rest_framework.views import APIView
 
 from common.errors import ServiceError
 from common.params import int_param
-from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from motions.models import Take
 
 from . import selectors, services
@@ -29,10 +29,17 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
     """Effort annotations. Only Laban experts write, and only their own."""
 
     serializer_class = EffortAnnotationSerializer
-    write_roles = (LABAN_EXPERT, ADMIN)
     parser_classes = [JSONParser, MultiPartParser]
     http_method_names = ["get", "post", "patch", "delete", "head", "options"]
     ordering_fields = ["start_frame", "created_at", "id"]
+
+    @property
+    def write_roles(self) -> tuple[str, ...]:
+        """Experts (and admins) write their annotations; researchers may also import a study's
+        annotations for its experts (the service credits each row to its annotator)."""
+        if getattr(self, "action", None) == "import_file":
+            return (LABAN_EXPERT, RESEARCHER, ADMIN)
+        return (LABAN_EXPERT, ADMIN)
 
     def get_queryset(self) -> Any:
         if getattr(self, "swagger_fake_view", False):  # schema generation has no user
@@ -87,11 +94,15 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
         fmt = request.query_params.get("format", "json")
         if fmt not in ("csv", "json"):
             raise ServiceError("format must be csv or json", fields={"format": ["csv or json"]})
+        take = int_param(request.query_params, "take")
+        stem = "annotations" if take is None else f"annotations-take-{take}"
         if fmt == "csv":
             response = HttpResponse(services.export_csv(rows), content_type="text/csv")
-            response["Content-Disposition"] = 'attachment; filename="annotations.csv"'
+            response["Content-Disposition"] = f'attachment; filename="{stem}.csv"'
             return response
-        return Response({"annotations": services.export_rows(rows)})
+        response = Response({"annotations": services.export_rows(rows)})
+        response["Content-Disposition"] = f'attachment; filename="{stem}.json"'
+        return response
 
     @extend_schema(
         request={"multipart/form-data": AnnotationImportSerializer},
@@ -129,11 +140,20 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
 
 
 class PanelViewSet(viewsets.ModelViewSet):
-    """Panels of experts assigned to takes (blind while open)."""
+    """Panels of experts assigned to takes (blind while open).
+
+    Researchers and admins see every panel; others only the panels they sit on, and while one
+    is open, no other member's name (the serializer leaves the count).
+    """
 
     serializer_class = PanelSerializer
-    queryset = Panel.objects.prefetch_related("takes", "experts")
     write_roles = (RESEARCHER, ADMIN)
+
+    def get_queryset(self) -> Any:
+        qs = Panel.objects.prefetch_related("takes", "experts")
+        if getattr(self, "swagger_fake_view", False) or has_role(self.request.user, RESEARCHER):
+            return qs
+        return qs.filter(experts=self.request.user.pk)
 
     def perform_create(self, serializer: Any) -> None:
         data = serializer.validated_data
@@ -148,14 +168,23 @@ class PanelViewSet(viewsets.ModelViewSet):
     @action(detail=True, methods=["post"])
     def close(self, request: Request, pk: str | None = None) -> Response:
         panel = services.close_panel(panel=self.get_object())
-        return Response(PanelSerializer(panel).data)
+        return Response(self.get_serializer(panel).data)
 
 
 class TakeAgreementView(APIView):
     """Consensus and agreement per segment and factor of one take."""
 
-    @extend_schema(parameters=[OpenApiParameter("body_region", str)], responses={200: dict})
+    @extend_schema(
+        parameters=[
+            OpenApiParameter("body_region", str),
+            OpenApiParameter(
+                "panel", int, description="only the annotations made under this panel"
+            ),
+        ],
+        responses={200: dict},
+    )
     def get(self, request: Request, pk: int) -> Response:
         take = get_object_or_404(Take, pk=pk)
         region = request.query_params.get("body_region", "whole_body")
-        return Response(selectors.take_agreement(take, request.user, region))
+        panel = int_param(request.query_params, "panel")
+        return Response(selectors.take_agreement(take, request.user, region, panel=panel))

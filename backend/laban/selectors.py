@@ -5,6 +5,18 @@ annotator's value of a factor at a frame is the value of their annotation coveri
 latest if several do), missing where none does. Krippendorff's alpha (interval metric, from the
 ``krippendorff`` package) handles the missing values; Fleiss' kappa (statsmodels) for the
 categorical state/drive uses the frames every annotator labelled.
+
+Alpha measures agreement relative to how much the units differ. Where every pairable unit
+holds the same values (three experts each marking one span with one value, and a segment
+inside it), there is nothing to compare and alpha is undefined (``None``; the formula would
+give a meaningless value near or below 0). For that single-target case each factor also
+reports ``rwg`` (James, Demaree and Wolf 1984): ``1 - s² / σ²``, the sample variance of the
+annotators' mean values in the segment against the variance of ratings uniform on [-1, 1]
+(``σ² = 1/3``): 1 when they agree exactly, 0 as if they answered at random, below 0 worse.
+
+A frame is flagged as a disagreement where at least two annotators rate it and either they
+name opposite poles (one at or below ``-POLE``, one at or above ``POLE``) or their sample
+variance exceeds ``DISAGREEMENT_VARIANCE`` (a frame-level ``rwg`` below 0.5).
 """
 
 from __future__ import annotations
@@ -19,7 +31,9 @@ from motions.models import Take
 
 from .models import FACTORS, EffortAnnotation, Panel, StateDrive
 
-DISAGREEMENT_SPREAD = 0.5  # std across annotators above which a span is flagged
+UNIFORM_VARIANCE = 1.0 / 3.0  # variance of ratings uniform on [-1, 1]: rwg's null
+DISAGREEMENT_VARIANCE = UNIFORM_VARIANCE / 2  # frame-level rwg below 0.5
+POLE = 0.25  # a value at least this far from 0 names a pole
 
 
 def blind_take_ids() -> QuerySet[Any]:
@@ -66,7 +80,17 @@ def krippendorff_alpha(
     values = data[:, pairable]
     if np.nanmax(values) == np.nanmin(values):
         return 1.0  # everyone gave one value everywhere: perfect, though alpha is 0/0
+    patterns = np.unique(np.sort(np.nan_to_num(values, nan=np.inf), axis=0), axis=1)
+    if patterns.shape[1] < 2:
+        return None  # every unit holds the same values: nothing to compare (module docstring)
     return float(krippendorff.alpha(reliability_data=values, level_of_measurement=level))
+
+
+def rwg(values: list[float]) -> float | None:
+    """Single-target agreement of annotators' values in [-1, 1] (module docstring)."""
+    if len(values) < 2:
+        return None
+    return float(1.0 - np.var(values, ddof=1) / UNIFORM_VARIANCE)
 
 
 def fleiss_kappa(data: np.ndarray) -> float | None:
@@ -97,18 +121,27 @@ def _spans(mask: np.ndarray, frames: np.ndarray, step: int) -> list[tuple[int, i
 
 
 def take_agreement(
-    take: Take, user: Any, body_region: str = "whole_body", everyone: bool = False
+    take: Take,
+    user: Any,
+    body_region: str = "whole_body",
+    everyone: bool = False,
+    panel: int | None = None,
 ) -> dict[str, Any]:
     """Consensus and agreement per segment and factor, with the disagreeing spans.
 
     ``everyone`` skips the blind-panel filter, for aggregate views that show no annotation.
+    ``panel`` keeps only the annotations made under that panel: a closed panel's figures stay
+    as they were whatever is annotated on the take later.
     """
     source = (
         EffortAnnotation.objects.select_related("annotator")
         if everyone
         else visible_annotations(user)
     )
-    annotations = list(source.filter(take=take, body_region=body_region))
+    source = source.filter(take=take, body_region=body_region)
+    if panel is not None:
+        source = source.filter(panel_id=panel)
+    annotations = list(source)
     step = max(1, take.frame_count // 2000)
     ranges = [("whole take", 0, take.frame_count)] + [
         (s.name, s.start_frame, s.end_frame) for s in take.segments.all()
@@ -134,6 +167,7 @@ def take_agreement(
                 "median": float(np.median(per_annotator)) if per_annotator else None,
                 "annotators": len(per_annotator),
                 "alpha": krippendorff_alpha(data) if data.size else None,
+                "rwg": rwg(per_annotator),
             }
         states = state_matrix[:, inside]
         entry["state_drive"] = {
@@ -145,16 +179,21 @@ def take_agreement(
     disagreements = []
     for factor in FACTORS:
         data = matrices[factor][1]
-        counts = np.sum(np.isfinite(data), axis=0)
-        with np.errstate(invalid="ignore"):
-            spread = np.where(counts >= 2, np.nanstd(np.where(counts >= 2, data, 0.0), axis=0), 0)
-        for s, e in _spans(spread > DISAGREEMENT_SPREAD, frames, step):
+        rated = np.sum(np.isfinite(data), axis=0) >= 2  # frames two or more annotators rate
+        flagged = np.zeros(rated.shape, dtype=bool)
+        if rated.any():
+            both = data[:, rated]
+            variance = np.nanvar(both, axis=0, ddof=1)
+            poles = (np.nanmin(both, axis=0) <= -POLE) & (np.nanmax(both, axis=0) >= POLE)
+            flagged[rated] = (variance > DISAGREEMENT_VARIANCE) | poles
+        for s, e in _spans(flagged, frames, step):
             disagreements.append({"factor": factor, "start_frame": s, "end_frame": e})
     return {
         "take": take.pk,
         "body_region": body_region,
         "annotators": annotators,
         "frame_step": step,
+        "panel": panel,
         "segments": segments,
         "disagreements": disagreements,
     }

@@ -6,6 +6,7 @@ from django.contrib.auth import get_user_model
 from rest_framework import serializers
 
 from common.params import MAX_ID
+from common.roles import RESEARCHER, has_role
 from motions.models import Segment, Take
 
 from .models import BodyRegion, EffortAnnotation, Panel, StateDrive
@@ -75,11 +76,14 @@ class AnnotationImportRowSerializer(_EffortValuesSerializer):
     loads every row's take at once and checks the frame range against it)."""
 
     take = serializers.IntegerField(min_value=0, max_value=MAX_ID)
+    # Who the row is by (the export's column); the service decides whom it is credited to.
+    annotator = serializers.CharField(required=False, allow_blank=True, max_length=150)
 
     class Meta:
         model = EffortAnnotation
         fields = [
             "take",
+            "annotator",
             "start_frame",
             "end_frame",
             *EFFORT_FIELDS,
@@ -88,14 +92,39 @@ class AnnotationImportRowSerializer(_EffortValuesSerializer):
 
 
 class PanelSerializer(serializers.ModelSerializer):
+    """A panel; while it is open, a reader who is not a researcher or admin sees only
+    themselves among its experts (``expert_count`` gives the size), so the panel stays blind."""
+
     experts = serializers.SlugRelatedField(  # type: ignore[var-annotated]
         slug_field="username", many=True, queryset=get_user_model().objects.all()
     )
+    expert_count = serializers.SerializerMethodField()
 
     class Meta:
         model = Panel
-        fields = ["id", "name", "takes", "experts", "is_open", "created_at", "closed_at"]
+        fields = [
+            "id",
+            "name",
+            "takes",
+            "experts",
+            "expert_count",
+            "is_open",
+            "created_at",
+            "closed_at",
+        ]
         read_only_fields = ["id", "is_open", "created_at", "closed_at"]
+
+    def get_expert_count(self, panel: Panel) -> int:
+        return len(panel.experts.all())
+
+    def to_representation(self, instance: Panel) -> dict[str, Any]:
+        data: dict[str, Any] = super().to_representation(instance)
+        request = self.context.get("request")
+        user = getattr(request, "user", None)
+        if instance.is_open and not has_role(user, RESEARCHER):
+            name = getattr(user, "username", None)
+            data["experts"] = [e for e in data["experts"] if e == name]
+        return data
 
 
 class AnnotationImportSerializer(serializers.Serializer):

@@ -12,7 +12,7 @@ from django.utils import timezone
 
 from common.errors import ServiceError
 from common.params import MAX_ID
-from common.roles import ADMIN, role_names
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role, role_names
 from motions.models import Take
 
 from .models import FACTORS, BodyRegion, EffortAnnotation, Panel, StateDrive
@@ -57,17 +57,62 @@ def validate_annotation(take: Take, data: dict[str, Any]) -> None:
         )
 
 
-def _open_panel(take: Take, annotator: Any) -> Panel | None:
-    return Panel.objects.filter(is_open=True, takes=take, experts=annotator).first()
+def frozen_by(annotation: EffortAnnotation) -> Panel | None:
+    """The closed panel whose results ``annotation`` is part of, if any.
+
+    Frozen: an annotation by one of a closed panel's experts on one of its takes, created while
+    that panel was open (between its creation and its close). Annotations made under a panel
+    carry it (``panel``); the time window also catches a member of two overlapping panels.
+    """
+    if annotation.panel is not None and not annotation.panel.is_open:
+        return annotation.panel
+    return (
+        Panel.objects.filter(
+            is_open=False,
+            takes=annotation.take_id,
+            experts=annotation.annotator_id,
+            created_at__lte=annotation.created_at,
+            closed_at__gte=annotation.created_at,
+        )
+        .order_by("closed_at", "pk")
+        .first()
+    )
 
 
-def create_annotation(*, annotator: Any, take: Take, data: dict[str, Any]) -> EffortAnnotation:
+def _refuse_frozen(panel: Panel, consequence: str) -> ServiceError:
+    when = f" on {panel.closed_at:%Y-%m-%d %H:%M} UTC" if panel.closed_at else ""
+    return ServiceError(
+        f"panel {panel.name!r} (id {panel.pk}) was closed{when}: {consequence}, so that its "
+        "results stay as they were (an admin may still correct them)",
+        code="panel_closed",
+        status_code=409,
+        fields={"panel": [panel.pk]},
+    )
+
+
+def create_annotation(
+    *, annotator: Any, take: Take, data: dict[str, Any], user: Any = None
+) -> EffortAnnotation:
+    """``user`` is who acts (the annotator unless an admin or researcher imports for them)."""
+    acting = annotator if user is None else user
+    # The annotator's panels on this take, in one query: an open one takes the annotation; a
+    # closed one without an open one refuses it (its members' work on the take is frozen).
+    panels = list(Panel.objects.filter(takes=take, experts=annotator).order_by("-created_at"))
+    panel = next((p for p in panels if p.is_open), None)
+    if panel is None and ADMIN not in role_names(acting):
+        closed = next((p for p in panels if not p.is_open), None)
+        if closed is not None:
+            raise _refuse_frozen(
+                closed,
+                f"its experts cannot add annotations to its take {take.pk} any more "
+                "(a researcher may open a new panel)",
+            )
     validate_annotation(take, data)
     # One INSERT, atomic on its own: no transaction round trips around it.
     return EffortAnnotation.objects.create(
         annotator=annotator,
         take=take,
-        panel=_open_panel(take, annotator),
+        panel=panel,
         **{k: v for k, v in data.items() if k in _WRITABLE},
     )
 
@@ -89,6 +134,16 @@ def may_change(annotation: EffortAnnotation, user: Any) -> bool:
     return annotation.annotator_id == user.pk or ADMIN in role_names(user)
 
 
+def _check_not_frozen(annotation: EffortAnnotation, user: Any) -> None:
+    if ADMIN in role_names(user):
+        return
+    panel = frozen_by(annotation)
+    if panel is not None:
+        raise _refuse_frozen(
+            panel, "the annotations its experts made on its takes while it was open are read-only"
+        )
+
+
 def update_annotation(
     *, annotation: EffortAnnotation, user: Any, data: dict[str, Any]
 ) -> EffortAnnotation:
@@ -96,6 +151,7 @@ def update_annotation(
         raise ServiceError(
             "you can only edit your own annotations", code="permission_denied", status_code=403
         )
+    _check_not_frozen(annotation, user)
     merged = {k: getattr(annotation, k) for k in _WRITABLE if k != "segment"} | data
     validate_annotation(annotation.take, merged)
     with transaction.atomic():
@@ -111,6 +167,7 @@ def delete_annotation(*, annotation: EffortAnnotation, user: Any) -> None:
         raise ServiceError(
             "you can only delete your own annotations", code="permission_denied", status_code=403
         )
+    _check_not_frozen(annotation, user)
     annotation.delete()
 
 
@@ -123,7 +180,8 @@ def create_panel(*, name: str, takes: list[Take], experts: list[Any], user: Any)
 
 
 def close_panel(*, panel: Panel) -> Panel:
-    Panel.objects.filter(pk=panel.pk).update(is_open=False, closed_at=timezone.now())
+    """Closing twice keeps the first close time (it bounds the frozen annotations)."""
+    Panel.objects.filter(pk=panel.pk, is_open=True).update(is_open=False, closed_at=timezone.now())
     panel.refresh_from_db()
     return panel
 
@@ -156,8 +214,31 @@ def export_csv(annotations: Any) -> str:
     return buf.getvalue()
 
 
+def _state_drive_names() -> dict[str, str]:
+    """Every accepted spelling of a state or drive, lower-case, to its code: the code
+    (``dream``), the label (``Dream state (Weight + Flow)``) and its name (``Dream state``)."""
+    names: dict[str, str] = {}
+    for value, label in StateDrive.choices:
+        names[value] = value
+        names[str(label).lower()] = value
+        names[str(label).split(" (")[0].lower()] = value
+    return names
+
+
+def _row_label(number: int, line: int | None) -> str:
+    """How an import error names a row: data rows count from 1, the CSV header not included."""
+    if line is None:
+        return f"row {number} (entry {number} of the JSON list)"
+    return f"row {number} (line {line} of the file; rows are counted without the header)"
+
+
 def parse_import(text: str, fmt: str) -> list[dict[str, Any]]:
-    """Rows from CSV or JSON (the export formats); raises ServiceError naming the bad row."""
+    """Rows from CSV or JSON (the export formats); raises ServiceError naming the bad row.
+
+    Each row keeps where it came from under ``"_row"`` (its label for error messages) and the
+    file's ``annotator`` column, if given, under ``"annotator"``.
+    """
+    lines: list[int | None]
     if fmt == "json":
         try:
             rows = json.loads(text)
@@ -167,42 +248,131 @@ def parse_import(text: str, fmt: str) -> list[dict[str, Any]]:
             rows = rows.get("annotations", [])
         if not isinstance(rows, list):
             raise ServiceError("JSON must be a list of annotations")
+        lines = [None] * len(rows)
     else:
-        rows = list(csv.DictReader(io.StringIO(text)))
+        reader = csv.DictReader(io.StringIO(text))
+        rows, lines = [], []
+        for row in reader:
+            rows.append(row)
+            lines.append(reader.line_num)  # the file line the row ends on (header is line 1)
+    names = _state_drive_names()
     out = []
-    for i, row in enumerate(rows, start=1):
+    for i, (row, line) in enumerate(zip(rows, lines, strict=True), start=1):
+        where = _row_label(i, line)
         if not isinstance(row, dict):
-            raise ServiceError(f"row {i} is not an object", fields={"row": [i]})
+            raise ServiceError(f"{where} is not an object", fields={"row": [i]})
         # An empty cell (CSV) or null (JSON) means "not given": the field's default applies.
         given = {
             key: row[key]
             for key in AnnotationImportRowSerializer.Meta.fields
             if row.get(key) not in (None, "")
         }
+        state = given.get("state_drive")
+        if state is not None:
+            code = names.get(str(state).strip().lower())
+            if code is None:
+                valid = ", ".join(StateDrive.values)
+                raise ServiceError(
+                    f"{where}: state_drive: unknown state or drive {state!r}; valid values are "
+                    f"{valid} (any case; names such as 'Dream' or 'Dream state' also work), "
+                    "or empty for none",
+                    fields={"row": [i], "state_drive": [f"unknown value {state!r}"]},
+                )
+            given["state_drive"] = code
         form = AnnotationImportRowSerializer(data=given)
         if not form.is_valid():
             field, problems = next(iter(form.errors.items()))
             problem = str(problems[0]) if isinstance(problems, list) and problems else str(problems)
             raise ServiceError(
-                f"row {i}: {field}: {problem}", fields={"row": [i], str(field): [problem]}
+                f"{where}: {field}: {problem}", fields={"row": [i], str(field): [problem]}
             )
-        out.append(dict(form.validated_data))
+        out.append({**form.validated_data, "_row": where})
     return out
 
 
+def _credit(importer: Any, rows: list[dict[str, Any]]) -> list[Any]:
+    """Who each row is credited to, or a refusal naming every row that cannot be credited.
+
+    A row without an ``annotator`` (or naming the importer) is the importer's. Naming someone
+    else needs a researcher or admin importing a study's data, and that user must exist with
+    the laban_expert role; an expert may import only their own annotations.
+    """
+    from django.contrib.auth import get_user_model
+
+    may_credit_others = has_role(importer, RESEARCHER)  # admin holds every role
+    named = {str(r.get("annotator") or "").strip() for r in rows} - {"", importer.username}
+    users = {u.username: u for u in get_user_model().objects.filter(username__in=named)}
+    credited: list[Any] = []
+    problems: dict[str, list[int]] = {}
+    for i, row in enumerate(rows, start=1):
+        name = str(row.get("annotator") or "").strip()
+        if not name or name == importer.username:
+            user, problem = importer, None
+            if not has_role(importer, LABAN_EXPERT):
+                problem = "rows without an annotator of the laban_expert role (name one)"
+        elif not may_credit_others:
+            user, problem = None, f"rows by another annotator ({name})"
+        elif name not in users:
+            user, problem = None, f"rows naming an unknown user ({name})"
+        elif not has_role(users[name], LABAN_EXPERT):
+            user, problem = None, f"rows naming a user without the laban_expert role ({name})"
+        else:
+            user, problem = users[name], None
+        if problem is not None:
+            problems.setdefault(problem, []).append(i)
+        credited.append(user)
+    if problems:
+        parts = [f"{what}: {_numbers(numbers)}" for what, numbers in problems.items()]
+        if may_credit_others:
+            advice = "nothing was imported"
+        else:
+            advice = (
+                "you can import only your own annotations (a researcher or admin imports a "
+                "study's data for its annotators); nothing was imported"
+            )
+        raise ServiceError(
+            "the file credits annotations to someone who cannot receive them; "
+            + "; ".join(parts)
+            + f" (rows are counted without the CSV header); {advice}",
+            code="permission_denied" if not may_credit_others else "invalid",
+            status_code=403 if not may_credit_others else 400,
+            fields={"row": sorted(n for ns in problems.values() for n in ns)},
+        )
+    return credited
+
+
+def _numbers(numbers: list[int]) -> str:
+    shown = ", ".join(str(n) for n in numbers[:20])
+    more = f" and {len(numbers) - 20} more" if len(numbers) > 20 else ""
+    return f"row{'s' if len(numbers) > 1 else ''} {shown}{more}"
+
+
 def import_annotations(*, annotator: Any, rows: list[dict[str, Any]]) -> list[EffortAnnotation]:
-    """All rows or none: one bad row (range, value) rejects the whole file."""
+    """All rows or none: one bad row (range, value, annotator) rejects the whole file.
+
+    ``annotator`` is the importing user; each row is credited as :func:`_credit` decides.
+    """
+    credited = _credit(annotator, rows)
     # An id no column can hold names no take (and would overflow the query): "no such take".
     ids = {r["take"] for r in rows if isinstance(r.get("take"), int) and 0 <= r["take"] <= MAX_ID}
     takes = {t.pk: t for t in Take.objects.filter(pk__in=ids)}
     with transaction.atomic():
         created = []
-        for i, row in enumerate(rows, start=1):
-            take = takes.get(row.pop("take"))
+        for i, (row, owner) in enumerate(zip(rows, credited, strict=True), start=1):
+            data = {k: v for k, v in row.items() if k not in ("take", "annotator", "_row")}
+            where = row.get("_row") or f"row {i}"
+            take = takes.get(row["take"])
             if take is None:
-                raise ServiceError(f"row {i}: no such take", fields={"row": [i]})
+                raise ServiceError(f"{where}: no such take", fields={"row": [i]})
             try:
-                created.append(create_annotation(annotator=annotator, take=take, data=row))
+                created.append(
+                    create_annotation(annotator=owner, take=take, data=data, user=annotator)
+                )
             except ServiceError as exc:
-                raise ServiceError(f"row {i}: {exc.detail}", fields={"row": [i]}) from exc
+                raise ServiceError(
+                    f"{where}: {exc.detail}",
+                    code=exc.error_code,
+                    status_code=exc.status_code,
+                    fields={"row": [i], **exc.fields},
+                ) from exc
     return created

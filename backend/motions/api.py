@@ -235,6 +235,13 @@ class SkeletonViewSet(mixins.ListModelMixin, mixins.RetrieveModelMixin, viewsets
 
 
 class SegmentViewSet(viewsets.ModelViewSet):
+    """Named phrase components of a take, which annotations, agreement and surveys use.
+
+    Researchers and admins design them. A Laban expert may split a take for their own work
+    and edit or delete the segments they made, but never another's, and nothing while the
+    take is in an open (blind) panel, whose units every member must share.
+    """
+
     serializer_class = SegmentSerializer
     write_roles = (RESEARCHER, LABAN_EXPERT, ADMIN)
 
@@ -243,5 +250,38 @@ class SegmentViewSet(viewsets.ModelViewSet):
         take = int_param(self.request.query_params, "take")
         return qs if take is None else qs.filter(take_id=take)
 
+    def _check_expert_write(self, take_id: int, owner_id: int | None = None) -> None:
+        user = self.request.user
+        if has_role(user, RESEARCHER, ADMIN):
+            return
+        from laban.models import Panel  # laban builds on motions: imported where needed
+
+        if Panel.objects.filter(is_open=True, takes=take_id).exists():
+            raise ServiceError(
+                "this take is in an open panel: its segments are fixed for the panel; "
+                "ask the researcher running it",
+                code="permission_denied",
+                status_code=403,
+            )
+        if owner_id is not None and owner_id != user.pk:
+            raise ServiceError(
+                "only the researcher or the expert who made a segment may change it",
+                code="permission_denied",
+                status_code=403,
+            )
+
     def perform_create(self, serializer: Any) -> None:
+        self._check_expert_write(serializer.validated_data["take"].pk)
         serializer.save(created_by=self.request.user)
+
+    def perform_update(self, serializer: Any) -> None:
+        segment = serializer.instance
+        self._check_expert_write(segment.take_id, segment.created_by_id or -1)
+        take = serializer.validated_data.get("take")
+        if take is not None and take.pk != segment.take_id:
+            self._check_expert_write(take.pk)
+        serializer.save()
+
+    def perform_destroy(self, instance: Segment) -> None:
+        self._check_expert_write(instance.take_id, instance.created_by_id or -1)
+        instance.delete()

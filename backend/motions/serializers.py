@@ -127,10 +127,16 @@ class TakeUploadSerializer(serializers.Serializer):
 
 
 class SegmentSerializer(serializers.ModelSerializer):
+    created_by: serializers.SlugRelatedField = serializers.SlugRelatedField(
+        slug_field="username", read_only=True
+    )
+
     class Meta:
         model = Segment
-        fields = ["id", "take", "name", "start_frame", "end_frame", "notes", "created_at"]
-        read_only_fields = ["id", "created_at"]
+        fields = [
+            "id", "take", "name", "start_frame", "end_frame", "notes", "created_by", "created_at",
+        ]  # fmt: skip
+        read_only_fields = ["id", "created_by", "created_at"]
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         take = attrs.get("take") or getattr(self.instance, "take", None)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -28,6 +29,30 @@ def make_user(role: str | None, username: str | None = None) -> User:
     if role:
         user.groups.add(Group.objects.get_or_create(name=role)[0])
     return user
+
+
+def client_of(user: User) -> APIClient:
+    client = APIClient()
+    client.force_authenticate(user)
+    return client
+
+
+def expert_client(name: str) -> APIClient:
+    """An API client of a new laban_expert user called ``name``."""
+    return client_of(make_user("laban_expert", name))
+
+
+@pytest.fixture
+def take(db) -> Any:
+    """A synthetic two-second punch: the take annotation and panel tests work on."""
+    from motions import services as motion_services
+    from motions.models import Take
+
+    return motion_services.create_take_from_motion(
+        motion=synthetic.phrase("punch", seconds=2.0),
+        meta=motion_services.TakeMeta(name="synthetic punch"),
+        source=Take.Source.SYNTHETIC,
+    )
 
 
 @pytest.fixture

@@ -8,7 +8,6 @@ import krippendorff
 import numpy as np
 import pytest
 from django.core.files.uploadedfile import SimpleUploadedFile
-from rest_framework.test import APIClient
 from statsmodels.stats.inter_rater import aggregate_raters, fleiss_kappa
 
 from laban.models import EffortAnnotation, StateDrive
@@ -16,24 +15,9 @@ from motionlab import synthetic
 from motions import services as motion_services
 from motions.models import Take
 
-from .conftest import assert_error_shape, make_user
+from .conftest import assert_error_shape, expert_client, make_user
 
 pytestmark = pytest.mark.django_db
-
-
-@pytest.fixture
-def take(db) -> Take:
-    return motion_services.create_take_from_motion(
-        motion=synthetic.phrase("punch", seconds=2.0),
-        meta=motion_services.TakeMeta(name="synthetic punch"),
-        source=Take.Source.SYNTHETIC,
-    )
-
-
-def expert_client(name: str) -> APIClient:
-    client = APIClient()
-    client.force_authenticate(make_user("laban_expert", name))
-    return client
 
 
 def annotation(take: Take, **values) -> dict:
@@ -126,6 +110,24 @@ def test_an_open_panel_is_blind_until_it_closes(take, researcher):
     assert ann.get("/api/annotations/", {"take": take.pk}).json()["count"] == 2
 
 
+def test_a_closed_panels_agreement_stays_as_it_was(take, researcher):
+    """?panel= reads only the panel's annotations: later work on the take leaves it alone."""
+    ann, bob, cy = expert_client("ann"), expert_client("bob"), expert_client("cy")
+    pid = researcher.post(
+        "/api/panels/", {"name": "p1", "takes": [take.pk], "experts": ["ann", "bob"]}
+    ).json()["id"]
+    ann.post("/api/annotations/", annotation(take, space=0.5))
+    bob.post("/api/annotations/", annotation(take, space=0.3))
+    researcher.post(f"/api/panels/{pid}/close/")
+    before = researcher.get(f"/api/takes/{take.pk}/agreement/", {"panel": pid}).json()
+    cy.post("/api/annotations/", annotation(take, space=-1.0))  # not a member
+    after = researcher.get(f"/api/takes/{take.pk}/agreement/", {"panel": pid}).json()
+    everyone = researcher.get(f"/api/takes/{take.pk}/agreement/").json()
+    assert after == before and after["panel"] == pid
+    assert after["segments"][0]["factors"]["space"]["mean"] == pytest.approx(0.4)
+    assert everyone["segments"][0]["factors"]["space"]["annotators"] == 3
+
+
 # Krippendorff (2011), "Computing Krippendorff's alpha-reliability": 4 coders, 12 units.
 KRIPPENDORFF_EXAMPLE = [
     [1, 2, 3, 3, 2, 1, 4, 1, 2, None, None, None],
@@ -182,6 +184,34 @@ def test_agreement_reports_consensus_and_flags_disagreement(take, researcher):
     assert flagged and flagged[0]["start_frame"] == 30 and flagged[0]["end_frame"] == 60
 
 
+def test_one_span_per_expert_gets_rwg_not_a_meaningless_alpha_and_poles_are_flagged(
+    take, researcher
+):
+    """Three experts mark the same span once each (as in a quick panel): every frame holds the
+    same three values, so alpha has nothing to compare (None, not the -0.5 it computes);
+    rwg reads their agreement: Time (-0.7, -0.6, -0.6) near 1, Space (-0.3, -0.2, +0.5) low.
+    Opposite poles (Space, Flow) are flagged over the whole span."""
+    values = {
+        "ann": {"time": -0.7, "space": -0.3, "flow": -0.2, "weight": 0.1},
+        "bob": {"time": -0.6, "space": -0.2, "flow": -0.3, "weight": 0.1},
+        "cy": {"time": -0.6, "space": 0.5, "flow": 0.8, "weight": 0.2},
+    }
+    for name, v in values.items():
+        r = expert_client(name).post(
+            "/api/annotations/", annotation(take, start_frame=21, end_frame=52, **v)
+        )
+        assert r.status_code == 201, r.json()
+    report = researcher.get(f"/api/takes/{take.pk}/agreement/").json()
+    whole = report["segments"][0]["factors"]
+    for factor in ("time", "space", "flow", "weight"):
+        assert whole[factor]["alpha"] is None
+        got = [v[factor] for v in values.values()]
+        assert whole[factor]["rwg"] == pytest.approx(1 - np.var(got, ddof=1) * 3)
+    assert whole["time"]["rwg"] > 0.95 and whole["space"]["rwg"] < 0.5
+    flagged = {d["factor"]: (d["start_frame"], d["end_frame"]) for d in report["disagreements"]}
+    assert flagged == {"space": (21, 52), "flow": (21, 52)}
+
+
 def test_annotations_export_and_import_as_csv_and_json(take, researcher):
     ann = expert_client("ann")
     ann.post("/api/annotations/", annotation(take, space=0.25, comment="a, b"))
@@ -189,21 +219,37 @@ def test_annotations_export_and_import_as_csv_and_json(take, researcher):
     assert csv_text.splitlines()[0].startswith("id,take,annotator")
     rows = researcher.get("/api/annotations/export/").json()["annotations"]
     assert rows[0]["space"] == 0.25 and rows[0]["comment"] == "a, b"
+    for fmt in ("csv", "json"):  # named after the take, not download.json
+        one = researcher.get("/api/annotations/export/", {"format": fmt, "take": take.pk})
+        assert (
+            one["Content-Disposition"] == f'attachment; filename="annotations-take-{take.pk}.{fmt}"'
+        )
+    # The export names its annotator: an expert may not import ann's rows as their own; a
+    # researcher loading a study's data credits them to ann.
     bob = expert_client("bob")
     response = bob.post(
         "/api/annotations/import/",
         {"file": SimpleUploadedFile("a.csv", csv_text.encode())},
         format="multipart",
     )
-    assert response.status_code == 201, response.json()
-    assert EffortAnnotation.objects.filter(annotator__username="bob", space=0.25).count() == 1
-    payload = json.dumps(rows).encode()
-    response = bob.post(
+    assert response.status_code == 403, response.json()
+    assert not EffortAnnotation.objects.filter(annotator__username="bob").exists()
+    response = researcher.post(
         "/api/annotations/import/",
-        {"file": SimpleUploadedFile("a.json", payload)},
+        {"file": SimpleUploadedFile("a.csv", csv_text.encode())},
         format="multipart",
     )
-    assert response.status_code == 201
+    assert response.status_code == 201, response.json()
+    assert EffortAnnotation.objects.filter(annotator__username="ann", space=0.25).count() == 2
+    for row in rows:
+        row["annotator"] = ""  # one's own rows, without a name: credited to the importer
+    response = bob.post(
+        "/api/annotations/import/",
+        {"file": SimpleUploadedFile("a.json", json.dumps(rows).encode())},
+        format="multipart",
+    )
+    assert response.status_code == 201, response.json()
+    assert EffortAnnotation.objects.filter(annotator__username="bob", space=0.25).count() == 1
 
 
 def test_a_bad_import_row_rejects_the_whole_file(take):

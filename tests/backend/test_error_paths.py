@@ -163,7 +163,7 @@ def test_import_still_reads_the_csv_export_with_its_empty_cells(take):
     client = expert()
     text = (
         "id,take,annotator,start_frame,end_frame,body_region,space,weight,time,flow,"
-        f"state_drive,confidence,comment,segment\n1,{take.pk},x,0,5,,0.5,,,,,,,\n"
+        f"state_drive,confidence,comment,segment\n1,{take.pk},,0,5,,0.5,,,,,,,\n"
     )
     response = client.post(
         "/api/annotations/import/",

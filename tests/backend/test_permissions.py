@@ -39,6 +39,7 @@ WRITES = {
         r"/api/sessions/(1/)?",
         r"/api/segments/(1/)?",
         r"/api/panels/(1/(close/)?)?",
+        r"/api/annotations/import/",  # a study's data, credited to the annotators it names
         r"/api/surveys/",
     ),
 }

@@ -1,0 +1,93 @@
+"""Panels: a closed panel's results are frozen; an open panel hides its other members."""
+
+from __future__ import annotations
+
+import pytest
+from rest_framework.test import APIClient
+
+from laban.models import EffortAnnotation
+from motions.models import Take
+
+from .conftest import assert_error_shape, client_of, expert_client, make_user
+
+pytestmark = pytest.mark.django_db
+
+
+def span(take: Take, **values) -> dict:
+    return {"take": take.pk, "start_frame": 0, "end_frame": 10, **values}
+
+
+def open_panel(researcher: APIClient, take: Take, experts: list[str], name: str = "p1") -> int:
+    response = researcher.post(
+        "/api/panels/", {"name": name, "takes": [take.pk], "experts": experts}
+    )
+    assert response.status_code == 201, response.json()
+    return response.json()["id"]
+
+
+def test_closing_a_panel_freezes_its_members_annotations_on_its_takes(take, researcher, users):
+    ann, bob = expert_client("ann"), expert_client("bob")
+    panel = open_panel(researcher, take, ["ann", "bob"])
+    aid = ann.post("/api/annotations/", span(take, space=0.5)).json()["id"]
+    bid = bob.post("/api/annotations/", span(take, space=-0.5)).json()["id"]
+    assert ann.patch(f"/api/annotations/{aid}/", {"space": 0.6}).status_code == 200  # still open
+    assert researcher.post(f"/api/panels/{panel}/close/").status_code == 200
+
+    error = assert_error_shape(ann.patch(f"/api/annotations/{aid}/", {"space": 1.0}), 409)
+    assert error["code"] == "panel_closed" and "closed" in error["message"]
+    assert "p1" in error["message"] and "admin" in error["message"]
+    assert_error_shape(bob.delete(f"/api/annotations/{bid}/"), 409, "panel_closed")
+    assert EffortAnnotation.objects.get(pk=aid).space == 0.6
+    assert EffortAnnotation.objects.filter(pk=bid).exists()
+    # Members cannot add to the closed panel's take either (their view is no longer blind).
+    assert_error_shape(ann.post("/api/annotations/", span(take, space=0.1)), 409, "panel_closed")
+    assert EffortAnnotation.objects.count() == 2
+
+    admin = client_of(users["admin"])
+    assert admin.patch(f"/api/annotations/{aid}/", {"space": 0.7}).status_code == 200
+    assert admin.delete(f"/api/annotations/{bid}/").status_code == 204
+
+
+def test_a_closed_panel_leaves_other_annotations_and_later_panels_writable(take, researcher):
+    ann, carol = expert_client("ann"), expert_client("carol")
+    before = ann.post("/api/annotations/", span(take, weight=0.2)).json()["id"]  # no panel yet
+    first = open_panel(researcher, take, ["ann"])
+    assert researcher.post(f"/api/panels/{first}/close/").status_code == 200
+    # Made before the panel opened: not part of its results.
+    assert ann.patch(f"/api/annotations/{before}/", {"weight": 0.3}).status_code == 200
+    # Not a member: free to annotate the take.
+    cid = carol.post("/api/annotations/", span(take, weight=-0.2)).json()["id"]
+    assert carol.patch(f"/api/annotations/{cid}/", {"weight": -0.3}).status_code == 200
+    # A new panel on the same take takes the member's new annotations, editable while open.
+    second = open_panel(researcher, take, ["ann"], name="p2")
+    made = ann.post("/api/annotations/", span(take, weight=0.9))
+    assert made.status_code == 201 and made.json()["panel"] == second
+    assert ann.patch(f"/api/annotations/{made.json()['id']}/", {"weight": 0.8}).status_code == 200
+
+
+def test_closing_twice_keeps_the_first_close_time(take, researcher):
+    panel = open_panel(researcher, take, [])
+    first = researcher.post(f"/api/panels/{panel}/close/").json()["closed_at"]
+    assert researcher.post(f"/api/panels/{panel}/close/").json()["closed_at"] == first
+
+
+def test_experts_see_only_their_panels_and_no_other_member_while_open(take, researcher):
+    ann = expert_client("ann")
+    make_user("laban_expert", "bob")
+    make_user("laban_expert", "carol")
+    mine = open_panel(researcher, take, ["ann", "bob"], name="mine")
+    open_panel(researcher, take, ["bob", "carol"], name="theirs")
+
+    listed = ann.get("/api/panels/").json()["results"]
+    assert [(p["name"], p["experts"], p["expert_count"]) for p in listed] == [("mine", ["ann"], 2)]
+    assert ann.get(f"/api/panels/{mine}/").json()["experts"] == ["ann"]
+    everything = researcher.get("/api/panels/").json()["results"]
+    assert sorted(p["name"] for p in everything) == ["mine", "theirs"]
+    assert {p["name"]: sorted(p["experts"]) for p in everything}["mine"] == ["ann", "bob"]
+    assert researcher.post(f"/api/panels/{mine}/close/").status_code == 200
+    assert sorted(ann.get(f"/api/panels/{mine}/").json()["experts"]) == ["ann", "bob"]
+
+
+def test_viewers_see_no_panel(take, researcher, client_for):
+    open_panel(researcher, take, [])
+    assert client_for("viewer").get("/api/panels/").json()["results"] == []
