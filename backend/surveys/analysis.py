@@ -120,6 +120,7 @@ def analyse(campaign: Campaign) -> dict[str, Any]:
                 np.array([r.question.alpha for r in rows]),
                 np.array([int(bool(r.chose_generated)) for r in rows]),
             )
+    decided = sum(r.chose_generated is not None for r in comparisons)
     bt_pairs = []
     for r in comparisons:
         if r.chose_generated is None:
@@ -129,7 +130,11 @@ def analyse(campaign: Campaign) -> dict[str, Any]:
     return {
         "campaign": campaign.pk,
         "responses": len(responses),
+        # Answers to comparison questions, and how they split: a decided answer (one side
+        # chosen) is one pair for the rates, fits and Bradley-Terry; "cannot tell" is none.
         "comparisons": len(comparisons),
+        "decided": decided,
+        "cannot_tell": len(comparisons) - decided,
         "rates": rate_rows,
         "psychometric": fits,
         "bradley_terry": _bradley_terry(bt_pairs),
@@ -175,23 +180,33 @@ def _per_expert(responses: list[Response]) -> list[dict[str, Any]]:
 
 
 def _agreement(comparisons: list[Response]) -> dict[str, Any]:
+    """Krippendorff's alpha (nominal: generated, control, cannot tell) over the comparison
+    items two or more experts answered, the only ones alpha can use. ``items`` and
+    ``experts`` count those items and the experts who answered at least one of them;
+    ``items_answered`` counts every item anyone answered."""
     from laban.selectors import krippendorff_alpha
 
-    experts = sorted({r.expert.username for r in comparisons})
-    items = sorted({r.question_id for r in comparisons})
-    if len(experts) < 2 or not items:
-        return {"experts": len(experts), "krippendorff_alpha": None}
-    col = {q: i for i, q in enumerate(items)}
-    row = {e: i for i, e in enumerate(experts)}
-    data = np.full((len(experts), len(items)), np.nan)
+    by_item: dict[int, dict[str, Response]] = defaultdict(dict)
     for r in comparisons:
-        value = {True: 1.0, False: 0.0, None: 2.0}[r.chose_generated]
-        data[row[r.expert.username], col[r.question_id]] = value
-    return {
+        by_item[r.question_id][r.expert.username] = r
+    shared = sorted(q for q, answers in by_item.items() if len(answers) >= 2)
+    experts = sorted({e for q in shared for e in by_item[q]})
+    out: dict[str, Any] = {
         "experts": len(experts),
-        "items": len(items),
-        "krippendorff_alpha": krippendorff_alpha(data, "nominal"),
+        "items": len(shared),
+        "items_answered": len(by_item),
+        "krippendorff_alpha": None,
     }
+    if len(experts) < 2 or not shared:
+        return out
+    col = {q: i for i, q in enumerate(shared)}
+    row = {e: i for i, e in enumerate(experts)}
+    data = np.full((len(experts), len(shared)), np.nan)
+    for q in shared:
+        for name, r in by_item[q].items():
+            data[row[name], col[q]] = {True: 1.0, False: 0.0, None: 2.0}[r.chose_generated]
+    out["krippendorff_alpha"] = krippendorff_alpha(data, "nominal")
+    return out
 
 
 def responses_csv(campaign: Campaign) -> str:

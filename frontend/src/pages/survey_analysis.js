@@ -43,7 +43,7 @@ function render() {
   const ag = a.agreement ?? {};
   $('stat-row').replaceChildren(
     stat('responses', String(a.responses ?? 0)),
-    stat('comparisons', String(a.comparisons ?? 0), 'decided pairs'),
+    stat('comparisons', String(a.comparisons ?? 0), a.decided !== undefined ? `${a.decided} decided · ${a.cannot_tell ?? 0} cannot tell` : 'pairs answered'),
     stat('experts', String(a.experts?.length ?? 0)),
     stat('Krippendorff α', formatMaybe(ag.krippendorff_alpha, 3), `${ag.experts ?? 0} experts · ${ag.items ?? 0} items`),
     stat('new quality reports', String(a.new_quality_reports ?? 0), '“another Effort quality appears”'),
