@@ -9,7 +9,7 @@ from django.http import HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 
 from common import errors
-from common.roles import ADMIN, RESEARCHER, can_read, has_role
+from common.roles import ADMIN, RESEARCHER, can_read, has_role, role_names
 
 
 def _page(template: str, roles: tuple[str, ...] | None = None) -> Any:
@@ -17,7 +17,14 @@ def _page(template: str, roles: tuple[str, ...] | None = None) -> Any:
     def view(request: HttpRequest, **kwargs: Any) -> HttpResponse:
         allowed = has_role(request.user, *roles) if roles else can_read(request.user)
         if not allowed:
-            return render(request, "pages/no_role.html", status=403)
+            labels = {"viewer": "a viewer", "laban_expert": "a Laban expert",
+                      "researcher": "a researcher", "admin": "an admin"}  # fmt: skip
+            held = sorted(role_names(request.user) & set(labels))
+            context = {
+                "held": ", ".join(labels[r] for r in held),
+                "needed": " or ".join(labels[r].split(" ", 1)[1] + "s" for r in roles or ()),
+            }
+            return render(request, "pages/no_role.html", context, status=403)
         return render(request, template)
 
     view.__name__ = template.rsplit("/", 1)[-1].split(".")[0]

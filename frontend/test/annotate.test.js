@@ -115,3 +115,75 @@ describe('timeline layout', () => {
     expect(nextSegmentName([{ name: 'Phrase 1' }, { name: 'Phrase 3' }])).toBe('Phrase 2');
   });
 });
+
+describe('annotate page helpers', async () => {
+  const page = await import('../src/pages/annotate.js');
+  it('Backspace/Delete never delete from inside a form control', () => {
+    const key = (k, target, extra = {}) => page.isDeleteShortcut({ key: k, target, ...extra });
+    for (const target of [{ tagName: 'INPUT', type: 'range' }, { tagName: 'INPUT', type: 'number' }, { tagName: 'SELECT' }, { tagName: 'TEXTAREA' }, { tagName: 'DIV', isContentEditable: true }]) {
+      expect(key('Backspace', target)).toBe(false);
+      expect(key('Delete', target)).toBe(false);
+    }
+    expect(key('Backspace', { tagName: 'BODY' })).toBe(true);
+    expect(key('Delete', { tagName: 'BUTTON' })).toBe(true); // a selected timeline block
+    expect(key('Delete', { tagName: 'BODY' }, { ctrlKey: true })).toBe(false);
+    expect(key('x', { tagName: 'BODY' })).toBe(false);
+  });
+  it('lets experts edit only the segments they made; researchers and admins any', () => {
+    const seg = { created_by: 'ann' };
+    expect(page.canEditSegment(seg, { username: 'ann', roles: ['laban_expert'] })).toBe(true);
+    expect(page.canEditSegment(seg, { username: 'bob', roles: ['laban_expert'] })).toBe(false);
+    expect(page.canEditSegment({ created_by: null }, { username: 'bob', roles: ['laban_expert'] })).toBe(false);
+    expect(page.canEditSegment(seg, { username: 'rex', roles: ['researcher'] })).toBe(true);
+    expect(page.canEditSegment(seg, { username: 'vic', roles: ['viewer'] })).toBe(false);
+  });
+  it('shows alpha where defined and r_wg, marked, where alpha is undefined', () => {
+    expect(page.agreementCell({ alpha: 0.85, rwg: 0.2 }, 3)).toMatchObject({ text: '0.85', cls: 'ag-good' });
+    const r = page.agreementCell({ alpha: null, rwg: 0.99 }, 3);
+    expect(r).toMatchObject({ text: 'r 0.99', cls: 'ag-good' });
+    expect(r.title).toMatch(/undefined/);
+    expect(page.agreementCell({ alpha: null, rwg: 0.43 }).cls).toBe('ag-poor');
+    expect(page.agreementCell({ alpha: null, rwg: null })).toMatchObject({ text: '—', cls: 'ag-na' });
+  });
+  it('formats statistics without a negative zero', () => {
+    expect(page.formatStat(-0.001)).toBe('0.00');
+    expect(page.formatStat(-0.004)).toBe('0.00');
+    expect(page.formatStat(-0)).toBe('0.00');
+    expect(page.formatStat(-0.005)).toBe('-0.01');
+    expect(page.formatStat(0.2)).toBe('0.20');
+    expect(page.formatStat(-0.49)).toBe('-0.49');
+    expect(page.formatStat(-0.04, 1)).toBe('0.0');
+    expect(page.formatStat(null)).toBe('—');
+    expect(page.formatStat('x')).toBe('—');
+  });
+  it('gives each annotator the same colour for every viewer', () => {
+    const a = page.stableAnnotatorColors(['expert1', 'expert2', 'expert3'], 'expert3');
+    const b = page.stableAnnotatorColors(['expert2', 'expert1'], 'researcher');
+    const c = page.stableAnnotatorColors(['expert1'], 'expert2');
+    expect(a.get('expert3')).toBe(OWN_COLOR);
+    expect(b.get('researcher')).toBe(OWN_COLOR);
+    expect(a.get('expert1')).toBe(b.get('expert1'));
+    expect(a.get('expert1')).toBe(c.get('expert1'));
+    expect(a.get('expert2')).toBe(b.get('expert2'));
+    expect(page.annotatorColor('expert1')).toBe(a.get('expert1'));
+    expect(page.hashName('expert1')).toBe(page.hashName('expert1'));
+    expect(page.hashName('expert1')).not.toBe(page.hashName('expert2'));
+  });
+  it('a typed segment name goes to the first piece a split creates', () => {
+    const N = 92;
+    const first = splitPlan([], 30, N);
+    expect(page.splitNames(first, [], 'Preparation')).toEqual(['Preparation', 'Phrase 1']);
+    expect(page.splitNames(first, [], '  ')).toEqual(['Phrase 1', 'Phrase 2']);
+    expect(page.splitTarget([], 30, N)).toEqual({ start_frame: 0, end_frame: 30 });
+    const segs = [{ id: 1, name: 'Phrase 1', start_frame: 0, end_frame: 30 }, { id: 2, name: 'Phrase 2', start_frame: 30, end_frame: 92 }];
+    const inside = splitPlan(segs, 60, N);
+    expect(page.splitNames(inside, segs, 'Recovery')).toEqual(['Recovery']);
+    expect(page.splitNames(inside, segs)).toEqual(['Phrase 3']);
+    expect(page.splitTarget(segs, 60, N)).toEqual({ start_frame: 60, end_frame: 92 });
+    expect(page.splitTarget(segs, 0, N)).toBeNull();
+  });
+  it('names exports after the take', () => {
+    expect(page.exportFileName(7, 'json')).toBe('annotations-take-7.json');
+    expect(page.exportFileName('7', 'csv')).toBe('annotations-take-7.csv');
+  });
+});

@@ -95,3 +95,19 @@ describe('dashboard summaries', () => {
     expect(surveyCompletion({ questions: 0, experts: [] })).toBe(0);
   });
 });
+
+describe('dashboard role notice', async () => {
+  const { roleNotice } = await import('../src/pages/dashboard.js');
+  it('names the role a Laban expert has and links the pages they can use', () => {
+    const n = roleNotice(['laban_expert']);
+    expect(n.text).toBe('The dashboard is for researchers and admins; you are signed in as a Laban expert.');
+    expect(n.links.map((l) => l.href)).toEqual(['/takes/', '/surveys/']);
+    expect(roleNotice(['viewer']).text).toContain('signed in as a viewer');
+    expect(roleNotice(['viewer']).links.map((l) => l.href)).toEqual(['/takes/']);
+  });
+  it('only an account without a role is sent to a lab admin', () => {
+    expect(roleNotice([]).title).toBe('No role assigned');
+    expect(roleNotice(undefined).kind).toBe('none');
+    expect(roleNotice(['researcher']).kind).toBe('error');
+  });
+});

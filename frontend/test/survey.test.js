@@ -95,3 +95,22 @@ describe('analysis shaping', () => {
     expect(logistic(0, 0, 1)).toBe(0.5);
   });
 });
+
+describe('campaign form (surveys page)', async () => {
+  const { campaignPayload, errorSummary } = await import('../src/pages/surveys.js');
+  const raw = { name: 'Pilot', low_take: '1', high_take: '2', alphas: '0, 0.5, 1', controls: 'both', questions_per_segment: '2', factor: 'weight', pole: 'strong', segments: [] };
+  it('sends attention_checks as a boolean', () => {
+    expect(campaignPayload({ ...raw, attention_checks: true }).payload.attention_checks).toBe(true);
+    expect(campaignPayload({ ...raw, attention_checks: false }).payload.attention_checks).toBe(false);
+    expect(campaignPayload({ ...raw, attention_checks: true }).payload).toMatchObject({ name: 'Pilot', low_take: 1, high_take: 2, alphas: [0, 0.5, 1], questions_per_segment: 2 });
+  });
+  it('keeps the other field errors and never reports attention_checks', () => {
+    const { errors } = campaignPayload({ ...raw, name: '', attention_checks: true });
+    expect(Object.keys(errors)).toEqual(['name']);
+  });
+  it('summarises field errors with their labels in form order', () => {
+    const lines = errorSummary({ attention_checks: ['Must be a valid boolean.'], name: ['Required.'], non_field_errors: ['Boom'] }, { name: 'Name', attention_checks: 'Attention checks' }, ['name', 'attention_checks']);
+    expect(lines.map((l) => l.text)).toEqual(['Name: Required.', 'Attention checks: Must be a valid boolean.', 'Boom']);
+    expect(errorSummary({ low_take: 'Pick a take.' }).map((l) => l.text)).toEqual(['low take: Pick a take.']);
+  });
+});

@@ -53,3 +53,12 @@ def test_the_model_registry_shows_per_learner_errors_for_the_learner_in_use(rese
 def test_the_dashboard_page_is_for_researchers_and_admins(client, users):
     client.force_login(users["viewer"])
     assert client.get("/dashboard/").status_code == 403
+    client.force_login(users["laban_expert"])
+    page = client.get("/dashboard/")
+    text = page.content.decode()
+    # An expert has a role: the page says whom it is for and where to go, not "no role".
+    assert page.status_code == 403
+    assert "for researchers or admins" in text and "signed in as a Laban expert" in text
+    assert 'href="/surveys/"' in text and "No role assigned" not in text
+    client.force_login(users["researcher"])
+    assert client.get("/dashboard/").status_code == 200

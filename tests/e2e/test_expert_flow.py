@@ -102,6 +102,24 @@ def test_an_expert_annotates_answers_twenty_questions_and_the_analysis_shows_the
     assert saved.end_frame > saved.start_frame
     assert saved.weight == pytest.approx(0.2, abs=1e-6)
 
+    # Backspace / Delete on the focused Weight slider edit nothing and delete nothing
+    page.keyboard.press("2")  # the saved annotation stays selected: focus its Weight slider
+    assert page.evaluate("() => document.activeElement.id") == "f-weight"
+    page.keyboard.press("Backspace")
+    page.keyboard.press("Delete")
+    page.wait_for_timeout(400)
+    assert EffortAnnotation.objects.filter(annotator=expert, take=take).count() == 1
+    assert page.evaluate("() => window.__annotate.annotations.length") == 1
+    # the Delete button deletes, and the toast's Undo brings the annotation back
+    page.click("#ed-delete")
+    page.wait_for_function("() => window.__annotate.annotations.length === 0", timeout=10000)
+    assert EffortAnnotation.objects.filter(annotator=expert, take=take).count() == 0
+    page.click("#an-undo-btn")
+    page.wait_for_function("() => window.__annotate.annotations.length === 1", timeout=10000)
+    restored = EffortAnnotation.objects.get(annotator=expert, take=take)
+    assert (restored.start_frame, restored.end_frame) == (saved.start_frame, saved.end_frame)
+    assert restored.weight == pytest.approx(0.2, abs=1e-6)
+
     # 2. answer 20 survey questions with the keyboard
     researcher = django_user_model.objects.create_user("lab-researcher", password="x-Test-pw-9")
     researcher.groups.add(Group.objects.get_or_create(name="researcher")[0])
@@ -127,6 +145,31 @@ def test_an_expert_annotates_answers_twenty_questions_and_the_analysis_shows_the
         r.response_ms is not None
         for r in Response.objects.filter(expert=expert, question__campaign=campaign)
     )
+
+    # 2b. the campaign form sends attention checks as a boolean (a checkbox, on by default),
+    # and errors are summarised next to the submit button
+    _, form, form_errors = login(
+        browser, live_server, django_user_model, "lab-form-r", "researcher"
+    )
+    form.goto(f"{live_server.url}/surveys/?new")
+    form.wait_for_function("() => window.__surveys && window.__surveys.ready === true")
+    checks = form.locator("#f-attention_checks")
+    assert checks.get_attribute("type") == "checkbox" and checks.is_checked()
+    form.click("#submit-survey")  # no name, no takes
+    form.wait_for_selector("#error-summary")
+    assert "Name" in form.inner_text("#error-summary")
+    assert "Name" in form.inner_text("#form-error")
+    form.fill("#f-name", "form weight")
+    form.evaluate(
+        f"() => window.__surveys.setTakes({campaign.low_take_id}, {campaign.high_take_id})"
+    )
+    form.click("#submit-survey")
+    form.wait_for_function(
+        "() => /created/.test(document.getElementById('submit-status').textContent)",
+        timeout=30000,
+    )
+    assert Campaign.objects.get(name="form weight").attention_checks is True
+    assert form_errors == []
 
     # 3. the researcher's analysis page shows them
     _, analysis, analysis_errors = login(

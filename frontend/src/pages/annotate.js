@@ -31,7 +31,7 @@ import {
 } from '../ui/effort.js';
 import { formatClock, formatCount, formatFps } from '../ui/format.js';
 import { IDLE, liveSpan, markReducer } from '../ui/marking.js';
-import { annotatorColors, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../ui/timeline.js';
+import { OTHER_COLORS, OWN_COLOR, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../ui/timeline.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 
 /**
@@ -74,6 +74,114 @@ const state = {
 
 let viewer = null;
 const $ = (id) => document.getElementById(id);
+
+// ---- pure helpers (exported for tests) -----------------------------------------------------
+
+/** Form controls where Backspace/Delete edit the control and must never delete the annotation. */
+export function isFormControl(t) {
+  if (!t || typeof t !== 'object') return false;
+  if (t.isContentEditable) return true;
+  return ['INPUT', 'SELECT', 'TEXTAREA'].includes(String(t.tagName || '').toUpperCase());
+}
+
+/** Backspace/Delete act as the delete shortcut only outside form controls. */
+export function isDeleteShortcut(e) {
+  return (e?.key === 'Delete' || e?.key === 'Backspace') && !e.ctrlKey && !e.metaKey && !e.altKey && !isFormControl(e.target);
+}
+
+/** A statistic with `d` decimals; values that round to zero read "0.00", never "-0.00". */
+export function formatStat(v, d = 2) {
+  if (v === null || v === undefined || v === '' || !Number.isFinite(Number(v))) return '—';
+  const s = Number(v).toFixed(d);
+  return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
+}
+
+/**
+ * What a factor's agreement cell shows: Krippendorff's α, or, where α is undefined (every
+ * frame holds the same values, e.g. one span per expert), r_wg marked "r" (the backend's
+ * single-target agreement: 1 exact, 0 as if random).
+ */
+export function agreementCell(x = {}, annotators) {
+  const who = annotators !== undefined ? `${annotators} annotators` : '';
+  if (x.alpha !== null && x.alpha !== undefined) {
+    return { text: formatStat(x.alpha), cls: alphaClass(x.alpha), title: `Krippendorff’s α (interval)${who ? `, ${who}` : ''}` };
+  }
+  if (x.rwg !== null && x.rwg !== undefined && Number.isFinite(Number(x.rwg))) {
+    const r = Number(x.rwg);
+    const cls = r >= 0.9 ? 'ag-good' : r >= 0.7 ? 'ag-ok' : 'ag-poor';
+    return { text: `r ${formatStat(r)}`, cls, title: `r_wg: α is undefined here (every frame holds the same values), so this is the single-target agreement of the annotators' values${who ? `, ${who}` : ''}` };
+  }
+  return { text: '—', cls: 'ag-na', title: who };
+}
+
+/**
+ * Whether the signed-in user may rename or delete a segment: researchers and admins any;
+ * a Laban expert only the ones they made (the server also refuses while a panel is open).
+ */
+export function canEditSegment(segment, me) {
+  const roles = new Set(me?.roles ?? []);
+  if (roles.has('researcher') || roles.has('admin')) return true;
+  return roles.has('laban_expert') && Boolean(me?.username) && segment?.created_by === me.username;
+}
+
+export function alphaClass(a) {
+  const n = Number(a);
+  if (a === null || a === undefined || !Number.isFinite(n)) return 'ag-na';
+  if (n >= 0.8) return 'ag-good';
+  if (n >= 0.667) return 'ag-ok';
+  return 'ag-poor';
+}
+
+/** FNV-1a 32-bit hash of a string: stable across browsers and sessions. */
+export function hashName(name) {
+  let h = 0x811c9dc5;
+  for (const ch of String(name)) {
+    h ^= ch.codePointAt(0);
+    h = Math.imul(h, 0x01000193) >>> 0;
+  }
+  return h >>> 0;
+}
+
+/** Own annotations in the accent colour; everyone else by a hash of their username, so a
+ * given annotator has the same colour for every viewer whatever else is visible. */
+export function annotatorColor(name, me = null) {
+  if (me && name === me) return OWN_COLOR;
+  return OTHER_COLORS[hashName(name) % OTHER_COLORS.length];
+}
+
+export function stableAnnotatorColors(annotators, me = null) {
+  const map = new Map();
+  for (const name of [...new Set(annotators)].sort()) map.set(name, annotatorColor(name, me));
+  if (me && !map.has(me)) map.set(me, OWN_COLOR);
+  return map;
+}
+
+/**
+ * Names for the segments a split creates (plan.create, in time order): the typed name goes
+ * to the first created piece — the one that starts earliest, i.e. frames 0..playhead when the
+ * take has no segments yet — and the others get the next free default names.
+ */
+export function splitNames(plan, segments, typed = '') {
+  const clean = String(typed ?? '').trim();
+  const taken = [...segments];
+  return (plan?.create ?? []).map((c, i) => {
+    const name = i === 0 && clean ? clean : nextSegmentName(taken);
+    taken.push({ name });
+    return name;
+  });
+}
+
+/** The piece of the take a split at `frame` would name, for the name field's placeholder. */
+export function splitTarget(segments, frame, frameCount) {
+  const plan = splitPlan(segments, frame, frameCount);
+  if (plan.error) return null;
+  return plan.create[0] ?? null;
+}
+
+/** Download file name for the annotation export of a take. */
+export function exportFileName(take, format) {
+  return `annotations-take-${take}.${format === 'json' ? 'json' : 'csv'}`;
+}
 
 function describeError(err) {
   const fields = err?.fields && typeof err.fields === 'object' ? Object.entries(err.fields) : [];
@@ -193,6 +301,7 @@ async function save() {
     state.region = saved.body_region;
     flash(`Saved ${regionLabel(saved.body_region).toLowerCase()} ${saved.start_frame}–${saved.end_frame}`);
     renderAll();
+    loadAgreement();
     return saved;
   } catch (err) {
     state.saving = false;
@@ -213,14 +322,61 @@ async function removeSelected() {
     state.selectedId = null;
     state.draft = null;
     state.saving = false;
-    flash('Annotation deleted');
     renderAll();
+    showUndo(a);
+    loadAgreement();
     return true;
   } catch (err) {
     state.saving = false;
     state.error = describeError(err);
     renderEditor();
     return false;
+  }
+}
+
+// ---- undo toast ---------------------------------------------------------------------------
+
+const UNDO_MS = 8000;
+let undoTimer = null;
+
+function hideUndo() {
+  clearTimeout(undoTimer);
+  const box = $('an-undo');
+  if (box) box.remove();
+}
+
+/** "Annotation deleted · Undo" for a few seconds; Undo re-creates it with the same values. */
+function showUndo(a) {
+  hideUndo();
+  const box = el(
+    'div',
+    { class: 'an-undo', id: 'an-undo', role: 'status', 'aria-live': 'polite' },
+    el('span', { text: `Deleted ${regionLabel(a.body_region).toLowerCase()} ${a.start_frame}–${a.end_frame}` }),
+    el('button', { type: 'button', class: 'btn btn-small', id: 'an-undo-btn', text: 'Undo', onclick: () => undoDelete(a) }),
+    el('button', { type: 'button', class: 'an-undo-close', 'aria-label': 'Dismiss', text: '×', onclick: () => hideUndo() }),
+  );
+  document.body.append(box);
+  undoTimer = setTimeout(hideUndo, UNDO_MS);
+}
+
+async function undoDelete(a) {
+  hideUndo();
+  const body = { take: Number(state.takeId) };
+  for (const k of EDITABLE_FIELDS) body[k] = a[k];
+  if (a.segment) body.segment = a.segment;
+  try {
+    const restored = await createAnnotation(body);
+    state.annotations.push(restored);
+    state.selectedId = restored.id;
+    state.draft = draftFromAnnotation(restored);
+    state.region = restored.body_region;
+    state.error = null;
+    renderAll();
+    flash('Annotation restored');
+    loadAgreement();
+  } catch (err) {
+    state.error = `Undo failed: ${describeError(err)}`;
+    renderEditor();
   }
 }
 
@@ -274,7 +430,7 @@ function renderTimeline() {
   const root = $('timeline');
   if (!state.frames) return;
   const annotators = [...new Set(state.annotations.map((a) => a.annotator))];
-  const colors = annotatorColors(annotators, state.me?.username);
+  const colors = stableAnnotatorColors(annotators, state.me?.username);
   const editingRegion = state.draft?.body_region ?? (state.mark.phase !== 'idle' ? state.region : null);
   const regions = visibleRegions(state.annotations, editingRegion);
 
@@ -697,8 +853,9 @@ async function splitAtPlayhead() {
       const updated = await updateSegment(p.id, { end_frame: p.end_frame });
       state.segments = state.segments.map((s) => (s.id === updated.id ? updated : s));
     }
+    const names = splitNames(plan, state.segments, typed);
     for (const [i, c] of plan.create.entries()) {
-      const name = i === plan.create.length - 1 && typed ? typed : nextSegmentName(state.segments);
+      const name = names[i];
       const created = await createSegment({ take: Number(state.takeId), name, ...c });
       state.segments.push(created);
       state.selectedSegment = created.id;
@@ -710,6 +867,8 @@ async function splitAtPlayhead() {
   }
   renderTimeline();
   renderSegments();
+  renderSplitHint();
+  loadAgreement();
 }
 
 async function renameSegment(seg, name) {
@@ -724,6 +883,7 @@ async function renameSegment(seg, name) {
   }
   renderTimeline();
   renderSegments();
+  loadAgreement();
 }
 
 async function removeSegment(seg) {
@@ -737,6 +897,8 @@ async function removeSegment(seg) {
   }
   renderTimeline();
   renderSegments();
+  renderSplitHint();
+  loadAgreement();
 }
 
 function renderSegments() {
@@ -747,7 +909,7 @@ function renderSegments() {
     el(
       'li',
       { class: `seg-item${state.selectedSegment === s.id ? ' is-selected' : ''}`, dataset: { segment: String(s.id) } },
-      state.canSegment
+      canEditSegment(s, state.me)
         ? el('input', {
             type: 'text',
             class: 'seg-name-input',
@@ -771,7 +933,7 @@ function renderSegments() {
           renderSegments();
         },
       }),
-      state.canSegment ? el('button', { type: 'button', class: 'btn btn-small btn-danger', 'aria-label': `Delete segment ${s.name}`, title: 'Delete segment', text: '×', onclick: () => removeSegment(s) }) : null,
+      canEditSegment(s, state.me) ? el('button', { type: 'button', class: 'btn btn-small btn-danger', 'aria-label': `Delete segment ${s.name}`, title: 'Delete segment', text: '×', onclick: () => removeSegment(s) }) : null,
     ),
   );
   setChildren(
@@ -782,25 +944,18 @@ function renderSegments() {
       ? el(
           'div',
           { class: 'seg-tools' },
-          el('input', { type: 'text', id: 'seg-name', placeholder: nextSegmentName(state.segments), 'aria-label': 'Name of the new segment' }),
+          el('input', { type: 'text', id: 'seg-name', placeholder: nextSegmentName(state.segments), 'aria-label': 'Name of the new segment', 'aria-describedby': 'seg-name-hint' }),
           el('button', { type: 'button', class: 'btn btn-small', id: 'seg-split', title: 'Split the take (or the segment under the playhead) at the current frame', onclick: () => splitAtPlayhead() }, `Split at frame ${viewer?.frame ?? 0}`),
         )
       : null,
+    state.canSegment ? el('div', { class: 'seg-name-hint muted', id: 'seg-name-hint' }) : null,
     el('div', { class: 'muted seg-status', id: 'seg-status', role: 'status', text: status }),
   );
 }
 
 // ---- agreement --------------------------------------------------------------------------
 
-const fmt = (v, d = 2) => (v === null || v === undefined || !Number.isFinite(Number(v)) ? '—' : Number(v).toFixed(d));
-
-function alphaClass(a) {
-  const n = Number(a);
-  if (a === null || a === undefined || !Number.isFinite(n)) return 'ag-na';
-  if (n >= 0.8) return 'ag-good';
-  if (n >= 0.667) return 'ag-ok';
-  return 'ag-poor';
-}
+const fmt = formatStat;
 
 function renderAgreement() {
   const body = $('agreement-body');
@@ -825,7 +980,7 @@ function renderAgreement() {
     'thead',
     {},
     el('tr', {}, el('th', { rowspan: '2', text: 'Segment' }), el('th', { rowspan: '2', class: 'num', text: 'Frames' }), FACTORS.map((f) => el('th', { colspan: '3', class: 'ag-group', text: f.label })), el('th', { colspan: '3', class: 'ag-group', text: 'State / drive' })),
-    el('tr', {}, FACTORS.map(() => [el('th', { class: 'num', text: 'mean' }), el('th', { class: 'num', text: 'median' }), el('th', { class: 'num ag-greek', text: 'α' })]), el('th', { class: 'num ag-greek', text: 'κ' }), el('th', { class: 'num ag-greek', text: 'α nom.' }), el('th', { text: 'consensus' })),
+    el('tr', {}, FACTORS.map(() => [el('th', { class: 'num', text: 'mean' }), el('th', { class: 'num', title: 'median', text: 'med.' }), el('th', { class: 'num ag-greek', text: 'α' })]), el('th', { class: 'num ag-greek', text: 'κ' }), el('th', { class: 'num ag-greek', text: 'α nom.' }), el('th', { text: 'consensus' })),
   );
   const rows = segs.map((s, i) =>
     el(
@@ -835,11 +990,11 @@ function renderAgreement() {
       el('td', { class: 'num', text: `${s.start_frame}–${s.end_frame}` }),
       FACTORS.map((f) => {
         const x = s.factors?.[f.key] ?? {};
-        const n = x.annotators;
+        const cell = agreementCell(x, x.annotators);
         return [
           el('td', { class: 'num', title: describeValue(f.key, x.mean ?? 0), text: fmt(x.mean) }),
           el('td', { class: 'num', text: fmt(x.median) }),
-          el('td', { class: `num ag-alpha ${alphaClass(x.alpha)}`, title: n !== undefined ? `${n} annotators` : '', text: fmt(x.alpha) }),
+          el('td', { class: `num ag-alpha ${cell.cls}`, title: cell.title, text: cell.text }),
         ];
       }),
       el('td', { class: 'num', text: fmt(s.state_drive?.fleiss_kappa) }),
@@ -853,7 +1008,7 @@ function renderAgreement() {
     el(
       'p',
       { class: 'ag-legend muted' },
-      'Krippendorff’s α (interval) per factor, Fleiss’ κ for state/drive. ',
+      'Krippendorff’s α (interval) per factor over frames; “r” where α is undefined (every frame holds the same values): r_wg, the agreement of the annotators’ values (1 exact, 0 as if random). Fleiss’ κ for state/drive. ',
       el('span', { class: 'ag-chip ag-good', text: 'α ≥ 0.8' }), ' ',
       el('span', { class: 'ag-chip ag-ok', text: '0.667–0.8' }), ' ',
       el('span', { class: 'ag-chip ag-poor', text: '< 0.667' }),
@@ -862,16 +1017,23 @@ function renderAgreement() {
   );
 }
 
+let agreementSerial = 0;
+
+/** Reloaded after every change to annotations or segments; only the latest answer is shown. */
 async function loadAgreement() {
-  state.agreementError = null;
+  const mine = ++agreementSerial;
   const btn = $('agreement-refresh');
   btn.disabled = true;
+  let agreement = null;
+  let error = null;
   try {
-    state.agreement = await getAgreement(state.takeId, { body_region: state.agreementRegion });
+    agreement = await getAgreement(state.takeId, { body_region: state.agreementRegion });
   } catch (err) {
-    state.agreement = null;
-    state.agreementError = `Agreement unavailable: ${describeError(err)}`;
+    error = `Agreement unavailable: ${describeError(err)}`;
   }
+  if (mine !== agreementSerial) return;
+  state.agreement = agreement;
+  state.agreementError = error;
   btn.disabled = false;
   renderAgreement();
   renderTimeline();
@@ -880,8 +1042,18 @@ async function loadAgreement() {
 // ---- import / export ----------------------------------------------------------------------
 
 function bindIo() {
-  $('export-csv').href = annotationExportUrl(state.takeId, 'csv');
-  $('export-json').href = annotationExportUrl(state.takeId, 'json');
+  for (const format of ['csv', 'json']) {
+    const link = $(`export-${format}`);
+    link.href = annotationExportUrl(state.takeId, format);
+    link.download = exportFileName(state.takeId, format);
+    // The server names the CSV "annotations.csv" (Content-Disposition wins over `download`),
+    // so fetch the file and save it under our name.
+    link.addEventListener('click', (e) => {
+      if (e.button !== 0 || e.ctrlKey || e.metaKey || e.shiftKey) return;
+      e.preventDefault();
+      downloadExport(format);
+    });
+  }
   $('import-label').hidden = !state.canAnnotate;
   $('import-file').addEventListener('change', async (e) => {
     const file = e.target.files?.[0];
@@ -901,6 +1073,24 @@ function bindIo() {
   });
 }
 
+async function downloadExport(format) {
+  const status = $('io-status');
+  const name = exportFileName(state.takeId, format);
+  try {
+    const res = await fetch(annotationExportUrl(state.takeId, format), { credentials: 'same-origin' });
+    if (!res.ok) throw new Error(`HTTP ${res.status}`);
+    const url = URL.createObjectURL(await res.blob());
+    const a = el('a', { href: url, download: name, hidden: true });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    status.textContent = `Exported ${name}.`;
+  } catch (err) {
+    status.textContent = `Export failed: ${describeError(err)}`;
+  }
+}
+
 // ---- playback & keys ----------------------------------------------------------------------
 
 function renderTransport() {
@@ -917,6 +1107,19 @@ function renderTransport() {
   $('time-readout').textContent = `${formatClock(viewer.time, 2)} / ${formatClock(viewer.duration, 2)}`;
   const split = $('seg-split');
   if (split) split.textContent = `Split at frame ${viewer.frame}`;
+  renderSplitHint();
+}
+
+/** Tell the user which frames the typed name will label. */
+function renderSplitHint() {
+  const hint = $('seg-name-hint');
+  const input = $('seg-name');
+  if (!hint || !input || !viewer) return;
+  const target = splitTarget(state.segments, viewer.frame, state.frameCount);
+  const text = target ? `The name goes to the new segment ${target.start_frame}–${target.end_frame}.` : '';
+  if (hint.textContent !== text) hint.textContent = text;
+  const ph = target ? `Name for frames ${target.start_frame}–${target.end_frame}` : nextSegmentName(state.segments);
+  if (input.placeholder !== ph) input.placeholder = ph;
 }
 
 function isTyping(t) {
@@ -927,6 +1130,7 @@ function bindKeys() {
   window.addEventListener('keydown', (e) => {
     if (e.defaultPrevented || e.altKey || !state.frames) return;
     const t = e.target;
+    if ((e.key === 'Delete' || e.key === 'Backspace') && !isDeleteShortcut(e)) return; // editing a control
     const inEditor = t instanceof Node && $('editor').contains(t);
     if (e.key === 'Escape') {
       if (isTyping(t)) t.blur();
@@ -966,7 +1170,7 @@ function bindKeys() {
         return;
       case 'Delete':
       case 'Backspace':
-        if (selected() && isOwn(selected())) {
+        if (isDeleteShortcut(e) && selected() && isOwn(selected())) {
           e.preventDefault();
           removeSelected();
         }
@@ -1048,6 +1252,7 @@ function renderAll() {
   renderTimeline();
   renderEditor();
   renderSegments();
+  renderSplitHint();
   renderMarkStatus();
 }
 
@@ -1148,7 +1353,9 @@ async function main() {
   loadAgreement();
 }
 
-main().catch((err) => {
-  console.error(err);
-  showMessage('error', 'The annotation page failed to start', [describeError(err)]);
-});
+if (typeof document !== 'undefined' && document.getElementById('an-stage')) {
+  main().catch((err) => {
+    console.error(err);
+    showMessage('error', 'The annotation page failed to start', [describeError(err)]);
+  });
+}

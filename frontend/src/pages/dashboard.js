@@ -1,5 +1,5 @@
 import '../styles/dashboard.css';
-import { cancelJob, getDashboard, retryJob } from '../api/index.js';
+import { cancelJob, getDashboard, getMe, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
 import { alphaLevel, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
 import { el } from '../ui/dom.js';
@@ -14,6 +14,32 @@ import { progressBar, stateBadge } from '../ui/jobWidgets.js';
  */
 
 const REFRESH_MS = 5000;
+
+const ROLE_LABELS = { admin: 'an admin', researcher: 'a researcher', laban_expert: 'a Laban expert', viewer: 'a viewer' };
+const ROLE_ORDER = ['admin', 'researcher', 'laban_expert', 'viewer'];
+
+/**
+ * What to tell someone the dashboard API refuses (403), from their roles (GET /api/me/):
+ * a role they do have is named, with links to the pages that role can use; only an account
+ * without any role is sent to a lab admin.
+ */
+export function roleNotice(roles) {
+  const have = ROLE_ORDER.filter((r) => (roles ?? []).includes(r));
+  if (have.includes('admin') || have.includes('researcher')) {
+    return { kind: 'error', title: 'The dashboard could not be loaded', text: 'Your account has the researcher or admin role, but the server refused the dashboard. Reload the page or sign in again.', links: [{ href: '/takes/', text: 'Takes' }] };
+  }
+  if (have.length === 0) {
+    return { kind: 'none', title: 'No role assigned', text: 'Your account has no role yet (viewer, Laban expert, researcher or admin). Ask a lab admin to add you to one.', links: [] };
+  }
+  const links = [{ href: '/takes/', text: have.includes('laban_expert') ? 'Takes — view and annotate' : 'Takes' }];
+  if (have.includes('laban_expert')) links.push({ href: '/surveys/', text: 'Surveys — answer campaigns' });
+  return {
+    kind: 'role',
+    title: 'The dashboard is for researchers and admins',
+    text: `The dashboard is for researchers and admins; you are signed in as ${ROLE_LABELS[have[0]]}.`,
+    links,
+  };
+}
 
 const ui = {
   ready: false,
@@ -51,8 +77,13 @@ async function load() {
   } catch (err) {
     if (mine !== serial) return;
     ui.error = err; // keep the last good data on screen
+    if (err?.status === 403) {
+      ui.loading = false;
+      await showForbidden();
+      return;
+    }
   } finally {
-    if (mine === serial) {
+    if (mine === serial && !ui.forbidden) {
       ui.loading = false;
       render();
       if (ui.data) ui.ready = true;
@@ -93,6 +124,32 @@ function actionButton(job, kind) {
     text: cancel ? 'Cancel' : 'Retry',
     onclick: () => act(job, kind),
   });
+}
+
+/** Replace the page with the role notice; polling stops. */
+async function showForbidden() {
+  ui.forbidden = true;
+  clearTimeout(timer);
+  let roles = [];
+  try {
+    roles = (await getMe())?.roles ?? [];
+  } catch {
+    roles = [];
+  }
+  const n = roleNotice(roles);
+  ui.notice = n;
+  const page = document.querySelector('.dashboard-page') ?? document.body;
+  page.replaceChildren(
+    el('header', { class: 'page-header' }, el('h1', { text: 'Dashboard' })),
+    el(
+      'section',
+      { class: 'panel dash-role-notice', id: 'dash-role-notice', dataset: { kind: n.kind } },
+      el('h2', { text: n.title }),
+      el('p', { text: n.text }),
+      n.links.length ? el('ul', { class: 'dash-role-links' }, n.links.map((l) => el('li', {}, el('a', { class: 'btn', href: l.href, text: l.text })))) : null,
+    ),
+  );
+  document.body.dataset.dashboardReady = 'forbidden';
 }
 
 function messageRow(cols, text, cls = '') {
@@ -310,12 +367,14 @@ function render() {
   renderModels(d);
 }
 
-// Hidden tabs stop polling; coming back refreshes at once.
-document.addEventListener('visibilitychange', () => {
-  if (document.hidden) clearTimeout(timer);
-  else load();
-});
+if (typeof document !== 'undefined' && document.getElementById('tiles')) {
+  // Hidden tabs stop polling; coming back refreshes at once.
+  document.addEventListener('visibilitychange', () => {
+    if (document.hidden) clearTimeout(timer);
+    else if (!ui.forbidden) load();
+  });
 
-window.__dashboard = ui;
-render();
-load();
+  window.__dashboard = ui;
+  render();
+  load();
+}

@@ -23,9 +23,46 @@ const CONTROLS = [
   { value: 'low', label: 'Low take' },
 ];
 
+/**
+ * The POST body from the raw form values. `attention_checks` is a boolean in the API (true
+ * adds an identical-pair and an obvious-pair check per segment), so it is sent as true/false
+ * whatever the shared form helper does with it.
+ */
+export function campaignPayload(raw) {
+  const { payload, errors } = surveyPayload({ ...raw, attention_checks: '0' });
+  if (errors) {
+    delete errors.attention_checks;
+    return Object.keys(errors).length ? { errors } : { payload: withChecks(payload, raw) };
+  }
+  return { payload: withChecks(payload, raw) };
+}
+
+function withChecks(payload, raw) {
+  const v = raw.attention_checks;
+  return { ...payload, attention_checks: v === true || v === 'true' || v === 'on' || v === 1 || v === '1' };
+}
+
+/** Field errors as "Label: message" lines, in form order, for the summary by the submit button. */
+export function errorSummary(map, labels = {}, order = []) {
+  const keys = Object.keys(map ?? {});
+  const rank = (k) => (order.includes(k) ? order.indexOf(k) : order.length);
+  return keys
+    .sort((a, b) => rank(a) - rank(b))
+    .flatMap((k) => {
+      const msgs = Array.isArray(map[k]) ? map[k] : [map[k]];
+      const label = k === 'non_field_errors' ? '' : labels[k] || k.replace(/_/g, ' ');
+      return msgs.map((m) => {
+        const text = typeof m === 'object' && m !== null ? JSON.stringify(m) : String(m);
+        return { key: k, text: label ? `${label}: ${text}` : text };
+      });
+    });
+}
+
 const state = { me: null, roles: new Set(), surveys: [], loading: true, error: null, created: null, segments: [] };
 const $ = (id) => document.getElementById(id);
 const fields = {};
+const labels = {};
+const fieldOrder = [];
 
 function describeError(err) {
   return err?.message || String(err);
@@ -98,6 +135,8 @@ function formField(name, label, control, help = '') {
     errors,
   );
   fields[name] = { node, errors };
+  labels[name] = label;
+  if (!fieldOrder.includes(name)) fieldOrder.push(name);
   return node;
 }
 
@@ -173,7 +212,7 @@ function buildForm() {
   factor.value = 'weight';
   poleOptions(pole, 'weight', 'strong');
   factor.addEventListener('change', () => poleOptions(pole, factor.value, pole.value));
-  const checks = el('input', { type: 'number', id: 'f-attention_checks', min: '0', step: '1', value: '2', class: 'input-number' });
+  const checks = el('input', { type: 'checkbox', id: 'f-attention_checks', checked: true });
   const addSeg = el('button', {
     type: 'button',
     class: 'btn btn-small',
@@ -194,7 +233,12 @@ function buildForm() {
     formField('questions_per_segment', 'Repetitions', reps, 'Questions per alpha, control and segment.'),
     formField('factor', 'Effort factor', factor),
     formField('pole', 'Pole', pole, 'The quality experts judge: “Which motion is more …?”'),
-    formField('attention_checks', 'Attention checks', checks, 'Pairs with an obvious answer, mixed in to check attention.'),
+    formField(
+      'attention_checks',
+      'Attention checks',
+      el('label', { class: 'toggle check-toggle' }, checks, el('span', { text: 'Add attention checks' })),
+      'Adds two questions per segment: an identical pair (the same motion twice) and an obvious pair (the most extrapolated motion against the low take). Answers to them show which experts were not paying attention.',
+    ),
     formField('segments', 'Segments', el('div', {}, el('div', { id: 'segments-table' }), addSeg), 'Optional: frame ranges [from, to) of each phrase in the low and high takes, with an optional factor/pole override.'),
   );
   renderSegmentsTable();
@@ -207,22 +251,53 @@ function clearErrors() {
     f.errors.replaceChildren();
   }
   $('form-error').hidden = true;
+  $('form-error').replaceChildren();
+  const sum = $('error-summary');
+  if (sum) sum.remove();
 }
 
 function showErrors(map) {
-  const other = [];
+  let first = null;
   for (const [key, msgs] of Object.entries(map)) {
     const list = Array.isArray(msgs) ? msgs.map(String) : [typeof msgs === 'object' ? JSON.stringify(msgs) : String(msgs)];
     const f = fields[key];
     if (f?.node) {
       f.node.classList.add('has-error');
       f.errors.replaceChildren(...list.map((m) => el('li', { text: m })));
-    } else other.push(...list);
+      if (!first || fieldOrder.indexOf(key) < fieldOrder.indexOf(first)) first = key;
+    }
   }
-  if (other.length) {
-    $('form-error').replaceChildren(...other.map((m) => el('div', { text: m })));
+  // Every error, field or not, is listed at the top of the form (each line jumps to its
+  // field) and counted next to the submit button, so none is hidden below the fold.
+  const lines = errorSummary(map, labels, fieldOrder);
+  if (lines.length) {
+    const jump = (key) => (e) => {
+      e.preventDefault();
+      focusField(key);
+    };
+    $('form-error').replaceChildren(
+      el('div', { class: 'form-error-title', text: lines.length === 1 ? 'The campaign was not created:' : `The campaign was not created (${lines.length} problems):` }),
+      el('ul', { class: 'form-error-list' }, lines.map((l) => el('li', {}, fields[l.key]?.node ? el('a', { href: `#f-${l.key}`, onclick: jump(l.key), text: l.text }) : l.text))),
+    );
     $('form-error').hidden = false;
+    const names = [...new Set(lines.map((l) => l.key))].map((k) => (k === 'non_field_errors' ? null : labels[k] || k)).filter(Boolean);
+    const summary = el(
+      'span',
+      { class: 'error-summary', id: 'error-summary', role: 'alert' },
+      names.length ? `Fix ${names.length === 1 ? 'this field' : `these ${names.length} fields`}: ${names.join(', ')}` : lines[0].text,
+    );
+    $('submit-status').after(summary);
   }
+  if (first) focusField(first);
+  else $('form-error').scrollIntoView({ behavior: 'smooth', block: 'center' });
+}
+
+function focusField(key) {
+  const f = fields[key];
+  if (!f?.node) return;
+  f.node.scrollIntoView({ behavior: 'smooth', block: 'center' });
+  const control = f.node.querySelector('input, select, textarea, button');
+  if (control) control.focus({ preventScroll: true });
 }
 
 function readForm() {
@@ -236,7 +311,7 @@ function readForm() {
     questions_per_segment: i.reps.value,
     factor: i.factor.value,
     pole: i.pole.value,
-    attention_checks: i.checks.value,
+    attention_checks: i.checks.checked,
     segments: state.segments,
   };
 }
@@ -244,7 +319,7 @@ function readForm() {
 async function submit(e) {
   e.preventDefault();
   clearErrors();
-  const { payload, errors } = surveyPayload(readForm());
+  const { payload, errors } = campaignPayload(readForm());
   if (errors) {
     showErrors(errors);
     return;
@@ -321,6 +396,11 @@ async function main() {
   await loadList();
   if (isResearcher()) {
     buildForm();
+    // Test hook: pick the low/high takes without driving the search pickers.
+    state.setTakes = (lowId, highId) => {
+      fields.inputs.low.setValue([String(lowId)]);
+      fields.inputs.high.setValue([String(highId)]);
+    };
     $('survey-form').addEventListener('submit', submit);
     const toggle = $('toggle-create');
     toggle.hidden = false;
@@ -338,8 +418,10 @@ async function main() {
   state.ready = true;
 }
 
-main().catch((err) => {
-  console.error(err);
-  $('surveys-error').textContent = describeError(err);
-  $('surveys-error').hidden = false;
-});
+if (typeof document !== 'undefined' && document.getElementById('surveys-body')) {
+  main().catch((err) => {
+    console.error(err);
+    $('surveys-error').textContent = describeError(err);
+    $('surveys-error').hidden = false;
+  });
+}
