@@ -112,6 +112,10 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
                 {
                     "imported": serializers.IntegerField(),
                     "ids": serializers.ListField(child=serializers.IntegerField()),
+                    "duplicates": serializers.ListField(
+                        child=serializers.IntegerField(),
+                        help_text="rows already stored (the same file imported again)",
+                    ),
                 },
             )
         },
@@ -130,11 +134,12 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
             raise ServiceError(
                 "the file is not UTF-8 text", fields={"file": ["not UTF-8"]}
             ) from exc
+        skipped: list[int] = []
         created = services.import_annotations(
-            annotator=request.user, rows=services.parse_import(text, fmt)
+            annotator=request.user, rows=services.parse_import(text, fmt), skipped=skipped
         )
         return Response(
-            {"imported": len(created), "ids": [a.pk for a in created]},
+            {"imported": len(created), "ids": [a.pk for a in created], "duplicates": skipped},
             status=status.HTTP_201_CREATED,
         )
 

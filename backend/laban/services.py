@@ -347,23 +347,49 @@ def _numbers(numbers: list[int]) -> str:
     return f"row{'s' if len(numbers) > 1 else ''} {shown}{more}"
 
 
-def import_annotations(*, annotator: Any, rows: list[dict[str, Any]]) -> list[EffortAnnotation]:
+def _same_as_stored(owner: Any, take: Take, data: dict[str, Any], new: list[int]) -> bool:
+    """Whether ``owner`` already had this very annotation on ``take`` before this import
+    (``new``: the ids it created so far), i.e. the same file is imported again."""
+    match = {k: data.get(k, _IMPORT_DEFAULTS.get(k)) for k in _WRITABLE if k != "segment"}
+    stored = EffortAnnotation.objects.filter(annotator=owner, take=take, **match)
+    return stored.exclude(pk__in=new).exists()
+
+
+#: What a row that leaves a field out stores (the model's defaults), for the duplicate check.
+_IMPORT_DEFAULTS: dict[str, Any] = {
+    "body_region": "whole_body",
+    **dict.fromkeys(FACTORS, 0.0),
+    "state_drive": "",
+    "confidence": None,
+    "comment": "",
+}
+
+
+def import_annotations(
+    *, annotator: Any, rows: list[dict[str, Any]], skipped: list[int] | None = None
+) -> list[EffortAnnotation]:
     """All rows or none: one bad row (range, value, annotator) rejects the whole file.
 
-    ``annotator`` is the importing user; each row is credited as :func:`_credit` decides.
+    ``annotator`` is the importing user; each row is credited as :func:`_credit` decides. A
+    row identical to an annotation its annotator already has on the take (the same file
+    imported again) is not stored twice: its number goes to ``skipped``.
     """
     credited = _credit(annotator, rows)
     # An id no column can hold names no take (and would overflow the query): "no such take".
     ids = {r["take"] for r in rows if isinstance(r.get("take"), int) and 0 <= r["take"] <= MAX_ID}
     takes = {t.pk: t for t in Take.objects.filter(pk__in=ids)}
     with transaction.atomic():
-        created = []
+        created: list[EffortAnnotation] = []
         for i, (row, owner) in enumerate(zip(rows, credited, strict=True), start=1):
             data = {k: v for k, v in row.items() if k not in ("take", "annotator", "_row")}
             where = row.get("_row") or f"row {i}"
             take = takes.get(row["take"])
             if take is None:
                 raise ServiceError(f"{where}: no such take", fields={"row": [i]})
+            if _same_as_stored(owner, take, data, [a.pk for a in created]):
+                if skipped is not None:
+                    skipped.append(i)
+                continue
             try:
                 created.append(
                     create_annotation(annotator=owner, take=take, data=data, user=annotator)

@@ -137,6 +137,11 @@ describe('annotate page helpers', async () => {
     expect(page.canEditSegment(seg, { username: 'rex', roles: ['researcher'] })).toBe(true);
     expect(page.canEditSegment(seg, { username: 'vic', roles: ['viewer'] })).toBe(false);
   });
+  it('says how many rows an import stored and skipped', () => {
+    expect(page.importSummary({ imported: 2, duplicates: [] }, 'a.csv')).toBe('Imported 2 annotations from a.csv.');
+    expect(page.importSummary({ imported: 0, duplicates: [1] }, 'a.csv')).toBe('Imported 0 annotations from a.csv. 1 row was already stored and skipped.');
+    expect(page.importSummary({ imported: 1, duplicates: [1, 2] }, 'b.json')).toMatch(/^Imported 1 annotation from b\.json\. 2 rows were/);
+  });
   it('shows alpha where defined and r_wg, marked, where alpha is undefined', () => {
     expect(page.agreementCell({ alpha: 0.85, rwg: 0.2 }, 3)).toMatchObject({ text: '0.85', cls: 'ag-good' });
     const r = page.agreementCell({ alpha: null, rwg: 0.99 }, 3);

@@ -240,7 +240,9 @@ def test_annotations_export_and_import_as_csv_and_json(take, researcher):
         format="multipart",
     )
     assert response.status_code == 201, response.json()
-    assert EffortAnnotation.objects.filter(annotator__username="ann", space=0.25).count() == 2
+    # ann's own annotation is already stored: the row is reported, not stored twice.
+    assert (response.json()["imported"], response.json()["duplicates"]) == (0, [1])
+    assert EffortAnnotation.objects.filter(annotator__username="ann", space=0.25).count() == 1
     for row in rows:
         row["annotator"] = ""  # one's own rows, without a name: credited to the importer
     response = bob.post(

@@ -57,6 +57,17 @@ def test_an_expert_imports_their_own_rows_and_rows_without_an_annotator(take):
     ]
 
 
+def test_importing_the_same_file_again_stores_nothing_twice(take):
+    expert = client_of(make_user("laban_expert", "ann"))
+    text = HEADER + row(take, "ann") + row(take, "ann", space=-0.25)
+    first = upload(expert, "a.csv", text).json()
+    assert (first["imported"], first["duplicates"]) == (2, [])
+    again = upload(expert, "a.csv", text + row(take, "ann", space=0.75))
+    assert again.status_code == 201, again.json()
+    assert (again.json()["imported"], again.json()["duplicates"]) == (1, [1, 2])
+    assert EffortAnnotation.objects.count() == 3
+
+
 @pytest.mark.parametrize("role", ["researcher", "admin"])
 def test_researchers_and_admins_import_a_study_credited_to_its_experts(take, role, users):
     make_user("laban_expert", "lma_expert2")

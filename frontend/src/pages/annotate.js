@@ -178,6 +178,14 @@ export function splitTarget(segments, frame, frameCount) {
   return plan.create[0] ?? null;
 }
 
+/** The status line after an import: how many were stored, and rows already there. */
+export function importSummary(res, fileName) {
+  const n = res?.imported ?? 0;
+  const dup = Array.isArray(res?.duplicates) ? res.duplicates.length : 0;
+  const again = dup ? ` ${dup} row${dup === 1 ? ' was' : 's were'} already stored and skipped.` : '';
+  return `Imported ${n} annotation${n === 1 ? '' : 's'} from ${fileName}.${again}`;
+}
+
 /** Download file name for the annotation export of a take. */
 export function exportFileName(take, format) {
   return `annotations-take-${take}.${format === 'json' ? 'json' : 'csv'}`;
@@ -1062,7 +1070,7 @@ function bindIo() {
     status.textContent = `Importing ${file.name}…`;
     try {
       const res = await importAnnotations(file);
-      status.textContent = `Imported ${res?.imported ?? 0} annotation${res?.imported === 1 ? '' : 's'} from ${file.name}.`;
+      status.textContent = importSummary(res, file.name);
       state.annotations = await listAnnotations(state.takeId);
       renderTimeline();
       loadAgreement();
