@@ -104,9 +104,22 @@ def labels_object(value: Any) -> dict[str, Any]:
 
 
 class TakeUpdateSerializer(serializers.ModelSerializer):
+    """What PATCH /api/takes/{id}/ may change. Any other field (``skeleton``, ``fps``, ...)
+    is refused by name rather than silently dropped, so a client knows nothing changed."""
+
     class Meta:
         model = Take
         fields = ["name", "content", "style", "intensity", "labels"]
+
+    def to_internal_value(self, data: Any) -> Any:
+        if hasattr(data, "keys"):
+            fixed = sorted(k for k in data if k not in self.Meta.fields)
+            if fixed:
+                editable = ", ".join(self.Meta.fields)
+                raise serializers.ValidationError(
+                    {k: [f"cannot be changed here; editable fields: {editable}"] for k in fixed}
+                )
+        return super().to_internal_value(data)
 
     def validate_labels(self, value: Any) -> dict[str, Any]:
         return labels_object(value)

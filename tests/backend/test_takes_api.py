@@ -266,6 +266,14 @@ def test_metadata_can_be_corrected_after_import(researcher, synthetic_bvh):
     response = researcher.patch(f"/api/takes/{take_id}/", {"intensity": "low", "style": "tired"})
     assert response.status_code == 200 and response.json()["intensity"] == "low"
     assert_error_shape(researcher.patch(f"/api/takes/{take_id}/", {"intensity": "loud"}), 400)
+    # A field PATCH cannot change is refused by name, not dropped with a 200.
+    skeleton = Take.objects.get(pk=take_id).skeleton_id
+    body = assert_error_shape(
+        researcher.patch(f"/api/takes/{take_id}/", {"skeleton": 99, "style": "x"}), 400
+    )
+    assert "skeleton" in body["fields"] and "editable fields" in body["message"]
+    take = Take.objects.get(pk=take_id)
+    assert (take.skeleton_id, take.style) == (skeleton, "tired")
 
 
 # ------------------------------------------------------------------ bad input: 4xx, no row, no file
