@@ -324,8 +324,10 @@ class BandMixParams(serializers.Serializer):
     take_a = SkeletonTake(help_text="take whose low bands and root are kept (e.g. low intensity)")
     take_b = SkeletonTake(help_text="take mixed in (e.g. high intensity)")
     deltas = numbers(
-        lo=-2.0, hi=3.0, help_text="per band, highest first: 0 keeps take_a, 1 takes take_b"
-    )
+        lo=-2.0, hi=3.0,
+        help_text="per band, highest first, the dissertation's delta (7.3): 1 keeps take_a's "
+        "band, 0 takes take_b's, between blends; bands after the list keep take_a's",
+    )  # fmt: skip
     levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:

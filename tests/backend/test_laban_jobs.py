@@ -239,7 +239,23 @@ def test_band_mix_makes_a_generated_take_from_both_inputs(researcher):
     plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
     assert "mix-energy" in plots and sum(i.startswith("mix-") for i in plots) == 4
     line = next(p for i, p in plots.items() if i != "mix-energy")
-    assert [s["name"] for s in line["series"]] == ["a", "b", "mix"]
+    assert [s["name"] for s in line["series"]] == ["a (aligned)", "b (aligned)", "mix"]
+    # delta 1 keeps take_a's band (7.3), 0 takes take_b's: on the mix's clock the mix's energy
+    # in L0 is nearer a's, in L2 nearer b's (rows per joint: a, b, mix). Nearer on a log
+    # scale: decomposing the mix again spreads each band into its neighbours.
+    z = np.log10(np.maximum(np.asarray(plots["mix-energy"]["z"], dtype=float), 1e-12))
+    labels = plots["mix-energy"]["x_ticks"]
+    l0, l2 = labels.index("L0"), labels.index("L2")
+    checked = 0
+    for ea, eb, em in (z[i : i + 3] for i in range(0, len(z), 3)):
+        if abs(ea[l0] - eb[l0]) > 0.3:  # the inputs differ there by 2x or more
+            assert abs(em[l0] - ea[l0]) < abs(em[l0] - eb[l0])
+            checked += 1
+        if abs(ea[l2] - eb[l2]) > 0.3:
+            assert abs(em[l2] - eb[l2]) < abs(em[l2] - ea[l2])
+            checked += 1
+    assert checked >= 2
+    assert "keeps take_a" in plots["mix-energy"]["note"]
 
 
 def test_interpolate_reproduces_the_inputs_at_alpha_0_and_1(researcher):

@@ -10,6 +10,7 @@ from django.db import transaction
 from learning import services as job_services
 from learning.job_types import neutral_reference_takes
 from learning.models import Job, TrainedModel
+from motionlab.kinematics import Motion
 from motionlab.laban import features as lf
 from motionlab.laban import intensity as li
 from motions import services as motion_services
@@ -369,6 +370,7 @@ def _compare_bands(
     joints: list[str],
     levels: int | None,
     colors: dict[str, str],
+    note: str = "",
 ) -> None:
     """Plots of a band job's inputs beside its output, for the result page.
 
@@ -421,6 +423,7 @@ def _compare_bands(
             ticks,
             "band",
             "joint · take",
+            note=note,
         )
     )
 
@@ -430,7 +433,8 @@ def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
 
     (a_take, a), (b_take, b) = load_takes([job.params["take_a"], job.params["take_b"]])
     ctx.progress(0.2, "aligning and mixing bands")
-    mixed = style.band_mix(a, b, job.params["deltas"], levels=job.params.get("levels"))
+    path = style.align(a, b)
+    mixed = style.band_mix(a, b, job.params["deltas"], levels=job.params.get("levels"), path=path)
     take = save_generated(
         job,
         mixed,
@@ -439,11 +443,20 @@ def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
         deltas=job.params["deltas"],
     )
     ctx.progress(0.8, "plots")
+    # The inputs on the mix's own (DTW-warped) clock, so that a band taken from one input
+    # shows that input's energy in the mix's row.
+    warped = {
+        f"{k} (aligned)": Motion(m.skeleton, m.frame_time, m.rotations[path[:, i]],
+                                 m.translations[path[:, i]])
+        for i, (k, m) in enumerate((("a", a), ("b", b)))
+    }  # fmt: skip
     _compare_bands(
-        ctx, "mix", {"a": a, "b": b, "mix": mixed}, most_active_joints(a, 3),
-        job.params.get("levels"), {"a": "#2e86ab", "b": "#e4572e", "mix": "#111111"},
+        ctx, "mix", {**warped, "mix": mixed}, most_active_joints(a, 3), job.params.get("levels"),
+        {"a (aligned)": "#2e86ab", "b (aligned)": "#e4572e", "mix": "#111111"},
+        note="delta 1 keeps take_a's band (the dissertation's low), 0 takes take_b's; the "
+        "inputs are shown DTW-aligned, on the mix's clock",
     )  # fmt: skip
-    return {"takes": [take.pk], "frames": mixed.n_frames}
+    return {"takes": [take.pk], "frames": mixed.n_frames, "alignment_frames": int(path.shape[0])}
 
 
 def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
@@ -460,6 +473,9 @@ def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
     _compare_bands(
         ctx, "gain", {"input": motion, "output": out}, (joints or most_active_joints(motion))[:4],
         None, {"input": "#888888", "output": "#2e86ab"},
+        note="the output's bands are measured by decomposing it again; Laplacian-pyramid bands "
+        "are not orthogonal, so a gain on one band also shows in its neighbours (a gain of 1 "
+        "everywhere reproduces the take)",
     )  # fmt: skip
     return {"takes": [take.pk], "frames": out.n_frames}
 

@@ -47,6 +47,7 @@ __all__ = [
     "BandTable",
     "GroupTimeNormalization",
     "MotionBands",
+    "align",
     "band_decompose",
     "band_gain",
     "band_labels",
@@ -184,6 +185,11 @@ def band_gain(
     return Motion(m.skeleton, m.frame_time, q, m.translations.copy())
 
 
+def align(a: Motion, b: Motion, window: int | None = None) -> IntArray:
+    """The DTW path :func:`band_mix` aligns ``a`` and ``b`` on (geodesic cost, all joints)."""
+    return sdtw.dtw(a.rotations, b.rotations, metric="geodesic", window=window)[1]
+
+
 def band_mix(
     a: Motion,
     b: Motion,
@@ -192,6 +198,7 @@ def band_mix(
     joints: Joints = None,
     levels: int | None = None,
     timing: Literal["aligned", "a"] = "aligned",
+    path: ArrayLike | None = None,
 ) -> Motion:
     """Mix two takes band by band after aligning them with DTW (7.3).
 
@@ -206,11 +213,12 @@ def band_mix(
     the root translation come from ``a``. ``timing="aligned"`` returns the common warped axis
     (so all deltas 1 give ``warp(a)``, all 0 with ``fb + 1`` entries ``warp(b)``);
     ``timing="a"`` resamples it onto ``a``'s frames as :func:`interpolation.interpolate` does.
+    ``path`` is a precomputed alignment (:func:`align`) to reuse.
     """
     check_compatible(_check_motion(a, "a"), _check_motion(b, "b"), ("a", "b"))
     if timing not in ("aligned", "a"):
         raise ValueError(f"timing must be 'aligned' or 'a'; got {timing!r}")
-    _, path = sdtw.dtw(a.rotations, b.rotations, metric="geodesic", window=window)
+    path = align(a, b, window) if path is None else np.asarray(path, dtype=np.intp)
     idx = joint_indices(a.skeleton, joints)
     qa = a.rotations[path[:, 0]]
     qb = b.rotations[path[:, 1]]
