@@ -300,17 +300,20 @@ def test_interpolate_refuses_alphas_outside_the_range(researcher):
 def test_timenorm_groups_by_intensity_and_fits_the_band_regression(researcher):
     takes = [
         synthetic_take("punch", level, seed)
-        for seed, level in enumerate(["low", "high", "low", "high"])
+        for seed, level in enumerate(["low", "high", "low", "high", "high"])
     ]
     job = submit(
         researcher, "timenorm", takes=[t.pk for t in takes], length=200, joints=["RightForeArm"]
     )
     assert job.state == "succeeded", job.error
     assert sorted(job.result["groups"]) == ["high", "low"]
-    assert job.result["counts"] == {"low": 2, "high": 2}
+    assert job.result["counts"] == {"low": 2, "high": 3}
     assert len(job.result["band_regression"]["pairs"]) == 2
-    ids = {p["id"] for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
-    assert {"timenorm-RightForeArm", "band-regression"} <= ids
+    # The third high take has no low partner: named, not silently left out.
+    assert job.result["unpaired_takes"] == [takes[4].pk]
+    plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert {"timenorm-RightForeArm", "band-regression"} <= set(plots)
+    assert f"takes {takes[4].pk}" in plots["band-regression"]["note"]
 
 
 def test_personality_train_and_apply_on_style_labels(researcher):

@@ -540,6 +540,10 @@ def handle_timenorm(job: Job, ctx: JobContext) -> dict[str, Any]:
     highs = [(t, m) for t, m in items if t.intensity == Take.Intensity.HIGH]
     lows = [(t, m) for t, m in items if t.intensity == Take.Intensity.LOW]
     pairs = _pairs(highs, lows)
+    paired = {t.pk for pair in pairs for t, _ in pair}
+    unpaired = sorted(t.pk for t, _ in highs + lows if t.pk not in paired)
+    if unpaired:
+        result["unpaired_takes"] = unpaired
     if pairs:
         ctx.progress(0.6, "band regression high -> low")
         reg = style.band_regression(
@@ -565,7 +569,14 @@ def handle_timenorm(job: Job, ctx: JobContext) -> dict[str, Any]:
                 list(reg.joint_names),
                 "band",
                 "joint",
-                note="1 keeps the band; < 1 damps it",
+                note="1 keeps the band; < 1 damps it. Each coefficient is a least-squares fit "
+                f"over the time-normalised frames of {len(pairs)} high/low pair"
+                f"{'s' if len(pairs) != 1 else ''} (same performer and content)"
+                + (
+                    f"; left out for want of a partner: takes {', '.join(map(str, unpaired))}"
+                    if unpaired
+                    else ""
+                ),
             )
         )
     return result
