@@ -73,8 +73,10 @@ def test_intensity_train_reports_cv_metrics_and_stores_a_json_model(researcher, 
     model = TrainedModel.objects.get(pk=result["model"])
     assert model.training_takes.count() == 6
     assert job_services.load_model_artifact(model)["kind"] == "IntensityClassifier"
-    plot_ids = {p["id"] for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
-    assert {"projection", "lle", "confusion"} <= plot_ids
+    plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert {"projection", "lle", "confusion"} <= set(plots)
+    assert "in-sample" in plots["projection"]["note"]  # not mistaken for a held-out result
+    assert "warnings" not in result  # CV beats the baseline here
 
     classify = researcher.post(
         "/api/jobs/",

@@ -90,7 +90,9 @@ def _projection_plot(
         "time (s)",
         "w · x (above the threshold: high)",
         lines,
-        note=f"threshold {float(model.threshold_):.3g}",
+        note=f"threshold {float(model.threshold_):.3g}. The model fitted on all these takes "
+        "(in-sample): a clean split here does not say it generalises; the cross-validated "
+        "accuracies in the result do",
         threshold=float(model.threshold_),
     )
 
@@ -184,10 +186,20 @@ def handle_intensity_train(job: Job, ctx: JobContext) -> dict[str, Any]:
         job=job,
         user=job.created_by,
     )
+    warnings = []
+    base = report["baseline"]
+    if report["take_accuracy"] < base["take_accuracy"]:
+        warnings.append(
+            f"cross-validated take accuracy {report['take_accuracy']:.2f} is below the "
+            f"mean-speed baseline's {base['take_accuracy']:.2f}: with these takes the feature "
+            "set does not generalise across takes; try reference 'neutral' with neutral takes "
+            "of the movement, or more takes"
+        )
     return {
         "model": model.pk,
         "cv_accuracy": report["cv_accuracy"],
         "take_accuracy": report["take_accuracy"],
+        **({"warnings": warnings} if warnings else {}),
         "fisher_ratio": report["fisher_ratio"],
         "confusion": report["confusion"],
         "baseline": _without_predictions(report["baseline"]),
