@@ -308,8 +308,12 @@ class BandsParams(serializers.Serializer):
 
     title = "Frequency bands of a take"
     take = SkeletonTake(help_text="the take")
-    joints = joint_names(help_text="joint names (default: a few arm and trunk joints)")
-    levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
+    joints = joint_names(help_text="joint names (default: the take's most active joints)")
+    levels = serializers.IntegerField(
+        required=False, min_value=1, max_value=16,
+        help_text="band-pass levels, finest first (default and most: as many as the take's "
+        "length allows, at most 16)",
+    )  # fmt: skip
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         _check_joints([attrs["take"]], attrs.get("joints"))
@@ -766,11 +770,9 @@ def _field_kind(field: serializers.Field) -> str:
         child = field.child
         if isinstance(child, serializers.PrimaryKeyRelatedField):
             return "takes"
-        return (
-            "numbers"
-            if isinstance(child, serializers.FloatField | serializers.IntegerField)
-            else "object"
-        )
+        if isinstance(child, serializers.FloatField | serializers.IntegerField):
+            return "numbers"
+        return "strings" if isinstance(child, serializers.CharField) else "object"
     if isinstance(field, serializers.BooleanField):
         return "boolean"
     if isinstance(field, serializers.ChoiceField):

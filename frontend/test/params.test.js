@@ -31,6 +31,15 @@ describe('params parsing', () => {
     expect(parseField(fields[6], '{bad').error).toMatch(/^Invalid JSON/);
   });
 
+  it('reads a list of names from commas or a JSON list', () => {
+    const joints = { name: 'joints', kind: 'strings', required: false };
+    expect(parseField(joints, 'RightArm, RightForeArm ,')).toEqual({ value: ['RightArm', 'RightForeArm'] });
+    expect(parseField(joints, '["Hips", "Spine"]')).toEqual({ value: ['Hips', 'Spine'] });
+    expect(parseField(joints, ' , ')).toEqual({ omit: true });
+    expect(parseField(joints, '')).toEqual({ omit: true });
+    expect(toRaw(joints, ['A', 'B'])).toBe('A, B');
+  });
+
   it('collects params and errors', () => {
     const raw = initialRaw(fields);
     raw.low_take = '11';

@@ -36,6 +36,17 @@ def test_submitting_a_job_answers_202_with_its_id(researcher, take):
     assert polled["type"] == "positions"
 
 
+def test_job_types_describe_each_field_by_the_input_it_needs(researcher):
+    """The form builds its inputs from these kinds: a list of joint names is "strings" (a
+    comma-separated text box), not a JSON object box."""
+    types = {t["type"]: t for t in researcher.get("/api/job-types/").json()["types"]}
+    kinds = {t: {f["name"]: f["kind"] for f in d["fields"]} for t, d in types.items()}
+    assert kinds["bands"]["joints"] == kinds["band_gain"]["joints"] == "strings"
+    assert kinds["interpolate"]["alphas"] == "numbers"
+    assert kinds["intensity_train"]["high_takes"] == "takes"
+    assert kinds["spine_train"]["params"] == "object"
+
+
 def test_an_unknown_job_type_is_refused(researcher):
     error = assert_error_shape(researcher.post("/api/jobs/", {"type": "teleport"}), 400)
     assert "type" in error["fields"]

@@ -83,6 +83,8 @@ function fieldInput(field, raw) {
         preview,
       );
     }
+    case 'strings':
+      return el('input', { type: 'text', id, value: Array.isArray(raw) ? raw.join(', ') : raw, placeholder: 'comma-separated names, e.g. RightArm, RightForeArm', oninput: (e) => setRaw(field.name, e.target.value) });
     case 'choice':
       return el(
         'select',
@@ -118,7 +120,7 @@ function showFieldErrors(name, messages) {
   slot.querySelector('.field-errors').replaceChildren(...messages.map((m) => el('li', { text: m })));
 }
 
-const KIND_HINT = { take: 'take', takes: 'takes', model: 'model', models: 'models', number: 'number', numbers: 'numbers', string: 'text', choice: 'choice', boolean: 'yes / no', object: 'JSON' };
+const KIND_HINT = { take: 'take', takes: 'takes', model: 'model', models: 'models', number: 'number', numbers: 'numbers', strings: 'names', string: 'text', choice: 'choice', boolean: 'yes / no', object: 'JSON' };
 
 function renderFields() {
   const type = currentType();

@@ -42,6 +42,7 @@ export function toRaw(field, value) {
     case 'models':
       return (Array.isArray(value) ? value : parseIdList(String(value))).map(String);
     case 'numbers':
+    case 'strings':
       return Array.isArray(value) ? value.join(', ') : String(value);
     case 'object':
       return typeof value === 'string' ? value : JSON.stringify(value, null, 2);
@@ -97,6 +98,20 @@ export function parseField(field, raw) {
       if (r.error) return r;
       if (r.value.length === 0) return field.required ? { error: 'This field is required.' } : { omit: true };
       return r;
+    }
+    case 'strings': {
+      // Names separated by commas (joint names have no commas); a JSON list is taken as is.
+      const text = String(raw).trim();
+      if (text.startsWith('[')) {
+        try {
+          const list = JSON.parse(text);
+          if (Array.isArray(list)) return { value: list.map((v) => String(v).trim()).filter(Boolean) };
+        } catch {
+          /* fall through to the comma rule */
+        }
+      }
+      const names = text.split(',').map((v) => v.trim()).filter(Boolean);
+      return names.length ? { value: names } : field.required ? { error: 'This field is required.' } : { omit: true };
     }
     case 'object':
       try {
