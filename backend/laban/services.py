@@ -350,19 +350,11 @@ def _numbers(numbers: list[int]) -> str:
 def _same_as_stored(owner: Any, take: Take, data: dict[str, Any], new: list[int]) -> bool:
     """Whether ``owner`` already had this very annotation on ``take`` before this import
     (``new``: the ids it created so far), i.e. the same file is imported again."""
-    match = {k: data.get(k, _IMPORT_DEFAULTS.get(k)) for k in _WRITABLE if k != "segment"}
+    # A field the row leaves out is stored with the model's default: compare with that.
+    defaults = {f.name: f.get_default() for f in EffortAnnotation._meta.concrete_fields}
+    match = {k: data[k] if k in data else defaults[k] for k in _WRITABLE if k != "segment"}
     stored = EffortAnnotation.objects.filter(annotator=owner, take=take, **match)
     return stored.exclude(pk__in=new).exists()
-
-
-#: What a row that leaves a field out stores (the model's defaults), for the duplicate check.
-_IMPORT_DEFAULTS: dict[str, Any] = {
-    "body_region": "whole_body",
-    **dict.fromkeys(FACTORS, 0.0),
-    "state_drive": "",
-    "confidence": None,
-    "comment": "",
-}
 
 
 def import_annotations(

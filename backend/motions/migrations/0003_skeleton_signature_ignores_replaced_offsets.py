@@ -10,27 +10,17 @@ ones come from each take's own stored translations).
 
 from collections import defaultdict
 
-import numpy as np
 from django.db import migrations
 
 
 def resign_and_merge(apps, schema_editor):
-    from motionlab import kinematics
-    from motions.services import skeleton_signature
+    from motions.services import skeleton_from_row, skeleton_signature
 
     Skeleton = apps.get_model("motions", "Skeleton")
     Take = apps.get_model("motions", "Take")
     groups = defaultdict(list)
     for row in Skeleton.objects.order_by("id"):
-        skel = kinematics.Skeleton(
-            names=tuple(row.joint_names),
-            parents=np.asarray(row.parents, dtype=np.int64),
-            offsets=np.asarray(row.offsets, dtype=np.float64).reshape(-1, 3),
-            channels=tuple(tuple(c) for c in row.channels),
-            end_sites=np.asarray(row.end_sites, dtype=np.float64).reshape(-1, 3),
-            end_site_parents=np.asarray(row.end_site_parents, dtype=np.int64),
-        )
-        groups[skeleton_signature(skel)].append(row)
+        groups[skeleton_signature(skeleton_from_row(row))].append(row)
     for signature, rows in groups.items():
         keep, others = rows[0], rows[1:]
         if others:
