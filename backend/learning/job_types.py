@@ -391,6 +391,15 @@ class InterpolateParams(serializers.Serializer):
         help_text=f"alphas in [-2, 2] (at most {MAX_ALPHAS})",
     )
     timing = serializers.ChoiceField(choices=("low", "high", "blend"), default="blend")
+    feet = serializers.ChoiceField(
+        choices=("contact", "free"),
+        default="contact",
+        help_text=(
+            "contact: where both takes plant a foot, the result plants it too (leg IK, the "
+            "body lowered where a leg cannot reach), so extrapolated feet neither float, sink "
+            "nor slide; free: the plain per-joint slerp"
+        ),
+    )
 
     def validate_alphas(self, value: list[float]) -> list[float]:
         if not value or any(not -2.0 <= a <= 2.0 for a in value):

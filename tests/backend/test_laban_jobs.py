@@ -284,6 +284,38 @@ def test_interpolate_reproduces_the_inputs_at_alpha_0_and_1(researcher):
     assert generated.provenance["alpha"] == 2.0 and generated.source == "generated"
 
 
+def test_interpolate_plants_the_feet_by_default_and_reports_it(researcher):
+    low, high = synthetic_take("wave", "low", 5), synthetic_take("wave", "high", 6)
+    job = submit(
+        researcher, "interpolate", low_take=low.pk, high_take=high.pk, alphas=[0.0, 2.0],
+        timing="low",
+    )  # fmt: skip
+    assert job.state == "succeeded", job.error
+    feet = job.result["feet"]
+    assert feet["mode"] == "contact" and feet["note"] is None
+    assert [r["alpha"] for r in feet["per_alpha"]] == [0.0, 2.0]
+    assert feet["per_alpha"][0] == {"alpha": 0.0, "frames": 0, "max_correction": 0.0,
+                                    "max_drop": 0.0}  # fmt: skip
+    generated = Take.objects.get(pk=job.result["takes"][1])
+    assert generated.provenance["feet"] == "contact"
+    free = submit(
+        researcher, "interpolate", low_take=low.pk, high_take=high.pk, alphas=[2.0], feet="free"
+    )
+    assert free.result["feet"]["mode"] == "free"
+    assert free.result["feet"]["per_alpha"][0]["frames"] == 0
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {
+                "type": "interpolate",
+                "params": {"low_take": low.pk, "high_take": high.pk, "feet": "glued"},
+            },
+        ),  # fmt: skip
+        400,
+    )
+    assert "feet" in str(error["fields"])
+
+
 def test_interpolate_refuses_alphas_outside_the_range(researcher):
     low, high = synthetic_take("wave", "low", 5), synthetic_take("wave", "high", 6)
     error = assert_error_shape(

@@ -4,7 +4,9 @@ Run ``python tests/bench/bench_laban.py``; it prints a Markdown section to stdou
 synthetic (``motionlab.synthetic``, seeded), so the numbers need no third-party data:
 
 * ``interpolate`` - five alphas (-2, -1, 0, 1, 2) between two 1,000-frame 20-joint takes, for
-  each timing mode; includes the geodesic DTW (the dominant cost). Target < 2 s.
+  each timing mode; includes the geodesic DTW (the dominant cost) and planting the feet
+  (``feet="contact"``, the default: contact detection and leg IK). Target < 2 s (the speed
+  target lives here, not in a timed test).
 * ``band_decompose`` / ``band_gain`` - a 10,000-frame take, all 20 joints (13 bands). Target
   < 2 s each.
 

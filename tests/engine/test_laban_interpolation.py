@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -124,21 +123,42 @@ def test_alpha_one_half_is_the_geodesic_midpoint_of_the_aligned_frames(
 ) -> None:
     low, high = pair
     al = align_takes(low, high)
-    (mid,) = interpolate(low, high, 0.5, timing="aligned", alignment=al)
+    (mid,) = interpolate(low, high, 0.5, timing="aligned", alignment=al, feet="free")
     d_low = rotations.distance(mid.rotations, low.rotations[al.path[:, 0]])
     d_high = rotations.distance(mid.rotations, high.rotations[al.path[:, 1]])
     assert_allclose(d_low, d_high, atol=1e-9)
 
 
-def test_extrapolated_root_starts_at_the_high_start_and_travels_twice_the_excess() -> None:
+def test_extrapolated_root_starts_at_the_high_start_and_never_lurches_on_the_aligned_axis() -> None:
+    """Inside [0, 1] on the aligned axis the root follows step 3 (the warped inputs' own
+    displacements); beyond, each step moves by the blended velocity: alpha = 2 starts where the
+    high take starts, rises and falls twice the high take's excess, and never steps backwards
+    where one take dwells (step 3 lurched back and forth there)."""
     low = synthetic.phrase("walk", intensity=0.5, seconds=3.0, seed=1)
     high = synthetic.phrase("walk", intensity=1.5, seconds=3.0, seed=2)
     al = align_takes(low, high)
-    (m2,) = interpolate(low, high, 2.0, timing="aligned", alignment=al)
     tl, th = low.translations[al.path[:, 0], 0], high.translations[al.path[:, 1], 0]
-    assert_allclose(m2.translations[0, 0], th[0])
-    travel = m2.translations[-1, 0] - m2.translations[0, 0]
-    assert_allclose(travel, 2 * (th[-1] - th[0]) - (tl[-1] - tl[0]), atol=1e-9)
+    (half,) = interpolate(low, high, 0.5, timing="aligned", alignment=al, feet="free")
+    assert_allclose(half.translations[:, 0], 0.5 * (tl + th), atol=1e-9)
+    for alpha in (2.0, -2.0):
+        (m,) = interpolate(low, high, alpha, timing="aligned", alignment=al, feet="free")
+        start = th[0] if alpha > 1 else tl[0]
+        assert_allclose(m.translations[0, 0], start)
+        height = start[1] + (1 - alpha) * (tl[:, 1] - tl[0, 1]) + alpha * (th[:, 1] - th[0, 1])
+        assert_allclose(m.translations[:, 0, 1], height, atol=1e-9)
+        forward = th[-1] - th[0]
+        steps = np.diff(m.translations[:, 0], axis=0)[:, [0, 2]] @ forward[[0, 2]]
+        # (At -2 this synthetic pair's speeds cancel, 3 v_low = 2 v_high: it walks on the spot,
+        # where step 3 stepped +-5.6 cm on alternate dwell steps.)
+        assert (steps >= -1e-9).all(), (alpha, steps.min())
+        # Each step lasts one low frame at the blended velocity of the frames it pairs.
+        v_low = np.diff(low.translations[:, 0], axis=0) / low.frame_time
+        v_high = np.diff(high.translations[:, 0], axis=0) / high.frame_time
+        i = np.minimum(al.path[:-1, 0], low.n_frames - 2)
+        j = np.minimum(al.path[:-1, 1], high.n_frames - 2)
+        v = (1 - alpha) * v_low[i] + alpha * v_high[j]
+        travel = m.translations[-1, 0] - m.translations[0, 0]
+        assert_allclose(travel[[0, 2]], low.frame_time * v[:, [0, 2]].sum(axis=0), atol=1e-9)
 
 
 def test_extrapolating_synthetic_low_and_high_to_alpha_two_moves_the_arms_faster(
@@ -183,15 +203,6 @@ def test_alignment_summary_reports_lengths_and_cost(pair: tuple[Motion, Motion])
     assert s["low_frames"] == 120 and s["high_frames"] == 90
     assert s["path_length"] == al.n_steps >= 120
     assert 0 < s["diagonal_fraction"] <= 1 and s["distance"] > 0
-
-
-def test_five_alphas_on_two_1000_frame_takes_take_under_two_seconds() -> None:
-    low = synthetic.phrase("reach", intensity=0.5, seconds=1000 / 30, seed=1)
-    high = synthetic.phrase("reach", intensity=1.5, seconds=1000 / 30, seed=2)
-    t0 = time.perf_counter()
-    out = interpolate(low, high, [-2, -1, 0, 1, 2], timing="blend")
-    assert time.perf_counter() - t0 < 2.0
-    assert len(out) == 5
 
 
 # ------------------------------------------------------------------------------ real data

@@ -618,9 +618,19 @@ def handle_interpolate(job: Job, ctx: JobContext) -> dict[str, Any]:
     (low_take, low), (high_take, high) = load_takes([p["low_take"], p["high_take"]])
     ctx.progress(0.1, "DTW alignment")
     alignment = interpolation.align_takes(low, high)
-    ctx.progress(0.4, f"slerp at {len(p['alphas'])} alphas")
+    feet = p.get("feet", "contact")
+    ctx.progress(
+        0.4, f"slerp at {len(p['alphas'])} alphas" + (", planting feet" * (feet == "contact"))
+    )
+    reports: list[dict[str, Any]] = []
     motions = interpolation.interpolate(
-        low, high, p["alphas"], timing=p.get("timing", "blend"), alignment=alignment
+        low,
+        high,
+        p["alphas"],
+        timing=p.get("timing", "blend"),
+        alignment=alignment,
+        feet=feet,
+        feet_report=reports,
     )
     ids = []
     ctx.progress(0.6, f"storing {len(motions)} generated takes")
@@ -634,6 +644,7 @@ def handle_interpolate(job: Job, ctx: JobContext) -> dict[str, Any]:
                 [low_take, high_take],
                 alpha=alpha,
                 timing=p.get("timing", "blend"),
+                feet=feet,
             )
             ids.append(take.pk)
     path = np.asarray(alignment.path)
@@ -654,6 +665,35 @@ def handle_interpolate(job: Job, ctx: JobContext) -> dict[str, Any]:
         "high_take": high_take.pk,
         "timing": p.get("timing", "blend"),
         "alignment": alignment.summary(),
+        "feet": _feet_summary(
+            feet, low, p["alphas"], reports, motion_services.inherited_units([low_take, high_take])
+        ),
+    }
+
+
+def _feet_summary(
+    feet: str, low: Any, alphas: list[float], reports: list[dict[str, Any]], units: dict[str, str]
+) -> dict[str, Any]:
+    """What planting the feet did, per alpha, in the takes' length units."""
+    from motionlab import contact
+
+    legs = contact.find_legs(low.skeleton) if feet == "contact" else []
+    note = None
+    if feet == "contact" and not legs:
+        note = "no legs recognised in this skeleton: the feet were left free"
+    return {
+        "mode": feet if (feet == "free" or legs) else "free",
+        "note": note,
+        "units": units.get("units", "unknown"),
+        "per_alpha": [
+            {
+                "alpha": a,
+                "frames": r["frames"],
+                "max_correction": round(r["max_correction"], 4),
+                "max_drop": round(r["max_drop"], 4),
+            }
+            for a, r in zip(alphas, reports, strict=True)
+        ],
     }
 
 

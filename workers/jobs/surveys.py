@@ -54,8 +54,10 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
             ctx.progress(0.05 + 0.8 * i / len(segments), f"segment {seg.name}: aligning")
             lo = _slice(low, seg.low_start, seg.low_end)
             hi = _slice(high, seg.high_start, seg.high_end)
-            # "aligned" timing: every clip on the common DTW axis, so pairs play in step.
-            motions = interpolation.interpolate(lo, hi, alphas, timing="aligned")
+            # "aligned" timing: every clip on the common DTW axis, so pairs play in step; feet
+            # planted, so an extrapolated clip does not float or slide beside its control
+            # (the controls, alpha 0 and 1, are the warped inputs untouched).
+            motions = interpolation.interpolate(lo, hi, alphas, timing="aligned", feet="contact")
             by_alpha = dict(zip(alphas, motions, strict=True))
             ctx.progress(0.05 + 0.8 * (i + 0.5) / len(segments), f"segment {seg.name}: storing")
             # Stored in a shuffled order, so the takes' ids (which experts see) do not follow
@@ -111,6 +113,7 @@ def _store_clip(
             "segment": seg.name,
             "alpha": alpha,
             "timing": "aligned",
+            "feet": "contact",
             "low_range": [seg.low_start, seg.low_end],
             "high_range": [seg.high_start, seg.high_end],
             **units,

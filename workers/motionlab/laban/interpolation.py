@@ -56,10 +56,23 @@ Steps, each a documented choice:
      exactly.
    * ``"aligned"`` - no resampling: the warped axis itself (one frame per path step), on which
      ``alpha = 0`` and ``alpha = 1`` are the aligned inputs ``warp(low)``, ``warp(high)``.
+5. **Feet** (``feet="contact"``, the default; :mod:`motionlab.contact`). Slerping the leg angles
+   and extrapolating the hips' height are independent, so beyond ``[0, 1]`` feet float, sink
+   and slide (12 cm above the floor at ``alpha = 2`` and 20 cm below it at ``-2`` on the Bandai
+   Namco raise-up-both-hands pair; a walk's planted foot sliding at 70 cm/s). A foot is kept
+   planted on the output frames where *both* inputs plant it (at the path step the frame
+   stands for). Its goal there: the height ``(1 - a) h_low + a h_high`` with ``a`` the alpha
+   clamped to ``[0, 1]`` (both takes stand on one floor, so no extrapolated height), and on the
+   ground plane the output's own mean position over the planted run plus the inputs' small
+   movements within it, blended with the same ``a``. Two-bone IK puts the ankle there,
+   lowering the body where a leg cannot reach. Wherever the output already is an input
+   (``alpha = 0`` or ``1`` on that take's clock, or ``"aligned"``) every goal is where the foot
+   is, and the motion is returned untouched.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -67,8 +80,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from motionlab import rotations
-from motionlab.kinematics import Motion
+from motionlab import contact, rotations
+from motionlab.kinematics import Motion, motion_world_positions
 from motionlab.signal import dtw as sdtw
 
 __all__ = [
@@ -86,6 +99,7 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 Timing = Literal["low", "high", "blend", "aligned"]
+Feet = Literal["contact", "free"]
 
 #: The range 7.5 explored, ``alpha = -2 ... 2``.
 ALPHA_RANGE = (-2.0, 2.0)
@@ -246,7 +260,9 @@ def _resample_blend(
     dt_high: float,
     alpha: float,
     min_duration_fraction: float,
-) -> tuple[FloatArray, FloatArray, float]:
+) -> tuple[FloatArray, FloatArray, float, IntArray]:
+    """The ``"blend"`` clock's frames, and per frame the path step it stands for (the
+    first step of the nearest merged group)."""
     durations = blend_durations(path, dt_low, dt_high, alpha, min_duration_fraction)
     keys = np.concatenate([[0], np.cumsum(durations > 0)])
     times = np.concatenate([[0.0], np.cumsum(durations)])
@@ -255,14 +271,74 @@ def _resample_blend(
     times_g = times[first]
     frame_time = max((1.0 - alpha) * dt_low + alpha * dt_high, 0.1 * min(dt_low, dt_high))
     if qg.shape[0] == 1:
-        return qg, tg, frame_time
+        return qg, tg, frame_time, first
     n_out = max(int(np.floor(times_g[-1] / frame_time + 1e-6)) + 1, 2)
     pos = np.interp(np.arange(n_out) * frame_time, times_g, np.arange(times_g.shape[0]))
     g0 = np.minimum(np.floor(pos).astype(np.intp), qg.shape[0] - 2)
     f = pos - g0
     q_out = rotations.slerp(qg[g0], qg[g0 + 1], f[:, None])
     t_out = tg[g0] + f[:, None, None] * (tg[g0 + 1] - tg[g0])
-    return rotations.normalize(q_out), t_out, frame_time
+    return rotations.normalize(q_out), t_out, frame_time, first[np.rint(pos).astype(np.intp)]
+
+
+@dataclass(frozen=True, eq=False)
+class _Feet:
+    """The inputs' legs, planted feet and ankle positions, computed once per call."""
+
+    legs: list[contact.Leg]
+    planted_low: NDArray[np.bool_]
+    planted_high: NDArray[np.bool_]
+    ankles_low: FloatArray
+    ankles_high: FloatArray
+
+    @classmethod
+    def of(cls, low: Motion, high: Motion) -> _Feet:
+        legs = contact.find_legs(low.skeleton)
+        ankles = [g.ankle for g in legs]
+        pl, ph = (motion_world_positions(m) for m in (low, high))
+        return cls(
+            legs,
+            contact.detect_contacts(low, legs, positions=pl),
+            contact.detect_contacts(high, legs, positions=ph),
+            pl[:, ankles],
+            ph[:, ankles],
+        )
+
+
+def _plant_feet(
+    motion: Motion, feet: _Feet, path: IntArray, steps: IntArray, alpha: float
+) -> tuple[Motion, dict[str, float | int]]:
+    """Keep the feet both inputs plant where the inputs plant them (step 5)."""
+    lo, hi = path[steps, 0], path[steps, 1]
+    min_frames = max(round(contact.CONTACT_MIN_SECONDS / motion.frame_time), 1)
+    planted = feet.planted_low[lo] & feet.planted_high[hi]
+    planted = np.stack(
+        [contact.clean(planted[:, k], min_frames) for k in range(len(feet.legs))], axis=1
+    )
+    ankles = motion_world_positions(motion)[:, [g.ankle for g in feet.legs]]
+    a = min(max(alpha, 0.0), 1.0)
+    goals = np.zeros_like(ankles)
+    for k in range(len(feet.legs)):
+        # An output clock may skip frames of one input, so one planted run of the output can
+        # span two footfalls of that input: each piece gets its own goal.
+        step_low = np.cumsum(np.diff(feet.planted_low[:, k], prepend=False))[lo]
+        step_high = np.cumsum(np.diff(feet.planted_high[:, k], prepend=False))[hi]
+        pieces = []
+        for s, e in contact.runs(planted[:, k]):
+            cut = (
+                np.flatnonzero((np.diff(step_low[s:e]) != 0) | (np.diff(step_high[s:e]) != 0))
+                + s
+                + 1
+            )
+            bounds = [s, *cut.tolist(), e]
+            pieces += list(itertools.pairwise(bounds))
+        for s, e in pieces:
+            pl, ph = feet.ankles_low[lo[s:e], k], feet.ankles_high[hi[s:e], k]
+            g = ankles[s:e, k].mean(axis=0) + (1 - a) * (pl - pl.mean(0)) + a * (ph - ph.mean(0))
+            g[:, contact.UP] = (1 - a) * pl[:, contact.UP] + a * ph[:, contact.UP]
+            goals[s:e, k] = g
+    blend = max(round(0.15 / motion.frame_time), 1)
+    return contact.lock_feet(motion, feet.legs, planted, goals, blend_frames=blend)
 
 
 def _travel_joints(low: Motion, high: Motion) -> list[int]:
@@ -308,13 +384,23 @@ def _travel_on_clock(
     at ``alpha = 0`` every low step lasts one low frame and moves by the low take's own
     displacement (likewise high; ``"blend"`` at 0 and 1 runs on those clocks). Height and
     other joints keep step 3.
+
+    On the ``"aligned"`` axis (every step one low frame long) this is used outside
+    ``[0, 1]`` only: there step 3 moves a step where the high take dwells by
+    ``(1 - alpha)`` times the low take's displacement and a step where the low take dwells
+    by ``alpha`` times the high take's, so at ``alpha = -2`` the root lurched forwards at 3x
+    and backwards at 2x the takes' speed on alternate frames (up to 5 m/s on two walks).
+    Inside ``[0, 1]`` both weights are positive and step 3 keeps ``alpha = 0, 1`` equal to
+    the warped inputs.
     """
     path = alignment.path
     low, high = alignment.low, alignment.high
     if path.shape[0] < 2:
         return t
     steps = np.diff(path, axis=0).astype(np.float64)
-    if timing == "low":
+    if timing == "aligned":
+        durations = np.full(steps.shape[0], low.frame_time)
+    elif timing == "low":
         durations = steps[:, 0] * low.frame_time
     elif timing == "high":
         durations = steps[:, 1] * high.frame_time
@@ -351,6 +437,8 @@ def interpolate(
     window: int | None = None,
     alignment: Alignment | None = None,
     min_duration_fraction: float = 0.25,
+    feet: Feet = "contact",
+    feet_report: list[dict[str, float | int]] | None = None,
 ) -> list[Motion]:
     """Motions between (and beyond) a low and a high take, one per ``alpha`` (7.5).
 
@@ -369,6 +457,12 @@ def interpolate(
         report it with :meth:`Alignment.summary`).
     min_duration_fraction : float in (0, 1]
         ``"blend"`` only: the clamp that keeps extrapolated frame durations positive.
+    feet : "contact" or "free"
+        ``"contact"`` (step 5) keeps feet that both takes plant on the ground; ``"free"`` is
+        the plain slerp of steps 1-4. A skeleton without recognisable legs is left free.
+    feet_report : list, optional
+        Receives one :func:`motionlab.contact.lock_feet` report per alpha (``frames``,
+        ``max_correction``, ``max_drop``; all zero when free).
 
     Returns
     -------
@@ -379,25 +473,40 @@ def interpolate(
         raise ValueError(f"min_duration_fraction must be in (0, 1]; got {min_duration_fraction}")
     if timing not in ("low", "high", "blend", "aligned"):
         raise ValueError(f"timing must be 'low', 'high', 'blend' or 'aligned'; got {timing!r}")
+    if feet not in ("contact", "free"):
+        raise ValueError(f"feet must be 'contact' or 'free'; got {feet!r}")
     if alignment is None:
         alignment = align_takes(low, high, window=window)
     elif alignment.low is not low or alignment.high is not high:
         raise ValueError("alignment was computed for other takes; pass the same low and high")
     path = alignment.path
     out: list[Motion] = []
+    planted: _Feet | None = None
     for alpha in a:
         q, t = interpolate_aligned(alignment, float(alpha))
-        if timing != "aligned":
+        if timing != "aligned" or not 0.0 <= alpha <= 1.0:
             t = _travel_on_clock(alignment, t, float(alpha), timing, min_duration_fraction)
         frame_time = low.frame_time
+        steps = np.arange(path.shape[0])  # per output frame, the path step it stands for
         if timing == "low":
             q, t = collapse(q, t, path[:, 0])
+            steps = np.searchsorted(path[:, 0], np.arange(q.shape[0]))
         elif timing == "high":
             q, t = collapse(q, t, path[:, 1])
+            steps = np.searchsorted(path[:, 1], np.arange(q.shape[0]))
             frame_time = high.frame_time
         elif timing == "blend":
-            q, t, frame_time = _resample_blend(
+            q, t, frame_time, steps = _resample_blend(
                 q, t, path, low.frame_time, high.frame_time, float(alpha), min_duration_fraction
             )
-        out.append(Motion(low.skeleton, frame_time, q, t))
+        motion = Motion(low.skeleton, frame_time, q, t)
+        report: dict[str, float | int] = {"frames": 0, "max_correction": 0.0, "max_drop": 0.0}
+        if feet == "contact":
+            if planted is None:
+                planted = _Feet.of(alignment.low, alignment.high)
+            if planted.legs:
+                motion, report = _plant_feet(motion, planted, path, steps, float(alpha))
+        if feet_report is not None:
+            feet_report.append(report)
+        out.append(motion)
     return out

@@ -1,0 +1,217 @@
+"""Foot contacts and two-bone leg IK (motionlab.contact), and planted feet in interpolation.
+
+Synthetic takes come from motionlab.synthetic (SYNTHETIC); the real-data tests read the Bandai
+Namco takes through MOTION_DATA_DIR and skip (or fail in CI) without them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+
+from motionlab import contact, synthetic
+from motionlab import rotations as rot
+from motionlab.io import read_bvh
+from motionlab.kinematics import Motion, forward_kinematics, motion_world_positions
+from motionlab.laban.interpolation import align_takes, interpolate
+from tests.conftest import data_files
+
+
+def world(m: Motion) -> tuple[np.ndarray, np.ndarray]:
+    return forward_kinematics(m.skeleton.parents, m.rotations, m.translations)
+
+
+@pytest.fixture(scope="module")
+def walk() -> Motion:
+    return synthetic.phrase("walk", intensity=1.0, seconds=3.0, seed=4)
+
+
+def test_it_finds_the_legs_of_the_synthetic_humanoid_and_the_standard_skeleton(walk) -> None:
+    legs = contact.find_legs(walk.skeleton)
+    names = [[walk.skeleton.names[j] for j in (g.hip, g.knee, g.ankle)] for g in legs]
+    assert names == [["LeftUpLeg", "LeftLeg", "LeftFoot"], ["RightUpLeg", "RightLeg", "RightFoot"]]
+    from motionlab.laban.features import to_standard
+
+    std = to_standard(walk).skeleton
+    assert [std.names[g.ankle] for g in contact.find_legs(std)] == ["LEFT_FOOT", "RIGHT_FOOT"]
+    armless = synthetic.phrase("wave").skeleton
+    assert contact.find_legs(armless)  # the wave figure has legs too
+    from motionlab.kinematics import Skeleton
+
+    stick = Skeleton(names=("a", "b"), parents=np.array([-1, 0]), offsets=np.zeros((2, 3)),
+                     channels=(("Xrotation", "Yrotation", "Zrotation"),) * 2)  # fmt: skip
+    assert contact.find_legs(stick) == []
+
+
+def still(m: Motion, frames: int = 60, lift: float | np.ndarray = 0.0) -> Motion:
+    """SYNTHETIC: ``m``'s first pose held for ``frames`` frames, the body raised by ``lift``
+    (per frame, or one value)."""
+    t = np.repeat(m.translations[:1], frames, 0)
+    t[:, 0, 1] += lift
+    return Motion(m.skeleton, m.frame_time, np.repeat(m.rotations[:1], frames, 0), t)
+
+
+def test_a_still_figure_plants_both_feet_and_a_sliding_one_neither(walk) -> None:
+    legs = contact.find_legs(walk.skeleton)
+    assert contact.detect_contacts(still(walk), legs).all()
+    # motionlab.synthetic's walk travels at a constant speed with swinging legs: its feet
+    # skate (never below 60 cm/s), so nothing of it is planted.
+    assert not contact.detect_contacts(walk, legs).any()
+
+
+def test_runs_and_clean_close_short_gaps_and_drop_short_runs() -> None:
+    m = np.array([1, 1, 0, 1, 1, 1, 0, 0, 0, 1, 0, 0, 1, 1, 1], dtype=bool)
+    assert contact.runs(m) == [(0, 2), (3, 6), (9, 10), (12, 15)]
+    assert contact.clean(m, 2).astype(int).tolist() == [1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 1, 1, 1]
+
+
+def test_ik_puts_each_planted_ankle_on_its_goal_and_keeps_the_foot_orientation(walk) -> None:
+    legs = contact.find_legs(walk.skeleton)
+    pos, wrot = world(walk)
+    ankles = [g.ankle for g in legs]
+    rng = np.random.default_rng(0)
+    hips = pos[:, [g.hip for g in legs]]
+    goals = pos[:, ankles] + 0.1 * (hips - pos[:, ankles])  # a tenth nearer the hip: reachable
+    goals += rng.normal(0, 2.0, goals.shape)  # cm
+    planted = np.ones((walk.n_frames, 2), dtype=bool)
+    out, report = contact.lock_feet(walk, legs, planted, goals, blend_frames=3)
+    p2, w2 = world(out)
+    assert_allclose(p2[:, ankles], goals, atol=1e-6)
+    assert rot.distance(w2[:, ankles], wrot[:, ankles]).max() < 1e-6
+    # Only the legs moved: the arms and the head are where they were.
+    arms = [walk.skeleton.index(n) for n in ("LeftHand", "RightHand", "Head")]
+    assert_allclose(p2[:, arms], pos[:, arms], atol=1e-9)
+    assert report["frames"] == walk.n_frames and report["max_drop"] == 0.0
+    # The bone lengths are what they were.
+    for g in legs:
+        for a, b in ((g.hip, g.knee), (g.knee, g.ankle)):
+            assert_allclose(np.linalg.norm(p2[:, b] - p2[:, a], axis=-1),
+                            np.linalg.norm(pos[:, b] - pos[:, a], axis=-1), atol=1e-9)  # fmt: skip
+
+
+def test_a_goal_out_of_reach_lowers_the_body_and_is_reached(walk) -> None:
+    legs = contact.find_legs(walk.skeleton)
+    pos, _ = world(walk)
+    goals = pos[:, [g.ankle for g in legs]].copy()
+    goals[..., 1] -= 10.0  # 10 cm below where the feet are: the legs cannot stretch that far
+    planted = np.zeros((walk.n_frames, 2), dtype=bool)
+    planted[30:60] = True
+    out, report = contact.lock_feet(walk, legs, planted, goals, blend_frames=4)
+    p2, _ = world(out)
+    reached = np.linalg.norm(p2[30:60, [g.ankle for g in legs]] - goals[30:60], axis=-1)
+    assert reached.max() < 0.5, reached.max()  # within the 0.1 % reach margin and smoothing
+    assert 5.0 < report["max_drop"] <= 0.25 * contact.leg_length(walk.skeleton, legs)
+    # Far from the planted run nothing changed.
+    assert_array_equal(out.rotations[:20], walk.rotations[:20])
+    assert_array_equal(out.translations[:10], walk.translations[:10])  # the drop eases in
+
+
+def test_goals_where_the_feet_already_are_leave_the_take_untouched(walk) -> None:
+    legs = contact.find_legs(walk.skeleton)
+    pos, _ = world(walk)
+    planted = contact.detect_contacts(walk, legs, positions=pos)
+    goals = pos[:, [g.ankle for g in legs]]
+    out, report = contact.lock_feet(walk, legs, planted, goals)
+    assert out is walk and report["frames"] == 0
+
+
+def test_interpolation_plants_the_feet_only_beyond_what_the_inputs_give(walk) -> None:
+    """SYNTHETIC: the low figure sags 3 cm over the take (as an exhausted one does), the high
+    one stands still. Alpha 2 extrapolates the sag into a 3 cm rise, lifting the feet off the
+    floor; planted, they stay at the high take's height (heights take alpha clamped to
+    [0, 1]). Alpha 0 is the low take untouched."""
+    low, high = still(walk, lift=-np.linspace(0.0, 3.0, 60)), still(walk)
+    legs = contact.find_legs(low.skeleton)
+    ankles = [g.ankle for g in legs]
+    al = align_takes(low, high)
+    for timing in ("low", "aligned", "blend"):
+        free = interpolate(low, high, [0.0, 2.0], timing=timing, alignment=al, feet="free")
+        report: list[dict] = []
+        kept = interpolate(low, high, [0.0, 2.0], timing=timing, alignment=al,
+                           feet_report=report)  # fmt: skip
+        assert_array_equal(kept[0].rotations, free[0].rotations)
+        assert_array_equal(kept[0].translations, free[0].translations)
+        assert report[0]["frames"] == 0 and report[1]["frames"] > 30
+        lifted = motion_world_positions(free[1])[-1, ankles, 1] - high_height(high, ankles)
+        assert lifted.min() > 2.5, (timing, lifted)
+        got = motion_world_positions(kept[1])[:, ankles, 1]
+        assert_allclose(got, np.broadcast_to(high_height(high, ankles), got.shape), atol=0.05)
+        assert 2.5 < report[1]["max_correction"] < 3.5
+    with pytest.raises(ValueError, match="feet"):
+        interpolate(low, high, 1.0, feet="glued")  # type: ignore[arg-type]
+
+
+def high_height(m: Motion, ankles: list[int]) -> np.ndarray:
+    return motion_world_positions(m)[0, ankles, 1]
+
+
+# ------------------------------------------------------------------------------ real data
+
+RAISE = "bandai-namco-motiondataset-2/data/dataset-2_raise-up-both-hands_{}_*.bvh"
+WALK = "bandai-namco-motiondataset-1/data/dataset-1_walk_{}_001.bvh"
+
+
+def planted_report(m: Motion, legs: list[contact.Leg], planted: np.ndarray, floor: float):
+    """Per planted output frame: ankle height error against ``floor`` and ground speed."""
+    a = motion_world_positions(m)[:, [g.ankle for g in legs]]
+    v = np.linalg.norm(np.gradient(a[..., [0, 2]], m.frame_time, axis=0), axis=-1)
+    return np.abs(a[..., 1] - floor)[planted], v[planted]
+
+
+@pytest.mark.data
+def test_extrapolated_raise_up_both_hands_keeps_its_feet_on_the_floor(
+    motion_data_dir: Path,
+) -> None:
+    """Exhausted (low) vs active (high): alpha 2 lifted the standing figure's feet 12 cm off the
+    floor and alpha -2 sank them 20 cm through it. Planted: within 0.5 cm of the inputs' own
+    ankle height, not sliding."""
+    lows, highs = data_files(RAISE.format("exhausted")), data_files(RAISE.format("active"))
+    if not (lows and highs):
+        pytest.fail(f"no raise-up takes under {motion_data_dir}")
+    low, high = read_bvh(lows[0]), read_bvh(highs[0])
+    legs = contact.find_legs(low.skeleton)
+    floor = float(np.median(motion_world_positions(low)[:, [g.ankle for g in legs], 1]))
+    al = align_takes(low, high)
+    for timing in ("aligned", "high", "blend"):
+        free = interpolate(low, high, [-2.0, 2.0], timing=timing, alignment=al, feet="free")
+        kept = interpolate(low, high, [-2.0, 2.0], timing=timing, alignment=al)
+        for f, k in zip(free, kept, strict=True):
+            everywhere = np.ones((k.n_frames, 2), dtype=bool)
+            err_free, _ = planted_report(f, legs, everywhere, floor)
+            err, speed = planted_report(k, legs, everywhere, floor)
+            # (Some extrapolated clocks open on frames where an input lifts a foot.)
+            assert np.mean(err_free < 0.5) < 0.2, timing  # the defect this fixes
+            assert np.mean(err < 0.5) > 0.8, (timing, np.mean(err < 0.5))
+            assert np.median(speed) < 2.0, (timing, np.median(speed))
+
+
+@pytest.mark.data
+def test_an_extrapolated_walk_does_not_slide_its_planted_feet(motion_data_dir: Path) -> None:
+    """dataset-1 walk, normal (low) vs active (high): on the output frames where both inputs
+    plant a foot, the planted foot's ground speed at alpha -2 and 2 stays near the inputs' own
+    (heel-to-toe roll), where the free slerp slid it."""
+    paths = [data_files(WALK.format(s)) for s in ("normal", "active")]
+    if not all(paths):
+        pytest.fail(f"expected the Bandai Namco dataset-1 walks under {motion_data_dir}")
+    low, high = (read_bvh(p[0]) for p in paths)
+    legs = contact.find_legs(low.skeleton)
+    own = []
+    for m in (low, high):
+        planted = contact.detect_contacts(m, legs)
+        own.append(np.median(planted_report(m, legs, planted, 0.0)[1]))
+    al = align_takes(low, high)
+    for timing in ("aligned", "blend"):
+        for alpha in (-2.0, 2.0):
+            report: list[dict] = []
+            (free,) = interpolate(low, high, alpha, timing=timing, alignment=al, feet="free")
+            (kept,) = interpolate(low, high, alpha, timing=timing, alignment=al,
+                                  feet_report=report)  # fmt: skip
+            planted = contact.detect_contacts(kept, legs) | contact.detect_contacts(free, legs)
+            _, v_free = planted_report(free, legs, planted, 0.0)
+            _, v_kept = planted_report(kept, legs, planted, 0.0)
+            assert np.median(v_kept) < 1.5 * max(own), (timing, alpha, np.median(v_kept), own)
+            assert np.median(v_kept) < np.median(v_free), (timing, alpha)
+            assert report[0]["frames"] > 0

@@ -1,0 +1,315 @@
+"""Foot contacts: find where a take plants its feet, and keep generated feet planted.
+
+Generated motion moves the root and the leg angles each on its own. Extrapolating between an
+exhausted and an active take (7.5) carries the hips' height and the knees' bend past both
+inputs independently, so at ``alpha = 2`` the feet of a standing figure float (12 cm above the
+floor on the Bandai Namco raise-up-both-hands takes) and at ``alpha = -2`` sink through it
+(20 cm), and a walk's planted foot slides (70 cm/s). An expert judging Effort beside a control
+sees that first. The cure animators use is the one here:
+
+1. :func:`detect_contacts` - a foot (its ankle joint) is planted where it is near the take's
+   floor and nearly still: height within ``height`` leg lengths of the floor (the 5th
+   percentile of both ankles' heights) and speed below ``speed`` leg lengths per second.
+   Runs shorter than ``min_seconds`` are dropped and gaps as short are closed.
+2. The caller says where each planted foot should be (for interpolation, see
+   ``motionlab.laban.interpolation``: the inputs' own planted feet).
+3. :func:`lock_feet` moves each leg there with analytic two-bone IK (hip, knee, ankle): the knee
+   bends about its current hinge axis until the hip-ankle distance is right, then the hip
+   swings the leg onto the goal; the foot keeps its world orientation. Where a goal lies out
+   of the leg's reach, the whole body is lowered just enough (a smoothed per-frame drop on the
+   topmost joint with position channels). Corrections fade in and out over ``blend_frames``
+   around each planted run, so nothing pops.
+
+Where every correction is zero (``alpha = 0`` or ``1`` on that take's own clock) the motion is
+returned as it was, bit for bit. Vertical is ``+Y`` (the project's convention).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import distance_transform_edt, gaussian_filter1d, maximum_filter1d
+
+from motionlab import rotations as rot
+from motionlab.kinematics import (
+    POSITION_CHANNELS,
+    RIG_MAPPINGS,
+    STANDARD_JOINTS,
+    Motion,
+    Skeleton,
+    forward_kinematics,
+    rest_positions,
+)
+
+__all__ = [
+    "CONTACT_HEIGHT",
+    "CONTACT_MIN_SECONDS",
+    "CONTACT_SPEED",
+    "MAX_DROP",
+    "Leg",
+    "detect_contacts",
+    "find_legs",
+    "leg_length",
+    "lock_feet",
+    "runs",
+]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Planted: ankle within this many leg lengths of the floor...
+CONTACT_HEIGHT = 0.08
+#: ... and slower than this many leg lengths per second ...
+CONTACT_SPEED = 0.3
+#: ... for at least this long (shorter runs and gaps are noise).
+CONTACT_MIN_SECONDS = 0.1
+#: Lowering the body to reach a goal stops at this many leg lengths.
+MAX_DROP = 0.25
+UP = 1
+
+
+@dataclass(frozen=True)
+class Leg:
+    """Joint indices of one leg: ``hip`` (femur), ``knee`` (tibia), ``ankle`` (foot)."""
+
+    side: str
+    hip: int
+    knee: int
+    ankle: int
+
+
+def _is_ancestor(parents: NDArray[np.int64], ancestor: int, j: int) -> bool:
+    while j >= 0:
+        j = int(parents[j])
+        if j == ancestor:
+            return True
+    return False
+
+
+def find_legs(skeleton: Skeleton) -> list[Leg]:
+    """The two legs of a humanoid rig, or ``[]`` when its legs cannot be told.
+
+    Legs are named as in the standard skeleton (``LEFT_FEMUR``...) or in a known rig's mapping
+    (Bandai Namco ``UpperLeg_L``, CMU ``LeftUpLeg``, Character Creator ``CC_Base_L_Thigh``);
+    only the leg joints need to be present, and each knee must hang below its hip and each
+    ankle below its knee (twist joints in between are fine).
+    """
+    names = set(skeleton.names)
+    tables = [{j: j for j in STANDARD_JOINTS}] + [m.joints for m in RIG_MAPPINGS.values()]
+    for table in tables:
+        legs = []
+        for side in ("LEFT", "RIGHT"):
+            trio = [table[f"{side}_{part}"] for part in ("FEMUR", "TIBIA", "FOOT")]
+            if not set(trio) <= names:
+                break
+            hip, knee, ankle = (skeleton.index(n) for n in trio)
+            p = skeleton.parents
+            if not (_is_ancestor(p, hip, knee) and _is_ancestor(p, knee, ankle)):
+                break
+            legs.append(Leg(side.lower(), hip, knee, ankle))
+        if len(legs) == 2:
+            return legs
+    return []
+
+
+def leg_length(skeleton: Skeleton, legs: list[Leg]) -> float:
+    """Mean rest length hip-knee-ankle of ``legs`` (the scale of every threshold here)."""
+    rest = rest_positions(skeleton)
+    lengths = [
+        np.linalg.norm(rest[g.knee] - rest[g.hip]) + np.linalg.norm(rest[g.ankle] - rest[g.knee])
+        for g in legs
+    ]
+    return float(np.mean(lengths)) if lengths else 0.0
+
+
+def runs(mask: BoolArray) -> list[tuple[int, int]]:
+    """``[(start, stop), ...]`` of the True runs of a 1-d mask (stop exclusive)."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return [(int(s), int(e)) for s, e in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def clean(mask: BoolArray, min_frames: int) -> BoolArray:
+    """Close gaps shorter than ``min_frames`` inside a 1-d mask, then drop runs as short."""
+    out = np.asarray(mask, dtype=bool).copy()
+    if min_frames <= 1:
+        return out
+    for s, e in runs(~out):
+        if s > 0 and e < out.shape[0] and e - s < min_frames:
+            out[s:e] = True
+    for s, e in runs(out):
+        if e - s < min_frames:
+            out[s:e] = False
+    return out
+
+
+def detect_contacts(
+    motion: Motion,
+    legs: list[Leg],
+    height: float = CONTACT_HEIGHT,
+    speed: float = CONTACT_SPEED,
+    min_seconds: float = CONTACT_MIN_SECONDS,
+    positions: FloatArray | None = None,
+) -> BoolArray:
+    """Planted feet ``(T, len(legs))`` of a take (module docstring, step 1).
+
+    ``positions`` are the take's world joint positions if already computed.
+    """
+    if not legs:
+        return np.zeros((motion.n_frames, 0), dtype=bool)
+    pos = (
+        positions
+        if positions is not None
+        else forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)[0]
+    )
+    ankles = pos[:, [g.ankle for g in legs]]
+    scale = leg_length(motion.skeleton, legs)
+    if motion.n_frames < 2 or scale <= 0:
+        return np.zeros((motion.n_frames, len(legs)), dtype=bool)
+    h = ankles[..., UP]
+    floor = np.percentile(h, 5)
+    v = np.linalg.norm(np.gradient(ankles, motion.frame_time, axis=0), axis=-1)
+    planted = (h - floor < height * scale) & (v < speed * scale)
+    k = max(round(min_seconds / motion.frame_time), 1)
+    return np.stack([clean(planted[:, i], k) for i in range(len(legs))], axis=1)
+
+
+def _arc(x: FloatArray, y: FloatArray) -> FloatArray:
+    """Shortest-arc quaternions turning direction ``x`` onto ``y`` (..., 3)."""
+    xn = x / np.linalg.norm(x, axis=-1, keepdims=True)
+    yn = y / np.linalg.norm(y, axis=-1, keepdims=True)
+    q = np.concatenate([1.0 + np.sum(xn * yn, axis=-1, keepdims=True), np.cross(xn, yn)], -1)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(n > 1e-12, q / np.maximum(n, 1e-300), rot.identity(q.shape[:-1]))
+
+
+def _spread(
+    delta: FloatArray, planted: BoolArray, blend_frames: int
+) -> tuple[FloatArray, FloatArray]:
+    """Each frame's correction and its weight: its own on planted frames, fading linearly to
+    zero over ``blend_frames`` from the nearest planted frame elsewhere."""
+    if not planted.any():
+        return np.zeros_like(delta), np.zeros(delta.shape[0])
+    dist, (idx,) = distance_transform_edt(~planted, return_indices=True)
+    w = np.clip(1.0 - dist / (blend_frames + 1.0), 0.0, 1.0)
+    return delta[idx] * w[:, None], w
+
+
+def _position_root(skeleton: Skeleton, legs: list[Leg]) -> int | None:
+    """The topmost joint with position channels, if it carries both legs."""
+    for j, ch in enumerate(skeleton.channels):
+        if any(c in POSITION_CHANNELS for c in ch):
+            carries = all(j == g.hip or _is_ancestor(skeleton.parents, j, g.hip) for g in legs)
+            return j if carries else None
+    return None
+
+
+def lock_feet(
+    motion: Motion,
+    legs: list[Leg],
+    planted: BoolArray,
+    goals: FloatArray,
+    blend_frames: int = 4,
+) -> tuple[Motion, dict[str, float | int]]:
+    """``motion`` with each planted ankle moved onto its goal (module docstring, step 3).
+
+    ``planted`` (T, L) and ``goals`` (T, L, 3) per frame and leg (goals are read only where
+    planted). Returns the motion and a report: ``frames`` changed, largest ankle
+    ``max_correction`` and body ``max_drop``, in the take's length units.
+    """
+    T = motion.n_frames
+    sk = motion.skeleton
+    report: dict[str, float | int] = {"frames": 0, "max_correction": 0.0, "max_drop": 0.0}
+    if not legs or T == 0:
+        return motion, report
+    pos, wrot = forward_kinematics(sk.parents, motion.rotations, motion.translations)
+    ankle = pos[:, [g.ankle for g in legs]]
+    tol = 1e-9 * max(leg_length(sk, legs), 1e-9)
+    delta = np.where(planted[..., None], goals - ankle, 0.0)
+    spread = [_spread(delta[:, k], planted[:, k], blend_frames) for k in range(len(legs))]
+    delta = np.stack([d for d, _ in spread], axis=1)
+    near = np.stack([w for _, w in spread], axis=1) > 0  # planted, or fading in or out
+    active = np.linalg.norm(delta, axis=-1) > tol
+    if not active.any():
+        return motion, report
+    goal = ankle + delta
+
+    # Lower the body where a goal is out of the leg's reach.
+    up = np.zeros(3)
+    up[UP] = 1.0
+    need = np.zeros((T, len(legs)))
+    for k, g in enumerate(legs):
+        reach = 0.999 * (
+            np.linalg.norm(pos[:, g.knee] - pos[:, g.hip], axis=-1)
+            + np.linalg.norm(pos[:, g.ankle] - pos[:, g.knee], axis=-1)
+        )
+        d = goal[:, k] - pos[:, g.hip]
+        horizontal2 = np.sum(d * d, axis=-1) - d[:, UP] ** 2
+        s = np.sqrt(np.maximum(reach**2 - horizontal2, 0.0))
+        need[:, k] = np.where(active[:, k], np.maximum(-s - d[:, UP], 0.0), 0.0)
+    # Never more than a quarter leg: a goal further out is a bad goal, not a reason to squat.
+    drop = np.minimum(need.max(axis=1), MAX_DROP * leg_length(sk, legs))
+    root = _position_root(sk, legs)
+    rotations = motion.rotations.copy()
+    translations = motion.translations.copy()
+    if root is not None and drop.max() > tol:
+        sigma = max(blend_frames / 2.0, 0.5)
+        drop = gaussian_filter1d(maximum_filter1d(drop, 2 * int(3 * sigma) + 1), sigma)
+        move = -drop[:, None] * up
+        p = int(sk.parents[root])
+        if p >= 0:
+            move = rot.rotate(rot.conjugate(wrot[:, p]), move)
+        translations[:, root] += move
+        pos = pos - drop[:, None, None] * up
+        report["max_drop"] = float(drop.max())
+        # The eased drop reaches frames whose goals needed nothing: their feet go back too.
+        active |= near & (drop > tol)[:, None]
+    else:
+        drop = np.zeros(T)
+
+    parents = sk.parents
+    for k, g in enumerate(legs):
+        f = active[:, k]
+        a, b, c, t = pos[f, g.hip], pos[f, g.knee], pos[f, g.ankle], goal[f, k]
+        u, v = a - b, c - b
+        l1, l2 = np.linalg.norm(u, axis=-1), np.linalg.norm(v, axis=-1)
+        hinge = np.cross(u, v)
+        ok = np.linalg.norm(hinge, axis=-1) > 1e-6 * l1 * l2
+        # A straight leg has no hinge of its own: take the usual one, in the hip's frame.
+        hip_w = wrot[f, g.hip]
+        if ok.any():
+            local = rot.rotate(rot.conjugate(hip_w[ok]), hinge[ok])
+            usual = np.mean(local / np.linalg.norm(local, axis=-1, keepdims=True), axis=0)
+        else:
+            usual = np.array([1.0, 0.0, 0.0])
+        if np.linalg.norm(usual) < 1e-6:
+            usual = np.array([1.0, 0.0, 0.0])
+        hinge = np.where(ok[:, None], hinge, rot.rotate(hip_w, usual))
+        cos_now = np.sum(u * v, axis=-1) / (l1 * l2)
+        dist = np.clip(np.linalg.norm(t - a, axis=-1), np.abs(l1 - l2) * 1.0001, (l1 + l2) * 0.9999)
+        cos_goal = (l1**2 + l2**2 - dist**2) / (2 * l1 * l2)
+        bend = rot.from_axis_angle(
+            hinge, np.arccos(np.clip(cos_goal, -1, 1)) - np.arccos(np.clip(cos_now, -1, 1))
+        )
+        c_bent = b + rot.rotate(bend, v)
+        swing = _arc(c_bent - a, t - a)
+        both = rot.multiply(swing, bend)
+        hip_new = rot.multiply(swing, hip_w)
+        knee_new = rot.multiply(both, wrot[f, g.knee])
+        ph = int(parents[g.hip])
+        pk, pa = int(parents[g.knee]), int(parents[g.ankle])
+        hip_parent = wrot[f, ph] if ph >= 0 else rot.identity(int(f.sum()))
+        knee_parent = hip_new if pk == g.hip else rot.multiply(swing, wrot[f, pk])
+        ankle_parent = knee_new if pa == g.knee else rot.multiply(both, wrot[f, pa])
+        for j, parent_new, new in (
+            (g.hip, hip_parent, hip_new),
+            (g.knee, knee_parent, knee_new),
+            (g.ankle, ankle_parent, wrot[f, g.ankle]),
+        ):
+            rotations[f, j] = rot.normalize(rot.multiply(rot.conjugate(parent_new), new))
+    report["frames"] = int(active.any(axis=1).sum())
+    report["max_correction"] = float(np.linalg.norm(delta, axis=-1).max())
+    out = Motion(sk, motion.frame_time, rotations, translations)
+    return out, report
