@@ -168,8 +168,17 @@ def test_bands_plots_every_chosen_joint(researcher):
     assert job.state == "succeeded", job.error
     assert job.result["joints"] == ["RightForeArm", "Chest"]
     assert job.result["band_count"] == len(job.result["bands"]) >= 3
-    ids = {p["id"] for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
-    assert {"bands-RightForeArm", "bands-Chest", "band-energy"} <= ids
+    plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
+    assert {"bands-RightForeArm", "bands-Chest", "band-energy"} <= set(plots)
+    # Each band says which frequencies it holds (half-power edges; 30 fps: L0 from 3.9 Hz up
+    # to Nyquist), in the legend, the heatmap and the result.
+    hz = job.result["band_hz"]
+    assert len(hz) == job.result["band_count"] and hz[-1][0] == 0.0
+    assert hz[0] == [pytest.approx(30 / np.pi * np.arccos(2**-0.125), abs=1e-3), 15.0]
+    assert plots["band-energy"]["x_ticks"][0] == "L0 · 3.9–15 Hz"
+    assert plots["band-energy"]["x_ticks"][-1].startswith(job.result["bands"][-1] + " · < ")
+    names = [s["name"] for s in plots["bands-Chest"]["series"]]
+    assert names[:2] == ["L0 · 3.9–15 Hz", "L1 · 1.8–3.9 Hz"] and names[-1] == "signal"
 
 
 def test_bad_band_parameters_are_400s_at_submit_naming_the_field(researcher):
@@ -247,7 +256,7 @@ def test_band_mix_makes_a_generated_take_from_both_inputs(researcher):
     # scale: decomposing the mix again spreads each band into its neighbours.
     z = np.log10(np.maximum(np.asarray(plots["mix-energy"]["z"], dtype=float), 1e-12))
     labels = plots["mix-energy"]["x_ticks"]
-    l0, l2 = labels.index("L0"), labels.index("L2")
+    l0, l2 = (next(i for i, t in enumerate(labels) if t.startswith(f"{b} ")) for b in ("L0", "L2"))
     checked = 0
     for ea, eb, em in (z[i : i + 3] for i in range(0, len(z), 3)):
         if abs(ea[l0] - eb[l0]) > 0.3:  # the inputs differ there by 2x or more
@@ -294,8 +303,9 @@ def test_interpolate_plants_the_feet_by_default_and_reports_it(researcher):
     feet = job.result["feet"]
     assert feet["mode"] == "contact" and feet["note"] is None
     assert [r["alpha"] for r in feet["per_alpha"]] == [0.0, 2.0]
-    assert feet["per_alpha"][0] == {"alpha": 0.0, "frames": 0, "max_correction": 0.0,
-                                    "max_drop": 0.0}  # fmt: skip
+    assert feet["per_alpha"][0] == {
+        "alpha": 0.0, "frames": 0, "max_correction": 0.0, "max_residual": 0.0, "max_drop": 0.0
+    }  # fmt: skip
     generated = Take.objects.get(pk=job.result["takes"][1])
     assert generated.provenance["feet"] == "contact"
     free = submit(
@@ -310,7 +320,7 @@ def test_interpolate_plants_the_feet_by_default_and_reports_it(researcher):
                 "type": "interpolate",
                 "params": {"low_take": low.pk, "high_take": high.pk, "feet": "glued"},
             },
-        ),  # fmt: skip
+        ),
         400,
     )
     assert "feet" in str(error["fields"])

@@ -104,9 +104,13 @@ def test_a_goal_out_of_reach_lowers_the_body_and_is_reached(walk) -> None:
     reached = np.linalg.norm(p2[30:60, [g.ankle for g in legs]] - goals[30:60], axis=-1)
     assert reached.max() < 0.5, reached.max()  # within the 0.1 % reach margin and smoothing
     assert 5.0 < report["max_drop"] <= 0.25 * contact.leg_length(walk.skeleton, legs)
-    # Far from the planted run nothing changed.
-    assert_array_equal(out.rotations[:20], walk.rotations[:20])
-    assert_array_equal(out.translations[:10], walk.translations[:10])  # the drop eases in
+    # Far from the planted run nothing changed; where the body eases down around it, the
+    # feet not planted stay where they were (no foot pops at the edge of a fade).
+    assert_array_equal(out.rotations[:10], walk.rotations[:10])
+    assert_array_equal(out.translations[:10], walk.translations[:10])
+    assert report["max_residual"] < 0.5
+    ankles = [g.ankle for g in legs]
+    assert_allclose(p2[10:26, ankles], pos[10:26, ankles], atol=1e-6)
 
 
 def test_goals_where_the_feet_already_are_leave_the_take_untouched(walk) -> None:
@@ -215,3 +219,37 @@ def test_an_extrapolated_walk_does_not_slide_its_planted_feet(motion_data_dir: P
             assert np.median(v_kept) < 1.5 * max(own), (timing, alpha, np.median(v_kept), own)
             assert np.median(v_kept) < np.median(v_free), (timing, alpha)
             assert report[0]["frames"] > 0
+
+
+def test_a_straight_leg_bends_its_knee_forwards_to_reach_a_goal_above(walk) -> None:
+    """SYNTHETIC: knees at identity (the synthetic figure's legs hang straight), so no frame
+    has a bend to take the hinge from: the hinge is the hip-to-hip axis. Goal 5 cm above the
+    ankle: reached, with the knee ahead of the hip-ankle line (+Z is forward: the walk goes
+    that way)."""
+    sk = walk.skeleton
+    legs = contact.find_legs(sk)
+    r = walk.rotations[:20].copy()
+    r[:, [g.knee for g in legs]] = rot.identity((20, 2))
+    r[:, [g.hip for g in legs]] = rot.identity((20, 2))
+    r[:, 0] = rot.identity(20)
+    straight = Motion(sk, walk.frame_time, r, walk.translations[:20])
+    pos, _ = world(straight)
+    ankles = [g.ankle for g in legs]
+    goals = pos[:, ankles] + np.array([0.0, 5.0, 0.0])
+    out, report = contact.lock_feet(straight, legs, np.ones((20, 2), dtype=bool), goals)
+    p2, _ = world(out)
+    assert_allclose(p2[:, ankles], goals, atol=1e-6)
+    for g in legs:
+        assert (p2[:, g.knee, 2] - pos[:, g.knee, 2] > 1.0).all()
+    assert report["max_residual"] < 1e-6
+
+
+def test_a_leg_with_a_zero_length_shin_is_not_a_leg(walk) -> None:
+    from motionlab.kinematics import Skeleton
+
+    sk = walk.skeleton
+    off = sk.offsets.copy()
+    off[sk.index("LeftFoot")] = 0.0  # the ankle sits on the knee
+    broken = Skeleton(names=sk.names, parents=sk.parents, offsets=off, channels=sk.channels,
+                      end_sites=sk.end_sites, end_site_parents=sk.end_site_parents)  # fmt: skip
+    assert contact.find_legs(broken) == []

@@ -131,9 +131,10 @@ def test_alpha_one_half_is_the_geodesic_midpoint_of_the_aligned_frames(
 
 def test_extrapolated_root_starts_at_the_high_start_and_never_lurches_on_the_aligned_axis() -> None:
     """Inside [0, 1] on the aligned axis the root follows step 3 (the warped inputs' own
-    displacements); beyond, each step moves by the blended velocity: alpha = 2 starts where the
-    high take starts, rises and falls twice the high take's excess, and never steps backwards
-    where one take dwells (step 3 lurched back and forth there)."""
+    displacements). Beyond, alpha = 2 starts where the high take starts, rises and falls twice
+    the high take's excess and travels as far as step 3 says (twice the high take's travel
+    less the low one's), but in even steps: step 3 stepped +-5.6 cm on alternate dwell steps
+    of this pair at alpha -2. Continuous in alpha across 1 and 0."""
     low = synthetic.phrase("walk", intensity=0.5, seconds=3.0, seed=1)
     high = synthetic.phrase("walk", intensity=1.5, seconds=3.0, seed=2)
     al = align_takes(low, high)
@@ -146,19 +147,15 @@ def test_extrapolated_root_starts_at_the_high_start_and_never_lurches_on_the_ali
         assert_allclose(m.translations[0, 0], start)
         height = start[1] + (1 - alpha) * (tl[:, 1] - tl[0, 1]) + alpha * (th[:, 1] - th[0, 1])
         assert_allclose(m.translations[:, 0, 1], height, atol=1e-9)
-        forward = th[-1] - th[0]
-        steps = np.diff(m.translations[:, 0], axis=0)[:, [0, 2]] @ forward[[0, 2]]
-        # (At -2 this synthetic pair's speeds cancel, 3 v_low = 2 v_high: it walks on the spot,
-        # where step 3 stepped +-5.6 cm on alternate dwell steps.)
-        assert (steps >= -1e-9).all(), (alpha, steps.min())
-        # Each step lasts one low frame at the blended velocity of the frames it pairs.
-        v_low = np.diff(low.translations[:, 0], axis=0) / low.frame_time
-        v_high = np.diff(high.translations[:, 0], axis=0) / high.frame_time
-        i = np.minimum(al.path[:-1, 0], low.n_frames - 2)
-        j = np.minimum(al.path[:-1, 1], high.n_frames - 2)
-        v = (1 - alpha) * v_low[i] + alpha * v_high[j]
-        travel = m.translations[-1, 0] - m.translations[0, 0]
-        assert_allclose(travel[[0, 2]], low.frame_time * v[:, [0, 2]].sum(axis=0), atol=1e-9)
+        travel = m.translations[-1, 0, 2] - m.translations[0, 0, 2]
+        step3 = alpha * (th[-1, 2] - th[0, 2]) + (1 - alpha) * (tl[-1, 2] - tl[0, 2])
+        assert abs(travel - step3) < 0.02 * (th[-1, 2] - th[0, 2]), (alpha, travel, step3)
+        steps = np.diff(m.translations[:, 0, 2])
+        jerk = np.abs(np.diff(steps)).max()  # cm per frame per frame; step 3: 11.2 at -2
+        assert jerk < 1.0, (alpha, jerk)
+    for edge, beyond in ((1.0, 1.001), (0.0, -0.001)):
+        a, b = interpolate(low, high, [edge, beyond], timing="aligned", alignment=al, feet="free")
+        assert np.abs(a.translations - b.translations).max() < 0.2  # cm, for 0.001 of alpha
 
 
 def test_extrapolating_synthetic_low_and_high_to_alpha_two_moves_the_arms_faster(

@@ -328,6 +328,28 @@ def save_generated(
     )
 
 
+def _hz(x: float) -> str:
+    return f"{x:.2g}" if x < 10 else f"{x:.0f}"
+
+
+def band_names(labels: tuple[str, ...] | list[str], fps: float) -> list[str]:
+    """Band labels with their half-power frequency ranges, e.g. "L0 · 3.9-15 Hz"."""
+    from motionlab.signal import bands as sbands
+
+    edges = sbands.band_edges(len(labels) - 1, fps)
+    return [
+        f"{label} · {_hz(lo)}–{_hz(hi)} Hz" if lo > 0 else f"{label} · < {_hz(hi)} Hz"
+        for label, (lo, hi) in zip(labels, edges, strict=True)
+    ]
+
+
+def _band_hz(labels: tuple[str, ...], fps: float) -> list[list[float]]:
+    """``[[low, high], ...]`` half-power edges in Hz per band (``motionlab.signal.bands``)."""
+    from motionlab.signal import bands as sbands
+
+    return [[round(lo, 4), round(hi, 4)] for lo, hi in sbands.band_edges(len(labels) - 1, fps)]
+
+
 def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
     from motionlab.laban import style
 
@@ -335,6 +357,7 @@ def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
     joints = _check_joints(motion, job.params.get("joints"))
     ctx.progress(0.2, "Laplacian pyramid")
     table = style.band_table(motion, joints, magnitude=True, levels=job.params.get("levels"))
+    names = band_names(table.band_labels, motion.fps)
     energy = {}
     for name in joints:
         values = table.values[name]  # (bands, T) magnitudes
@@ -349,7 +372,7 @@ def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
                     plots.series(
                         label, table.time, values[b], color=BAND_COLORS[b % len(BAND_COLORS)]
                     )
-                    for b, label in enumerate(table.band_labels)
+                    for b, label in enumerate(names)
                 ]
                 + [plots.series("signal", table.time, table.signal[name], color="#111111")],
             )
@@ -360,7 +383,7 @@ def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
             "band-energy",
             "Mean squared magnitude per band",
             [energy[j] for j in joints],
-            list(table.band_labels),
+            names,
             joints,
             "band",
             "joint",
@@ -371,6 +394,7 @@ def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
         "joints": joints,
         "bands": list(table.band_labels),
         "band_count": len(table.band_labels),
+        "band_hz": _band_hz(table.band_labels, motion.fps),
         "energy": energy,
     }
 
@@ -431,7 +455,7 @@ def _compare_bands(
             f"{prefix}-energy",
             "Mean squared magnitude per band",
             rows,
-            list(next(iter(tables.values())).band_labels),
+            band_names(next(iter(tables.values())).band_labels, first.fps),
             ticks,
             "band",
             "joint · take",
@@ -691,6 +715,7 @@ def _feet_summary(
                 "frames": r["frames"],
                 "max_correction": round(r["max_correction"], 4),
                 "max_drop": round(r["max_drop"], 4),
+                "max_residual": round(r["max_residual"], 4),
             }
             for a, r in zip(alphas, reports, strict=True)
         ],

@@ -108,6 +108,14 @@ def find_legs(skeleton: Skeleton) -> list[Leg]:
             p = skeleton.parents
             if not (_is_ancestor(p, hip, knee) and _is_ancestor(p, knee, ankle)):
                 break
+            rest = rest_positions(skeleton)
+            if (
+                min(
+                    np.linalg.norm(rest[knee] - rest[hip]), np.linalg.norm(rest[ankle] - rest[knee])
+                )
+                <= 0
+            ):
+                break  # a zero-length thigh or shin has no knee to bend
             legs.append(Leg(side.lower(), hip, knee, ankle))
         if len(legs) == 2:
             return legs
@@ -197,6 +205,44 @@ def _spread(
     return delta[idx] * w[:, None], w
 
 
+def _straight_hinge(
+    pos: FloatArray, wrot: FloatArray, legs: list[Leg], k: int, frames: BoolArray
+) -> FloatArray:
+    """Knee hinge axes for frames where leg ``k`` is straight (it has no bend of its own).
+
+    The usual hinge of this leg, in its hip's frame, over the frames of the take where the
+    knee is bent; for a leg never bent, the body's right-pointing axis (hip to hip), the
+    hinge of a knee that bends forward. Either is made perpendicular to the thigh.
+    """
+    g = legs[k]
+    u_all = pos[:, g.hip] - pos[:, g.knee]
+    v_all = pos[:, g.ankle] - pos[:, g.knee]
+    h_all = np.cross(u_all, v_all)
+    size = np.linalg.norm(u_all, axis=-1) * np.linalg.norm(v_all, axis=-1)
+    bent = np.linalg.norm(h_all, axis=-1) > 1e-3 * np.maximum(size, 1e-300)
+    if bent.any():
+        local = rot.rotate(rot.conjugate(wrot[bent, g.hip]), h_all[bent])
+        usual = np.mean(local / np.linalg.norm(local, axis=-1, keepdims=True), axis=0)
+    else:
+        usual = np.zeros(3)
+    if np.linalg.norm(usual) > 1e-6:
+        hinge = rot.rotate(wrot[frames, g.hip], usual)
+    else:
+        sides = {leg.side: leg.hip for leg in legs}
+        if {"left", "right"} <= set(sides):
+            hinge = pos[frames, sides["right"]] - pos[frames, sides["left"]]
+        else:
+            hinge = rot.rotate(wrot[frames, g.hip], np.array([0.0, 0.0, 1.0]))
+    thigh = u_all[frames] / np.linalg.norm(u_all[frames], axis=-1, keepdims=True)
+    hinge = hinge - np.sum(hinge * thigh, axis=-1, keepdims=True) * thigh
+    n = np.linalg.norm(hinge, axis=-1, keepdims=True)
+    # Perpendicular to the thigh in any case: a last resort where the axis ran along it.
+    spare = np.cross(
+        thigh, np.array([0.0, 0.0, 1.0]) if abs(thigh[0, 2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    )
+    return np.where(n > 1e-9, hinge / np.maximum(n, 1e-300), spare)
+
+
 def _position_root(skeleton: Skeleton, legs: list[Leg]) -> int | None:
     """The topmost joint with position channels, if it carries both legs."""
     for j, ch in enumerate(skeleton.channels):
@@ -221,7 +267,12 @@ def lock_feet(
     """
     T = motion.n_frames
     sk = motion.skeleton
-    report: dict[str, float | int] = {"frames": 0, "max_correction": 0.0, "max_drop": 0.0}
+    report: dict[str, float | int] = {
+        "frames": 0,
+        "max_correction": 0.0,
+        "max_drop": 0.0,
+        "max_residual": 0.0,
+    }
     if not legs or T == 0:
         return motion, report
     pos, wrot = forward_kinematics(sk.parents, motion.rotations, motion.translations)
@@ -230,7 +281,6 @@ def lock_feet(
     delta = np.where(planted[..., None], goals - ankle, 0.0)
     spread = [_spread(delta[:, k], planted[:, k], blend_frames) for k in range(len(legs))]
     delta = np.stack([d for d, _ in spread], axis=1)
-    near = np.stack([w for _, w in spread], axis=1) > 0  # planted, or fading in or out
     active = np.linalg.norm(delta, axis=-1) > tol
     if not active.any():
         return motion, report
@@ -248,7 +298,9 @@ def lock_feet(
         d = goal[:, k] - pos[:, g.hip]
         horizontal2 = np.sum(d * d, axis=-1) - d[:, UP] ** 2
         s = np.sqrt(np.maximum(reach**2 - horizontal2, 0.0))
-        need[:, k] = np.where(active[:, k], np.maximum(-s - d[:, UP], 0.0), 0.0)
+        # Lowering helps only a goal below reach; one too far sideways stays out of reach.
+        below = active[:, k] & (horizontal2 < reach**2)
+        need[:, k] = np.where(below, np.maximum(-s - d[:, UP], 0.0), 0.0)
     # Never more than a quarter leg: a goal further out is a bad goal, not a reason to squat.
     drop = np.minimum(need.max(axis=1), MAX_DROP * leg_length(sk, legs))
     root = _position_root(sk, legs)
@@ -264,8 +316,9 @@ def lock_feet(
         translations[:, root] += move
         pos = pos - drop[:, None, None] * up
         report["max_drop"] = float(drop.max())
-        # The eased drop reaches frames whose goals needed nothing: their feet go back too.
-        active |= near & (drop > tol)[:, None]
+        # The eased drop reaches frames and feet whose goals needed nothing (a swing foot,
+        # the frames around a planted run): their ankles go back to where they were.
+        active |= (drop > tol)[:, None]
     else:
         drop = np.zeros(T)
 
@@ -277,16 +330,9 @@ def lock_feet(
         l1, l2 = np.linalg.norm(u, axis=-1), np.linalg.norm(v, axis=-1)
         hinge = np.cross(u, v)
         ok = np.linalg.norm(hinge, axis=-1) > 1e-6 * l1 * l2
-        # A straight leg has no hinge of its own: take the usual one, in the hip's frame.
         hip_w = wrot[f, g.hip]
-        if ok.any():
-            local = rot.rotate(rot.conjugate(hip_w[ok]), hinge[ok])
-            usual = np.mean(local / np.linalg.norm(local, axis=-1, keepdims=True), axis=0)
-        else:
-            usual = np.array([1.0, 0.0, 0.0])
-        if np.linalg.norm(usual) < 1e-6:
-            usual = np.array([1.0, 0.0, 0.0])
-        hinge = np.where(ok[:, None], hinge, rot.rotate(hip_w, usual))
+        if not ok.all():
+            hinge = np.where(ok[:, None], hinge, _straight_hinge(pos, wrot, legs, k, f))
         cos_now = np.sum(u * v, axis=-1) / (l1 * l2)
         dist = np.clip(np.linalg.norm(t - a, axis=-1), np.abs(l1 - l2) * 1.0001, (l1 + l2) * 0.9999)
         cos_goal = (l1**2 + l2**2 - dist**2) / (2 * l1 * l2)
@@ -312,4 +358,9 @@ def lock_feet(
     report["frames"] = int(active.any(axis=1).sum())
     report["max_correction"] = float(np.linalg.norm(delta, axis=-1).max())
     out = Motion(sk, motion.frame_time, rotations, translations)
+    # What the IK could not do (a goal out of reach even after the capped drop, or no joint
+    # to lower): the largest distance left between a planted ankle and its goal.
+    reached = forward_kinematics(sk.parents, rotations, translations)[0][:, [g.ankle for g in legs]]
+    left = np.linalg.norm(reached - goals, axis=-1)[planted]
+    report["max_residual"] = float(left.max()) if left.size else 0.0
     return out, report

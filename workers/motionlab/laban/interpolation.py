@@ -384,23 +384,13 @@ def _travel_on_clock(
     at ``alpha = 0`` every low step lasts one low frame and moves by the low take's own
     displacement (likewise high; ``"blend"`` at 0 and 1 runs on those clocks). Height and
     other joints keep step 3.
-
-    On the ``"aligned"`` axis (every step one low frame long) this is used outside
-    ``[0, 1]`` only: there step 3 moves a step where the high take dwells by
-    ``(1 - alpha)`` times the low take's displacement and a step where the low take dwells
-    by ``alpha`` times the high take's, so at ``alpha = -2`` the root lurched forwards at 3x
-    and backwards at 2x the takes' speed on alternate frames (up to 5 m/s on two walks).
-    Inside ``[0, 1]`` both weights are positive and step 3 keeps ``alpha = 0, 1`` equal to
-    the warped inputs.
     """
     path = alignment.path
     low, high = alignment.low, alignment.high
     if path.shape[0] < 2:
         return t
     steps = np.diff(path, axis=0).astype(np.float64)
-    if timing == "aligned":
-        durations = np.full(steps.shape[0], low.frame_time)
-    elif timing == "low":
+    if timing == "low":
         durations = steps[:, 0] * low.frame_time
     elif timing == "high":
         durations = steps[:, 1] * high.frame_time
@@ -426,6 +416,49 @@ def _travel_on_clock(
     for k, j in enumerate(roots):
         for g, axis in enumerate(ground):
             out[1:, j, axis] = t[0, j, axis] + moved[:, k, g]
+    return out
+
+
+def _travel_aligned(alignment: Alignment, t: FloatArray, alpha: float) -> FloatArray:
+    """Root travel on the ``"aligned"`` axis beyond ``[0, 1]``, without step 3's lurch.
+
+    Step 3's per-step ground displacement is ``d_near + (alpha - a) (d_high - d_low)`` with
+    ``a`` the alpha clamped to ``[0, 1]`` and ``d_near`` the nearer warped take's. Where one
+    take dwells, ``d_high - d_low`` is a whole frame's displacement of the other with a sign,
+    alternating from step to step, so at ``alpha = -2`` the root lurched forwards at 3x and
+    backwards at 2x the takes' speed on alternate frames (up to 5 m/s on two walks). Here the
+    difference is the moving average ``S`` of ``"blend"`` (``BLEND_SMOOTH_STEPS``), and
+    ``d_near`` eases into ``S(d_near)`` over the first half unit of alpha beyond ``[0, 1]``:
+    continuous in alpha (``alpha = 1`` is the warped high take, as inside), the same travel
+    as step 3 up to the average's end effects, and even steps. Heights keep step 3.
+
+    Still positions, not speeds: where one take runs on alone for many steps, the
+    extrapolation moves against it (a walk at ``alpha = 2`` glides back while only the
+    low take walks on). The velocity rule of the output clocks avoids that but, charging
+    every dwelling step a frame of that take's own motion, drifted a standing take 52 cm at
+    ``alpha = -2`` (19 cm here) and jumped in travel between ``alpha = 1`` and ``1.001``.
+    Travelling takes extrapolate better on the ``"blend"`` clock.
+    """
+    path = alignment.path
+    low, high = alignment.low, alignment.high
+    roots = _travel_joints(low, high)
+    if path.shape[0] < 2 or not roots:
+        return t
+    near = min(max(alpha, 0.0), 1.0)
+    over = alpha - near
+    ease = min(1.0, abs(over) / 0.5)
+    ground = [0, 2]
+
+    def smooth(x: FloatArray) -> FloatArray:
+        return np.column_stack([_moving_average(x[:, c], BLEND_SMOOTH_STEPS) for c in range(2)])
+
+    out = t.copy()
+    for j in roots:
+        d_low = np.diff(low.translations[path[:, 0], j][:, ground], axis=0)
+        d_high = np.diff(high.translations[path[:, 1], j][:, ground], axis=0)
+        d_near = d_low if near == 0.0 else d_high
+        d = d_near + ease * (smooth(d_near) - d_near) + over * smooth(d_high - d_low)
+        out[1:, j, ground] = t[0, j, ground] + np.cumsum(d, axis=0)
     return out
 
 
@@ -462,7 +495,7 @@ def interpolate(
         the plain slerp of steps 1-4. A skeleton without recognisable legs is left free.
     feet_report : list, optional
         Receives one :func:`motionlab.contact.lock_feet` report per alpha (``frames``,
-        ``max_correction``, ``max_drop``; all zero when free).
+        ``max_correction``, ``max_drop``, ``max_residual``; all zero when free).
 
     Returns
     -------
@@ -484,8 +517,10 @@ def interpolate(
     planted: _Feet | None = None
     for alpha in a:
         q, t = interpolate_aligned(alignment, float(alpha))
-        if timing != "aligned" or not 0.0 <= alpha <= 1.0:
+        if timing != "aligned":
             t = _travel_on_clock(alignment, t, float(alpha), timing, min_duration_fraction)
+        elif not 0.0 <= alpha <= 1.0:
+            t = _travel_aligned(alignment, t, float(alpha))
         frame_time = low.frame_time
         steps = np.arange(path.shape[0])  # per output frame, the path step it stands for
         if timing == "low":
@@ -500,7 +535,12 @@ def interpolate(
                 q, t, path, low.frame_time, high.frame_time, float(alpha), min_duration_fraction
             )
         motion = Motion(low.skeleton, frame_time, q, t)
-        report: dict[str, float | int] = {"frames": 0, "max_correction": 0.0, "max_drop": 0.0}
+        report: dict[str, float | int] = {
+            "frames": 0,
+            "max_correction": 0.0,
+            "max_drop": 0.0,
+            "max_residual": 0.0,
+        }
         if feet == "contact":
             if planted is None:
                 planted = _Feet.of(alignment.low, alignment.high)
