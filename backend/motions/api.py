@@ -63,7 +63,16 @@ class TakeViewSet(viewsets.ModelViewSet):
 
     serializer_class = TakeSerializer
     parser_classes = [MultiPartParser, FormParser, JSONParser]
-    ordering_fields = ["id", "name", "created_at", "frame_count", "fps", "content", "style"]
+    ordering_fields = [
+        "id",
+        "name",
+        "created_at",
+        "frame_count",
+        "fps",
+        "content",
+        "style",
+        "source",
+    ]
     ordering = ["-created_at", "-id"]
     http_method_names = ["get", "post", "patch", "delete", "head", "options"]
 

@@ -439,9 +439,13 @@ def import_motion_bytes(
     meta.name = (meta.name or Path(original_filename).stem)[:_NAME_MAX]
     digest = hashlib.sha256(data).hexdigest()
     if kind == "bvh":
+        # BVH carries no unit; a body's size tells cm from m from mm (else the viewer says
+        # "file units" and cannot scale the take beside a C3D capture in mm).
+        unit = kinematics.infer_length_unit(parsed)
         return create_take_from_motion(
             motion=parsed,
             meta=meta,
+            provenance={"units": unit, "units_inferred": True} if unit else None,
             file_format="bvh",
             original_filename=original_filename,
             file_sha256=digest,

@@ -175,6 +175,24 @@ def test_the_take_list_is_paginated_and_filtered(researcher, synthetic_bvh):
         t["name"] for t in researcher.get("/api/takes/", {"ordering": "name"}).json()["results"]
     ]
     assert names == sorted(names)
+    # The job form's take picker asks for captured takes first, newest first within each
+    # source: a family of generated takes made later does not push the originals down.
+    Take.objects.filter(name="t1").update(source=Take.Source.GENERATED)
+    rows = researcher.get("/api/takes/", {"ordering": "source,-created_at"}).json()["results"]
+    assert [(t["source"], t["name"]) for t in rows] == [
+        ("captured", "t2"),
+        ("captured", "t0"),
+        ("generated", "t1"),
+    ]
+
+
+def test_an_uploaded_bvh_gets_the_length_unit_its_body_size_tells(researcher, synthetic_bvh):
+    """BVH has no unit field: a 1.7 m figure written in cm is read as cm (and said to be
+    inferred); the frames carry it, so the viewer scales it beside C3D takes in mm."""
+    take = Take.objects.get(pk=upload(researcher, synthetic_bvh).json()["id"])
+    assert take.provenance["units"] == "cm" and take.provenance["units_inferred"] is True
+    meta, _ = services.world_points(take)
+    assert meta["units"] == "cm"
 
 
 def test_frames_endpoint_sends_world_positions_in_the_documented_format(researcher, synthetic_bvh):

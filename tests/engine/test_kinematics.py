@@ -468,3 +468,40 @@ def test_denormalize_root_rejects_a_transform_of_another_length():
     short = kin.RootTransform(removed.translation[:5], removed.yaw[:5])
     with pytest.raises(ValueError, match="frames"):
         kin.denormalize_root(m, short)
+
+
+def _scaled(m: Motion, s: float) -> Motion:
+    sk = m.skeleton
+    scaled = Skeleton(names=sk.names, parents=sk.parents, offsets=sk.offsets * s,
+                      channels=sk.channels, end_sites=sk.end_sites * s,
+                      end_site_parents=sk.end_site_parents)  # fmt: skip
+    return Motion(scaled, m.frame_time, m.rotations, m.translations * s)
+
+
+def test_the_length_unit_of_a_body_is_told_by_its_height() -> None:
+    """SYNTHETIC: motionlab.synthetic's figure stands about 1.7 m tall in cm."""
+    from motionlab import synthetic
+
+    m = synthetic.phrase("walk", seconds=1.0)
+    assert kin.infer_length_unit(m) == "cm"
+    assert kin.infer_length_unit(_scaled(m, 0.01)) == "m"
+    assert kin.infer_length_unit(_scaled(m, 10.0)) == "mm"
+    assert kin.infer_length_unit(_scaled(m, 0.16)) is None  # 27 units: no metric unit
+    assert kin.infer_length_unit(_scaled(m, 3.0)) is None  # a 5 m "person"
+
+
+@pytest.mark.data
+def test_the_shared_bvh_files_get_the_unit_their_datasets_document(motion_data_dir) -> None:
+    """Bandai Namco and the Character Creator CMU conversions are in cm; cgspeed's CMU
+    conversions use a non-metric scale (about 27 units tall): no unit claimed."""
+    from motionlab.io import read_bvh
+
+    cases = {
+        "bandai-namco-motiondataset-2/data/dataset-2_raise-up-both-hands_active_*.bvh": "cm",
+        "cmu-mocap/bvh-iclone-ccrig/*.bvh": "cm",
+        "cmu-mocap/bvh-cgspeed/*.bvh": None,
+    }
+    for pattern, unit in cases.items():
+        files = data_files(pattern)
+        assert files, pattern
+        assert {kin.infer_length_unit(read_bvh(f)) for f in files[:3]} == {unit}, pattern

@@ -155,3 +155,27 @@ def test_quaternion_bands_of_two_takes_about_a_shared_mean_can_be_mixed() -> Non
     assert_allclose(
         rotations.distance(bands.quaternion_reconstruct([all_b], pa.mean), qb), 0, atol=1e-9
     )
+
+
+@pytest.mark.parametrize("fps", [30.0, 120.0])
+def test_band_edges_are_the_half_power_points_of_the_cascaded_kernels(fps: float) -> None:
+    """Oracle: scipy.signal.freqz of the cascade built as one FIR filter (kernel taps spread
+    by 2^i at level i, convolved)."""
+    from scipy.signal import freqz
+
+    edges = bands.band_edges(4, fps)
+    assert len(edges) == 5 and edges[0][1] == fps / 2 and edges[-1][0] == 0.0
+    h = np.array([1.0])
+    for i in range(4):
+        k = np.zeros(4 * 2**i + 1)
+        k[:: 2**i] = bands.BSPLINE_KERNEL
+        h = np.convolve(h, k)
+        f, H = freqz(h, worN=100_001, fs=fps)
+        half = f[np.argmax(np.abs(H) ** 2 <= 0.5)]
+        assert_allclose(edges[i][0], half, rtol=1e-3)  # lower edge of L_i = H_{i+1}'s
+        assert_allclose(edges[i + 1][1], half, rtol=1e-3)
+    # about one octave each, and contiguous
+    for (lo, hi), (_, hi2) in itertools.pairwise(edges):
+        assert lo == hi2 and 1.7 < hi / lo < 4.5
+    with pytest.raises(ValueError, match="fps"):
+        bands.band_edges(3, 0.0)

@@ -27,6 +27,7 @@ __all__ = [
     "Skeleton",
     "forward_kinematics",
     "global_to_local",
+    "infer_length_unit",
     "local_to_global",
     "motion_world_positions",
 ]
@@ -743,3 +744,38 @@ def _apply_root_motion(motion: Motion, removed: RootTransform, inverse: bool) ->
             trans[:, r] = rot.rotate(q, trans[:, r]) + removed.translation
             rots[:, r] = rot.multiply(q, rots[:, r])
     return Motion(motion.skeleton, motion.frame_time, rots, trans)
+
+
+# ------------------------------------------------------------------------------ length units
+
+#: Standing heights (lowest to highest point) a person's take may span, per length unit.
+HUMAN_HEIGHT_RANGES: dict[str, tuple[float, float]] = {
+    "m": (0.9, 2.5),
+    "cm": (90.0, 250.0),
+    "mm": (900.0, 2500.0),
+}
+
+
+def infer_length_unit(motion: Motion, max_frames: int = 240) -> str | None:
+    """The length unit of a humanoid take, from its size, or ``None`` when its size says none.
+
+    BVH has no unit field. A person spans 0.9-2.5 m from feet to head; the take's height is
+    the 95th percentile over frames of its vertical (Y) extent, joints and End Sites, so a
+    crouch or a lying pose does not decide alone. Heights outside every range in
+    :data:`HUMAN_HEIGHT_RANGES` (CMU's cgspeed BVH conversions stand about 27 units tall, a
+    non-metric scale) give ``None``, as do rigs of fewer than 10 joints (not a body).
+    """
+    if motion.n_joints < 10 or motion.n_frames < 1:
+        return None
+    frames = np.unique(
+        np.linspace(0, motion.n_frames - 1, min(max_frames, motion.n_frames)).astype(int)
+    )
+    sub = Motion(
+        motion.skeleton, motion.frame_time, motion.rotations[frames], motion.translations[frames]
+    )
+    y = motion_world_positions(sub, include_end_sites=True)[..., 1]
+    height = float(np.percentile(np.ptp(y, axis=1), 95))
+    for unit, (lo, hi) in HUMAN_HEIGHT_RANGES.items():
+        if lo <= height <= hi:
+            return unit
+    return None

@@ -3,7 +3,7 @@ import { badge, el } from './dom.js';
 import { sourceBadge } from './format.js';
 
 /**
- * Search-as-you-type take picker (GET /api/takes/?search=&page_size=20): one take, or several
+ * Search-as-you-type take picker (GET /api/takes/?search=&page_size=20&ordering=source,-created_at): one take, or several
  * with `multiple`. Selected takes are chips; the keyboard works (arrows, Enter, Escape).
  * @returns {{element: HTMLElement, input: HTMLInputElement, getValue: () => string[], setValue: (ids: string[]) => void}}
  */
@@ -125,7 +125,8 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
     input.dataset.state = 'loading';
     if (!results.length) renderResults();
     try {
-      const data = await listTakes({ search: input.value.trim(), page_size: 20 });
+      // Captured takes first (the usual inputs; alphabetically captured, generated, synthetic), newest first within each.
+      const data = await listTakes({ search: input.value.trim(), page_size: 20, ordering: 'source,-created_at' });
       if (mine !== serial) return;
       results = Array.isArray(data.results) ? data.results : [];
       for (const t of results) if (selected.includes(String(t.id))) names.set(String(t.id), t);

@@ -45,6 +45,7 @@ __all__ = [
     "QuaternionPyramid",
     "apply_gains",
     "band_count",
+    "band_edges",
     "laplacian_pyramid",
     "lowpass_bands",
     "mix_bands",
@@ -70,6 +71,30 @@ def band_count(m: int) -> int:
     if int(m) != m or m < 1:
         raise ValueError(f"m must be a positive integer frame count; got {m!r}")
     return int(m).bit_length() - 1
+
+
+def band_edges(n_bands: int, fps: float) -> list[tuple[float, float]]:
+    """Half-power edges in Hz of each entry ``[L_0, ..., L_{n-1}, G_n]`` of a pyramid.
+
+    The level-``i`` kernel's frequency response is ``cos^4(pi f 2^i / fps)`` (taps
+    ``6, 4, 1`` / 16 at offsets ``0, 2^i, 2^{i+1}``), so ``G_k`` is the input filtered by the
+    product ``H_k`` of the first ``k`` of them. ``L_k = G_k - G_{k+1}`` passes what ``H_k``
+    keeps and ``H_{k+1}`` removes: from the half-power frequency of ``H_{k+1}`` (where its
+    power falls to one half) up to that of ``H_k`` (the Nyquist frequency for ``L_0``);
+    ``G_n`` keeps everything below ``H_n``'s. Each band is about one octave. At 30 fps:
+    ``L_0`` 3.9-15 Hz, ``L_1`` 1.7-3.9 Hz, ...
+    """
+    if int(n_bands) != n_bands or n_bands < 0:
+        raise ValueError(f"n_bands must be a non-negative integer; got {n_bands!r}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be a positive number; got {fps!r}")
+    f = np.linspace(0.0, fps / 2.0, 200_001)
+    response = np.ones_like(f)
+    cut = [fps / 2.0]  # cut[k]: half-power frequency of H_k
+    for i in range(int(n_bands)):
+        response = response * np.cos(np.pi * f * 2.0**i / fps) ** 4
+        cut.append(float(f[np.argmax(response**2 <= 0.5)]))
+    return [(cut[k + 1], cut[k]) for k in range(int(n_bands))] + [(0.0, cut[-1])]
 
 
 def _as_signal(x: ArrayLike, name: str = "x") -> FloatArray:
