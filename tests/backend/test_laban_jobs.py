@@ -173,8 +173,8 @@ def test_bands_plots_every_chosen_joint(researcher):
     # Each band says which frequencies it holds (half-power edges; 30 fps: L0 from 3.9 Hz up
     # to Nyquist), in the legend, the heatmap and the result.
     hz = job.result["band_hz"]
-    assert len(hz) == job.result["band_count"] and hz[-1][0] == 0.0
-    assert hz[0] == [pytest.approx(30 / np.pi * np.arccos(2**-0.125), abs=1e-3), 15.0]
+    assert list(hz) == job.result["bands"] and hz[job.result["bands"][-1]][0] == 0.0
+    assert hz["L0"] == [pytest.approx(30 / np.pi * np.arccos(2**-0.125), abs=1e-3), 15.0]
     assert plots["band-energy"]["x_ticks"][0] == "L0 · 3.9–15 Hz"
     assert plots["band-energy"]["x_ticks"][-1].startswith(job.result["bands"][-1] + " · < ")
     names = [s["name"] for s in plots["bands-Chest"]["series"]]

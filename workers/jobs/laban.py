@@ -343,11 +343,14 @@ def band_names(labels: tuple[str, ...] | list[str], fps: float) -> list[str]:
     ]
 
 
-def _band_hz(labels: tuple[str, ...], fps: float) -> list[list[float]]:
-    """``[[low, high], ...]`` half-power edges in Hz per band (``motionlab.signal.bands``)."""
+def _band_hz(labels: tuple[str, ...], fps: float) -> dict[str, list[float]]:
+    """``{"L0": [low, high], ...}`` half-power edges in Hz per band (``motionlab.signal.bands``)."""
     from motionlab.signal import bands as sbands
 
-    return [[round(lo, 4), round(hi, 4)] for lo, hi in sbands.band_edges(len(labels) - 1, fps)]
+    edges = sbands.band_edges(len(labels) - 1, fps)
+    return {
+        label: [round(lo, 4), round(hi, 4)] for label, (lo, hi) in zip(labels, edges, strict=True)
+    }
 
 
 def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
