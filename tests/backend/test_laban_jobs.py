@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -173,8 +175,9 @@ def test_bands_plots_every_chosen_joint(researcher):
     # Each band says which frequencies it holds (half-power edges; 30 fps: L0 from 3.9 Hz up
     # to Nyquist), in the legend, the heatmap and the result.
     hz = job.result["band_hz"]
-    assert list(hz) == job.result["bands"] and hz[job.result["bands"][-1]][0] == 0.0
-    assert hz["L0"] == [pytest.approx(30 / np.pi * np.arccos(2**-0.125), abs=1e-3), 15.0]
+    assert [b["band"] for b in hz] == job.result["bands"] and hz[-1]["low"] == 0.0
+    assert hz[0]["low"] == pytest.approx(30 / np.pi * np.arccos(2**-0.125), abs=1e-3)
+    assert hz[0]["high"] == 15.0 and all(a["low"] == b["high"] for a, b in itertools.pairwise(hz))
     assert plots["band-energy"]["x_ticks"][0] == "L0 · 3.9–15 Hz"
     assert plots["band-energy"]["x_ticks"][-1].startswith(job.result["bands"][-1] + " · < ")
     names = [s["name"] for s in plots["bands-Chest"]["series"]]

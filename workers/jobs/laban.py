@@ -343,14 +343,16 @@ def band_names(labels: tuple[str, ...] | list[str], fps: float) -> list[str]:
     ]
 
 
-def _band_hz(labels: tuple[str, ...], fps: float) -> dict[str, list[float]]:
-    """``{"L0": [low, high], ...}`` half-power edges in Hz per band (``motionlab.signal.bands``)."""
+def _band_hz(labels: tuple[str, ...], fps: float) -> list[dict[str, Any]]:
+    """``[{"band": "L0", "low": ..., "high": ...}, ...]``: half-power edges in Hz per band
+    (``motionlab.signal.bands``), in band order (a list: PostgreSQL's jsonb reorders keys)."""
     from motionlab.signal import bands as sbands
 
     edges = sbands.band_edges(len(labels) - 1, fps)
-    return {
-        label: [round(lo, 4), round(hi, 4)] for label, (lo, hi) in zip(labels, edges, strict=True)
-    }
+    return [
+        {"band": label, "low": round(lo, 4), "high": round(hi, 4)}
+        for label, (lo, hi) in zip(labels, edges, strict=True)
+    ]
 
 
 def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
