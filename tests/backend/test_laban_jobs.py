@@ -6,9 +6,8 @@ runs synchronously so each job's params, results, plots and stored models are ch
 
 from __future__ import annotations
 
-import json
-
 import itertools
+import json
 
 import numpy as np
 import pytest
