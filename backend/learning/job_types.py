@@ -664,6 +664,15 @@ def _scalar_kind(value: Any) -> tuple[str, ...]:
     return ()
 
 
+SPINE_RIGS = ("standard", "source")
+SPINE_RIG_HELP = (
+    "standard: the 17 standard joints plus a joint per spine point (what the spine view "
+    "draws); source: the source BVH's own rig, names and fingers kept, its spine and neck "
+    "joints given position channels that carry the deformation (for export to an animation "
+    "package)"
+)
+
+
 class SpineReconstructParams(serializers.Serializer):
     """Put a learned deformable spine into a rigid take (8.3): UKF over time, template FK."""
 
@@ -675,6 +684,7 @@ class SpineReconstructParams(serializers.Serializer):
         default="ukf",
         help_text="temporal filter: causal UKF, smoother, none",
     )
+    rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)  # type: ignore[assignment]
 
     def validate_take(self, take: Take) -> Take:
         try:
@@ -682,6 +692,13 @@ class SpineReconstructParams(serializers.Serializer):
         except ValueError as exc:
             raise serializers.ValidationError(str(exc)) from exc
         return take
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        if attrs.get("rig") == "source" and attrs["take"].kind == Take.Kind.MARKERS:
+            raise serializers.ValidationError(
+                {"rig": "a C3D capture has no rig of its own: use rig 'standard'"}
+            )
+        return attrs
 
 
 class SpineExaggerateParams(serializers.Serializer):
@@ -697,9 +714,18 @@ class SpineExaggerateParams(serializers.Serializer):
     limbs = serializers.BooleanField(
         default=False, help_text="also exaggerate limbs whose movement coincides with the spine's"
     )
+    rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)  # type: ignore[assignment]
 
     def validate_c(self, value: float) -> float:
         return _check_c(value)
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        if attrs.get("rig") == "source" and attrs.get("limbs"):
+            raise serializers.ValidationError(
+                {"rig": "limb exaggeration is carried by the standard rig only: use rig "
+                        "'standard' with limbs, or rig 'source' without"}
+            )  # fmt: skip
+        return attrs
 
     def validate_take(self, take: Take) -> Take:
         if _has_stored_spine(take):

@@ -152,7 +152,7 @@ def test_spine_exaggerate_makes_a_generated_take_with_spine_data(researcher):
     assert job.state == "succeeded", job.error
     res = job.result
     assert set(res) == {
-        "take", "source_take", "c", "variant", "limbs", "limb_weights", "ranges", "segments"
+        "take", "source_take", "c", "variant", "limbs", "limb_weights", "ranges", "segments", "rig"
     }  # fmt: skip
     assert (
         len(res["segments"])
@@ -446,7 +446,7 @@ def test_spine_reconstruct_puts_a_learned_spine_into_a_rigid_take(researcher, sp
         assert job.state == "succeeded", job.error
         res = job.result
         assert set(res) == {
-            "take", "model", "source_take", "frames", "jitter", "jitter_pelvis_frame"
+            "take", "model", "source_take", "frames", "jitter", "jitter_pelvis_frame", "rig"
         }  # fmt: skip
         assert res["model"] == spine_model.pk and res["source_take"] == target.pk
         assert res["frames"] == target.frame_count
@@ -578,3 +578,67 @@ def test_every_learner_survives_the_npz_artifact_round_trip():
         pipeline.load_model({**spec, "estimator": {"__estimator__": "os.system", "state": {}}}, {})
     with pytest.raises(ValueError, match="train it again"):
         pipeline.load_model({**spec, "format": "motionlab.spine/1"}, {})
+
+
+def test_the_spine_rides_the_source_rig_when_asked(researcher, spine_model):
+    """rig='source': the generated take is the source BVH's own skeleton (names, joint count,
+    end sites), every joint keeps the source's world rotation, the thorax (CMU Spine1) and the
+    head move exactly as the standard-rig version moves them away from the rigid body, the
+    joints in between take a share of it, and the take exports and re-reads."""
+    target = make_rigid_cmu_take(seconds=1.5, seed=11, style=0.9)
+    source = motion_services.load_motion(target)
+    out, ids = {}, {}
+    for rig in ("standard", "source"):
+        job = run_job_now("spine_reconstruct", {"model": spine_model.pk, "take": target.pk,
+                                                "rig": rig})  # fmt: skip
+        assert job.state == "succeeded", job.error
+        assert job.result["rig"] == rig
+        ids[rig] = job.result["take"]
+        out[rig] = motion_services.load_motion(Take.objects.get(pk=ids[rig]))
+    on_rig, std = out["source"], out["standard"]
+    assert on_rig.skeleton.names == source.skeleton.names
+    assert on_rig.skeleton.end_sites.shape == source.skeleton.end_sites.shape
+    p_src, w_src = forward_kinematics(source.skeleton.parents, source.rotations,
+                                      source.translations)  # fmt: skip
+    p_new, w_new = forward_kinematics(on_rig.skeleton.parents, on_rig.rotations,
+                                      on_rig.translations)  # fmt: skip
+    assert pipeline.rot.distance(w_new, w_src).max() < 1e-6
+    rigid = pipeline.to_standard(source)
+    p_rig, _ = forward_kinematics(rigid.skeleton.parents, rigid.rotations, rigid.translations)
+    p_std, _ = forward_kinematics(std.skeleton.parents, std.rotations, std.translations)
+    names = source.skeleton.names
+    for joint, std_joint, k in (("Spine1", "THORAX", 1), ("Head", "HEAD", 2)):
+        moved = p_new[:, names.index(joint)] - p_src[:, names.index(joint)]
+        expected = p_std[:, std.skeleton.index(std_joint)] - p_rig[:, k]
+        assert_allclose(moved, expected, atol=1e-3)  # float32 storage
+        assert np.abs(moved).max() > 1e-3  # the spine does move the trunk
+    # Legs and hips stay: only the trunk and what hangs from it moves.
+    for joint in ("Hips", "LeftUpLeg", "RightFoot"):
+        assert_allclose(p_new[:, names.index(joint)], p_src[:, names.index(joint)], atol=1e-3)
+    spine_joints = [n for n, ch in zip(names, on_rig.skeleton.channels, strict=True)
+                    if "Xposition" in ch]  # fmt: skip
+    assert {"Hips", "Spine", "Spine1", "Neck", "Head"} <= set(spine_joints)
+    back = mio.read_bvh(mio.write_bvh(on_rig).encode())
+    assert back.skeleton.names == names
+    bp, _ = forward_kinematics(back.skeleton.parents, back.rotations, back.translations)
+    assert_allclose(bp, p_new, atol=1e-3)
+    # The spine view still reads it, and an exaggeration of either take can ride the rig.
+    assert researcher.get(f"/api/takes/{ids['source']}/spine/").status_code == 200
+    job = run_job_now("spine_exaggerate", {"take": ids["standard"], "c": 1.0, "rig": "source"})
+    assert job.state == "succeeded", job.error
+    wider = motion_services.load_motion(Take.objects.get(pk=job.result["take"]))
+    assert wider.skeleton.names == names
+    p_wide, _ = forward_kinematics(wider.skeleton.parents, wider.rotations, wider.translations)
+    spread = [np.ptp(np.linalg.norm(p[:, names.index("Spine1")] - p[:, 0], axis=-1))
+              for p in (p_new, p_wide)]  # fmt: skip
+    assert spread[1] > spread[0]  # c = 1 stretches the trunk more than the reconstruction
+
+
+def test_source_rig_refusals_are_400s(researcher, spine_model):
+    take = make_deformable_take()
+    r = post(researcher, "spine_exaggerate", {"take": take.pk, "c": 1.0, "rig": "source",
+                                               "limbs": True})  # fmt: skip
+    assert "rig" in str(assert_error_shape(r, 400)["fields"])
+    r = post(researcher, "spine_reconstruct", {"model": spine_model.pk, "take": take.pk,
+                                                "rig": "sideways"})  # fmt: skip
+    assert "rig" in str(assert_error_shape(r, 400)["fields"])

@@ -95,6 +95,16 @@ def rigid_input(take: Take) -> Motion:
     return source
 
 
+def source_rig(take: Take) -> Motion:
+    """A take's own rig to carry a deformable spine: a BVH take's motion (C3D has none)."""
+    source = take_source(take)
+    if isinstance(source, MarkerData):
+        raise ValueError(
+            f"take {take.pk} is a C3D capture: it has no rig of its own; use rig 'standard'"
+        )
+    return source
+
+
 def load_spine_model(row: TrainedModel) -> pipeline.SpineModel:
     art = job_services.load_model_artifact(row)
     if art.get("kind") != "SpineModel":
@@ -107,12 +117,27 @@ def load_spine_model(row: TrainedModel) -> pipeline.SpineModel:
 
 
 def save_deformable(
-    job: Job, data: pipeline.SpineData, name: str, sources: list[Take], **provenance: Any
+    job: Job,
+    data: pipeline.SpineData,
+    name: str,
+    sources: list[Take],
+    on_rig: Motion | None = None,
+    **provenance: Any,
 ) -> Take:
-    """The deformable take and its spine data, together or not at all."""
+    """The deformable take and its spine data, together or not at all.
+
+    The take plays the spine on the standard joints plus the spine points
+    (:func:`~motionlab.spine.pipeline.deformable_motion`), or, given ``on_rig`` (a source
+    take's own motion), on that rig (:func:`~motionlab.spine.pipeline.deformable_on_rig`).
+    """
     if sources and all(t.kind == Take.Kind.MARKERS for t in sources):
         provenance.setdefault("units", "m")  # the rigid fit of a C3D capture is in metres
-    motion = pipeline.deformable_motion(data)
+    if on_rig is None:
+        motion = pipeline.deformable_motion(data)
+        provenance["rig"] = "standard"
+    else:
+        motion = pipeline.deformable_on_rig(data, on_rig)
+        provenance["rig"] = "source"
     payload = pipeline.spine_to_bytes(data)
     with transaction.atomic():
         take = save_generated(job, motion, name, sources, **provenance)
@@ -275,12 +300,14 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
     ctx.progress(0.1, "loading the model and the take")
     model = load_spine_model(row)
     motion = rigid_input(take)
+    rig = p.get("rig", "standard")
     ctx.progress(0.3, f"reconstructing the spine ({filt})")
     data, jit = pipeline.reconstruct_with_jitter(model, motion, filt)
     data.meta = {"rigid_take": take.pk, "model": row.pk, "filter": filt}
     ctx.progress(0.7, "storing the deformable take")
     new = save_deformable(
         job, data, f"{take.name} (deformable spine)", [take],
+        on_rig=source_rig(take) if rig == "source" else None,
         model=row.pk, rigid_take=take.pk, filter=filt,
     )  # fmt: skip
     ctx.plots.append(_data_plot("length-ratios", "Reconstructed length ratios", data))
@@ -291,6 +318,7 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
         "frames": data.n_frames,
         "jitter": jit["world"],
         "jitter_pelvis_frame": jit["pelvis"],
+        "rig": rig,
     }
 
 
@@ -305,8 +333,17 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
     out = data.with_knob(c, variant, limbs)
     out.meta = {**data.meta, "source_take": take.pk}
     after = out.ranges()
+    rig = p.get("rig", "standard")
+    on_rig = None
+    if rig == "source":
+        rigid = data.meta.get("rigid_take")
+        if rigid is None:
+            raise ValueError(
+                "this spine records no rigid source take to carry it; use rig 'standard'"
+            )
+        on_rig = source_rig(Take.objects.get(pk=rigid))
     new = save_deformable(
-        job, out, f"{take.name} (spine c={c:g}, {variant})", [take],
+        job, out, f"{take.name} (spine c={c:g}, {variant})", [take], on_rig=on_rig,
         c=c, variant=variant, limbs=limbs, rigid_take=data.meta.get("rigid_take"),
         model=data.meta.get("model"),
     )  # fmt: skip
@@ -319,6 +356,7 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
         "c": c,
         "variant": variant,
         "limbs": limbs,
+        "rig": rig,
         "limb_weights": out.limb_weights() if limbs else {},
         "ranges": {**after, "input": before},
         # Row names of the ranges (one per spine segment); angles are in radians.

@@ -43,6 +43,7 @@ from sklearn.base import BaseEstimator, clone
 from motionlab import rotations as rot
 from motionlab.io.c3d import MarkerData
 from motionlab.kinematics import (
+    RIG_MAPPINGS,
     STANDARD_END_PARENTS,
     STANDARD_ENDS,
     STANDARD_JOINTS,
@@ -92,6 +93,7 @@ __all__ = [
     "bvh_spine_names",
     "canonical_name",
     "deformable_motion",
+    "deformable_on_rig",
     "has_bvh_spine",
     "learner_param_defaults",
     "learner_param_names",
@@ -560,6 +562,83 @@ def deformable_motion(data: SpineData, rep: SpineRepresentation | None = None) -
         if j not in moving:
             trans[:, j] = offsets[j]
     return Motion(skeleton, rigid.frame_time, rot.normalize(local_rot), trans)
+
+
+def _chain(parents: NDArray[np.int64], top: int, bottom: int) -> list[int]:
+    """Joints from ``bottom`` (exclusive) down to ``top`` (inclusive), root side first."""
+    out = [top]
+    j = int(parents[top])
+    while j != bottom:
+        if j < 0:
+            raise ValueError("the thorax and head joints do not hang below the pelvis")
+        out.append(j)
+        j = int(parents[j])
+    return out[::-1]
+
+
+def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
+    """The deformable spine carried by the source take's own rig (for animators' exports).
+
+    :func:`deformable_motion` plays the spine on the 17 standard joints plus one joint per
+    control point. Here the source's own skeleton is kept (its fingers, twist bones, toes and
+    names), every joint keeps its local rotation, and the deformation moves the trunk: the
+    thorax joint (``Chest``, ``Spine1``, ``CC_Base_Spine02``) by ``d_thorax(t)``, the
+    deformable body's thorax position less the rigid body's, and the head by ``d_head(t)``
+    likewise. The joints between the pelvis and the thorax move by ``f d_thorax``, ``f``
+    their share of the rest chain's length from the pelvis; the neck joints between thorax
+    and head by ``d_thorax + f (d_head - d_thorax)``. Those spine and neck joints get position
+    channels (BVH allows them on any joint), so their segments lengthen and shorten; arms and
+    head hang from them with their own rotations. Limb exaggeration (``data.limbs``) lives on
+    the standard joints only and is refused here.
+    """
+    if data.limbs:
+        raise ValueError(
+            "limb exaggeration is carried by the standard rig only; use rig 'standard'"
+        )
+    if source.n_frames != data.n_frames:
+        raise ValueError(f"the source has {source.n_frames} frames, the spine {data.n_frames}")
+    sk = source.skeleton
+    key = detect_rig(sk)
+    if key is None:
+        raise ValueError("the source skeleton is not a known rig (Bandai Namco, CMU, Character "
+                         "Creator or the standard names)")  # fmt: skip
+    table = {j: j for j in STANDARD_JOINTS} if key == "standard" else RIG_MAPPINGS[key].joints
+    pelvis, thorax, head = (sk.index(table[n]) for n in ("PELVIS", "THORAX", "HEAD"))
+    deformed = deformable_motion(data)
+    dpos, _ = _world(deformed)
+    rpos, _ = _world(data.rigid)
+    d_thorax = dpos[:, deformed.skeleton.index("THORAX")] - rpos[:, 1]
+    d_head = dpos[:, deformed.skeleton.index("HEAD")] - rpos[:, 2]
+    spine = _chain(sk.parents, thorax, pelvis)
+    neck = _chain(sk.parents, head, thorax)
+    rest = rest_positions(sk)
+
+    def shares(chain: list[int], start: int) -> FloatArray:
+        pts = rest[[start, *chain]]
+        cum = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=-1))
+        return cum / cum[-1] if cum[-1] > 0 else np.linspace(1 / len(chain), 1, len(chain))
+
+    spos, wrot = _world(source)
+    new = spos.copy()
+    for j, f in zip(spine, shares(spine, pelvis), strict=True):
+        new[:, j] += f * d_thorax
+    for j, f in zip(neck, shares(neck, thorax), strict=True):
+        new[:, j] += d_thorax + f * (d_head - d_thorax)
+    trans = source.translations.copy()
+    moving = set(spine) | set(neck)
+    for j in sorted(moving):
+        p = int(sk.parents[j])
+        trans[:, j] = rot.rotate(rot.conjugate(wrot[:, p]), new[:, j] - new[:, p])
+    pos_ch = ("Xposition", "Yposition", "Zposition")
+    channels = tuple(
+        (*pos_ch, *(c for c in ch if c not in pos_ch)) if j in moving else ch
+        for j, ch in enumerate(sk.channels)
+    )
+    skeleton = Skeleton(
+        names=sk.names, parents=sk.parents, offsets=sk.offsets, channels=channels,
+        end_sites=sk.end_sites, end_site_parents=sk.end_site_parents,
+    )  # fmt: skip
+    return Motion(skeleton, source.frame_time, source.rotations, trans)
 
 
 # ---------------------------------------------------------------------------- learners
