@@ -306,8 +306,8 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
     data.meta = {"rigid_take": take.pk, "model": row.pk, "filter": filt}
     ctx.progress(0.7, "storing the deformable take")
     new = save_deformable(
-        job, data, f"{take.name} (deformable spine)", [take],
-        on_rig=source_rig(take) if rig == "source" else None,
+        job, data, f"{take.name} (deformable spine{', own rig' if rig == 'source' else ''})",
+        [take], on_rig=source_rig(take) if rig == "source" else None,
         model=row.pk, rigid_take=take.pk, filter=filt,
     )  # fmt: skip
     ctx.plots.append(_data_plot("length-ratios", "Reconstructed length ratios", data))
@@ -342,8 +342,9 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
                 "this spine records no rigid source take to carry it; use rig 'standard'"
             )
         on_rig = source_rig(Take.objects.get(pk=rigid))
+    own = ", own rig" if on_rig is not None else ""
     new = save_deformable(
-        job, out, f"{take.name} (spine c={c:g}, {variant})", [take], on_rig=on_rig,
+        job, out, f"{take.name} (spine c={c:g}, {variant}{own})", [take], on_rig=on_rig,
         c=c, variant=variant, limbs=limbs, rigid_take=data.meta.get("rigid_take"),
         model=data.meta.get("model"),
     )  # fmt: skip
