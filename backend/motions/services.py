@@ -497,6 +497,27 @@ def inherited_units(sources: list[Take]) -> dict[str, str]:
     return {"units": units.pop()}
 
 
+def backfill_bvh_units() -> int:
+    """Give BVH takes imported before units were inferred the unit their body size tells.
+
+    :func:`import_motion_bytes` stores ``kinematics.infer_length_unit``'s answer for every new
+    BVH file; older takes read "file units" in the viewer and could not be scaled beside C3D
+    captures. Takes whose size names no unit are left alone. Rewrites the frame streams of
+    the takes it changes; returns how many.
+    """
+    fixed = 0
+    todo = Take.objects.filter(kind=Take.Kind.SKELETON, file_format="bvh")
+    for take in todo.exclude(provenance__has_key="units"):
+        unit = kinematics.infer_length_unit(load_motion(take))
+        if unit is None:
+            continue
+        take.provenance = {**take.provenance, "units": unit, "units_inferred": True}
+        Take.objects.filter(pk=take.pk).update(provenance=take.provenance)
+        ensure_frames(take=take, force=True)
+        fixed += 1
+    return fixed
+
+
 def backfill_generated_units() -> int:
     """Give generated takes stored without a unit their sources' (:func:`inherited_units`).
 

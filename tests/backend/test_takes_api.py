@@ -195,6 +195,18 @@ def test_an_uploaded_bvh_gets_the_length_unit_its_body_size_tells(researcher, sy
     assert meta["units"] == "cm"
 
 
+def test_bvh_takes_stored_before_units_were_inferred_get_theirs(researcher, synthetic_bvh):
+    take = Take.objects.get(pk=upload(researcher, synthetic_bvh).json()["id"])
+    Take.objects.filter(pk=take.pk).update(provenance={})
+    services.ensure_frames(take=Take.objects.get(pk=take.pk), force=True)
+    assert services.backfill_bvh_units() == 1
+    take.refresh_from_db()
+    assert take.provenance == {"units": "cm", "units_inferred": True}
+    stream = b"".join(researcher.get(f"/api/takes/{take.pk}/frames/").streaming_content)
+    assert emsf.decode(stream)[0]["units"] == "cm"
+    assert services.backfill_bvh_units() == 0  # done once
+
+
 def test_frames_endpoint_sends_world_positions_in_the_documented_format(researcher, synthetic_bvh):
     take_id = upload(researcher, synthetic_bvh).json()["id"]
     response = researcher.get(

@@ -30,6 +30,9 @@ class Command(BaseCommand):
             self.stdout.write(
                 f"Demo database already has {Take.objects.count()} take(s); reusing it."
             )
+            inferred = services.backfill_bvh_units()
+            if inferred:
+                self.stdout.write(f"Gave {inferred} BVH take(s) the length unit of their size.")
             fixed = services.backfill_generated_units()
             if fixed:
                 self.stdout.write(f"Gave {fixed} generated take(s) their sources' length unit.")
