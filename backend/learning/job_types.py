@@ -664,6 +664,21 @@ def _scalar_kind(value: Any) -> tuple[str, ...]:
     return ()
 
 
+def _check_own_rig(take: Take) -> None:
+    """400 unless ``take`` has a BVH rig of its own that can carry a deformable spine."""
+    if take.kind == Take.Kind.MARKERS:
+        raise serializers.ValidationError(
+            {"rig": f"take {take.pk} is a C3D capture: it has no rig of its own; use rig "
+                    "'standard'"}
+        )  # fmt: skip
+    if (take.provenance or {}).get("rig") == "standard":
+        rigid = take.provenance.get("rigid_take")
+        raise serializers.ValidationError(
+            {"rig": f"take {take.pk} already plays a spine on the standard rig; start from its "
+                    f"rigid take ({rigid}) for rig 'source'"}
+        )  # fmt: skip
+
+
 SPINE_RIGS = ("standard", "source")
 SPINE_RIG_HELP = (
     "standard: the 17 standard joints plus a joint per spine point (what the spine view "
@@ -684,7 +699,7 @@ class SpineReconstructParams(serializers.Serializer):
         default="ukf",
         help_text="temporal filter: causal UKF, smoother, none",
     )
-    rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)  # type: ignore[assignment]
+    rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)
 
     def validate_take(self, take: Take) -> Take:
         try:
@@ -694,10 +709,8 @@ class SpineReconstructParams(serializers.Serializer):
         return take
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
-        if attrs.get("rig") == "source" and attrs["take"].kind == Take.Kind.MARKERS:
-            raise serializers.ValidationError(
-                {"rig": "a C3D capture has no rig of its own: use rig 'standard'"}
-            )
+        if attrs.get("rig") == "source":
+            _check_own_rig(attrs["take"])
         return attrs
 
 
@@ -714,7 +727,7 @@ class SpineExaggerateParams(serializers.Serializer):
     limbs = serializers.BooleanField(
         default=False, help_text="also exaggerate limbs whose movement coincides with the spine's"
     )
-    rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)  # type: ignore[assignment]
+    rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)
 
     def validate_c(self, value: float) -> float:
         return _check_c(value)
@@ -725,6 +738,19 @@ class SpineExaggerateParams(serializers.Serializer):
                 {"rig": "limb exaggeration is carried by the standard rig only: use rig "
                         "'standard' with limbs, or rig 'source' without"}
             )  # fmt: skip
+        if attrs.get("rig") == "source":
+            take = attrs["take"]
+            rigid = (take.provenance or {}).get("rigid_take")
+            if take.source == Take.Source.GENERATED and rigid is not None:
+                source = Take.objects.filter(pk=rigid).first()
+                if source is None:
+                    raise serializers.ValidationError(
+                        {"rig": f"the rigid take {rigid} this spine came from is gone: use "
+                                "rig 'standard'"}
+                    )  # fmt: skip
+                _check_own_rig(source)
+            else:
+                _check_own_rig(take)
         return attrs
 
     def validate_take(self, take: Take) -> Take:

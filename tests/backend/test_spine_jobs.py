@@ -603,15 +603,14 @@ def test_the_spine_rides_the_source_rig_when_asked(researcher, spine_model):
     p_new, w_new = forward_kinematics(on_rig.skeleton.parents, on_rig.rotations,
                                       on_rig.translations)  # fmt: skip
     assert pipeline.rot.distance(w_new, w_src).max() < 1e-6
-    rigid = pipeline.to_standard(source)
-    p_rig, _ = forward_kinematics(rigid.skeleton.parents, rigid.rotations, rigid.translations)
     p_std, _ = forward_kinematics(std.skeleton.parents, std.rotations, std.translations)
     names = source.skeleton.names
-    for joint, std_joint, k in (("Spine1", "THORAX", 1), ("Head", "HEAD", 2)):
-        moved = p_new[:, names.index(joint)] - p_src[:, names.index(joint)]
-        expected = p_std[:, std.skeleton.index(std_joint)] - p_rig[:, k]
-        assert_allclose(moved, expected, atol=1e-3)  # float32 storage
-        assert np.abs(moved).max() > 1e-3  # the spine does move the trunk
+    for joint, std_joint in (("Spine1", "THORAX"), ("Head", "HEAD")):
+        # Where the standard-rig version puts them (not that version's move from the rigid
+        # body added to the source's own bend: that counted the source's bend twice).
+        at = p_new[:, names.index(joint)]
+        assert_allclose(at, p_std[:, std.skeleton.index(std_joint)], atol=1e-3)  # float32
+        assert np.abs(at - p_src[:, names.index(joint)]).max() > 1e-3  # the trunk does move
     # Legs and hips stay: only the trunk and what hangs from it moves.
     for joint in ("Hips", "LeftUpLeg", "RightFoot"):
         assert_allclose(p_new[:, names.index(joint)], p_src[:, names.index(joint)], atol=1e-3)
@@ -634,6 +633,17 @@ def test_the_spine_rides_the_source_rig_when_asked(researcher, spine_model):
     assert spread[1] > spread[0]  # c = 1 stretches the trunk more than the reconstruction
 
 
+def test_the_neutral_knob_on_a_bvh_spine_returns_the_source_on_its_own_rig(researcher):
+    """A CMU-named take's own spine exaggerated with c = 0.5 onto its own rig is the take."""
+    take = make_rigid_cmu_take(seconds=1.0, seed=3, style=1.0)
+    job = run_job_now("spine_exaggerate", {"take": take.pk, "c": 0.5, "rig": "source"})
+    assert job.state == "succeeded", job.error
+    out = motion_services.load_motion(Take.objects.get(pk=job.result["take"]))
+    src = motion_services.load_motion(take)
+    assert out.skeleton.names == src.skeleton.names
+    assert_allclose(motion_world_positions(out), motion_world_positions(src), atol=1e-3)
+
+
 def test_source_rig_refusals_are_400s(researcher, spine_model):
     take = make_deformable_take()
     r = post(researcher, "spine_exaggerate", {"take": take.pk, "c": 1.0, "rig": "source",
@@ -642,3 +652,9 @@ def test_source_rig_refusals_are_400s(researcher, spine_model):
     r = post(researcher, "spine_reconstruct", {"model": spine_model.pk, "take": take.pk,
                                                 "rig": "sideways"})  # fmt: skip
     assert "rig" in str(assert_error_shape(r, 400)["fields"])
+    # A take already playing a spine on the standard rig has no rig of its own to carry one.
+    target = make_rigid_cmu_take(seconds=1.0, seed=5, style=1.0)
+    std = run_job_now("spine_reconstruct", {"model": spine_model.pk, "take": target.pk})
+    r = post(researcher, "spine_reconstruct",
+             {"model": spine_model.pk, "take": std.result["take"], "rig": "source"})  # fmt: skip
+    assert "rigid take" in assert_error_shape(r, 400)["message"]

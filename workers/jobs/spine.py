@@ -301,13 +301,14 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
     model = load_spine_model(row)
     motion = rigid_input(take)
     rig = p.get("rig", "standard")
+    on_rig = source_rig(take) if rig == "source" else None  # fails before the work, if it must
     ctx.progress(0.3, f"reconstructing the spine ({filt})")
     data, jit = pipeline.reconstruct_with_jitter(model, motion, filt)
     data.meta = {"rigid_take": take.pk, "model": row.pk, "filter": filt}
     ctx.progress(0.7, "storing the deformable take")
     new = save_deformable(
         job, data, f"{take.name} (deformable spine{', own rig' if rig == 'source' else ''})",
-        [take], on_rig=source_rig(take) if rig == "source" else None,
+        [take], on_rig=on_rig,
         model=row.pk, rigid_take=take.pk, filter=filt,
     )  # fmt: skip
     ctx.plots.append(_data_plot("length-ratios", "Reconstructed length ratios", data))
@@ -337,11 +338,13 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
     on_rig = None
     if rig == "source":
         rigid = data.meta.get("rigid_take")
-        if rigid is None:
+        source = Take.objects.filter(pk=rigid).first() if rigid is not None else None
+        if source is None:
             raise ValueError(
-                "this spine records no rigid source take to carry it; use rig 'standard'"
+                f"the rigid take this spine came from ({rigid or 'not recorded'}) is gone: "
+                "there is no rig to carry it; use rig 'standard'"
             )
-        on_rig = source_rig(Take.objects.get(pk=rigid))
+        on_rig = source_rig(source)
     own = ", own rig" if on_rig is not None else ""
     new = save_deformable(
         job, out, f"{take.name} (spine c={c:g}, {variant}{own})", [take], on_rig=on_rig,

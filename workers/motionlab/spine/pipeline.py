@@ -564,16 +564,28 @@ def deformable_motion(data: SpineData, rep: SpineRepresentation | None = None) -
     return Motion(skeleton, rigid.frame_time, rot.normalize(local_rot), trans)
 
 
-def _chain(parents: NDArray[np.int64], top: int, bottom: int) -> list[int]:
-    """Joints from ``bottom`` (exclusive) down to ``top`` (inclusive), root side first."""
-    out = [top]
-    j = int(parents[top])
-    while j != bottom:
-        if j < 0:
-            raise ValueError("the thorax and head joints do not hang below the pelvis")
+def _ancestors(parents: NDArray[np.int64], j: int) -> list[int]:
+    out = []
+    while j >= 0:
         out.append(j)
         j = int(parents[j])
-    return out[::-1]
+    return out
+
+
+def _chain(parents: NDArray[np.int64], top: int, bottom: int) -> tuple[int, list[int]]:
+    """The joints from ``bottom``'s branch point down to ``top``: ``(base, chain)``.
+
+    ``base`` is the nearest joint above both (``bottom`` itself when ``top`` hangs below it;
+    ``CC_Base_Hip`` for Character Creator, whose waist hangs from the hip beside the pelvis)
+    and ``chain`` the joints after it up to and including ``top``, root side first.
+    """
+    below = set(_ancestors(parents, bottom))
+    path: list[int] = []
+    for j in _ancestors(parents, top):
+        if j in below:
+            return j, path[::-1]
+        path.append(j)
+    raise ValueError("the thorax and head joints share no ancestor with the pelvis")
 
 
 def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
@@ -583,10 +595,12 @@ def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
     control point. Here the source's own skeleton is kept (its fingers, twist bones, toes and
     names), every joint keeps its local rotation, and the deformation moves the trunk: the
     thorax joint (``Chest``, ``Spine1``, ``CC_Base_Spine02``) by ``d_thorax(t)``, the
-    deformable body's thorax position less the rigid body's, and the head by ``d_head(t)``
-    likewise. The joints between the pelvis and the thorax move by ``f d_thorax``, ``f``
-    their share of the rest chain's length from the pelvis; the neck joints between thorax
-    and head by ``d_thorax + f (d_head - d_thorax)``. Those spine and neck joints get position
+    deformable body's thorax position less the source's own, and the head by ``d_head(t)``
+    likewise: both land where :func:`deformable_motion` puts them (so the neutral knob on a
+    BVH's own spine returns the source). The joints between the pelvis and the thorax move
+    by ``f d_thorax``, ``f`` their share of the rest chain's length from the joint the chain
+    branches from; the neck joints between thorax and head by
+    ``d_thorax + f (d_head - d_thorax)``. Those spine and neck joints get position
     channels (BVH allows them on any joint), so their segments lengthen and shorten; arms and
     head hang from them with their own rotations. Limb exaggeration (``data.limbs``) lives on
     the standard joints only and is refused here.
@@ -606,11 +620,13 @@ def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
     pelvis, thorax, head = (sk.index(table[n]) for n in ("PELVIS", "THORAX", "HEAD"))
     deformed = deformable_motion(data)
     dpos, _ = _world(deformed)
-    rpos, _ = _world(data.rigid)
-    d_thorax = dpos[:, deformed.skeleton.index("THORAX")] - rpos[:, 1]
-    d_head = dpos[:, deformed.skeleton.index("HEAD")] - rpos[:, 2]
-    spine = _chain(sk.parents, thorax, pelvis)
-    neck = _chain(sk.parents, head, thorax)
+    spos, wrot = _world(source)
+    d_thorax = dpos[:, deformed.skeleton.index("THORAX")] - spos[:, thorax]
+    d_head = dpos[:, deformed.skeleton.index("HEAD")] - spos[:, head]
+    base, spine = _chain(sk.parents, thorax, pelvis)
+    neck_base, neck = _chain(sk.parents, head, thorax)
+    if neck_base != thorax:
+        raise ValueError("the head joint does not hang below the thorax joint")
     rest = rest_positions(sk)
 
     def shares(chain: list[int], start: int) -> FloatArray:
@@ -618,9 +634,8 @@ def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
         cum = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=-1))
         return cum / cum[-1] if cum[-1] > 0 else np.linspace(1 / len(chain), 1, len(chain))
 
-    spos, wrot = _world(source)
     new = spos.copy()
-    for j, f in zip(spine, shares(spine, pelvis), strict=True):
+    for j, f in zip(spine, shares(spine, base), strict=True):
         new[:, j] += f * d_thorax
     for j, f in zip(neck, shares(neck, thorax), strict=True):
         new[:, j] += d_thorax + f * (d_head - d_thorax)
