@@ -175,6 +175,10 @@ def clip_order(campaign: Campaign, segment: SurveySegment, alphas: list[float]) 
     ids."""
     order = list(alphas)
     random.Random(_seed("clips", campaign.pk, segment.pk)).shuffle(order)
+    # A shuffle may still come out in alpha order (1 in 60 for five clips, either way round):
+    # then the ids would follow alpha after all. Two swapped clips break it, still seeded.
+    if len(order) > 2 and order in (sorted(order), sorted(order, reverse=True)):
+        order[0], order[1] = order[1], order[0]
     return order
 
 

@@ -362,3 +362,15 @@ def test_an_unrelated_client_without_a_role_cannot_see_jobs(campaign):  # noqa: 
     client = APIClient()
     client.force_authenticate(make_user(None, "nobody"))
     assert client.get(f"/api/jobs/{campaign.job_id}/").status_code == 403
+
+
+def test_clip_order_never_follows_alpha_whatever_the_seed():
+    """Not left to chance: the shuffle of five clips comes out in alpha order (either way
+    round) for 1 seed in 60, and then the take ids would follow alpha."""
+    from types import SimpleNamespace
+
+    alphas = [-2.0, -1.0, 0.0, 1.0, 2.0]
+    for pk in range(600):
+        order = survey_services.clip_order(SimpleNamespace(pk=pk), SimpleNamespace(pk=3), alphas)
+        assert sorted(order) == alphas
+        assert order not in (alphas, alphas[::-1]), pk

@@ -263,7 +263,9 @@ def lock_feet(
 
     ``planted`` (T, L) and ``goals`` (T, L, 3) per frame and leg (goals are read only where
     planted). Returns the motion and a report: ``frames`` changed, largest ankle
-    ``max_correction`` and body ``max_drop``, in the take's length units.
+    ``max_correction``, body ``max_drop`` and ``max_residual`` (the largest distance left
+    between a planted ankle and its goal: out of reach even after the capped drop, or no
+    joint to lower), in the take's length units.
     """
     T = motion.n_frames
     sk = motion.skeleton
