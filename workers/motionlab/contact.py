@@ -97,6 +97,7 @@ def find_legs(skeleton: Skeleton) -> list[Leg]:
     ankle below its knee (twist joints in between are fine).
     """
     names = set(skeleton.names)
+    rest = rest_positions(skeleton)
     tables = [{j: j for j in STANDARD_JOINTS}] + [m.joints for m in RIG_MAPPINGS.values()]
     for table in tables:
         legs = []
@@ -108,7 +109,6 @@ def find_legs(skeleton: Skeleton) -> list[Leg]:
             p = skeleton.parents
             if not (_is_ancestor(p, hip, knee) and _is_ancestor(p, knee, ankle)):
                 break
-            rest = rest_positions(skeleton)
             if (
                 min(
                     np.linalg.norm(rest[knee] - rest[hip]), np.linalg.norm(rest[ankle] - rest[knee])
@@ -258,11 +258,13 @@ def lock_feet(
     planted: BoolArray,
     goals: FloatArray,
     blend_frames: int = 4,
+    world: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[Motion, dict[str, float | int]]:
     """``motion`` with each planted ankle moved onto its goal (module docstring, step 3).
 
     ``planted`` (T, L) and ``goals`` (T, L, 3) per frame and leg (goals are read only where
-    planted). Returns the motion and a report: ``frames`` changed, largest ankle
+    planted). ``world`` is the motion's forward kinematics (positions, rotations) if the
+    caller has it. Returns the motion and a report: ``frames`` changed, largest ankle
     ``max_correction``, body ``max_drop`` and ``max_residual`` (the largest distance left
     between a planted ankle and its goal: out of reach even after the capped drop, or no
     joint to lower), in the take's length units.
@@ -277,9 +279,10 @@ def lock_feet(
     }
     if not legs or T == 0:
         return motion, report
-    pos, wrot = forward_kinematics(sk.parents, motion.rotations, motion.translations)
+    pos, wrot = world or forward_kinematics(sk.parents, motion.rotations, motion.translations)
     ankle = pos[:, [g.ankle for g in legs]]
-    tol = 1e-9 * max(leg_length(sk, legs), 1e-9)
+    scale = leg_length(sk, legs)
+    tol = 1e-9 * max(scale, 1e-9)
     delta = np.where(planted[..., None], goals - ankle, 0.0)
     spread = [_spread(delta[:, k], planted[:, k], blend_frames) for k in range(len(legs))]
     delta = np.stack([d for d, _ in spread], axis=1)
@@ -304,7 +307,7 @@ def lock_feet(
         below = active[:, k] & (horizontal2 < reach**2)
         need[:, k] = np.where(below, np.maximum(-s - d[:, UP], 0.0), 0.0)
     # Never more than a quarter leg: a goal further out is a bad goal, not a reason to squat.
-    drop = np.minimum(need.max(axis=1), MAX_DROP * leg_length(sk, legs))
+    drop = np.minimum(need.max(axis=1), MAX_DROP * scale)
     root = _position_root(sk, legs)
     rotations = motion.rotations.copy()
     translations = motion.translations.copy()

@@ -81,7 +81,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motionlab import contact, rotations
-from motionlab.kinematics import Motion, motion_world_positions
+from motionlab.kinematics import Motion, forward_kinematics, motion_world_positions
 from motionlab.signal import dtw as sdtw
 
 __all__ = [
@@ -315,7 +315,8 @@ def _plant_feet(
     planted = np.stack(
         [contact.clean(planted[:, k], min_frames) for k in range(len(feet.legs))], axis=1
     )
-    ankles = motion_world_positions(motion)[:, [g.ankle for g in feet.legs]]
+    world = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
+    ankles = world[0][:, [g.ankle for g in feet.legs]]
     a = min(max(alpha, 0.0), 1.0)
     goals = np.zeros_like(ankles)
     for k in range(len(feet.legs)):
@@ -338,7 +339,7 @@ def _plant_feet(
             g[:, contact.UP] = (1 - a) * pl[:, contact.UP] + a * ph[:, contact.UP]
             goals[s:e, k] = g
     blend = max(round(0.15 / motion.frame_time), 1)
-    return contact.lock_feet(motion, feet.legs, planted, goals, blend_frames=blend)
+    return contact.lock_feet(motion, feet.legs, planted, goals, blend_frames=blend, world=world)
 
 
 def _travel_joints(low: Motion, high: Motion) -> list[int]:
