@@ -333,6 +333,15 @@ class BandMixParams(serializers.Serializer):
         "band, 0 takes take_b's, between blends; bands after the list keep take_a's",
     )  # fmt: skip
     levels = serializers.IntegerField(required=False, min_value=1, max_value=16)
+    feet = serializers.ChoiceField(
+        choices=("contact", "free"),
+        default="free",
+        help_text=(
+            "free: the 7.3 formula as it is (every band from take_b gives take_b's angles); "
+            "contact: where both takes plant a foot, the mix plants it on take_a's footprints "
+            "(leg IK; the root is take_a's), so leg bands from take_b do not skate"
+        ),
+    )
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         a, b = attrs["take_a"], attrs["take_b"]
@@ -352,6 +361,14 @@ class BandGainParams(serializers.Serializer):
     take = SkeletonTake(help_text="the take")
     gains = numbers(lo=0.0, hi=10.0, help_text="per band, highest first (missing bands keep 1)")
     joints = joint_names(help_text="joints to equalise (default: all)")
+    feet = serializers.ChoiceField(
+        choices=("contact", "free"),
+        default="contact",
+        help_text=(
+            "contact: feet the take plants stay where it plants them (leg IK), so gained leg "
+            "bands do not skate; free: the equalised angles as they are"
+        ),
+    )
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         _check_joints([attrs["take"]], attrs.get("joints"))

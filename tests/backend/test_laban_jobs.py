@@ -225,6 +225,12 @@ def test_band_gain_of_one_reproduces_the_take(researcher):
     assert list(out.source_takes.values_list("pk", flat=True)) == [take.pk]
     original = motion_services.load_motion(take)
     assert max_angle(motion_services.load_motion(out).rotations, original.rotations) < 1e-6
+    # Feet are planted by default; with gains of 1 there is nothing to correct.
+    assert {k: v for k, v in job.result["feet"].items() if k != "units"} == {
+        "mode": "contact", "note": None, "frames": 0, "max_correction": 0.0,
+        "max_drop": 0.0, "max_residual": 0.0,
+    }  # fmt: skip
+    assert out.provenance["feet"] == "contact"
     plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
     assert "gain-energy" in plots and sum(i.startswith("gain-") for i in plots) >= 2
     heat = plots["gain-energy"]
@@ -249,6 +255,7 @@ def test_band_mix_makes_a_generated_take_from_both_inputs(researcher):
     assert job.state == "succeeded", job.error
     out = Take.objects.get(pk=job.result["takes"][0])
     assert set(out.source_takes.values_list("pk", flat=True)) == {a.pk, b.pk}
+    assert job.result["feet"]["mode"] == "free" and job.result["feet"]["frames"] == 0
     plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
     assert "mix-energy" in plots and sum(i.startswith("mix-") for i in plots) == 4
     line = next(p for i, p in plots.items() if i != "mix-energy")

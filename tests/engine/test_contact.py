@@ -253,3 +253,86 @@ def test_a_leg_with_a_zero_length_shin_is_not_a_leg(walk) -> None:
     broken = Skeleton(names=sk.names, parents=sk.parents, offsets=off, channels=sk.channels,
                       end_sites=sk.end_sites, end_site_parents=sk.end_site_parents)  # fmt: skip
     assert contact.find_legs(broken) == []
+
+
+# --------------------------------------------------------------- band edits on one root path
+
+
+def test_plant_like_puts_edited_feet_back_on_the_reference_and_leaves_the_rest(walk) -> None:
+    """SYNTHETIC: a standing figure (both feet planted) with one knee bent by an edit that
+    keeps the root path: the planted feet belong where the figure plants them."""
+    ref = still(walk, frames=90)
+    legs = contact.find_legs(ref.skeleton)
+    planted = contact.detect_contacts(ref, legs)
+    assert planted.all()
+    q = ref.rotations.copy()
+    knee = legs[0].knee
+    bend = np.radians(25) * np.sin(np.linspace(0, np.pi, ref.n_frames))
+    q[:, knee] = rot.multiply(q[:, knee], rot.from_axis_angle(np.array([1.0, 0.0, 0.0]), bend))
+    edited = Motion(ref.skeleton, ref.frame_time, q, ref.translations)
+    out, report = contact.plant_like(edited, ref)
+    goal = world(ref)[0][:, [g.ankle for g in legs]]
+    got = world(out)[0][:, [g.ankle for g in legs]]
+    before = world(edited)[0][:, [g.ankle for g in legs]]
+    assert np.linalg.norm(before - goal, axis=-1)[:, 0].max() > 5.0  # the edit moved one
+    assert_allclose(got[planted], goal[planted], atol=1e-6)
+    assert report["frames"] > 0 and report["max_residual"] < 1e-6
+    # Only the legs turn (the straight standing leg can lower the body a little, so both
+    # legs may; an ankle turns back to keep its foot's world orientation); every other joint
+    # keeps the edit's rotation exactly.
+    moved = [j for g in legs for j in (g.hip, g.knee, g.ankle)]
+    rest = [j for j in range(ref.skeleton.n_joints) if j not in moved]
+    assert_array_equal(out.rotations[:, rest], edited.rotations[:, rest])
+    # An unedited take comes back bit for bit.
+    same, r0 = contact.plant_like(ref, ref)
+    assert_array_equal(same.rotations, ref.rotations)
+    assert r0["frames"] == 0
+    with pytest.raises(ValueError, match="frames"):
+        contact.plant_like(ref, still(walk, frames=50))
+
+
+@pytest.mark.data
+def test_band_gain_and_band_mix_keep_a_walk_s_planted_feet(motion_data_dir: Path) -> None:
+    """dataset-1 walk normal (a) and active (b). Gained leg bands on a body that travels as
+    before skated the planted feet (median 26-50 cm/s against the take's own 2.4); mixing b's
+    leg bands onto a's root path did too (20-33 cm/s). With feet="contact" they stay at the
+    take's own speed; gains of 1 and a mix of every band from a are returned bit for bit."""
+    from motionlab.laban import style
+    from motionlab.signal import bands as sbands
+
+    paths = [data_files(WALK.format(s)) for s in ("normal", "active")]
+    if not all(paths):
+        pytest.fail(f"expected the Bandai Namco dataset-1 walks under {motion_data_dir}")
+    a, b = (read_bvh(p[0]) for p in paths)
+    legs = contact.find_legs(a.skeleton)
+    planted = contact.detect_contacts(a, legs)
+    own = np.median(planted_report(a, legs, planted, 0.0)[1])
+    for gains in ([2.0, 2.0, 2.0], [1.0, 3.0, 3.0], [0.0, 0.0, 0.0]):
+        free = style.band_gain(a, gains, feet="free")
+        report: list[dict] = []
+        kept = style.band_gain(a, gains, feet_report=report)  # contact is the default
+        v_free = np.median(planted_report(free, legs, planted, 0.0)[1])
+        v_kept = np.median(planted_report(kept, legs, planted, 0.0)[1])
+        assert v_free > 5 * own, (gains, v_free, own)
+        assert v_kept < 1.5 * own, (gains, v_kept, own)
+        assert report[0]["frames"] > 0 and report[0]["max_residual"] < 1e-3
+    same, report = style.band_gain(a, [1.0, 1.0, 1.0], feet="free"), []
+    kept = style.band_gain(a, [1.0, 1.0, 1.0], feet_report=report)
+    assert_array_equal(kept.rotations, same.rotations)  # planting changed nothing
+    assert report[0]["frames"] == 0
+
+    path = style.align(a, b)
+    pa, pb = contact.detect_contacts(a, legs), contact.detect_contacts(b, legs)
+    both = pa[path[:, 0]] & pb[path[:, 1]]
+    n = sbands.band_count(path.shape[0]) + 1  # every band-pass band and the low-pass one
+    for deltas in ([0.0, 0.0, 0.0], [0.0] * n):
+        free = style.band_mix(a, b, deltas, path=path)  # free is the default
+        kept = style.band_mix(a, b, deltas, path=path, feet="contact")
+        v_free = np.median(planted_report(free, legs, both, 0.0)[1])
+        v_kept = np.median(planted_report(kept, legs, both, 0.0)[1])
+        assert v_free > 5 * own and v_kept < 1.5 * own, (deltas, v_free, v_kept, own)
+    from_a = style.band_mix(a, b, [1.0] * n, path=path, feet="contact")
+    assert_array_equal(from_a.rotations, style.band_mix(a, b, [1.0] * n, path=path).rotations)
+    on_a = style.band_mix(a, b, [0.0, 0.0, 0.0], path=path, feet="contact", timing="a")
+    assert on_a.n_frames == a.n_frames
+    assert np.median(planted_report(on_a, legs, planted, 0.0)[1]) < 2 * own

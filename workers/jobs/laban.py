@@ -473,15 +473,21 @@ def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
     from motionlab.laban import style
 
     (a_take, a), (b_take, b) = load_takes([job.params["take_a"], job.params["take_b"]])
-    ctx.progress(0.2, "aligning and mixing bands")
+    feet = job.params.get("feet", "free")
+    ctx.progress(0.2, "aligning and mixing bands" + (", planting feet" * (feet == "contact")))
     path = style.align(a, b)
-    mixed = style.band_mix(a, b, job.params["deltas"], levels=job.params.get("levels"), path=path)
+    report: list[dict[str, Any]] = []
+    mixed = style.band_mix(
+        a, b, job.params["deltas"], levels=job.params.get("levels"), path=path, feet=feet,
+        feet_report=report,
+    )  # fmt: skip
     take = save_generated(
         job,
         mixed,
         f"band mix of {a_take.name} and {b_take.name}",
         [a_take, b_take],
         deltas=job.params["deltas"],
+        feet=feet,
     )
     ctx.progress(0.8, "plots")
     # The inputs on the mix's own (DTW-warped) clock, so that a band taken from one input
@@ -497,7 +503,13 @@ def handle_band_mix(job: Job, ctx: JobContext) -> dict[str, Any]:
         note="delta 1 keeps take_a's band (the dissertation's low), 0 takes take_b's; the "
         "inputs are shown DTW-aligned, on the mix's clock",
     )  # fmt: skip
-    return {"takes": [take.pk], "frames": mixed.n_frames, "alignment_frames": int(path.shape[0])}
+    units = motion_services.inherited_units([a_take, b_take])
+    return {
+        "takes": [take.pk],
+        "frames": mixed.n_frames,
+        "alignment_frames": int(path.shape[0]),
+        "feet": {**_feet_mode(feet, a, units), **_feet_numbers(report[0])},
+    }
 
 
 def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
@@ -507,9 +519,13 @@ def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
     joints = job.params.get("joints") or None
     if joints:
         _check_joints(motion, joints)
-    ctx.progress(0.2, "equalising bands")
-    out = style.band_gain(motion, job.params["gains"], joints=joints)
-    take = save_generated(job, out, f"{src.name} (band gains)", [src], gains=job.params["gains"])
+    feet = job.params.get("feet", "contact")
+    ctx.progress(0.2, "equalising bands" + (", planting feet" * (feet == "contact")))
+    report: list[dict[str, Any]] = []
+    out = style.band_gain(motion, job.params["gains"], joints=joints, feet=feet, feet_report=report)
+    take = save_generated(
+        job, out, f"{src.name} (band gains)", [src], gains=job.params["gains"], feet=feet
+    )
     ctx.progress(0.8, "plots")
     _compare_bands(
         ctx, "gain", {"input": motion, "output": out}, (joints or most_active_joints(motion))[:4],
@@ -518,7 +534,12 @@ def handle_band_gain(job: Job, ctx: JobContext) -> dict[str, Any]:
         "are not orthogonal, so a gain on one band also shows in its neighbours (a gain of 1 "
         "everywhere reproduces the take)",
     )  # fmt: skip
-    return {"takes": [take.pk], "frames": out.n_frames}
+    units = motion_services.inherited_units([src])
+    return {
+        "takes": [take.pk],
+        "frames": out.n_frames,
+        "feet": {**_feet_mode(feet, motion, units), **_feet_numbers(report[0])},
+    }
 
 
 def handle_timenorm(job: Job, ctx: JobContext) -> dict[str, Any]:
@@ -704,9 +725,19 @@ def _feet_summary(
     feet: str, low: Any, alphas: list[float], reports: list[dict[str, Any]], units: dict[str, str]
 ) -> dict[str, Any]:
     """What planting the feet did, per alpha, in the takes' length units."""
+    return {
+        **_feet_mode(feet, low, units),
+        "per_alpha": [
+            {"alpha": a, **_feet_numbers(r)} for a, r in zip(alphas, reports, strict=True)
+        ],
+    }
+
+
+def _feet_mode(feet: str, motion: Any, units: dict[str, str]) -> dict[str, Any]:
+    """The feet mode a job ran with (``free`` where no legs are recognised), a note, the units."""
     from motionlab import contact
 
-    legs = contact.find_legs(low.skeleton) if feet == "contact" else []
+    legs = contact.find_legs(motion.skeleton) if feet == "contact" else []
     note = None
     if feet == "contact" and not legs:
         note = "no legs recognised in this skeleton: the feet were left free"
@@ -714,16 +745,16 @@ def _feet_summary(
         "mode": feet if (feet == "free" or legs) else "free",
         "note": note,
         "units": units.get("units", "unknown"),
-        "per_alpha": [
-            {
-                "alpha": a,
-                "frames": r["frames"],
-                "max_correction": round(r["max_correction"], 4),
-                "max_drop": round(r["max_drop"], 4),
-                "max_residual": round(r["max_residual"], 4),
-            }
-            for a, r in zip(alphas, reports, strict=True)
-        ],
+    }
+
+
+def _feet_numbers(report: dict[str, Any]) -> dict[str, Any]:
+    """One :func:`motionlab.contact.lock_feet` report, rounded for the result."""
+    return {
+        "frames": report["frames"],
+        "max_correction": round(report["max_correction"], 4),
+        "max_drop": round(report["max_drop"], 4),
+        "max_residual": round(report["max_residual"], 4),
     }
 
 

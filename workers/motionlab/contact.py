@@ -53,6 +53,7 @@ __all__ = [
     "find_legs",
     "leg_length",
     "lock_feet",
+    "plant_like",
     "runs",
 ]
 
@@ -67,6 +68,8 @@ CONTACT_SPEED = 0.3
 CONTACT_MIN_SECONDS = 0.1
 #: Lowering the body to reach a goal stops at this many leg lengths.
 MAX_DROP = 0.25
+#: Corrections fade in before and out after each planted run over this long.
+BLEND_SECONDS = 0.15
 UP = 1
 
 
@@ -369,3 +372,37 @@ def lock_feet(
     left = np.linalg.norm(reached - goals, axis=-1)[planted]
     report["max_residual"] = float(left.max()) if left.size else 0.0
     return out, report
+
+
+def plant_like(
+    motion: Motion,
+    reference: Motion,
+    planted: BoolArray | None = None,
+    legs: list[Leg] | None = None,
+) -> tuple[Motion, dict[str, float | int]]:
+    """``motion``, an edit of ``reference``'s joint angles, with its feet back on ``reference``'s.
+
+    For edits that keep the reference's root path and clock and change the angles (a band
+    equalizer, a band mix on one take's root): amplified or mixed leg bands move a planted foot
+    although the body travels as before, so it skates. Each foot ``planted`` (default: where
+    ``reference`` plants it, :func:`detect_contacts`) is put on the reference's own ankle
+    position by :func:`lock_feet`, the correction eased in and out over
+    :data:`BLEND_SECONDS`. Where the edit left a planted foot where it was, nothing changes,
+    bit for bit. Returns the motion and :func:`lock_feet`'s report.
+    """
+    if motion.n_frames != reference.n_frames:
+        raise ValueError(
+            f"the edit has {motion.n_frames} frames and its reference {reference.n_frames}"
+        )
+    legs = find_legs(motion.skeleton) if legs is None else legs
+    if not legs:
+        T = motion.n_frames
+        return lock_feet(motion, legs, np.zeros((T, 0), bool), np.zeros((T, 0, 3)))
+    ref = forward_kinematics(
+        reference.skeleton.parents, reference.rotations, reference.translations
+    )
+    if planted is None:
+        planted = detect_contacts(reference, legs, positions=ref[0])
+    goals = ref[0][:, [g.ankle for g in legs]]
+    blend = max(round(BLEND_SECONDS / motion.frame_time), 1)
+    return lock_feet(motion, legs, planted, goals, blend_frames=blend)

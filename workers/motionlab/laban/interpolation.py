@@ -338,7 +338,7 @@ def _plant_feet(
             g = ankles[s:e, k].mean(axis=0) + (1 - a) * (pl - pl.mean(0)) + a * (ph - ph.mean(0))
             g[:, contact.UP] = (1 - a) * pl[:, contact.UP] + a * ph[:, contact.UP]
             goals[s:e, k] = g
-    blend = max(round(0.15 / motion.frame_time), 1)
+    blend = max(round(contact.BLEND_SECONDS / motion.frame_time), 1)
     return contact.lock_feet(motion, feet.legs, planted, goals, blend_frames=blend, world=world)
 
 

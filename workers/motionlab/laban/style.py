@@ -35,9 +35,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from motionlab import rotations
+from motionlab import contact, rotations
 from motionlab.kinematics import Motion, Skeleton
-from motionlab.laban.interpolation import check_compatible, collapse
+from motionlab.laban.interpolation import Feet, check_compatible, collapse
 from motionlab.signal import bands as sbands
 from motionlab.signal import dtw as sdtw
 from motionlab.signal import timenorm
@@ -165,6 +165,8 @@ def band_gain(
     gains: ArrayLike,
     joints: Joints = None,
     levels: int | None = None,
+    feet: Feet = "contact",
+    feet_report: list[dict[str, float | int]] | None = None,
 ) -> Motion:
     """Equalise a take: scale each log-map band of every selected joint (3.1, 7.3).
 
@@ -173,7 +175,14 @@ def band_gain(
     bands keep gain 1 too. Entries may be arrays broadcasting against ``(T, len(joints), 3)``,
     e.g. shape ``(len(joints), 1)`` for per-joint gains. All gains 1 give back the take. The
     root translation is not changed.
+
+    ``feet="contact"`` (default) puts the feet the take plants back where it plants them
+    (:func:`motionlab.contact.plant_like`): gained leg bands on a body that travels as before
+    would otherwise skate (a walk's planted feet at 50 cm/s with gains 1, 3, 3, against the
+    take's 2.4). ``"free"`` leaves the equalised angles alone. ``feet_report`` receives the
+    planting's report (:func:`motionlab.contact.lock_feet`).
     """
+    _check_feet(feet)
     m = _check_motion(motion)
     mb = band_decompose(m, joints, levels)
     g = _pad_per_band(gains, mb.n_bands, "gains")
@@ -182,7 +191,31 @@ def band_gain(
     q[:, mb.joint_indices] = rotations.normalize(
         sbands.quaternion_reconstruct([v], mb.pyramid.mean)
     )
-    return Motion(m.skeleton, m.frame_time, q, m.translations.copy())
+    out = Motion(m.skeleton, m.frame_time, q, m.translations.copy())
+    return _feet(out, m, None, feet, feet_report)
+
+
+def _check_feet(feet: str) -> None:
+    if feet not in ("contact", "free"):
+        raise ValueError(f"feet must be 'contact' or 'free'; got {feet!r}")
+
+
+def _feet(
+    out: Motion,
+    reference: Motion,
+    planted: NDArray[np.bool_] | None,
+    feet: Feet,
+    report: list[dict[str, float | int]] | None,
+) -> Motion:
+    """``out`` with its feet planted like ``reference``'s (``feet="contact"``), and the report."""
+    summary: dict[str, float | int] = {
+        "frames": 0, "max_correction": 0.0, "max_drop": 0.0, "max_residual": 0.0,
+    }  # fmt: skip
+    if feet == "contact":
+        out, summary = contact.plant_like(out, reference, planted)
+    if report is not None:
+        report.append(summary)
+    return out
 
 
 def align(a: Motion, b: Motion, window: int | None = None) -> IntArray:
@@ -199,6 +232,8 @@ def band_mix(
     levels: int | None = None,
     timing: Literal["aligned", "a"] = "aligned",
     path: ArrayLike | None = None,
+    feet: Feet = "free",
+    feet_report: list[dict[str, float | int]] | None = None,
 ) -> Motion:
     """Mix two takes band by band after aligning them with DTW (7.3).
 
@@ -214,7 +249,15 @@ def band_mix(
     (so all deltas 1 give ``warp(a)``, all 0 with ``fb + 1`` entries ``warp(b)``);
     ``timing="a"`` resamples it onto ``a``'s frames as :func:`interpolation.interpolate` does.
     ``path`` is a precomputed alignment (:func:`align`) to reuse.
+
+    ``feet="contact"`` plants the feet where both takes plant them, on ``a``'s footprints (the
+    root is ``a``'s, so ``a``'s feet are where the travelling body stands):
+    :func:`motionlab.contact.plant_like`. Leg bands taken from ``b`` on ``a``'s root path
+    otherwise skate wherever the two strides differ. The default ``"free"`` keeps the 7.3
+    formula as it is, so that every band from ``b`` gives ``b``'s angles exactly; with
+    ``"contact"`` only every band from ``a`` is still exact.
     """
+    _check_feet(feet)
     check_compatible(_check_motion(a, "a"), _check_motion(b, "b"), ("a", "b"))
     if timing not in ("aligned", "a"):
         raise ValueError(f"timing must be 'aligned' or 'a'; got {timing!r}")
@@ -242,7 +285,24 @@ def band_mix(
     t = a.translations[path[:, 0]]
     if timing == "a":
         q, t = collapse(q, t, path[:, 0])
-    return Motion(a.skeleton, a.frame_time, q, t)
+    out = Motion(a.skeleton, a.frame_time, q, t)
+    if feet == "free":
+        return _feet(out, a, None, feet, feet_report)
+    legs = contact.find_legs(a.skeleton)
+    both = (
+        contact.detect_contacts(a, legs)[path[:, 0]] & contact.detect_contacts(b, legs)[path[:, 1]]
+    )
+    if timing == "a":
+        # An a frame DTW matched to several b frames is planted if b plants at the first.
+        first = np.searchsorted(path[:, 0], np.arange(a.n_frames))
+        both, reference = both[first], a
+    else:
+        reference = Motion(a.skeleton, a.frame_time, a.rotations[path[:, 0]], t)
+    k = max(round(contact.CONTACT_MIN_SECONDS / a.frame_time), 1)
+    planted = np.zeros((out.n_frames, 0), dtype=bool)
+    if legs:
+        planted = np.stack([contact.clean(both[:, i], k) for i in range(len(legs))], axis=1)
+    return _feet(out, reference, planted, feet, feet_report)
 
 
 @dataclass(frozen=True, eq=False)
