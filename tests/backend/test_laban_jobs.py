@@ -227,7 +227,7 @@ def test_band_gain_of_one_reproduces_the_take(researcher):
     assert max_angle(motion_services.load_motion(out).rotations, original.rotations) < 1e-6
     # Feet are planted by default; with gains of 1 there is nothing to correct.
     assert {k: v for k, v in job.result["feet"].items() if k != "units"} == {
-        "mode": "contact", "note": None, "frames": 0, "max_correction": 0.0,
+        "mode": "contact", "note": None, "frames": 0, "max_correction": 0.0, "max_lift": 0.0,
         "max_drop": 0.0, "max_residual": 0.0,
     }  # fmt: skip
     assert out.provenance["feet"] == "contact"
@@ -313,7 +313,8 @@ def test_interpolate_plants_the_feet_by_default_and_reports_it(researcher):
     assert feet["mode"] == "contact" and feet["note"] is None
     assert [r["alpha"] for r in feet["per_alpha"]] == [0.0, 2.0]
     assert feet["per_alpha"][0] == {
-        "alpha": 0.0, "frames": 0, "max_correction": 0.0, "max_residual": 0.0, "max_drop": 0.0
+        "alpha": 0.0, "frames": 0, "max_correction": 0.0, "max_lift": 0.0, "max_residual": 0.0,
+        "max_drop": 0.0,
     }  # fmt: skip
     generated = Take.objects.get(pk=job.result["takes"][1])
     assert generated.provenance["feet"] == "contact"

@@ -221,6 +221,37 @@ def test_an_extrapolated_walk_does_not_slide_its_planted_feet(motion_data_dir: P
             assert report[0]["frames"] > 0
 
 
+RUN = "bandai-namco-motiondataset-1/data/dataset-1_run_{}_001.bvh"
+
+
+@pytest.mark.data
+def test_an_extrapolated_run_keeps_its_swing_feet_above_the_floor(motion_data_dir: Path) -> None:
+    """dataset-1 run, tired (low) vs active (high): at alpha -2 and -1 the free slerp swung an
+    ankle 25 and 16 cm under the inputs' lowest ankle (the floor); planted and swinging
+    ankles now stay on or above it, and the inputs themselves come back untouched."""
+    paths = [data_files(RUN.format(s)) for s in ("tired", "active")]
+    if not all(paths):
+        pytest.fail(f"expected the Bandai Namco dataset-1 runs under {motion_data_dir}")
+    low, high = (read_bvh(p[0]) for p in paths)
+    legs = contact.find_legs(low.skeleton)
+    ankles = [g.ankle for g in legs]
+    floor = min(float(motion_world_positions(m)[:, ankles, 1].min()) for m in (low, high))
+    al = align_takes(low, high)
+    for timing in ("aligned", "blend"):
+        free = interpolate(low, high, [-2.0, -1.0], timing=timing, alignment=al, feet="free")
+        report: list[dict] = []
+        kept = interpolate(low, high, [-2.0, -1.0, 0.0], timing=timing, alignment=al,
+                           feet_report=report)  # fmt: skip
+        for f, k, r in zip(free, kept, report, strict=False):
+            assert motion_world_positions(f)[:, ankles, 1].min() < floor - 10.0  # the defect
+            assert motion_world_positions(k)[:, ankles, 1].min() > floor - 1e-6, timing
+            assert r["max_lift"] > 10.0
+        if timing == "blend":  # alpha 0 on the low take's own clock: nothing to plant or lift
+            (zero,) = interpolate(low, high, [0.0], timing=timing, alignment=al, feet="free")
+            assert_array_equal(kept[2].rotations, zero.rotations)
+            assert report[2]["frames"] == 0
+
+
 def test_a_straight_leg_bends_its_knee_forwards_to_reach_a_goal_above(walk) -> None:
     """SYNTHETIC: knees at identity (the synthetic figure's legs hang straight), so no frame
     has a bend to take the hinge from: the hinge is the hip-to-hip axis. Goal 5 cm above the

@@ -753,6 +753,7 @@ def _feet_numbers(report: dict[str, Any]) -> dict[str, Any]:
     return {
         "frames": report["frames"],
         "max_correction": round(report["max_correction"], 4),
+        "max_lift": round(report["max_lift"], 4),
         "max_drop": round(report["max_drop"], 4),
         "max_residual": round(report["max_residual"], 4),
     }

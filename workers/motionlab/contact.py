@@ -53,6 +53,7 @@ __all__ = [
     "find_legs",
     "leg_length",
     "lock_feet",
+    "no_correction",
     "plant_like",
     "runs",
 ]
@@ -255,6 +256,12 @@ def _position_root(skeleton: Skeleton, legs: list[Leg]) -> int | None:
     return None
 
 
+def no_correction() -> dict[str, float | int]:
+    """The report of :func:`lock_feet` when nothing was corrected (or planting was off)."""
+    return {"frames": 0, "max_correction": 0.0, "max_lift": 0.0, "max_drop": 0.0,
+            "max_residual": 0.0}  # fmt: skip
+
+
 def lock_feet(
     motion: Motion,
     legs: list[Leg],
@@ -262,24 +269,24 @@ def lock_feet(
     goals: FloatArray,
     blend_frames: int = 4,
     world: tuple[FloatArray, FloatArray] | None = None,
+    floor: float | None = None,
 ) -> tuple[Motion, dict[str, float | int]]:
     """``motion`` with each planted ankle moved onto its goal (module docstring, step 3).
 
     ``planted`` (T, L) and ``goals`` (T, L, 3) per frame and leg (goals are read only where
     planted). ``world`` is the motion's forward kinematics (positions, rotations) if the
-    caller has it. Returns the motion and a report: ``frames`` changed, largest ankle
-    ``max_correction``, body ``max_drop`` and ``max_residual`` (the largest distance left
-    between a planted ankle and its goal: out of reach even after the capped drop, or no
-    joint to lower), in the take's length units.
+    caller has it. ``floor``, if given, is the lowest height an ankle may take, planted or
+    not: an extrapolated swing foot that would dip under it (25 cm under the inputs' lowest
+    ankle at alpha -2 between a tired and an active run) is lifted onto it by the same leg
+    IK; the lift is continuous in time, as the ankle's own path is. Returns the motion and a
+    report: ``frames`` changed, largest ankle ``max_correction``, largest ``max_lift`` onto
+    the floor, body ``max_drop`` and ``max_residual`` (the largest distance left between a
+    planted ankle and its goal: out of reach even after the capped drop, or no joint to
+    lower), in the take's length units.
     """
     T = motion.n_frames
     sk = motion.skeleton
-    report: dict[str, float | int] = {
-        "frames": 0,
-        "max_correction": 0.0,
-        "max_drop": 0.0,
-        "max_residual": 0.0,
-    }
+    report = no_correction()
     if not legs or T == 0:
         return motion, report
     pos, wrot = world or forward_kinematics(sk.parents, motion.rotations, motion.translations)
@@ -289,6 +296,10 @@ def lock_feet(
     delta = np.where(planted[..., None], goals - ankle, 0.0)
     spread = [_spread(delta[:, k], planted[:, k], blend_frames) for k in range(len(legs))]
     delta = np.stack([d for d, _ in spread], axis=1)
+    if floor is not None:
+        lift = np.maximum(floor - (ankle[..., UP] + delta[..., UP]), 0.0)
+        delta[..., UP] += lift
+        report["max_lift"] = float(lift.max())
     active = np.linalg.norm(delta, axis=-1) > tol
     if not active.any():
         return motion, report
@@ -387,8 +398,9 @@ def plant_like(
     although the body travels as before, so it skates. Each foot ``planted`` (default: where
     ``reference`` plants it, :func:`detect_contacts`) is put on the reference's own ankle
     position by :func:`lock_feet`, the correction eased in and out over
-    :data:`BLEND_SECONDS`. Where the edit left a planted foot where it was, nothing changes,
-    bit for bit. Returns the motion and :func:`lock_feet`'s report.
+    :data:`BLEND_SECONDS`, and no ankle goes below the reference's lowest. Where the edit left
+    the feet where they were, nothing changes, bit for bit. Returns the motion and
+    :func:`lock_feet`'s report.
     """
     if motion.n_frames != reference.n_frames:
         raise ValueError(
@@ -405,4 +417,5 @@ def plant_like(
         planted = detect_contacts(reference, legs, positions=ref[0])
     goals = ref[0][:, [g.ankle for g in legs]]
     blend = max(round(BLEND_SECONDS / motion.frame_time), 1)
-    return lock_feet(motion, legs, planted, goals, blend_frames=blend)
+    floor = float(goals[..., UP].min())
+    return lock_feet(motion, legs, planted, goals, blend_frames=blend, floor=floor)

@@ -65,7 +65,9 @@ Steps, each a documented choice:
    clamped to ``[0, 1]`` (both takes stand on one floor, so no extrapolated height), and on the
    ground plane the output's own mean position over the planted run plus the inputs' small
    movements within it, blended with the same ``a``. Two-bone IK puts the ankle there,
-   lowering the body where a leg cannot reach. Wherever the output already is an input
+   lowering the body where a leg cannot reach. No ankle, planted or swinging, goes below the
+   lowest ankle of either input (a tired vs active run's swing foot dipped 25 cm under it at
+   ``alpha = -2``): the same IK lifts it there. Wherever the output already is an input
    (``alpha = 0`` or ``1`` on that take's clock, or ``"aligned"``) every goal is where the foot
    is, and the motion is returned untouched.
 """
@@ -290,18 +292,32 @@ class _Feet:
     planted_high: NDArray[np.bool_]
     ankles_low: FloatArray
     ankles_high: FloatArray
+    hips_low: FloatArray
+    hips_high: FloatArray
+
+    @property
+    def floor(self) -> float | None:
+        """The lowest ankle height of either input: no generated ankle goes below it."""
+        if not self.legs:
+            return None
+        return float(
+            min(self.ankles_low[..., contact.UP].min(), self.ankles_high[..., contact.UP].min())
+        )
 
     @classmethod
     def of(cls, low: Motion, high: Motion) -> _Feet:
         legs = contact.find_legs(low.skeleton)
         ankles = [g.ankle for g in legs]
         pl, ph = (motion_world_positions(m) for m in (low, high))
+        hips = [g.hip for g in legs]
         return cls(
             legs,
             contact.detect_contacts(low, legs, positions=pl),
             contact.detect_contacts(high, legs, positions=ph),
             pl[:, ankles],
             ph[:, ankles],
+            pl[:, hips],
+            ph[:, hips],
         )
 
 
@@ -317,6 +333,7 @@ def _plant_feet(
     )
     world = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
     ankles = world[0][:, [g.ankle for g in feet.legs]]
+    hips = world[0][:, [g.hip for g in feet.legs]]
     a = min(max(alpha, 0.0), 1.0)
     goals = np.zeros_like(ankles)
     for k in range(len(feet.legs)):
@@ -335,11 +352,15 @@ def _plant_feet(
             pieces += list(itertools.pairwise(bounds))
         for s, e in pieces:
             pl, ph = feet.ankles_low[lo[s:e], k], feet.ankles_high[hi[s:e], k]
-            g = ankles[s:e, k].mean(axis=0) + (1 - a) * (pl - pl.mean(0)) + a * (ph - ph.mean(0))
+            hl, hh = feet.hips_low[lo[s:e], k], feet.hips_high[hi[s:e], k]
+            # Where the inputs stand relative to the hip, about the output's own hip.
+            g = hips[s:e, k].mean(axis=0) + (1 - a) * (pl - hl.mean(0)) + a * (ph - hh.mean(0))
             g[:, contact.UP] = (1 - a) * pl[:, contact.UP] + a * ph[:, contact.UP]
             goals[s:e, k] = g
     blend = max(round(contact.BLEND_SECONDS / motion.frame_time), 1)
-    return contact.lock_feet(motion, feet.legs, planted, goals, blend_frames=blend, world=world)
+    return contact.lock_feet(
+        motion, feet.legs, planted, goals, blend_frames=blend, world=world, floor=feet.floor
+    )
 
 
 def _travel_joints(low: Motion, high: Motion) -> list[int]:
@@ -536,12 +557,7 @@ def interpolate(
                 q, t, path, low.frame_time, high.frame_time, float(alpha), min_duration_fraction
             )
         motion = Motion(low.skeleton, frame_time, q, t)
-        report: dict[str, float | int] = {
-            "frames": 0,
-            "max_correction": 0.0,
-            "max_drop": 0.0,
-            "max_residual": 0.0,
-        }
+        report = contact.no_correction()
         if feet == "contact":
             if planted is None:
                 planted = _Feet.of(alignment.low, alignment.high)

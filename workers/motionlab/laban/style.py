@@ -208,9 +208,7 @@ def _feet(
     report: list[dict[str, float | int]] | None,
 ) -> Motion:
     """``out`` with its feet planted like ``reference``'s (``feet="contact"``), and the report."""
-    summary: dict[str, float | int] = {
-        "frames": 0, "max_correction": 0.0, "max_drop": 0.0, "max_residual": 0.0,
-    }  # fmt: skip
+    summary = contact.no_correction()
     if feet == "contact":
         out, summary = contact.plant_like(out, reference, planted)
     if report is not None:
