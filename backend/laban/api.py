@@ -169,6 +169,14 @@ class PanelViewSet(viewsets.ModelViewSet):
             user=self.request.user,
         )
 
+    def perform_update(self, serializer: Any) -> None:
+        serializer.instance = services.update_panel(
+            panel=serializer.instance, user=self.request.user, data=dict(serializer.validated_data)
+        )
+
+    def perform_destroy(self, instance: Panel) -> None:
+        services.delete_panel(panel=instance, user=self.request.user)
+
     @extend_schema(request=None)
     @action(detail=True, methods=["post"])
     def close(self, request: Request, pk: str | None = None) -> Response:

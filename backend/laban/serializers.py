@@ -6,7 +6,7 @@ from django.contrib.auth import get_user_model
 from rest_framework import serializers
 
 from common.params import MAX_ID
-from common.roles import RESEARCHER, has_role
+from common.roles import LABAN_EXPERT, RESEARCHER, has_role
 from motions.models import Segment, Take
 
 from .models import BodyRegion, EffortAnnotation, Panel, StateDrive
@@ -116,6 +116,15 @@ class PanelSerializer(serializers.ModelSerializer):
 
     def get_expert_count(self, panel: Panel) -> int:
         return len(panel.experts.all())
+
+    def validate_experts(self, value: list[Any]) -> list[Any]:
+        """Only Laban experts annotate, so only they sit on a panel."""
+        others = sorted(u.username for u in value if not has_role(u, LABAN_EXPERT))
+        if others:
+            raise serializers.ValidationError(
+                f"not Laban experts (only they annotate): {', '.join(others)}"
+            )
+        return value
 
     def to_representation(self, instance: Panel) -> dict[str, Any]:
         data: dict[str, Any] = super().to_representation(instance)

@@ -179,6 +179,30 @@ def create_panel(*, name: str, takes: list[Take], experts: list[Any], user: Any)
     return panel
 
 
+def update_panel(*, panel: Panel, user: Any, data: dict[str, Any]) -> Panel:
+    """Rename a panel or change its takes and experts; a closed one only an admin may change
+    (409 otherwise): its experts and takes bound the results that were frozen with it."""
+    if not panel.is_open and ADMIN not in role_names(user):
+        raise _refuse_frozen(panel, "its name, takes and experts cannot change any more")
+    with transaction.atomic():
+        if "name" in data:
+            panel.name = data["name"]
+            panel.save(update_fields=["name"])
+        if "takes" in data:
+            panel.takes.set(data["takes"])
+        if "experts" in data:
+            panel.experts.set(data["experts"])
+    return panel
+
+
+def delete_panel(*, panel: Panel, user: Any) -> None:
+    """Delete a panel (its annotations stay, without it); a closed one only an admin may
+    delete (409 otherwise), since its annotations would no longer be frozen."""
+    if not panel.is_open and ADMIN not in role_names(user):
+        raise _refuse_frozen(panel, "it cannot be deleted")
+    panel.delete()
+
+
 def close_panel(*, panel: Panel) -> Panel:
     """Closing twice keeps the first close time (it bounds the frozen annotations)."""
     Panel.objects.filter(pk=panel.pk, is_open=True).update(is_open=False, closed_at=timezone.now())

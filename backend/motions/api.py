@@ -163,7 +163,7 @@ class TakeViewSet(viewsets.ModelViewSet):
         return Response(TakeSerializer(take).data)
 
     def destroy(self, request: Request, *args: Any, **kwargs: Any) -> Response:
-        services.delete_take(take=self.get_object())
+        services.delete_take(take=self.get_object(), user=request.user)
         return Response(status=status.HTTP_204_NO_CONTENT)
 
     @extend_schema(

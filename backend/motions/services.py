@@ -8,6 +8,7 @@ creates no row.
 
 from __future__ import annotations
 
+import contextvars
 import errno
 import hashlib
 import io
@@ -17,6 +18,7 @@ import os
 import re
 import tempfile
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +28,7 @@ from django.db import transaction
 from django.db.models import ProtectedError
 
 from common.errors import ServiceError
+from common.roles import ADMIN, role_names
 from motionlab import io as mio
 from motionlab import kinematics
 from motionlab.spine.markersets import vertical_axis
@@ -292,6 +295,33 @@ def _session(name: str | None, performer: Performer | None) -> CaptureSession | 
     return session
 
 
+#: The take folders written inside the innermost :func:`atomic_takes` block, if any.
+_PENDING_DIRS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar(
+    "ems_pending_take_dirs", default=None
+)
+
+
+@contextmanager
+def atomic_takes() -> Iterator[None]:
+    """A transaction for several takes at once (a generated family): if it rolls back, at
+    its end or at commit (SQLite and PostgreSQL check foreign keys then), the folders of
+    the takes created inside it are removed too, so no file outlives its row."""
+    created: list[str] = []
+    parent = _PENDING_DIRS.get()
+    token = _PENDING_DIRS.set(created)
+    try:
+        with transaction.atomic():
+            yield
+    except BaseException:
+        for take_dir in created:
+            storage.remove_take_dir(take_dir)
+        raise
+    finally:
+        _PENDING_DIRS.reset(token)
+    if parent is not None:  # still inside an outer block that may roll back
+        parent.extend(created)
+
+
 def _store_then_create(arrays: dict[str, np.ndarray], create: Any) -> Take:
     take_dir = storage.new_take_dir()
     try:
@@ -304,6 +334,9 @@ def _store_then_create(arrays: dict[str, np.ndarray], create: Any) -> Take:
     except BaseException:
         storage.remove_take_dir(take_dir)
         raise
+    pending = _PENDING_DIRS.get()
+    if pending is not None:
+        pending.append(take_dir)
     return take
 
 
@@ -616,9 +649,23 @@ def export_csv(*, take: Take) -> Iterator[str]:
 # ---------------------------------------------------------------------------- other writes
 
 
-def delete_take(*, take: Take) -> None:
+def delete_take(*, take: Take, user: Any = None) -> None:
     """Delete a take and its files; 409 naming what still uses it (a survey's controls or
-    clips are protected: deleting them would break the campaign's questions and answers)."""
+    clips are protected: deleting them would break the campaign's questions and answers).
+
+    A take that a closed annotation panel holds results for is refused too (409) unless
+    ``user`` is an admin: deleting it would delete the frozen annotations with it.
+    """
+    if user is not None and ADMIN not in role_names(user):
+        closed = take.panels.filter(is_open=False).order_by("closed_at", "pk").first()
+        if closed is not None and take.annotations.exists():
+            raise ServiceError(
+                f"take {take.pk} holds the frozen results of closed annotation panel "
+                f"{closed.name!r} (id {closed.pk}); only an admin may delete it",
+                code="panel_closed",
+                status_code=409,
+                fields={"take": [f"in closed panel {closed.pk}"]},
+            )
     take_dir = take.data_path
     try:
         with transaction.atomic():

@@ -279,3 +279,22 @@ def test_patching_a_take_refuses_labels_that_are_no_object_as_upload_does(resear
     assert take.labels == {}
     response = researcher.patch(f"/api/takes/{take.pk}/", {"labels": {"k": "v"}}, format="json")
     assert response.status_code == 200 and response.json()["labels"] == {"k": "v"}
+
+
+@pytest.mark.django_db(transaction=True)
+def test_takes_created_in_a_family_refused_at_commit_leave_no_folder(no_new_files):
+    """SQLite and PostgreSQL check foreign keys at commit: a family of takes refused there
+    rolls back every row, and atomic_takes removes their folders too."""
+    from django.db import IntegrityError
+
+    motion = synthetic.phrase("walk", seconds=1.0)
+    with pytest.raises(IntegrityError), motion_services.atomic_takes():
+        for i in range(2):
+            take = motion_services.create_take_from_motion(
+                motion=motion, meta=motion_services.TakeMeta(name=f"family {i}"),
+                source=Take.Source.SYNTHETIC,
+            )  # fmt: skip
+        # A dangling foreign key: refused only when the transaction commits.
+        Take.objects.filter(pk=take.pk).update(created_by_id=10**9)
+    assert not Take.objects.exists()
+    no_new_files()

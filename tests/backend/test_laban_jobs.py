@@ -18,7 +18,7 @@ from motionlab import synthetic
 from motions import services as motion_services
 from motions.models import Take
 
-from .conftest import assert_error_shape
+from .conftest import assert_error_shape, media_files
 
 pytestmark = pytest.mark.django_db
 
@@ -486,3 +486,29 @@ def test_neutral_takes_need_the_neutral_reference_and_cannot_be_training_takes(
         )
         assert "neutral" in str(error["fields"])
     assert not Job.objects.exists()
+
+
+def test_an_interpolated_family_that_fails_half_way_leaves_no_take_and_no_file(
+    researcher, monkeypatch
+):
+    """The family is one transaction; a failure after some takes were written (the audit
+    deleted an input mid-job: a foreign key refused at commit) left their folders behind."""
+    import jobs.laban as handlers
+
+    low, high = synthetic_take("reach", "low", 3), synthetic_take("reach", "high", 4)
+    before = set(Take.objects.values_list("pk", flat=True))
+    files = set(media_files())
+    real = handlers.save_generated
+    calls = itertools.count()
+
+    def fail_on_the_third(*args, **kwargs):
+        if next(calls) == 2:
+            raise RuntimeError("disk went away")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(handlers, "save_generated", fail_on_the_third)
+    job = submit(researcher, "interpolate", low_take=low.pk, high_take=high.pk,
+                 alphas=[0.0, 0.5, 1.0, 2.0])  # fmt: skip
+    assert job.state == "failed" and "disk went away" in job.error
+    assert set(Take.objects.values_list("pk", flat=True)) == before
+    assert set(media_files()) == files

@@ -91,3 +91,47 @@ def test_experts_see_only_their_panels_and_no_other_member_while_open(take, rese
 def test_viewers_see_no_panel(take, researcher, client_for):
     open_panel(researcher, take, [])
     assert client_for("viewer").get("/api/panels/").json()["results"] == []
+
+
+def test_a_closed_panel_s_results_cannot_be_undone_by_editing_or_deleting_it(
+    take, researcher, users
+):
+    """A researcher could delete a closed panel (its annotations became editable again),
+    rewrite its experts and takes, or delete its take with every frozen annotation on it."""
+    ann = expert_client("ann")
+    make_user("laban_expert", "bob")
+    panel = open_panel(researcher, take, ["ann"])
+    aid = ann.post("/api/annotations/", span(take, space=0.5)).json()["id"]
+    # Open: the researcher may still change the panel.
+    assert researcher.patch(f"/api/panels/{panel}/", {"experts": ["ann", "bob"]}).status_code == 200
+    assert researcher.post(f"/api/panels/{panel}/close/").status_code == 200
+
+    for response in (
+        researcher.delete(f"/api/panels/{panel}/"),
+        researcher.patch(f"/api/panels/{panel}/", {"experts": ["bob"]}),
+        researcher.put(
+            f"/api/panels/{panel}/", {"name": "x", "takes": [take.pk], "experts": ["bob"]}
+        ),
+    ):
+        error = assert_error_shape(response, 409, "panel_closed")
+        assert "admin" in error["message"]
+    error = assert_error_shape(researcher.delete(f"/api/takes/{take.pk}/"), 409, "panel_closed")
+    assert "closed annotation panel" in error["message"]
+    assert Take.objects.filter(pk=take.pk).exists()
+    assert_error_shape(ann.patch(f"/api/annotations/{aid}/", {"space": 1.0}), 409)  # still frozen
+    detail = researcher.get(f"/api/panels/{panel}/").json()
+    assert sorted(detail["experts"]) == ["ann", "bob"] and detail["name"] == "p1"
+
+    admin = client_of(users["admin"])
+    assert admin.patch(f"/api/panels/{panel}/", {"name": "renamed"}).status_code == 200
+    assert admin.delete(f"/api/panels/{panel}/").status_code == 204
+
+
+def test_only_laban_experts_sit_on_a_panel(take, researcher):
+    make_user("viewer", "vic")
+    expert_client("ann")
+    response = researcher.post(
+        "/api/panels/", {"name": "p", "takes": [take.pk], "experts": ["ann", "vic"]}
+    )
+    error = assert_error_shape(response, 400)
+    assert "vic" in error["fields"]["experts"][0] and "Laban experts" in error["message"]

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from django.db import transaction
 
 from learning import services as job_services
 from learning.job_types import neutral_reference_takes
@@ -684,8 +683,9 @@ def handle_interpolate(job: Job, ctx: JobContext) -> dict[str, Any]:
     )
     ids = []
     ctx.progress(0.6, f"storing {len(motions)} generated takes")
-    # One transaction for the family: a worker killed half-way leaves no partial family.
-    with transaction.atomic():
+    # One transaction for the family: a worker killed half-way leaves no partial family, and
+    # a family rolled back leaves no files either.
+    with motion_services.atomic_takes():
         for alpha, motion in zip(p["alphas"], motions, strict=True):
             take = save_generated(
                 job,

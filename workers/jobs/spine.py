@@ -14,7 +14,6 @@ from pathlib import PurePosixPath
 from typing import Any
 
 import numpy as np
-from django.db import transaction
 
 from learning import services as job_services
 from learning.models import Job, TrainedModel
@@ -139,14 +138,11 @@ def save_deformable(
         motion = pipeline.deformable_on_rig(data, on_rig)
         provenance["rig"] = "source"
     payload = pipeline.spine_to_bytes(data)
-    with transaction.atomic():
+    # The take and its spine file together: a failure at either, or at commit, leaves neither.
+    with motion_services.atomic_takes():
         take = save_generated(job, motion, name, sources, **provenance)
-        try:
-            storage.atomic_write(spine_file(take), payload)
-            Take.objects.filter(pk=take.pk).update(data_bytes=storage.folder_bytes(take.data_path))
-        except BaseException:
-            storage.remove_take_dir(take.data_path)
-            raise
+        storage.atomic_write(spine_file(take), payload)
+        Take.objects.filter(pk=take.pk).update(data_bytes=storage.folder_bytes(take.data_path))
     return take
 
 
