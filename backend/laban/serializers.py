@@ -5,6 +5,7 @@ from typing import Any
 from django.contrib.auth import get_user_model
 from rest_framework import serializers
 
+from common.fields import IdField
 from common.params import MAX_ID
 from common.roles import LABAN_EXPERT, RESEARCHER, has_role
 from motions.models import Segment, Take
@@ -33,8 +34,8 @@ class _EffortValuesSerializer(serializers.ModelSerializer):
 
 class EffortAnnotationSerializer(_EffortValuesSerializer):
     annotator = serializers.SlugRelatedField(slug_field="username", read_only=True)  # type: ignore[var-annotated]
-    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all())  # type: ignore[var-annotated]
-    segment = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+    take = IdField(queryset=Take.objects.all())  # type: ignore[var-annotated]
+    segment = IdField(  # type: ignore[var-annotated]
         queryset=Segment.objects.all(), required=False, allow_null=True
     )
 

@@ -10,6 +10,7 @@ from typing import Any
 from django.db import transaction
 from django.utils import timezone
 
+from common import csvsafe
 from common.errors import ServiceError
 from common.params import MAX_ID
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role, role_names
@@ -234,7 +235,7 @@ def export_csv(annotations: Any) -> str:
     writer = csv.DictWriter(buf, fieldnames=EXPORT_FIELDS)
     writer.writeheader()
     for row in export_rows(annotations):
-        writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+        writer.writerow({k: ("" if v is None else csvsafe.cell(v)) for k, v in row.items()})
     return buf.getvalue()
 
 
@@ -277,7 +278,7 @@ def parse_import(text: str, fmt: str) -> list[dict[str, Any]]:
         reader = csv.DictReader(io.StringIO(text))
         rows, lines = [], []
         for row in reader:
-            rows.append(row)
+            rows.append({k: csvsafe.read_cell(v) for k, v in row.items()})
             lines.append(reader.line_num)  # the file line the row ends on (header is line 1)
     names = _state_drive_names()
     out = []

@@ -60,7 +60,7 @@ class JobViewSet(
     @extend_schema(request=None, responses=JobSerializer)
     @action(detail=True, methods=["post"])
     def cancel(self, request: Request, pk: str | None = None) -> Response:
-        job = services.cancel_job(job=self.get_object())
+        job = services.cancel_job(job=self.get_object(), user=request.user)
         return Response(JobSerializer(job, context={"request": request}).data)
 
     @extend_schema(request=None, responses={202: JobSerializer})

@@ -15,6 +15,7 @@ from django.conf import settings
 from django.db import models
 from rest_framework import serializers
 
+from common.fields import IdField
 from motions.models import Take
 from motions.services import ImportRejected, TakeMeta
 
@@ -73,7 +74,7 @@ class ImportParams(serializers.Serializer):
         return attrs
 
 
-class SkeletonTake(serializers.PrimaryKeyRelatedField):
+class SkeletonTake(IdField):
     """A take with joint rotations (not a markers-only C3D take)."""
 
     default_error_messages = {
@@ -91,7 +92,7 @@ def take_list(**kwargs: Any) -> serializers.ManyRelatedField:
     return SkeletonTake(many=True, **kwargs)  # type: ignore[return-value]  # many=True builds a ManyRelatedField
 
 
-class ModelRef(serializers.PrimaryKeyRelatedField):
+class ModelRef(IdField):
     default_error_messages = {
         "does_not_exist": "model {pk_value} does not exist or is not {article} {algorithm} model",
         "incorrect_type": "expected a model id, got {data_type}",
@@ -108,7 +109,7 @@ class ModelRef(serializers.PrimaryKeyRelatedField):
 
 
 class TakeParam(serializers.Serializer):
-    take = serializers.PrimaryKeyRelatedField(queryset=Take.objects.all(), help_text="the take")
+    take = IdField(queryset=Take.objects.all(), help_text="the take")
 
 
 class PositionsParams(TakeParam):
@@ -296,6 +297,14 @@ def _check_band_values(name: str, values: list[float], frames: int) -> None:
         )
 
 
+def _check_band_length(takes: dict[str, Take]) -> None:
+    """Frequency bands need two frames at least (one frame is its own low-pass band)."""
+    for name, take in takes.items():
+        if take.frame_count < 2:
+            message = f"take {take.pk} has 1 frame; frequency bands need 2 frames at least"
+            raise serializers.ValidationError({name: message})
+
+
 def _check_levels(levels: int | None, frames: int) -> None:
     if levels is not None and levels > _band_count(frames):
         raise serializers.ValidationError(
@@ -316,6 +325,7 @@ class BandsParams(serializers.Serializer):
     )  # fmt: skip
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        _check_band_length({"take": attrs["take"]})
         _check_joints([attrs["take"]], attrs.get("joints"))
         _check_levels(attrs.get("levels"), attrs["take"].frame_count)
         return attrs
@@ -345,6 +355,7 @@ class BandMixParams(serializers.Serializer):
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         a, b = attrs["take_a"], attrs["take_b"]
+        _check_band_length({"take_a": a, "take_b": b})
         if a.skeleton_id != b.skeleton_id:
             raise serializers.ValidationError("take_a and take_b must share one skeleton")
         _check_alignment(a, b, "take_a and take_b")
@@ -371,6 +382,7 @@ class BandGainParams(serializers.Serializer):
     )
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        _check_band_length({"take": attrs["take"]})
         _check_joints([attrs["take"]], attrs.get("joints"))
         _check_band_values("gains", attrs["gains"], attrs["take"].frame_count)
         return attrs
@@ -504,7 +516,7 @@ class SurveyGenerateParams(serializers.Serializer):
 # ---------------------------------------------------------------------------- deformable spine
 
 
-class AnyTake(serializers.PrimaryKeyRelatedField):
+class AnyTake(IdField):
     """A take of either kind (skeleton or markers-only C3D)."""
 
     default_error_messages = {

@@ -19,10 +19,11 @@ from django.db.models import F
 from django.utils import timezone
 
 from common.errors import ServiceError, ServiceUnavailable
+from common.roles import ADMIN, role_names
 from motions import storage
 from motions.storage import media_path
 
-from .job_types import validate_params
+from .job_types import STAGED_UPLOAD, validate_params
 from .models import Job, TrainedModel
 
 log = logging.getLogger(__name__)
@@ -211,7 +212,16 @@ def describe_exception(exc: BaseException) -> tuple[str, str]:
     return message, "".join(traceback.format_exception(exc))
 
 
-def cancel_job(*, job: Job) -> Job:
+def cancel_job(*, job: Job, user: Any = None) -> Job:
+    """Cancel a job that has not finished. ``user`` (when given) must be the one who
+    submitted it or an admin: one researcher's work is not another's to stop."""
+    if user is not None and job.created_by_id != user.pk and ADMIN not in role_names(user):
+        owner = job.created_by.username if job.created_by else "someone else"
+        raise ServiceError(
+            f"job {job.pk} was submitted by {owner}; only they or an admin may cancel it",
+            code="permission_denied",
+            status_code=403,
+        )
     updated = (
         Job.objects.filter(pk=job.pk)
         .exclude(state__in=Job.FINISHED)
@@ -221,6 +231,7 @@ def cancel_job(*, job: Job) -> Job:
         raise ServiceError(
             f"job {job.pk} has already {job.state}", code="conflict", status_code=409
         )
+    discard_staged_upload(job)
     if job.celery_task_id:
         try:
             from jobs.celery_app import app
@@ -230,6 +241,19 @@ def cancel_job(*, job: Job) -> Job:
             log.info("could not revoke task %s: %s", job.celery_task_id, exc)
     job.refresh_from_db()
     return job
+
+
+def discard_staged_upload(job: Job) -> None:
+    """Remove the staged file of a large upload's ``import`` job that will not run (cancelled
+    before a worker took it: the import handler, which removes it after reading, never
+    starts). A file still being read is already in the worker's memory."""
+    upload = job.params.get("upload") if job.type == "import" else None
+    if not (isinstance(upload, str) and STAGED_UPLOAD.fullmatch(upload)):
+        return  # not a staged upload: never delete anything else
+    try:
+        storage.delete(storage.media_name(upload))
+    except storage.StorageError as exc:
+        log.warning("job %s: could not remove the staged upload %s: %s", job.pk, upload, exc)
 
 
 def retry_job(*, job: Job, user: Any = None) -> Job:

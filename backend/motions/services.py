@@ -248,6 +248,10 @@ def _label_from_cfg(path: Path, key: str, index: int) -> str | None:
     return None
 
 
+#: Joints a BVH skeleton may have. A 5,001-joint chain in a 379 KB upload exported as 63 MB.
+MAX_BVH_JOINTS = 1000
+
+
 def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
     """Parse an uploaded file by its extension; raise ImportRejected with a readable reason."""
     ext = Path(filename).suffix.lower()
@@ -255,7 +259,14 @@ def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
         raise ImportRejected("the file is empty")
     try:
         if ext in BVH_EXTENSIONS:
-            return "bvh", mio.read_bvh(data)
+            motion = mio.read_bvh(data)
+            if motion.n_joints > MAX_BVH_JOINTS:
+                raise ImportRejected(
+                    f"{filename}: {motion.n_joints} joints; a skeleton may have at most "
+                    f"{MAX_BVH_JOINTS} (the largest production rigs, with fingers and face, "
+                    "have a few hundred)"
+                )
+            return "bvh", motion
         if ext in C3D_EXTENSIONS:
             return "c3d", _read_c3d_bytes(data)
     except ImportRejected:

@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from common import csvsafe
+
 from .models import Campaign, Question, Response
 
 
@@ -233,23 +235,22 @@ def responses_csv(campaign: Campaign) -> str:
     )
     for r in _responses(campaign):
         q = r.question
-        writer.writerow(
-            [
-                r.pk,
-                q.pk,
-                q.kind,
-                q.segment.name,
-                q.factor,
-                q.pole,
-                q.alpha,
-                q.control_kind,
-                r.expert.username,
-                r.choice,
-                "" if r.chose_generated is None else int(r.chose_generated),
-                r.response_ms or "",
-                int(r.new_quality),
-                r.note,
-                r.created_at.isoformat(),
-            ]
-        )
+        row = [
+            r.pk,
+            q.pk,
+            q.kind,
+            q.segment.name,
+            q.factor,
+            q.pole,
+            q.alpha,
+            q.control_kind,
+            r.expert.username,
+            r.choice,
+            "" if r.chose_generated is None else int(r.chose_generated),
+            r.response_ms or "",
+            int(r.new_quality),
+            r.note,
+            r.created_at.isoformat(),
+        ]
+        writer.writerow([csvsafe.cell(v) for v in row])
     return buf.getvalue()

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 from rest_framework import serializers
 
+from common.fields import IdField
 from laban.models import FACTORS
 from motions.models import Take
 
@@ -10,10 +11,10 @@ from .models import Campaign, Response
 
 
 class CampaignSerializer(serializers.ModelSerializer):
-    low_take = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+    low_take = IdField(  # type: ignore[var-annotated]
         queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
     )
-    high_take = serializers.PrimaryKeyRelatedField(  # type: ignore[var-annotated]
+    high_take = IdField(  # type: ignore[var-annotated]
         queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
     )
     # Bounds of a real study (why these numbers: surveys.services, above MAX_ALPHAS); the

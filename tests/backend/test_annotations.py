@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 
 import krippendorff
@@ -265,3 +267,22 @@ def test_a_bad_import_row_rejects_the_whole_file(take):
     error = assert_error_shape(response, 400)
     assert "row 2" in error["message"]
     assert not EffortAnnotation.objects.exists()
+
+
+def test_a_comment_that_a_spreadsheet_would_run_is_exported_as_text_and_imports_back(take):
+    """Exported comments are typed by users: '=HYPERLINK(...)' came through as a formula."""
+    ann = expert_client("ann")
+    evil = '=HYPERLINK("http://example.invalid","x")'
+    ann.post("/api/annotations/", annotation(take, space=0.25, comment=evil))
+    text = ann.get("/api/annotations/export/", {"format": "csv"}).content.decode()
+    row = next(csv.DictReader(io.StringIO(text)))
+    assert row["comment"] == "'" + evil and row["space"] == "0.25"
+    assert ann.get("/api/annotations/export/").json()["annotations"][0]["comment"] == evil
+    EffortAnnotation.objects.all().delete()
+    response = ann.post(
+        "/api/annotations/import/",
+        {"file": SimpleUploadedFile("a.csv", text.encode())},
+        format="multipart",
+    )
+    assert response.status_code == 201, response.json()
+    assert EffortAnnotation.objects.get().comment == evil

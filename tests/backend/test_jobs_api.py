@@ -10,7 +10,7 @@ from motionlab import synthetic
 from motions import services as motion_services
 from motions.models import Take
 
-from .conftest import assert_error_shape
+from .conftest import assert_error_shape, client_of, make_user
 
 pytestmark = pytest.mark.django_db
 
@@ -117,6 +117,17 @@ def test_a_queued_job_can_be_cancelled_once(researcher, take):
     response = researcher.post(f"/api/jobs/{job_id}/cancel/")
     assert response.status_code == 200 and response.json()["state"] == "cancelled"
     assert_error_shape(researcher.post(f"/api/jobs/{job_id}/cancel/"), 409, "conflict")
+
+
+def test_only_the_submitter_or_an_admin_cancels_a_job(researcher, users, take):
+    job_id = researcher.post(
+        "/api/jobs/", {"type": "positions", "params": {"take": take.pk}}
+    ).json()["job"]
+    colleague = client_of(make_user("researcher", "colleague"))
+    error = assert_error_shape(colleague.post(f"/api/jobs/{job_id}/cancel/"), 403)
+    assert "user-researcher" in error["message"] and "admin" in error["message"]
+    assert Job.objects.get(pk=job_id).state == "queued"
+    assert client_of(users["admin"]).post(f"/api/jobs/{job_id}/cancel/").status_code == 200
 
 
 def test_a_cancelled_job_is_never_started(take):

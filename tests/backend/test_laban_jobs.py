@@ -200,6 +200,10 @@ def test_bad_band_parameters_are_400s_at_submit_naming_the_field(researcher):
         ("interpolate", {"low_take": take.pk, "high_take": other.pk, "alphas": [0.5] * 5000},
          "no more than 16"),
         ("bands", {"take": take.pk, "jionts": ["Chest"]}, "no parameter 'jionts'"),
+        # An id is an integer: 1.5 was taken for take 1.
+        ("bands", {"take": take.pk + 0.5}, "expected a take id, got float"),
+        ("bands", {"take": True}, "expected a take id, got bool"),
+        ("interpolate", {"low_take": str(take.pk), "high_take": [other.pk]}, "got list"),
     ]  # fmt: skip
     for job_type, params, words in cases:
         response = researcher.post("/api/jobs/", {"type": job_type, "params": params})
@@ -213,6 +217,15 @@ def test_bad_band_parameters_are_400s_at_submit_naming_the_field(researcher):
     ):
         response = researcher.post("/api/jobs/", {"type": job_type, "params": params})
         assert response.status_code == 400 and "frame pairs" in json.dumps(response.json())
+    short = synthetic_take("wave", "high", 4)
+    Take.objects.filter(pk=short.pk).update(frame_count=1)
+    for job_type, params in (
+        ("bands", {"take": short.pk}),
+        ("band_gain", {"take": short.pk, "gains": [1.0]}),
+        ("band_mix", {"take_a": take.pk, "take_b": short.pk, "deltas": [1.0]}),
+    ):
+        response = researcher.post("/api/jobs/", {"type": job_type, "params": params})
+        assert response.status_code == 400 and "2 frames" in json.dumps(response.json())
     assert not Job.objects.exists()
 
 

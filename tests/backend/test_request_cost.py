@@ -132,6 +132,9 @@ def test_survey_requests_cost_a_fixed_number_of_statements(
 
 @pytest.mark.django_db
 def test_the_stored_side_is_the_one_shown_and_scored(campaign):  # noqa: F811
+    # An identical-pair attention check shows one clip on both sides, so its side cannot be
+    # told apart: which question comes first depends on the SECRET_KEY-seeded serving order.
+    Question.objects.filter(campaign=campaign, kind=Question.Kind.IDENTICAL).delete()
     user = make_user("laban_expert", "sided")
     client, _ = token_client(user)
     url = f"/api/surveys/{campaign.pk}"

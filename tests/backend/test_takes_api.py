@@ -357,6 +357,24 @@ def test_an_upload_over_the_size_limit_is_a_413(researcher, settings, no_new_fil
     no_new_files()
 
 
+def test_a_skeleton_with_more_joints_than_any_rig_is_refused(researcher, no_new_files):
+    """A 379 KB BVH holding a 5,001-joint chain was accepted, and exported as 63 MB."""
+    from motions.services import MAX_BVH_JOINTS
+
+    n = MAX_BVH_JOINTS + 1
+    lines = ["HIERARCHY", "ROOT j0", "{", "OFFSET 0 0 0",
+             "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]  # fmt: skip
+    for i in range(1, n):
+        lines += [f"JOINT j{i}", "{", "OFFSET 0 1 0", "CHANNELS 3 Zrotation Xrotation Yrotation"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
+    lines += ["MOTION", "Frames: 1", "Frame Time: 0.033333",
+              " ".join(["0"] * (6 + 3 * (n - 1)))]  # fmt: skip
+    error = assert_error_shape(upload(researcher, "\n".join(lines).encode(), "chain.bvh"), 400)
+    assert f"{n} joints" in error["message"] and str(MAX_BVH_JOINTS) in error["message"]
+    assert not Take.objects.exists()
+    no_new_files()
+
+
 def test_a_wrong_intensity_is_refused(researcher, synthetic_bvh, no_new_files):
     error = assert_error_shape(upload(researcher, synthetic_bvh, intensity="extreme"), 400)
     assert "intensity" in error["fields"]
@@ -384,6 +402,21 @@ def test_a_large_upload_is_imported_by_a_job(researcher, synthetic_bvh, settings
     assert job.type == "import" and job.state == "queued"
     assert job.params["filename"] == "walk.bvh"
     assert not Take.objects.exists()
+
+
+def test_cancelling_a_large_upload_before_it_ran_removes_its_staged_file(
+    researcher, synthetic_bvh, settings, no_new_files
+):
+    """The import handler removes the staged file after reading it; a job cancelled while
+    queued never runs, so the file stayed in uploads/ for good (and retry refuses it)."""
+    settings.SYNC_IMPORT_MAX_BYTES = 100
+    job_id = upload(researcher, synthetic_bvh, "walk.bvh").json()["job"]
+    assert researcher.post(f"/api/jobs/{job_id}/cancel/").status_code == 200
+    no_new_files()
+    from jobs.tasks import run_job
+
+    run_job(job_id)  # a worker that gets the message later does nothing
+    assert Job.objects.get(pk=job_id).state == "cancelled" and not Take.objects.exists()
 
 
 def test_unwritable_media_storage_gives_a_clear_error_and_no_row(

@@ -1,0 +1,28 @@
+"""CSV cells that a spreadsheet will not run as formulas.
+
+Exported comments and notes are typed by users; a cell that starts with ``=``, ``+``, ``-``,
+``@``, a tab or a carriage return is taken by Excel, LibreOffice and Google Sheets as a formula
+(``=HYPERLINK(...)`` came through an export as it was). Such text cells are written with a
+leading apostrophe, which spreadsheets show as text, and :func:`read_cell` removes it again so
+that an exported file imports back to the same text. Numbers are never changed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
+
+
+def cell(value: Any) -> Any:
+    """``value`` as it is safe to write into a CSV cell."""
+    if isinstance(value, str) and value.startswith(FORMULA_STARTS):
+        return "'" + value
+    return value
+
+
+def read_cell(value: Any) -> Any:
+    """The text :func:`cell` was given, from a cell read back."""
+    if isinstance(value, str) and value.startswith("'") and value[1:].startswith(FORMULA_STARTS):
+        return value[1:]
+    return value
