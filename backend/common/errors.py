@@ -71,10 +71,9 @@ _CODES = {
 
 
 def error_body(code: str, message: str, fields: dict[str, Any] | None = None) -> dict[str, Any]:
-    body: dict[str, Any] = {"code": code, "message": message}
-    if fields:
-        body["fields"] = fields
-    return {"error": body}
+    """The error shape; ``fields`` is always there (``{}`` when no field is to blame), so
+    clients read ``error.fields`` without checking for it first."""
+    return {"error": {"code": code, "message": message, "fields": fields or {}}}
 
 
 def _flatten(detail: Any) -> Any:

@@ -67,7 +67,7 @@ class ApiErrorsAsJsonMiddleware:
             return None
         refusal = request_refusal(exception)
         if refusal is not None:
-            body = error_body(refusal.error_code, str(refusal.detail))
+            body = error_body(refusal.error_code, str(refusal.detail), refusal.fields)
             return JsonResponse(body, status=refusal.status_code)
         if isinstance(exception, Http404):
             return JsonResponse(error_body("not_found", _GENERIC_MESSAGES[404]), status=404)

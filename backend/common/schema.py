@@ -10,7 +10,7 @@ ERROR_SCHEMA = {
     "properties": {
         "error": {
             "type": "object",
-            "required": ["code", "message"],
+            "required": ["code", "message", "fields"],
             "properties": {
                 "code": {"type": "string"},
                 "message": {"type": "string"},

@@ -105,6 +105,8 @@ def assert_error_shape(response, status: int, code: str | None = None) -> dict:
     assert set(body) == {"error"}, body
     assert isinstance(body["error"]["message"], str) and body["error"]["message"]
     assert isinstance(body["error"]["code"], str)
+    # The documented shape always has fields ({} when no field is to blame).
+    assert isinstance(body["error"].get("fields"), dict), body
     if code is not None:
         assert body["error"]["code"] == code, body
     return body["error"]
