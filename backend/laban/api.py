@@ -10,13 +10,14 @@ from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, extend_schema, inline_serializer
 from rest_framework import serializers, status, viewsets
 from rest_framework.decorators import action
-from rest_framework.parsers import JSONParser, MultiPartParser
+from rest_framework.parsers import MultiPartParser
 from rest_framework.request import Request
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
 from common.errors import ServiceError
 from common.params import int_param
+from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from motions.models import Take
 
@@ -29,7 +30,7 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
     """Effort annotations. Only Laban experts write, and only their own."""
 
     serializer_class = EffortAnnotationSerializer
-    parser_classes = [JSONParser, MultiPartParser]
+    parser_classes = [BoundedJSONParser, MultiPartParser]
     http_method_names = ["get", "post", "patch", "delete", "head", "options"]
     ordering_fields = ["start_frame", "created_at", "id"]
 

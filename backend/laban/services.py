@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 from typing import Any
 
 from django.db import transaction
 from django.utils import timezone
 
-from common import csvsafe
+from common import csvsafe, parsers
 from common.errors import ServiceError
 from common.params import MAX_ID
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role, role_names
@@ -266,7 +265,7 @@ def parse_import(text: str, fmt: str) -> list[dict[str, Any]]:
     lines: list[int | None]
     if fmt == "json":
         try:
-            rows = json.loads(text)
+            rows = parsers.loads(text)  # too deep a nesting is a ValueError too
         except ValueError as exc:
             raise ServiceError(f"not valid JSON: {exc}") from exc
         if isinstance(rows, dict):

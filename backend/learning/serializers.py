@@ -2,6 +2,7 @@ from typing import Any
 
 from rest_framework import serializers
 
+from common.parsers import BoundedJSONField
 from common.roles import ADMIN, role_names
 
 from .models import Job, TrainedModel
@@ -46,7 +47,7 @@ class JobSerializer(serializers.ModelSerializer):
 
 class JobSubmitSerializer(serializers.Serializer):
     type = serializers.CharField()
-    params = serializers.JSONField(required=False, default=dict)
+    params = BoundedJSONField(required=False, default=dict)
 
 
 class TrainedModelSerializer(serializers.ModelSerializer):

@@ -15,12 +15,13 @@ from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, OpenApiResponse, extend_schema
 from rest_framework import mixins, status, viewsets
 from rest_framework.decorators import action
-from rest_framework.parsers import FormParser, JSONParser, MultiPartParser
+from rest_framework.parsers import FormParser, MultiPartParser
 from rest_framework.request import Request
 from rest_framework.response import Response
 
 from common.errors import PayloadTooLarge, ServiceError
 from common.params import int_param
+from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from learning import services as job_services
 from learning.serializers import JobSerializer
@@ -62,7 +63,7 @@ class TakeViewSet(viewsets.ModelViewSet):
     """Takes: captured, generated or synthetic motion clips."""
 
     serializer_class = TakeSerializer
-    parser_classes = [MultiPartParser, FormParser, JSONParser]
+    parser_classes = [MultiPartParser, FormParser, BoundedJSONParser]
     ordering_fields = [
         "id",
         "name",

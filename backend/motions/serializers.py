@@ -4,6 +4,8 @@ from typing import Any
 
 from rest_framework import serializers
 
+from common.parsers import BoundedJSONField
+
 from .models import CaptureSession, Performer, Segment, Skeleton, Take
 
 
@@ -133,7 +135,7 @@ class TakeUploadSerializer(serializers.Serializer):
     content = serializers.CharField(required=False, allow_blank=True, max_length=100)
     style = serializers.CharField(required=False, allow_blank=True, max_length=100)  # type: ignore[assignment]
     intensity = serializers.ChoiceField(choices=Take.Intensity.choices, required=False)
-    labels = serializers.JSONField(required=False)
+    labels = BoundedJSONField(required=False)
 
     def validate_labels(self, value: Any) -> dict[str, Any]:
         return labels_object(value)

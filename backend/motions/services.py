@@ -27,6 +27,7 @@ import numpy as np
 from django.db import transaction
 from django.db.models import ProtectedError
 
+from common import parsers as client_json
 from common.errors import ServiceError
 from common.roles import ADMIN, role_names
 from motionlab import io as mio
@@ -222,7 +223,7 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
     if not sidecar.is_file():
         return {}
     try:
-        data = json.loads(sidecar.read_text())
+        data = client_json.loads(sidecar.read_text())  # bounded nesting: never RecursionError
     except (OSError, ValueError) as exc:
         log.warning("ignoring unreadable sidecar %s: %s", sidecar, exc)
         return {}

@@ -10,6 +10,7 @@ import pytest
 from django.test import Client
 from rest_framework.test import APIClient
 
+from common import parsers
 from laban.models import EffortAnnotation
 from learning.models import Job
 from motions.models import Take
@@ -36,6 +37,86 @@ def assert_too_deep(response) -> dict:
     assert "nested" in error["message"] and str(parsers.MAX_JSON_DEPTH) in error["message"]
     assert isinstance(error["fields"], dict)
     return error
+
+
+# ------------------------------------------------------------------ deeply nested JSON
+
+
+def test_the_json_loader_refuses_deep_nesting_with_a_value_error():
+    for text in (DEEP, DEEP_OBJECT, just_too_deep()):
+        with pytest.raises(parsers.JSONTooDeep):
+            parsers.loads(text)
+    assert parsers.loads("[" * 50 + "]" * 50)  # nesting within the bound parses as usual
+    assert parsers.loads('{"a": [1, {"b": 2}]}') == {"a": [1, {"b": 2}]}
+    with pytest.raises(ValueError):
+        parsers.loads("{not json")
+
+
+@pytest.mark.parametrize("body", [DEEP, DEEP_OBJECT, just_too_deep()])
+def test_a_deeply_nested_body_to_the_token_endpoint_is_a_400_without_logging_in(body):
+    assert_too_deep(post_json(APIClient(), "/api/auth/token/", body))
+
+
+@pytest.mark.parametrize(
+    "role, url", [("researcher", "/api/jobs/"), ("laban_expert", "/api/annotations/")]
+)
+def test_a_deeply_nested_body_to_a_create_endpoint_is_a_400(client_for, role, url):
+    assert_too_deep(post_json(client_for(role), url, DEEP))
+    assert not Job.objects.exists() and not EffortAnnotation.objects.exists()
+
+
+def test_a_deeply_nested_patch_of_a_take_is_a_400_and_changes_nothing(researcher, take):
+    assert_too_deep(post_json(researcher, f"/api/takes/{take.pk}/", DEEP, method="patch"))
+    body = json.dumps({"name": "renamed", "labels": json.loads(just_too_deep())})
+    assert_too_deep(post_json(researcher, f"/api/takes/{take.pk}/", body, method="patch"))
+    take.refresh_from_db()
+    assert take.name == "synthetic punch"
+
+
+def test_labels_nested_within_the_bound_still_save(researcher, take):
+    labels = {"deep": [[[["fine"]]]]}
+    response = researcher.patch(f"/api/takes/{take.pk}/", {"labels": labels}, format="json")
+    assert response.status_code == 200, response.json()
+    assert response.json()["labels"] == labels
+
+
+def test_a_take_upload_whose_labels_field_is_deeply_nested_json_is_a_400(
+    researcher, synthetic_bvh, no_new_files
+):
+    for labels in (DEEP, just_too_deep()):
+        upload = io.BytesIO(synthetic_bvh)
+        upload.name = "walk.bvh"
+        response = researcher.post(
+            "/api/takes/", {"file": upload, "labels": labels}, format="multipart"
+        )
+        error = assert_error_shape(response, 400)
+        assert "labels" in error["fields"] and "nested" in error["message"], error
+    assert not Take.objects.exists()
+    no_new_files()
+
+
+def test_a_job_submitted_as_a_form_with_deeply_nested_params_is_a_400(researcher):
+    response = researcher.post("/api/jobs/", {"type": "bands", "params": DEEP}, format="multipart")
+    error = assert_error_shape(response, 400)
+    assert "params" in error["fields"] and "nested" in error["message"], error
+    assert not Job.objects.exists()
+
+
+def test_an_annotation_import_of_a_deeply_nested_json_file_is_a_400(client_for):
+    for text in (DEEP, '{"annotations": ' + DEEP + "}"):
+        upload = io.BytesIO(text.encode())
+        upload.name = "annotations.json"
+        response = client_for("laban_expert").post(
+            "/api/annotations/import/", {"file": upload}, format="multipart"
+        )
+        error = assert_error_shape(response, 400)
+        assert "nested" in error["message"], error
+    assert not EffortAnnotation.objects.exists()
+
+
+def test_malformed_json_is_still_a_400_parse_error(researcher):
+    error = assert_error_shape(post_json(researcher, "/api/jobs/", "{nope"), 400)
+    assert error["message"].startswith("JSON parse error")
 
 
 # ------------------------------------------------------------------ the error shape
