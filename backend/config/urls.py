@@ -1,7 +1,9 @@
+from typing import Any
+
 from dashboard.api import DashboardView
 from django.contrib import admin
 from django.contrib.auth import views as auth_views
-from django.urls import include, path
+from django.urls import include, path, re_path
 from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
 from rest_framework.routers import DefaultRouter
 
@@ -20,7 +22,14 @@ from motions.views_spine import TakeSpineView
 from pages import views as pages
 from surveys.api import CampaignViewSet
 
-router = DefaultRouter(trailing_slash=True)
+# Every API URL answers with and without its trailing slash. With the slash only, a POST,
+# PATCH or DELETE without it meets Django's APPEND_SLASH: a RuntimeError (500) with DEBUG on
+# and a 301 that drops the body with DEBUG off. The slash form stays the canonical one: the
+# schema (drf-spectacular drops the regex's "?") and the README write it.
+OPTIONAL_SLASH = "/?"
+
+router = DefaultRouter()
+router.trailing_slash = OPTIONAL_SLASH
 router.include_root_view = False
 router.register("takes", TakeViewSet, basename="take")
 router.register("performers", PerformerViewSet, basename="performer")
@@ -33,15 +42,24 @@ router.register("annotations", EffortAnnotationViewSet, basename="annotation")
 router.register("panels", PanelViewSet, basename="panel")
 router.register("surveys", CampaignViewSet, basename="survey")
 
+
+def api_path(route: str, view: Any, name: str) -> Any:
+    """The API view at ``route`` (a regex without anchors or trailing slash), with or without
+    the slash, as the router's routes."""
+    return re_path(rf"^{route}{OPTIONAL_SLASH}$", view, name=name)
+
+
+TAKE = r"takes/(?P<pk>[0-9]+)"  # what <int:pk> matches
+
 api: list = [
-    path("auth/token/", ObtainToken.as_view(), name="api-token"),
-    path("me/", Me.as_view(), name="api-me"),
-    path("job-types/", JobTypesView.as_view(), name="api-job-types"),
-    path("dashboard/", DashboardView.as_view(), name="api-dashboard"),
-    path("takes/<int:pk>/agreement/", TakeAgreementView.as_view(), name="take-agreement"),
-    path("takes/<int:pk>/spine/", TakeSpineView.as_view(), name="take-spine"),
-    path("schema/", SpectacularAPIView.as_view(), name="api-schema"),
-    path("docs/", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
+    api_path("auth/token", ObtainToken.as_view(), name="api-token"),
+    api_path("me", Me.as_view(), name="api-me"),
+    api_path("job-types", JobTypesView.as_view(), name="api-job-types"),
+    api_path("dashboard", DashboardView.as_view(), name="api-dashboard"),
+    api_path(f"{TAKE}/agreement", TakeAgreementView.as_view(), name="take-agreement"),
+    api_path(f"{TAKE}/spine", TakeSpineView.as_view(), name="take-spine"),
+    api_path("schema", SpectacularAPIView.as_view(), name="api-schema"),
+    api_path("docs", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
     path("", include(router.urls)),
 ]
 

@@ -190,6 +190,7 @@ class TakeAgreementView(APIView):
 
     @extend_schema(
         parameters=[
+            OpenApiParameter("id", int, OpenApiParameter.PATH),  # a regex in urls.py: say int
             OpenApiParameter("body_region", str),
             OpenApiParameter(
                 "panel", int, description="only the annotations made under this panel"

@@ -112,6 +112,7 @@ class TakeSpineView(APIView):
     @extend_schema(
         operation_id="takes_spine_retrieve",
         parameters=[
+            OpenApiParameter("id", int, OpenApiParameter.PATH),  # a regex in urls.py: say int
             OpenApiParameter(
                 "c", float, description="exaggeration knob, 0.5 neutral (default: the take's)"
             ),

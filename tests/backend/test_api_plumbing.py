@@ -119,6 +119,50 @@ def test_malformed_json_is_still_a_400_parse_error(researcher):
     assert error["message"].startswith("JSON parse error")
 
 
+# ------------------------------------------------------------------ trailing slashes
+
+
+@pytest.fixture(params=[True, False], ids=["debug", "no-debug"])
+def debug(request, settings):
+    settings.DEBUG = request.param  # APPEND_SLASH raises with DEBUG on and redirects without
+    return request.param
+
+
+def test_api_urls_without_the_trailing_slash_take_writes(debug, users, take):
+    make_user("laban_expert", "expert")
+    client = APIClient()
+    response = client.post(
+        "/api/auth/token", {"username": "expert", "password": "x-Test-pw-9"}, format="json"
+    )
+    assert response.status_code == 200, response.content[:300]
+    assert response.json()["token"]
+
+    researcher = client_of(users["researcher"])
+    response = researcher.post("/api/jobs", {"type": "no_such_type"}, format="json")
+    error = assert_error_shape(response, 400)  # the view ran, with the body
+    assert "type" in error["fields"]
+
+    response = researcher.patch(f"/api/takes/{take.pk}", {"name": "renamed"}, format="json")
+    assert response.status_code == 200 and response.json()["name"] == "renamed"
+    assert researcher.get("/api/takes").json()["count"] == 1
+    assert researcher.get(f"/api/takes/{take.pk}/agreement").status_code == 200
+    assert researcher.delete(f"/api/takes/{take.pk}").status_code == 204
+    assert not Take.objects.exists()
+
+
+def test_the_slash_forms_still_answer_and_the_schema_lists_only_them(client_for):
+    assert client_for("viewer").get("/api/takes/").status_code == 200
+    schema = APIClient().get("/api/schema/", HTTP_ACCEPT="application/vnd.oai.openapi+json")
+    assert schema.status_code == 200
+    paths = [p for p in json.loads(schema.content)["paths"] if p.startswith("/api/")]
+    assert paths and all(p.endswith("/") for p in paths), [p for p in paths if p[-1] != "/"]
+    for path in ("/api/auth/token/", "/api/takes/", "/api/takes/{id}/", "/api/jobs/"):
+        assert path in paths
+    agreement = json.loads(schema.content)["paths"]["/api/takes/{id}/agreement/"]["get"]
+    (take_id,) = [p for p in agreement["parameters"] if p["in"] == "path"]
+    assert take_id["schema"]["type"] == "integer"
+
+
 # ------------------------------------------------------------------ the error shape
 
 

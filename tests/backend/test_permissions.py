@@ -63,6 +63,7 @@ def api_routes() -> list[tuple[str, object]]:
     out = []
     for path, callback in routes:
         concrete = re.sub(r"\(\?P<\w+>[^)]*\)|<[^>]+>", "1", path).replace("\\", "")
+        concrete = concrete.replace("/?", "/")  # API routes take an optional trailing slash
         if concrete.startswith("/api/") or concrete in PUBLIC:
             out.append((concrete, callback))
     return sorted(set(out), key=lambda r: r[0])
