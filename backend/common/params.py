@@ -9,7 +9,7 @@ naming the parameter.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 from .errors import ServiceError
@@ -48,3 +48,20 @@ def int_param(
 def is_integer(text: str) -> bool:
     """True when ``text`` is written as a whole number (whatever its size)."""
     return bool(_INTEGER.fullmatch(text))
+
+
+def choice_param(params: Mapping[str, Any], name: str, choices: Iterable[str]) -> str | None:
+    """The query parameter ``name`` if it is one of ``choices``, None when absent or empty,
+    else a 400 naming the parameter and the values it takes (a filter on a value no row can
+    hold would answer an empty list, which reads as "nothing matches", not "you mistyped")."""
+    raw = params.get(name)
+    if raw is None or raw == "":
+        return None
+    allowed = list(choices)
+    if raw not in allowed:
+        listed = ", ".join(allowed)
+        raise ServiceError(
+            f"{name} must be one of {listed}, not {str(raw)[:40]!r}",
+            fields={name: [f"must be one of: {listed}"]},
+        )
+    return str(raw)

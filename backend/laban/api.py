@@ -16,13 +16,13 @@ from rest_framework.response import Response
 from rest_framework.views import APIView
 
 from common.errors import ServiceError
-from common.params import int_param
+from common.params import choice_param, int_param
 from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from motions.models import Take
 
 from . import selectors, services
-from .models import EffortAnnotation, Panel
+from .models import BodyRegion, EffortAnnotation, Panel
 from .serializers import AnnotationImportSerializer, EffortAnnotationSerializer, PanelSerializer
 
 
@@ -51,8 +51,9 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
             value = int_param(params, key)
             if value is not None:
                 qs = qs.filter(**{f"{key}_id": value})
-        if params.get("body_region"):
-            qs = qs.filter(body_region=params["body_region"])
+        region = choice_param(params, "body_region", BodyRegion.values)
+        if region is not None:
+            qs = qs.filter(body_region=region)
         if params.get("annotator"):
             qs = qs.filter(annotator__username=params["annotator"])
         if params.get("mine") in ("1", "true"):
@@ -191,7 +192,7 @@ class TakeAgreementView(APIView):
     @extend_schema(
         parameters=[
             OpenApiParameter("id", int, OpenApiParameter.PATH),  # a regex in urls.py: say int
-            OpenApiParameter("body_region", str),
+            OpenApiParameter("body_region", str, enum=BodyRegion.values),
             OpenApiParameter(
                 "panel", int, description="only the annotations made under this panel"
             ),
@@ -200,6 +201,7 @@ class TakeAgreementView(APIView):
     )
     def get(self, request: Request, pk: int) -> Response:
         take = get_object_or_404(Take, pk=pk)
-        region = request.query_params.get("body_region", "whole_body")
+        region = choice_param(request.query_params, "body_region", BodyRegion.values)
+        region = region or BodyRegion.WHOLE_BODY.value
         panel = int_param(request.query_params, "panel")
         return Response(selectors.take_agreement(take, request.user, region, panel=panel))

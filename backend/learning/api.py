@@ -11,10 +11,11 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
+from common.params import choice_param
 from common.roles import RESEARCHER, has_role
 
 from . import services
-from .job_types import describe_job_types
+from .job_types import JOB_TYPES, describe_job_types
 from .models import Job, TrainedModel
 from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer
 
@@ -37,9 +38,10 @@ class JobViewSet(
         qs = Job.objects.select_related("created_by")
         if not has_role(self.request.user, RESEARCHER):
             qs = qs.exclude(type__in=BLIND_JOB_TYPES)
-        for key in ("state", "type"):
-            value = self.request.query_params.get(key)
-            if value:
+        params = self.request.query_params
+        for key, choices in (("state", Job.State.values), ("type", JOB_TYPES)):
+            value = choice_param(params, key, choices)
+            if value is not None:
                 qs = qs.filter(**{key: value})
         return qs
 

@@ -28,6 +28,7 @@ from learning.serializers import JobSerializer
 
 from . import selectors, services, storage
 from .models import CaptureSession, Performer, Segment, Skeleton, Take
+from .selectors import TAKE_CHOICE_FILTERS
 from .serializers import (
     CaptureSessionSerializer,
     PerformerSerializer,
@@ -90,7 +91,9 @@ class TakeViewSet(viewsets.ModelViewSet):
 
     @extend_schema(
         parameters=[
-            OpenApiParameter(name, str, description=f"filter by {name}")
+            OpenApiParameter(
+                name, str, description=f"filter by {name}", enum=TAKE_CHOICE_FILTERS.get(name)
+            )
             for name in ("content", "style", "intensity", "performer", "source", "skeleton", "kind")
         ]
     )

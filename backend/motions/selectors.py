@@ -6,11 +6,17 @@ from typing import Any
 
 from django.db.models import QuerySet
 
-from common.params import int_param, is_integer, parse_int
+from common.params import choice_param, int_param, is_integer, parse_int
 
 from .models import Take
 
-TAKE_FILTERS = ("content", "style", "intensity", "source", "kind")
+TAKE_FILTERS = ("content", "style")  # free text
+# Filters with a fixed set of values: any other value is a 400 naming the values.
+TAKE_CHOICE_FILTERS = {
+    "intensity": Take.Intensity.values,
+    "source": Take.Source.values,
+    "kind": Take.Kind.values,
+}
 
 
 def takes(params: Any) -> QuerySet[Take]:
@@ -21,6 +27,10 @@ def takes(params: Any) -> QuerySet[Take]:
         value = params.get(key)
         if value:
             qs = qs.filter(**{key: value})
+    for key, choices in TAKE_CHOICE_FILTERS.items():
+        choice = choice_param(params, key, choices)
+        if choice is not None:
+            qs = qs.filter(**{key: choice})
     performer = params.get("performer")
     if performer:
         # A performer is named by id or by name: whatever is written as a number is an id.

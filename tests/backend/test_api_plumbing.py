@@ -163,6 +163,95 @@ def test_the_slash_forms_still_answer_and_the_schema_lists_only_them(client_for)
     assert take_id["schema"]["type"] == "integer"
 
 
+# ------------------------------------------------------------------ query parameters
+
+
+def query_error(client, url: str, params: dict, param: str) -> dict:
+    error = assert_error_shape(client.get(url, params), 400, "invalid")
+    assert param in error["message"] and param in error["fields"], error
+    return error
+
+
+@pytest.mark.parametrize(
+    "url", ["/api/takes/", "/api/jobs/", "/api/annotations/", "/api/performers/"]
+)
+def test_an_unknown_ordering_field_is_a_400_naming_the_fields(client_for, url):
+    error = query_error(client_for("admin"), url, {"ordering": "no_such_field"}, "ordering")
+    assert "no_such_field" in error["message"]
+    # and a known field with an unknown one beside it: not silently half-applied
+    query_error(client_for("admin"), url, {"ordering": "-id,bogus"}, "ordering")
+
+
+def test_the_ordering_error_lists_what_the_endpoint_orders_by(client_for):
+    error = query_error(client_for("viewer"), "/api/takes/", {"ordering": "labels"}, "ordering")
+    for field in ("name", "created_at", "frame_count", "source"):
+        assert field in error["message"]
+
+
+def test_known_ordering_fields_still_order(client_for, take):
+    client = client_for("viewer")
+    for ordering in ("name", "-frame_count", "source,-created_at", "name,"):
+        assert client.get("/api/takes/", {"ordering": ordering}).status_code == 200
+
+
+@pytest.mark.parametrize("value", ["abc", "-5", "0", "1.5", " 3", "9" * 30])
+def test_an_unreadable_page_size_is_a_400(client_for, value):
+    error = query_error(client_for("viewer"), "/api/takes/", {"page_size": value}, "page_size")
+    assert "500" in error["message"]  # says what it takes
+
+
+@pytest.mark.parametrize("value", ["abc", "0", "-1", "1e3"])
+def test_an_unreadable_page_number_is_a_400(client_for, value):
+    error = query_error(client_for("viewer"), "/api/takes/", {"page": value}, "page")
+    assert "whole number" in error["message"]
+
+
+def test_page_and_page_size_still_page(client_for, take):
+    client = client_for("viewer")
+    body = client.get("/api/takes/", {"page": 1, "page_size": 1}).json()
+    assert body["count"] == 1 and len(body["results"]) == 1
+    assert client.get("/api/takes/", {"page": "last"}).status_code == 200
+    assert client.get("/api/takes/", {"page_size": 100_000}).status_code == 200  # cut to 500
+    assert client.get("/api/takes/", {"page": "", "page_size": ""}).status_code == 200
+    error = assert_error_shape(client.get("/api/takes/", {"page": 7}), 404, "not_found")
+    assert "page 7" in error["message"] and error["fields"] == {}
+
+
+@pytest.mark.parametrize(
+    "url, param, allowed",
+    [
+        ("/api/takes/", "intensity", ["neutral", "low", "high"]),
+        ("/api/takes/", "kind", ["skeleton", "markers"]),
+        ("/api/takes/", "source", ["captured", "generated", "synthetic"]),
+        ("/api/jobs/", "state", ["queued", "running", "succeeded", "failed", "cancelled"]),
+        ("/api/jobs/", "type", ["bands", "interpolate"]),
+        ("/api/annotations/", "body_region", ["whole_body", "left_arm"]),
+    ],
+)
+def test_a_bogus_choice_filter_is_a_400_naming_the_allowed_values(client_for, url, param, allowed):
+    error = query_error(client_for("admin"), url, {param: "bogus"}, param)
+    assert "bogus" in error["message"]
+    for value in allowed:
+        assert value in error["message"] and value in error["fields"][param][0]
+
+
+def test_valid_choice_filters_still_filter(client_for, take):
+    client = client_for("viewer")
+    assert client.get("/api/takes/", {"source": "synthetic"}).json()["count"] == 1
+    assert client.get("/api/takes/", {"source": "captured"}).json()["count"] == 0
+    assert client.get("/api/takes/", {"intensity": ""}).json()["count"] == 1  # blank: no filter
+    assert client.get("/api/jobs/", {"state": "queued"}).status_code == 200
+
+
+def test_the_agreement_endpoint_refuses_an_unknown_body_region(client_for, take):
+    client = client_for("viewer")
+    url = f"/api/takes/{take.pk}/agreement/"
+    error = query_error(client, url, {"body_region": "bogus"}, "body_region")
+    assert "whole_body" in error["message"]
+    assert client.get(url, {"body_region": "left_arm"}).status_code == 200
+    assert client.get(url).status_code == 200
+
+
 # ------------------------------------------------------------------ the error shape
 
 
