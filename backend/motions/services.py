@@ -604,6 +604,7 @@ def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[d
         "names": list(skel.names) + [f"{skel.names[p]}_end" for p in skel.end_site_parents],
         "parents": [int(p) for p in skel.parents] + [int(p) for p in skel.end_site_parents],
         "end_site": [False] * skel.n_joints + [True] * n_end,
+        "free": frames.free_points(motion, n_end),
         "units": str(take.provenance.get("units") or "unknown"),
         "up": "y",  # the engine's convention for skeletons (BVH)
     }

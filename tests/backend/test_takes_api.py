@@ -224,6 +224,29 @@ def test_frames_endpoint_sends_world_positions_in_the_documented_format(research
     assert meta["end_site"].count(True) == len(motion.skeleton.end_site_parents)
     assert meta["source"] == "captured"
     assert_allclose(positions, expected, atol=1e-3)
+    # Only the root translates in this rig: every parent-child link is a bone.
+    assert meta["free"] == [False] * meta["points"]
+
+
+def test_frames_header_marks_a_child_whose_position_channels_move_as_free():
+    """Bandai Namco rigs: joint_Root stays at the origin, Hips (six channels) walks away, and
+    every other joint has six channels that only repeat its offset. Only Hips is free."""
+    names = ("joint_Root", "Hips", "Spine")
+    six = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+    skel = kinematics.Skeleton(
+        names=names,
+        parents=np.array([-1, 0, 1]),
+        offsets=np.array([[0.0, 0, 0], [0, 93.9, -3], [15.7, 0, 0]]),
+        channels=(six, six, six),
+        end_sites=np.array([[0.0, 10, 0]]),
+        end_site_parents=np.array([2]),
+    )
+    T = 5
+    rot = np.tile([1.0, 0, 0, 0], (T, 3, 1))
+    trans = np.tile(skel.offsets, (T, 1, 1))
+    trans[:, 1, 2] = np.linspace(0, 300, T)  # the hips walk 3 m
+    motion = kinematics.Motion(skel, 1 / 30, rot, trans)
+    assert emsf.free_points(motion, 1) == [False, True, False, False]
 
 
 def test_bvh_export_reimports_to_the_same_local_rotations(researcher, synthetic_bvh):

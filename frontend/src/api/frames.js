@@ -38,7 +38,8 @@ function toArrayBuffer(input) {
  * @param {ArrayBuffer|Uint8Array} input
  * @returns {{version:number, header:object, frames:number, points:number, fps:number,
  *   names:string[], parents:number[], endSite:boolean[], units:string, up:string,
- *   source:string, positions:Float32Array}}
+ *   source:string, free:boolean[]|null, positions:Float32Array}}
+ *   `free` is null for streams written before the header had it (it is optional in version 1).
  */
 export function parseFrames(input) {
   const { buffer, offset, length } = toArrayBuffer(input);
@@ -102,6 +103,10 @@ export function parseFrames(input) {
     header.end_site === undefined
       ? new Array(points).fill(false)
       : checkArray(header.end_site, points, 'end_site', (v) => typeof v === 'boolean');
+  const free =
+    header.free === undefined || header.free === null
+      ? null
+      : checkArray(header.free, points, 'free', (v) => typeof v === 'boolean');
 
   const floatCount = frames * points * 3;
   const needed = dataStart + floatCount * 4;
@@ -137,6 +142,7 @@ export function parseFrames(input) {
     names,
     parents,
     endSite,
+    free,
     units: typeof header.units === 'string' ? header.units : '',
     up: typeof header.up === 'string' ? header.up.toLowerCase() : 'y',
     source: typeof header.source === 'string' ? header.source : 'captured',
