@@ -1,7 +1,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildGrid, majorEveryFor } from './grid.js';
-import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels } from './layout.js';
+import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels, screenRight } from './layout.js';
 import { SkeletonActor } from './SkeletonActor.js';
 import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './timing.js';
 
@@ -231,7 +231,9 @@ export class MotionViewer {
 
   _relayout() {
     const shown = this.visibleActors;
-    const offsets = arrange(shown.map((a) => a.bounds), this.layout);
+    // Side by side, the gaps are kept on screen (the camera's right), so walkers coming towards
+    // a three-quarter camera do not cross into the next lane.
+    const offsets = arrange(shown.map((a) => a.bounds), this.layout, { right: screenRight(this.viewDirection) });
     shown.forEach((a, i) => a.setOffset(...offsets[i]));
     const floor = this.actors.length ? Math.min(...this.actors.map((a) => a.bounds.min[1])) : 0;
     this.actors.forEach((a) => a.setFloor(floor));
@@ -555,6 +557,7 @@ export class MotionViewer {
     this.actors.forEach((a, t) => {
       if (a.hidden) return;
       for (let p = 0; p < a.points; p += 1) {
+        if (a.hiddenPoints[p]) continue;
         a.worldPoint(p, v).project(this.camera);
         if (v.z < -1 || v.z > 1) continue;
         const sx = ((v.x + 1) / 2) * rect.width;
@@ -625,20 +628,27 @@ export class MotionViewer {
     const h = this.container.clientHeight;
     const v = new THREE.Vector3();
     const shown = [];
+    const obstacles = [];
+    this.camera.updateMatrixWorld();
     for (const a of this.actors) {
-      if (!a.label || a.hidden) continue;
+      if (a.hidden) continue;
+      const box = a.screenBox(this.camera, w, h, v);
+      if (box) obstacles.push(box);
+      if (!a.label) continue;
       a.headWorld(v);
-      v.y += a.bounds.height * 0.07;
       v.project(this.camera);
       const visible = v.z > -1 && v.z < 1;
       a.label.style.display = visible ? '' : 'none';
       if (!visible) continue;
-      // Sizes measured; y is the label's bottom edge.
-      shown.push({ a, x: ((v.x + 1) / 2) * w, y: ((1 - v.y) / 2) * h, w: a.label.offsetWidth || 160, h: a.label.offsetHeight || 34 });
+      // Anchored at the figure (its root, moving with it), just above its drawn top; sizes
+      // measured; y is the label's bottom edge.
+      const x = ((v.x + 1) / 2) * w;
+      const top = box ? box.y0 - 4 : ((1 - v.y) / 2) * h - 8;
+      shown.push({ a, x, y: top, w: a.label.offsetWidth || 160, h: a.label.offsetHeight || 34 });
     }
     // Overlaid takes share a head position and takes side by side can stand close: labels
-    // are kept apart and wholly inside the stage (a tall one is not cut off at the top).
-    const spots = placeLabels(shown, { width: w, height: h });
+    // are kept apart, off every figure, and wholly inside the stage.
+    const spots = placeLabels(shown, { width: w, height: h, obstacles });
     shown.forEach(({ a }, i) => {
       a.label.style.transform = `translate(${spots[i].x.toFixed(1)}px, ${spots[i].y.toFixed(1)}px) translate(-50%, -100%)`;
     });

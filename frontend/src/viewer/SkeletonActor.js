@@ -1,5 +1,5 @@
 import * as THREE from 'three';
-import { computeBounds, unitScale } from './layout.js';
+import { computeBounds, sampleFrames, skeletonLinks, unitScale } from './layout.js';
 
 /**
  * One take in the scene: two InstancedMeshes (joints, bones) whose instance matrices are
@@ -54,13 +54,14 @@ export class SkeletonActor {
     const world = toViewerSpace(frames);
     this.positions = world.positions;
     this.unitToWorld = world.scale;
-    this.bounds = computeBounds(this.positions, this.frames, this.points);
-    this.roots = [];
-    this.bones = [];
-    for (let p = 0; p < this.points; p += 1) {
-      if (this.parents[p] < 0) this.roots.push(p);
-      else this.bones.push([this.parents[p], p]);
-    }
+    const samples = sampleFrames(this.frames);
+    // Links that are not bones (a reference root the hips walk away from) are not drawn, and
+    // a reference root is neither drawn nor framed; its children are the body's roots.
+    const links = skeletonLinks({ positions: this.positions, frames: this.frames, points: this.points, parents: this.parents, free: frames.free, samples });
+    this.hiddenPoints = links.hidden;
+    this.bones = links.bones;
+    this.roots = links.roots;
+    this.bounds = computeBounds(this.positions, this.frames, this.points, samples, this.hiddenPoints);
     this.offset = new THREE.Vector3();
     this.frame = -1;
     this.color = new THREE.Color(color);
@@ -142,7 +143,7 @@ export class SkeletonActor {
     let y = 0;
     let z = 0;
     const v = this._d;
-    for (let p = 0; p < this.points; p += 1) {
+    for (const p of this.roots) {
       this.point(f, p, v);
       if (!isFiniteVec(v)) continue;
       x += v.x;
@@ -169,6 +170,7 @@ export class SkeletonActor {
     const f = Math.max(this.frame, 0);
     let best = -Infinity;
     for (let p = 0; p < this.points; p += 1) {
+      if (this.hiddenPoints[p]) continue;
       const y = this.positions[(f * this.points + p) * 3 + 1];
       if (y > best) best = y;
     }
@@ -176,6 +178,34 @@ export class SkeletonActor {
     this.rootWorld(target);
     target.y = (Number.isFinite(best) ? best : 0) + this.offset.y;
     return target;
+  }
+
+  /**
+   * Screen box (CSS px, y down) of the drawn points of the shown frame, or null when none is
+   * in front of the camera. Labels keep off it.
+   */
+  screenBox(camera, width, height, v = new THREE.Vector3()) {
+    const f = Math.max(this.frame, 0);
+    let x0 = Infinity;
+    let y0 = Infinity;
+    let x1 = -Infinity;
+    let y1 = -Infinity;
+    for (let p = 0; p < this.points; p += 1) {
+      if (this.hiddenPoints[p]) continue;
+      this.point(f, p, v);
+      if (!isFiniteVec(v)) continue;
+      v.add(this.offset).project(camera);
+      if (v.z < -1 || v.z > 1) continue;
+      const sx = ((v.x + 1) / 2) * width;
+      const sy = ((1 - v.y) / 2) * height;
+      if (sx < x0) x0 = sx;
+      if (sx > x1) x1 = sx;
+      if (sy < y0) y0 = sy;
+      if (sy > y1) y1 = sy;
+    }
+    if (!(x1 >= x0)) return null;
+    const pad = 3;
+    return { x0: x0 - pad, y0: y0 - pad, x1: x1 + pad, y1: y1 + pad };
   }
 
   /** @returns {boolean} whether anything changed */
@@ -192,7 +222,7 @@ export class SkeletonActor {
     for (let p = 0; p < this.points; p += 1) {
       this.point(f, p, a);
       // Missing samples (NaN, e.g. an occluded marker) are collapsed rather than drawn.
-      const k = isFiniteVec(a) ? (this.endSite[p] ? endScale : 1) : 0;
+      const k = isFiniteVec(a) && !this.hiddenPoints[p] ? (this.endSite[p] ? endScale : 1) : 0;
       if (k === 0) a.set(0, 0, 0);
       s.set(k, k, k);
       m.compose(a, this._q.identity(), s);

@@ -13,7 +13,11 @@ export function sampleFrames(frames, maxSamples = 2000) {
   return out;
 }
 
-export function computeBounds(positions, frames, points, samples = sampleFrames(frames)) {
+/**
+ * Whole-take box and median standing height. `skip` (optional, [P] booleans) leaves points
+ * out, e.g. a static reference root that is not part of the body (see skeletonLinks).
+ */
+export function computeBounds(positions, frames, points, samples = sampleFrames(frames), skip = null) {
   const min = [Infinity, Infinity, Infinity];
   const max = [-Infinity, -Infinity, -Infinity];
   const heights = [];
@@ -22,6 +26,7 @@ export function computeBounds(positions, frames, points, samples = sampleFrames(
     let hi = -Infinity;
     const base = f * points * 3;
     for (let p = 0; p < points; p += 1) {
+      if (skip && skip[p]) continue;
       const i = base + p * 3;
       for (let k = 0; k < 3; k += 1) {
         const v = positions[i + k];
@@ -47,6 +52,90 @@ export function computeBounds(positions, frames, points, samples = sampleFrames(
   return { min, max, height };
 }
 
+/**
+ * Which parent → child links are drawn as bones, which points are hidden, and which points
+ * are the body's roots (follow, shadow and label anchor).
+ *
+ * A link is not a bone when the child carries its own translation (`free[p]`, the EMSF
+ * header's `free`; every point counts as free in an old stream without it) and the data show
+ * it is not a limb: its length changes by more than half the body height over the take (no
+ * bone, even a squash-and-stretch one, does that), or its parent is a static root (a
+ * "reference" root the hips walk away from, as in the Bandai Namco takes; without the header
+ * field the length must also change by more than 1 % of the height). A root whose links are
+ * all cut is not part of the body: it is hidden, left out of the bounds, and its children
+ * become the body roots.
+ * @param {{positions: Float32Array, frames: number, points: number, parents: number[],
+ *   free?: boolean[]|null, samples?: number[]}} take positions in viewer space (y up)
+ * @returns {{bones: [number, number][], hidden: boolean[], roots: number[]}}
+ */
+export function skeletonLinks({ positions, frames, points, parents, free = null, samples = sampleFrames(frames) }) {
+  const hidden = new Array(points).fill(false);
+  const hasBones = parents.some((q) => q >= 0);
+  if (!hasBones || frames === 0) {
+    return { bones: [], hidden, roots: parents.map((q, p) => (q < 0 ? p : -1)).filter((p) => p >= 0) };
+  }
+  // Per-frame standing height (median): the scale for the thresholds, whatever the unit.
+  const { height } = computeBounds(positions, frames, points, samples);
+  const at = (f, p, k) => positions[(f * points + p) * 3 + k];
+  const extent = (p) => {
+    // Largest per-axis range of point p over the samples (Infinity when never seen).
+    const lo = [Infinity, Infinity, Infinity];
+    const hi = [-Infinity, -Infinity, -Infinity];
+    for (const f of samples) {
+      for (let k = 0; k < 3; k += 1) {
+        const v = at(f, p, k);
+        if (!Number.isFinite(v)) continue;
+        if (v < lo[k]) lo[k] = v;
+        if (v > hi[k]) hi[k] = v;
+      }
+    }
+    return hi[0] >= lo[0] ? Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) : Infinity;
+  };
+  const lengthRange = (a, b) => {
+    let lo = Infinity;
+    let hi = -Infinity;
+    for (const f of samples) {
+      const d = Math.hypot(at(f, b, 0) - at(f, a, 0), at(f, b, 1) - at(f, a, 1), at(f, b, 2) - at(f, a, 2));
+      if (!Number.isFinite(d)) continue;
+      if (d < lo) lo = d;
+      if (d > hi) hi = d;
+    }
+    return hi >= lo ? hi - lo : 0;
+  };
+  const known = Array.isArray(free) && free.length === points;
+  const staticRoot = parents.map((q, p) => q < 0 && extent(p) <= 1e-3 * height);
+  const cut = new Array(points).fill(false);
+  const bones = [];
+  for (let p = 0; p < points; p += 1) {
+    const q = parents[p];
+    if (q < 0) continue;
+    if (!known || free[p]) {
+      const range = lengthRange(q, p);
+      const fromReference = staticRoot[q] && (known || range > 0.01 * height);
+      if (range > 0.5 * height || fromReference) {
+        cut[p] = true;
+        continue;
+      }
+    }
+    bones.push([q, p]);
+  }
+  const roots = [];
+  for (let p = 0; p < points; p += 1) {
+    if (parents[p] >= 0) continue;
+    const children = [];
+    for (let c = 0; c < points; c += 1) if (parents[c] === p) children.push(c);
+    // Cut off from every child, a root is no part of the body (an extrapolated take can
+    // nudge a reference root off the origin: still not a body point).
+    if (children.length > 0 && children.every((c) => cut[c])) {
+      hidden[p] = true;
+      roots.push(...children);
+    } else {
+      roots.push(p);
+    }
+  }
+  return { bones, hidden, roots };
+}
+
 /** Closest 1-2-5 step to `value` (0.5, 1, 2, 5, 10, 20...). */
 export function niceStep(value) {
   if (!(value > 0)) return 1;
@@ -61,10 +150,17 @@ export function niceStep(value) {
  * X/Z offsets for each take. Side by side: boxes laid out along X with a gap, the row
  * centred on the origin and each box centred in Z. Overlaid: every box centred on the
  * origin so the performances can be compared in place.
+ *
+ * Side by side with `right` (the camera's screen-right direction on the floor, [x, z]): the
+ * gap is kept between the boxes' extents along that direction, i.e. on screen. A take that
+ * walks towards a three-quarter camera sweeps sideways across the screen as it comes; spacing
+ * by the whole-take boxes seen that way keeps the figures apart for the whole take (spacing by
+ * the X widths let a near walker cover the next lane's one).
  * @param {{min:number[], max:number[], height:number}[]} bounds
+ * @param {{right?: number[]}} options
  * @returns {[number, number, number][]}
  */
-export function arrange(bounds, mode) {
+export function arrange(bounds, mode, { right = [1, 0] } = {}) {
   if (bounds.length === 0) return [];
   const centre = (b, k) => (b.min[k] + b.max[k]) / 2;
   if (mode === 'overlay') return bounds.map((b) => [-centre(b, 0), 0, -centre(b, 2)]);
@@ -76,16 +172,37 @@ export function arrange(bounds, mode) {
     return bounds.map((b, i) => [(i - (bounds.length - 1) / 2) * slot - centre(b, 0), 0, -centre(b, 2)]);
   }
   const gap = 0.35 * Math.max(...bounds.map((b) => b.height));
-  let cursor = 0;
-  const offsets = bounds.map((b) => {
-    const width = b.max[0] - b.min[0];
-    const off = [cursor - b.min[0], 0, -centre(b, 2)];
-    cursor += width + gap;
-    return off;
+  let [rx, rz] = right;
+  const len = Math.hypot(rx, rz);
+  // Lanes run along X; a camera looking nearly along X would need absurd spacing.
+  if (!(len > 0) || Math.abs(rx / len) < 0.3) [rx, rz] = [1, 0];
+  else [rx, rz] = [rx / len, rz / len];
+  if (rx < 0) [rx, rz] = [-rx, -rz];
+  // Extent of a box (centred in Z) along the screen direction, for x offset 0.
+  const spans = bounds.map((b) => {
+    const wx = b.max[0] - b.min[0];
+    const wz = b.max[2] - b.min[2];
+    const mid = centre(b, 0) * rx;
+    const half = (Math.abs(rx) * wx + Math.abs(rz) * wz) / 2;
+    return [mid - half, mid + half];
   });
-  const total = cursor - gap;
-  for (const off of offsets) off[0] -= total / 2;
+  let edge = -Infinity;
+  const offsets = bounds.map((b, i) => {
+    const ox = Number.isFinite(edge) ? (edge + gap - spans[i][0]) / rx : -b.min[0];
+    edge = spans[i][1] + ox * rx;
+    return [ox, 0, -centre(b, 2)];
+  });
+  const lo = Math.min(...bounds.map((b, i) => b.min[0] + offsets[i][0]));
+  const hi = Math.max(...bounds.map((b, i) => b.max[0] + offsets[i][0]));
+  for (const off of offsets) off[0] -= (lo + hi) / 2;
   return offsets;
+}
+
+/** Screen-right direction on the floor ([x, z]) of a camera placed along `direction`. */
+export function screenRight(direction) {
+  const [dx, , dz] = direction;
+  const len = Math.hypot(dx, dz);
+  return len > 0 ? [dz / len, -dx / len] : [1, 0];
 }
 
 /** Camera directions (from the target towards the camera, y up). */
@@ -114,15 +231,36 @@ export function framingPose(box, { height, fov, aspect, direction = VIEW_DIRECTI
     min[0] = -r;
     max[0] = r;
   }
-  const size = [0, 1, 2].map((k) => max[k] - min[k]);
   const centre = [0, 1, 2].map((k) => (min[k] + max[k]) / 2);
-  const h = Math.max(size[1], height);
+  const h = Math.max(max[1] - min[1], height);
   const vfov = (fov * Math.PI) / 180;
-  const hfov = 2 * Math.atan(Math.tan(vfov / 2) * aspect);
-  const distance = 1.3 * Math.max(h / 2 / Math.tan(vfov / 2), Math.max(size[0], size[2] * 0.6) / 2 / Math.tan(hfov / 2)) + size[2] / 2;
+  const tv = Math.tan(vfov / 2);
+  const th = tv * aspect;
   const target = [centre[0], min[1] + h * 0.52, centre[2]];
   const len = Math.hypot(...direction) || 1;
-  const position = target.map((t, k) => t + (direction[k] / len) * distance);
+  const d = direction.map((v) => v / len);
+  // Camera basis as three.js lookAt builds it (y up): right = up x d, up' = d x right.
+  let right = [d[2], 0, -d[0]];
+  const rl = Math.hypot(...right);
+  right = rl > 1e-9 ? right.map((v) => v / rl) : [1, 0, 0];
+  const up = [right[1] * -d[2] - right[2] * -d[1], right[2] * -d[0] - right[0] * -d[2], right[0] * -d[1] - right[1] * -d[0]];
+  const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  // Every corner of the box (its height at least one standing body) must be inside the
+  // frustum, with a margin: the nearest corner, not the centre, decides (a walker coming
+  // towards the camera is bigger, and lower on screen, at the end of the take).
+  const margin = 1.12;
+  let distance = 0;
+  for (const x of [min[0], max[0]]) {
+    for (const y of [min[1], min[1] + h]) {
+      for (const z of [min[2], max[2]]) {
+        const c = [x - target[0], y - target[1], z - target[2]];
+        const depthShift = dot(c, d);
+        distance = Math.max(distance, depthShift + (margin * Math.abs(dot(c, right))) / th, depthShift + (margin * Math.abs(dot(c, up))) / tv);
+      }
+    }
+  }
+  distance = Math.max(distance, (h / 2 / tv) * 1.05);
+  const position = target.map((t, k) => t + d[k] * distance);
   return { target, position, distance };
 }
 
@@ -130,12 +268,14 @@ export function framingPose(box, { height, fov, aspect, direction = VIEW_DIRECTI
  * Screen placement of take labels. Each wants to sit centred above its anchor (`x`, and `y`
  * = the label's bottom edge, in px), entirely inside the viewport, and clear of the labels
  * placed before it: it goes above the one it would cover if there is room, else beside it
- * (away from it), else below it.
+ * (away from it), else below it. It also stays off the figures: `obstacles` are screen
+ * boxes ({x0, y0, x1, y1}, px, y down) of the drawn bodies; a label on one moves above it,
+ * or under it when the top of the stage has no room.
  * @param {{x: number, y: number, w: number, h: number}[]} items label anchors and sizes
- * @param {{width: number, height: number, margin?: number}} viewport
+ * @param {{width: number, height: number, margin?: number, obstacles?: {x0: number, y0: number, x1: number, y1: number}[]}} viewport
  * @returns {{x: number, y: number}[]} centre x and bottom y of each label
  */
-export function placeLabels(items, { width, height, margin = 4 }) {
+export function placeLabels(items, { width, height, margin = 4, obstacles = [] }) {
   const placed = [];
   const gap = 4;
   return items.map((it) => {
@@ -145,7 +285,18 @@ export function placeLabels(items, { width, height, margin = 4 }) {
     let x = clampX(it.x);
     let y = clampY(it.y);
     const covers = (q, cx, cy) => Math.abs(q.x - cx) < (q.w + w) / 2 + gap && cy > q.y - q.h - gap && cy - h < q.y + gap;
-    for (let pass = 0; pass <= placed.length; pass += 1) {
+    const onFigure = (o, cx, cy) => cx + w / 2 > o.x0 && cx - w / 2 < o.x1 && cy > o.y0 && cy - h < o.y1;
+    const tried = new Set();
+    for (let pass = 0; pass <= placed.length + 2 * obstacles.length + 1; pass += 1) {
+      const body = obstacles.find((o) => onFigure(o, x, y));
+      if (body) {
+        const above = body.y0 - gap;
+        const key = `${obstacles.indexOf(body)}:${above - h >= margin ? 'a' : 'b'}`;
+        if (tried.has(key)) break; // boxed in: keep the last spot rather than loop
+        tried.add(key);
+        y = above - h >= margin ? above : clampY(body.y1 + h + gap);
+        continue;
+      }
       const hit = placed.find((q) => covers(q, x, y));
       if (!hit) break;
       const above = hit.y - hit.h - gap;
