@@ -33,6 +33,7 @@ import { formatClock, formatCount, formatFps } from '../ui/format.js';
 import { IDLE, liveSpan, markReducer } from '../ui/marking.js';
 import { OTHER_COLORS, OWN_COLOR, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../ui/timeline.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
+import { mountViewControls } from '../ui/viewControls.js';
 
 /**
  * Annotation page (/annotate/<take>/): the take in a MotionViewer, a timeline of Effort
@@ -1306,6 +1307,8 @@ async function main() {
   }
   state.takeId = m[1];
   viewer = new MotionViewer($('an-stage'), { labels: false });
+  // The viewer's Follow root / Reset view, so the feet stay in view while the walker travels.
+  mountViewControls(viewer, document.querySelector('.an-transport'), { before: document.querySelector('.an-transport .spacer'), idPrefix: 'an-view' });
   bindTransport();
   buildEditor();
   renderEditor();

@@ -2,7 +2,7 @@ import '../styles/viewer.css';
 import { getFrames, getJob, getTake } from '../api/index.js';
 import { badge, el } from '../ui/dom.js';
 import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js';
-import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../ui/family.js';
+import { alphaScale, familyFromJob, nearestIndex, slotLabel, takeFacts } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
 import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
 import { gridLabel } from '../viewer/layout.js';
@@ -77,9 +77,7 @@ function renderLegend() {
   legend.replaceChildren(
     ...legendEntries().map(({ id, take, frames, color, role }) => {
       const duration = frames.frames / frames.fps;
-      const meta = [take.performer, take.content, take.style, take.intensity]
-        .filter((v) => v !== undefined && v !== null && v !== '')
-        .join(' · ');
+      const meta = takeFacts(take);
       return el(
         'li',
         { class: 'legend-item', dataset: { take: id } },

@@ -62,3 +62,23 @@ export function slotLabel(role, alpha) {
   if (role === 'high') return 'high · α=1';
   return `α=${formatAlpha(alpha)} (generated)`;
 }
+
+/**
+ * The legend's description line of a take: performer, content, then named fields
+ * ("style: …", "intensity: low"). A generated take with an α in its provenance is described
+ * by that α ("α=2 (generated)"), not by its intensity field, which the generator fills with a
+ * default ("neutral" for an extrapolation past "high" would mislead).
+ */
+export function takeFacts(take = {}) {
+  const has = (v) => v !== undefined && v !== null && v !== '';
+  const alpha = take.provenance && typeof take.provenance === 'object' ? take.provenance.alpha : undefined;
+  const generatedAlpha = take.source === 'generated' && has(alpha) && Number.isFinite(Number(alpha));
+  return [
+    has(take.performer) ? String(take.performer) : null,
+    has(take.content) ? String(take.content) : null,
+    has(take.style) ? `style: ${take.style}` : null,
+    generatedAlpha ? slotLabel('generated', Number(alpha)) : has(take.intensity) ? `intensity: ${take.intensity}` : null,
+  ]
+    .filter(Boolean)
+    .join(' · ');
+}
