@@ -135,6 +135,9 @@ def agreement_overview(limit: int = 20) -> list[dict[str, Any]]:
                 "name": take.name,
                 "annotators": len(report["annotators"]),
                 "alpha": {f: v["alpha"] for f, v in whole["factors"].items()},
+                # where alpha is undefined (every frame holds the same values), as the
+                # annotate page shows it
+                "rwg": {f: v["rwg"] for f, v in whole["factors"].items()},
                 "disagreements": len(report["disagreements"]),
             }
         )

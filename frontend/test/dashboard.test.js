@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { normalisePlot } from '../src/charts/plotData.js';
 import { plotSvg } from '../src/charts/svgChart.js';
-import { alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
+import { agreementFigure, alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
 
 describe('dashboard formatting', () => {
   it('formats bytes in binary units', () => {
@@ -109,5 +109,13 @@ describe('dashboard role notice', async () => {
     expect(roleNotice([]).title).toBe('No role assigned');
     expect(roleNotice(undefined).kind).toBe('none');
     expect(roleNotice(['researcher']).kind).toBe('error');
+  });
+});
+
+describe('agreementFigure', () => {
+  it('shows alpha where it is defined, r_wg where it is not, and a dash otherwise', () => {
+    expect(agreementFigure(0.812, 0.5)).toMatchObject({ text: '0.81', level: 'high' });
+    expect(agreementFigure(null, 0.76)).toMatchObject({ text: 'r 0.76', level: alphaLevel(0.76) });
+    expect(agreementFigure(undefined, undefined)).toMatchObject({ text: '—', level: 'none' });
   });
 });

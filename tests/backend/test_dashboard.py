@@ -62,3 +62,22 @@ def test_the_dashboard_page_is_for_researchers_and_admins(client, users):
     assert 'href="/surveys/"' in text and "No role assigned" not in text
     client.force_login(users["researcher"])
     assert client.get("/dashboard/").status_code == 200
+
+
+def test_agreement_shows_r_wg_where_alpha_is_undefined_as_the_annotate_page_does(researcher, take):
+    """One span per expert: every frame holds the same values, so alpha is undefined; the
+    annotate page showed r_wg (0.76) where the dashboard showed a dash."""
+    from .conftest import expert_client
+
+    for name, weight in (("ann", 0.4), ("bob", 0.0)):
+        span = {"take": take.pk, "start_frame": 0, "end_frame": take.frame_count}
+        assert (
+            expert_client(name).post("/api/annotations/", {**span, "weight": weight}).status_code
+            == 201
+        )
+    (row,) = researcher.get("/api/dashboard/").json()["agreement"]
+    page = researcher.get(f"/api/takes/{take.pk}/agreement/").json()["segments"][0]["factors"]
+    assert row["alpha"]["weight"] is None and page["weight"]["alpha"] is None
+    assert (
+        row["rwg"]["weight"] == pytest.approx(page["weight"]["rwg"]) == pytest.approx(1 - 0.08 * 3)
+    )

@@ -1,7 +1,7 @@
 import '../styles/dashboard.css';
 import { cancelJob, getDashboard, getMe, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
-import { alphaLevel, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
+import { agreementFigure, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
 import { el } from '../ui/dom.js';
 import { formatCount } from '../ui/format.js';
 import { JOB_STATES, canCancel, canRetry, formatDateTime, formatNumber, formatProgress, formatRelative, humanizeKey, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
@@ -292,9 +292,9 @@ function renderSurveys(d) {
 
 const FACTORS = ['space', 'weight', 'time', 'flow'];
 
-function alphaCell(v) {
-  const level = alphaLevel(v);
-  return el('td', { class: 'num' }, el('span', { class: `alpha alpha-${level}`, dataset: { level }, text: level === 'none' ? '—' : Number(v).toFixed(2) }));
+function alphaCell(alpha, rwg) {
+  const { text, level, title } = agreementFigure(alpha, rwg);
+  return el('td', { class: 'num' }, el('span', { class: `alpha alpha-${level}`, dataset: { level }, text, title }));
 }
 
 function renderAgreement(d) {
@@ -307,7 +307,7 @@ function renderAgreement(d) {
             { dataset: { take: String(r.take) } },
             el('td', { class: 'col-take' }, el('a', { href: `/annotate/${encodeURIComponent(r.take)}/`, text: r.name || `Take ${r.take}` }), el('span', { class: 'type-code', text: `#${r.take}` })),
             el('td', { class: 'num', text: formatCount(r.annotators ?? 0) }),
-            FACTORS.map((f) => alphaCell(r.alpha?.[f])),
+            FACTORS.map((f) => alphaCell(r.alpha?.[f], r.rwg?.[f])),
             el('td', { class: 'num', text: formatCount(r.disagreements ?? 0) }),
           ),
         )

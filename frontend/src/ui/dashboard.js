@@ -37,6 +37,26 @@ export function alphaLevel(a) {
   return 'high';
 }
 
+/**
+ * One factor's agreement on the dashboard, as the annotate page shows it: Krippendorff's α,
+ * or, where α is undefined (every frame holds the same values, e.g. one span per expert),
+ * r_wg marked "r". Returns {text, level, title}; level is alphaLevel's of the shown value.
+ */
+export function agreementFigure(alpha, rwg) {
+  const finite = (v) => v !== null && v !== undefined && v !== '' && Number.isFinite(Number(v));
+  if (finite(alpha)) {
+    return { text: Number(alpha).toFixed(2), level: alphaLevel(alpha), title: 'Krippendorff’s α (interval)' };
+  }
+  if (finite(rwg)) {
+    return {
+      text: `r ${Number(rwg).toFixed(2)}`,
+      level: alphaLevel(rwg),
+      title: 'r_wg: α is undefined here (every frame holds the same values), so this is the single-target agreement of the annotators’ values',
+    };
+  }
+  return { text: '—', level: 'none', title: 'fewer than two annotators rate this factor' };
+}
+
 /** Colours of the job states in charts (the badges' hues). */
 export const STATE_COLORS = { queued: '#98a2b3', running: '#2563eb', succeeded: '#17b26a', failed: '#f04438', cancelled: '#f79009' };
 
