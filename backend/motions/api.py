@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import itertools
 import re
+import unicodedata
 import uuid
 from typing import Any
+from urllib.parse import quote
 
 from django.conf import settings
 from django.http import FileResponse, HttpResponse, StreamingHttpResponse
 from django.http.response import HttpResponseBase
-from django.utils.http import content_disposition_header
 from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, OpenApiResponse, extend_schema
 from rest_framework import mixins, status, viewsets
@@ -46,6 +47,34 @@ def _reject(exc: services.ImportRejected) -> ServiceError:
         code="invalid_file" if exc.field == "file" else "invalid",
         fields={exc.field: [str(exc)]},
     )
+
+
+# Generated takes are named like "walk → run" with a Greek alpha: the characters a shell or a
+# DCC tool's file dialog trips over get ASCII words before the rest becomes "_".
+_ASCII_WORDS = {"→": " to ", "←": " from ", "α": "alpha", "β": "beta", "×": "x", "–": "-", "—": "-"}
+
+
+def ascii_filename(name: str) -> str:
+    """A portable file name: ASCII letters, digits and ``._=+-``, no spaces."""
+    for char, word in _ASCII_WORDS.items():
+        name = name.replace(char, word)
+    text = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode("ascii")
+    stem, dot, ext = text.rpartition(".")
+    if not dot:
+        stem, ext = text, ""
+    stem = re.sub(r"[^A-Za-z0-9._=+-]+", "_", stem)
+    stem = re.sub(r"_{2,}", "_", stem).strip("._-") or "take"
+    return f"{stem}.{ext}" if ext else stem
+
+
+def attachment(filename: str) -> str:
+    """Content-Disposition with an ASCII-safe ``filename`` and, when the take's own name
+    differs from it, the exact name as RFC 5987 ``filename*`` (UTF-8) too."""
+    safe = ascii_filename(filename)
+    header = f'attachment; filename="{safe}"'
+    if safe != filename:
+        header += f"; filename*=utf-8''{quote(filename, safe='')}"
+    return header
 
 
 def check_upload_size(request: Request) -> None:
@@ -96,6 +125,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             )
             for name in ("content", "style", "intensity", "performer", "source", "skeleton", "kind")
         ]
+        + [OpenApiParameter("derived_from", int, description="takes made from this take")]
     )
     def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
         return super().list(request, *args, **kwargs)
@@ -216,7 +246,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             if take.kind != Take.Kind.SKELETON:
                 raise ServiceError("this take holds markers only; export it as csv", code="invalid")
             response = HttpResponse(services.export_bvh(take=take), content_type="text/plain")
-            response["Content-Disposition"] = content_disposition_header(True, f"{stem}.bvh")
+            response["Content-Disposition"] = attachment(f"{stem}.bvh")
             return response
         if fmt == "csv":
             rows = services.export_csv(take=take)
@@ -224,7 +254,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             streaming = StreamingHttpResponse(
                 itertools.chain([first], rows), content_type="text/csv"
             )
-            streaming["Content-Disposition"] = content_disposition_header(True, f"{stem}.csv")
+            streaming["Content-Disposition"] = attachment(f"{stem}.csv")
             return streaming
         raise ServiceError(
             "format must be bvh or csv", code="invalid", fields={"format": ["bvh or csv"]}

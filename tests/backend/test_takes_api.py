@@ -272,14 +272,42 @@ def test_export_names_the_file_after_the_take_also_when_the_name_is_not_ascii(
         response = researcher.get(f"/api/takes/{take_id}/export/", {"format": fmt})
         assert response.status_code == 200
         header = response["Content-Disposition"]
-        assert header.startswith("attachment; filename*=utf-8''")
-        assert header.endswith(f"walk%20%CE%B1%3D1.5%20%E2%86%92%20high_x.{fmt}")
+        # ASCII first, for shells and DCC tools; the exact name for clients reading filename*.
+        assert header.startswith(f'attachment; filename="walk_alpha=1.5_to_high_x.{fmt}"; ')
+        assert header.endswith(f"filename*=utf-8''walk%20%CE%B1%3D1.5%20%E2%86%92%20high_x.{fmt}")
     Take.objects.filter(pk=take_id).update(name="plain")
     response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "bvh"})
     assert response["Content-Disposition"] == 'attachment; filename="plain.bvh"'
     Take.objects.filter(pk=take_id).update(name="walking_136_743.BVH")  # named after its file
     response = researcher.get(f"/api/takes/{take_id}/export/", {"format": "bvh"})
     assert response["Content-Disposition"] == 'attachment; filename="walking_136_743.bvh"'
+
+
+def test_takes_filter_by_the_take_they_were_made_from(researcher, synthetic_bvh):
+    """The spine page of a rigid take finds its deformable versions through this filter."""
+    rigid = Take.objects.get(pk=upload(researcher, synthetic_bvh).json()["id"])
+    other = Take.objects.get(pk=upload(researcher, synthetic_bvh, name="b.bvh").json()["id"])
+    made = services.create_take_from_motion(
+        motion=services.load_motion(rigid),
+        meta=services.TakeMeta(name="rigid (deformable spine)"),
+        source=Take.Source.GENERATED,
+        provenance={"type": "spine_reconstruct", "source_takes": [rigid.pk]},
+        source_takes=[rigid],
+    )
+    response = researcher.get("/api/takes/", {"derived_from": rigid.pk})
+    assert [t["id"] for t in response.json()["results"]] == [made.pk]
+    assert researcher.get("/api/takes/", {"derived_from": other.pk}).json()["count"] == 0
+    assert_error_shape(researcher.get("/api/takes/", {"derived_from": "x"}), 400)
+
+
+def test_export_file_names_are_ascii_without_spaces_or_arrows():
+    from motions.api import ascii_filename
+
+    name = "walk_normal_001 → walk_active_001 α=-1.bvh"
+    assert ascii_filename(name) == "walk_normal_001_to_walk_active_001_alpha=-1.bvh"
+    assert ascii_filename("rig (spine c=1, stable).csv") == "rig_spine_c=1_stable.csv"
+    assert ascii_filename("Café déjà.bvh") == "Cafe_deja.bvh"
+    assert ascii_filename("日本.bvh") == "take.bvh"
 
 
 def test_csv_export_has_a_row_per_frame_and_xyz_per_point(researcher, synthetic_bvh):
