@@ -42,6 +42,10 @@ def takes(params: Any) -> QuerySet[Take]:
     skeleton = int_param(params, "skeleton")
     if skeleton is not None:
         qs = qs.filter(skeleton_id=skeleton)
+    derived_from = int_param(params, "derived_from")
+    if derived_from is not None:
+        # Takes a job made from this one (interpolations, deformable spines, ...).
+        qs = qs.filter(source_takes__id=derived_from).distinct()
     search = params.get("search")
     if search:
         qs = qs.filter(name__icontains=search)
