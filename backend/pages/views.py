@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
+from django.conf import settings
 from django.contrib.auth.decorators import login_required
 from django.http import HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
@@ -12,7 +14,11 @@ from common import errors
 from common.roles import ADMIN, RESEARCHER, can_read, has_role, role_names
 
 
-def _page(template: str, roles: tuple[str, ...] | None = None) -> Any:
+def _page(
+    template: str,
+    roles: tuple[str, ...] | None = None,
+    extra: Callable[[], dict[str, Any]] | None = None,
+) -> Any:
     @login_required
     def view(request: HttpRequest, **kwargs: Any) -> HttpResponse:
         allowed = has_role(request.user, *roles) if roles else can_read(request.user)
@@ -25,13 +31,22 @@ def _page(template: str, roles: tuple[str, ...] | None = None) -> Any:
                 "needed": " or ".join(labels[r].split(" ", 1)[1] + "s" for r in roles or ()),
             }
             return render(request, "pages/no_role.html", context, status=403)
-        return render(request, template)
+        return render(request, template, extra() if extra else None)
 
     view.__name__ = template.rsplit("/", 1)[-1].split(".")[0]
     return view
 
 
-takes = _page("pages/takes.html")
+def _upload_limits() -> dict[str, Any]:
+    """The upload form states the limits POST /api/takes/ enforces, from the same settings."""
+    return {
+        "upload_max_bytes": settings.MAX_UPLOAD_BYTES,
+        "upload_sync_max_bytes": settings.SYNC_IMPORT_MAX_BYTES,
+        "upload_extensions": ",".join(settings.ALLOWED_UPLOAD_EXTENSIONS),
+    }
+
+
+takes = _page("pages/takes.html", extra=_upload_limits)
 viewer = _page("pages/viewer.html")
 # Rigid vs deformable take, spine curve, length ratios and the exaggeration knob.
 spine = _page("pages/spine.html")

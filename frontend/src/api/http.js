@@ -37,6 +37,28 @@ export function toQuery(params = {}) {
   return text ? `?${text}` : '';
 }
 
+/**
+ * An ApiError from a failed response's parsed body (null when it was not JSON); shared by
+ * fetch and the XMLHttpRequest upload (which reports progress, as fetch cannot).
+ */
+export function apiErrorFromBody(status, statusText, body, url) {
+  const shaped = body && typeof body === 'object' ? body.error : null;
+  if (shaped && typeof shaped === 'object') {
+    return new ApiError(shaped.message || `${status} ${statusText}`, {
+      status,
+      code: shaped.code || 'error',
+      fields: shaped.fields || {},
+      url,
+    });
+  }
+  const detail = body && typeof body.detail === 'string' ? body.detail : '';
+  return new ApiError(detail || `Request failed: ${status} ${statusText}`.trim(), {
+    status,
+    code: `http_${status}`,
+    url,
+  });
+}
+
 async function errorFromResponse(response, url) {
   let body = null;
   try {
@@ -44,21 +66,7 @@ async function errorFromResponse(response, url) {
   } catch {
     // Non-JSON error page (proxy, debug 500): fall back to the status line.
   }
-  const shaped = body && typeof body === 'object' ? body.error : null;
-  if (shaped && typeof shaped === 'object') {
-    return new ApiError(shaped.message || `${response.status} ${response.statusText}`, {
-      status: response.status,
-      code: shaped.code || 'error',
-      fields: shaped.fields || {},
-      url,
-    });
-  }
-  const detail = body && typeof body.detail === 'string' ? body.detail : '';
-  return new ApiError(detail || `Request failed: ${response.status} ${response.statusText}`.trim(), {
-    status: response.status,
-    code: `http_${response.status}`,
-    url,
-  });
+  return apiErrorFromBody(response.status, response.statusText, body, url);
 }
 
 /**

@@ -1,6 +1,6 @@
-export { ApiError, getCookie, request, toQuery } from './http.js';
+export { ApiError, apiErrorFromBody, getCookie, request, toQuery } from './http.js';
 export { FramesFormatError, encodeFrames, parseFrames } from './frames.js';
-export { getFrames, getTake, listTakes } from './takes.js';
+export { getFrames, getTake, listTakes, uploadTake } from './takes.js';
 export { cancelJob, createJob, getJob, getJobPlots, listJobs, listJobTypes, listModels, retryJob } from './jobs.js';
 export {
   annotationExportUrl,

@@ -1,5 +1,5 @@
 import { parseFrames } from './frames.js';
-import { request, toQuery } from './http.js';
+import { ApiError, apiErrorFromBody, getCookie, request, toQuery } from './http.js';
 
 const BASE = '/api/takes/';
 
@@ -27,4 +27,38 @@ export function listTakes(params = {}, { signal } = {}) {
 export async function getFrames(id, { signal } = {}) {
   const buffer = await request(`${takeUrl(id)}frames/`, { as: 'arrayBuffer', signal });
   return parseFrames(buffer);
+}
+
+/**
+ * POST /api/takes/ as multipart with the CSRF header, through XMLHttpRequest so the page can
+ * show upload progress. Resolves {status, body}: 201 with the take, or 202 with {"job": id}
+ * for a file the server imports in a job. Rejects with an ApiError in the API's error shape.
+ * @param {FormData} form  file, name, performer, session, content, style, intensity
+ * @param {{onProgress?: (loaded: number, total: number) => void, xhr?: () => XMLHttpRequest}} options
+ */
+export function uploadTake(form, { onProgress, xhr: makeXhr = () => new XMLHttpRequest() } = {}) {
+  return new Promise((resolve, reject) => {
+    const xhr = makeXhr();
+    xhr.open('POST', BASE);
+    xhr.withCredentials = true;
+    xhr.setRequestHeader('Accept', 'application/json');
+    const token = getCookie('csrftoken');
+    if (token) xhr.setRequestHeader('X-CSRFToken', token);
+    if (onProgress && xhr.upload) {
+      xhr.upload.addEventListener('progress', (e) => onProgress(e.loaded, e.lengthComputable ? e.total : 0));
+    }
+    xhr.addEventListener('load', () => {
+      let body = null;
+      try {
+        body = xhr.responseText ? JSON.parse(xhr.responseText) : null;
+      } catch {
+        // a non-JSON error page: the status line below says what happened
+      }
+      if (xhr.status >= 200 && xhr.status < 300) resolve({ status: xhr.status, body });
+      else reject(apiErrorFromBody(xhr.status, xhr.statusText, body, BASE));
+    });
+    xhr.addEventListener('error', () => reject(new ApiError(`Network error while uploading to ${BASE}`, { code: 'network_error', url: BASE })));
+    xhr.addEventListener('abort', () => reject(new ApiError('The upload was cancelled.', { code: 'aborted', url: BASE })));
+    xhr.send(form);
+  });
 }

@@ -1,7 +1,11 @@
 import '../styles/takes.css';
-import { listTakes } from '../api/index.js';
-import { badge, el } from '../ui/dom.js';
+import { getJob, getMe, listTakes, uploadTake } from '../api/index.js';
+import { badge, el, setChildren } from '../ui/dom.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
+import { canAnnotate, canUpload, pageRoles } from '../ui/roles.js';
+import { spineViewUseful } from '../ui/spine.js';
+import { checkUploadFile, describeLimits, formatBytes, nameFromFile, readLimits, uploadErrors, uploadOutcome } from '../ui/upload.js';
+import { jobPageUrl, takeExportUrl } from '../ui/jobs.js';
 
 /**
  * Take list page: filterable, sortable, paged table from GET /api/takes/, with a
@@ -21,7 +25,11 @@ const COLUMNS = [
   { key: 'frame_count', label: 'Frames', ordering: 'frame_count', numeric: true },
   { key: 'duration', label: 'Duration', numeric: true },
   { key: 'source', label: 'Source' },
+  { key: 'actions', label: 'Actions' },
 ];
+
+const annotateUrl = (id) => `/annotate/${encodeURIComponent(id)}/`;
+
 
 const ui = {
   filters: { content: '', style: '', intensity: '', source: '' },
@@ -36,6 +44,9 @@ const ui = {
   results: [],
   selected: new Map(), // id -> name, kept across pages
   seen: { content: new Set(), style: new Set() },
+  forAnnotate: false, // ?for=annotate (the nav's "Annotate"): names open the annotation page
+  roles: pageRoles(), // from the template; null -> asked from /api/me/
+  upload: { busy: false, progress: 0, result: null, errors: {}, general: [] },
 };
 
 const $ = (id) => document.getElementById(id);
@@ -46,6 +57,7 @@ function readUrl() {
   for (const f of FILTERS) ui.filters[f] = q.get(f) ?? '';
   ui.ordering = q.get('ordering') ?? '';
   ui.page = Math.max(1, Number.parseInt(q.get('page') ?? '1', 10) || 1);
+  ui.forAnnotate = q.get('for') === 'annotate';
 }
 
 function writeUrl() {
@@ -53,6 +65,7 @@ function writeUrl() {
   for (const f of FILTERS) if (ui.filters[f]) q.set(f, ui.filters[f]);
   if (ui.ordering) q.set('ordering', ui.ordering);
   if (ui.page > 1) q.set('page', String(ui.page));
+  if (ui.forAnnotate) q.set('for', 'annotate');
   const search = q.toString();
   const url = `${window.location.pathname}${search ? `?${search}` : ''}`;
   if (url !== `${window.location.pathname}${window.location.search}`) window.history.pushState(null, '', url);
@@ -192,20 +205,180 @@ function renderBody() {
         ),
         ...COLUMNS.map((c) => {
           if (c.key === 'name') {
+            const annotating = ui.forAnnotate && canAnnotate(ui.roles ?? []);
             return el(
               'td',
               { class: 'col-name' },
-              el('a', { href: viewerUrl([id]), text: t.name || `Take ${id}` }),
-              ' ',
-              el('a', { class: 'spine-link', href: `/spine/${encodeURIComponent(id)}/`, title: 'Spine view: rigid vs deformable, length ratios, exaggeration', text: 'spine' }),
+              el('a', { href: annotating ? annotateUrl(id) : viewerUrl([id]), text: t.name || `Take ${id}` }),
+              spineViewUseful(t) ? [' ', el('a', { class: 'spine-link', href: `/spine/${encodeURIComponent(id)}/`, title: 'Spine view: rigid vs deformable, length ratios, exaggeration', text: 'spine' })] : null,
             );
           }
+          if (c.key === 'actions') return el('td', { class: 'col-actions' }, rowActions(t, id));
           if (c.key === 'source') return el('td', {}, badge(sourceBadge(t.source)) ?? el('span', { class: 'muted', text: t.source || 'captured' }));
           return el('td', { class: c.numeric ? 'num' : '', text: cellValue(t, c.key) });
         }),
       );
     }),
   );
+}
+
+function rowActions(t, id) {
+  const label = t.name || `Take ${id}`;
+  return [
+    canAnnotate(ui.roles ?? []) ? el('a', { class: 'btn btn-small action-annotate', href: annotateUrl(id), title: `Annotate Effort on ${label}`, text: 'Annotate' }) : null,
+    // BVH re-imports to the same local rotations; marker-only takes export their positions as CSV.
+    t.kind === 'markers' ? null : el('a', { class: 'export-link', href: takeExportUrl(id, 'bvh'), download: '', title: `Export ${label} as BVH`, text: 'BVH' }),
+    el('a', { class: 'export-link', href: takeExportUrl(id, 'csv'), download: '', title: `Export the world positions of ${label} as CSV`, text: 'CSV' }),
+  ];
+}
+
+// ---- upload ---------------------------------------------------------------------------
+
+let limits = null;
+
+function renderUpload() {
+  const form = $('upload-form');
+  if (!form) return;
+  const u = ui.upload;
+  for (const node of form.querySelectorAll('[data-errors]')) {
+    const msgs = u.errors[node.dataset.errors] ?? [];
+    setChildren(node, msgs.map((m) => el('li', { text: m })));
+    node.closest('.upload-field')?.classList.toggle('has-error', msgs.length > 0);
+  }
+  const box = $('upload-error');
+  box.hidden = u.general.length === 0;
+  setChildren(box, u.general.length === 1 ? u.general[0] : el('ul', {}, u.general.map((m) => el('li', { text: m }))));
+  const bar = $('upload-progress');
+  bar.hidden = !u.busy;
+  bar.value = u.progress;
+  $('upload-submit').disabled = u.busy;
+  const result = $('upload-result');
+  result.hidden = !u.result;
+  if (!u.result) return;
+  if (u.result.kind === 'take') {
+    const take = u.result.take ?? {};
+    const id = String(take.id);
+    setChildren(
+      result,
+      el('strong', { text: `Uploaded ${take.name || `take ${id}`} (#${id})` }),
+      take.frame_count ? el('span', { class: 'muted', text: ` · ${formatCount(take.frame_count)} frames at ${formatFps(take.fps)} fps` }) : null,
+      ' ',
+      el('a', { class: 'btn btn-small', id: 'upload-open', href: viewerUrl([id]), text: 'Open in viewer' }),
+      canAnnotate(ui.roles ?? []) ? [' ', el('a', { class: 'btn btn-small', href: annotateUrl(id), text: 'Annotate' })] : null,
+    );
+  } else {
+    const job = u.result.job;
+    const state = u.result.state;
+    const taken = u.result.take;
+    setChildren(
+      result,
+      el('strong', { text: 'Large file: the server imports it in a background job. ' }),
+      el('a', { id: 'upload-job', href: jobPageUrl(job), text: `Job #${job}` }),
+      el('span', { class: 'muted', text: state ? ` · ${state}` : ' · queued' }),
+      taken ? [' ', el('a', { class: 'btn btn-small', id: 'upload-open', href: viewerUrl([taken]), text: `Open take #${taken} in viewer` })] : null,
+    );
+  }
+}
+
+async function followImportJob(job) {
+  // The job page has the whole story; here only the outcome, so the new take gets a link.
+  for (let i = 0; i < 600; i += 1) {
+    await new Promise((r) => setTimeout(r, 1000));
+    let data;
+    try {
+      data = await getJob(job);
+    } catch {
+      continue;
+    }
+    if (ui.upload.result?.job !== job) return;
+    ui.upload.result = { ...ui.upload.result, state: data.state };
+    const ids = Array.isArray(data.result?.takes) ? data.result.takes : [];
+    if (data.state === 'succeeded' && ids.length) ui.upload.result.take = String(ids[0]);
+    renderUpload();
+    if (!['queued', 'running'].includes(data.state)) {
+      if (data.state === 'succeeded') load();
+      return;
+    }
+  }
+}
+
+async function submitUpload(e) {
+  e.preventDefault();
+  const form = $('upload-form');
+  const u = ui.upload;
+  if (u.busy) return;
+  u.errors = {};
+  u.general = [];
+  u.result = null;
+  const file = form.elements.namedItem('file').files[0] ?? null;
+  const problem = checkUploadFile(file, limits);
+  if (problem) {
+    u.errors.file = [problem];
+    renderUpload();
+    form.elements.namedItem('file').focus();
+    return;
+  }
+  const data = new FormData();
+  data.append('file', file);
+  for (const name of ['name', 'performer', 'session', 'content', 'style', 'intensity']) {
+    const v = String(form.elements.namedItem(name)?.value ?? '').trim();
+    if (v) data.append(name, v);
+  }
+  u.busy = true;
+  u.progress = 0;
+  $('upload-status').textContent = `Uploading ${file.name} (${formatBytes(file.size)})…`;
+  renderUpload();
+  try {
+    const { status, body } = await uploadTake(data, {
+      onProgress: (loaded, total) => {
+        u.progress = total ? loaded / total : 0;
+        $('upload-progress').value = u.progress;
+        $('upload-status').textContent = loaded >= total && total ? `Importing ${file.name}…` : `Uploading ${file.name}: ${Math.round(u.progress * 100)}%`;
+      },
+    });
+    u.result = uploadOutcome(status, body);
+    $('upload-status').textContent = '';
+    form.reset();
+    form.elements.namedItem('name').placeholder = 'from the file name';
+    if (u.result.kind === 'take') load();
+    else if (u.result.job !== null) followImportJob(u.result.job);
+  } catch (err) {
+    const { byField, general } = uploadErrors(err);
+    u.errors = byField;
+    u.general = general;
+    $('upload-status').textContent = '';
+  } finally {
+    u.busy = false;
+    renderUpload();
+  }
+  const firstBad = Object.keys(u.errors)[0];
+  if (firstBad) form.elements.namedItem(firstBad)?.focus();
+}
+
+function bindUpload() {
+  const form = $('upload-form');
+  if (!form) return;
+  limits = readLimits(form.dataset);
+  $('upload-limits').textContent = describeLimits(limits);
+  const toggle = $('upload-toggle');
+  toggle.addEventListener('click', () => {
+    const panel = $('upload-panel');
+    panel.hidden = !panel.hidden;
+    toggle.setAttribute('aria-expanded', String(!panel.hidden));
+    if (!panel.hidden) form.elements.namedItem('file').focus();
+  });
+  const fileInput = form.elements.namedItem('file');
+  fileInput.addEventListener('change', () => {
+    const file = fileInput.files[0] ?? null;
+    const problem = file ? checkUploadFile(file, limits) : null;
+    ui.upload.errors = problem ? { file: [problem] } : {};
+    ui.upload.general = [];
+    const nameInput = form.elements.namedItem('name');
+    if (file && !nameInput.value.trim()) nameInput.placeholder = nameFromFile(file.name);
+    $('upload-status').textContent = file && !problem && file.size > limits.syncMaxBytes ? `${formatBytes(file.size)}: over ${formatBytes(limits.syncMaxBytes)}, so a background job imports it.` : '';
+    renderUpload();
+  });
+  form.addEventListener('submit', submitUpload);
 }
 
 function renderPager() {
@@ -244,6 +417,7 @@ function renderFilters() {
 }
 
 function render() {
+  $('annotate-hint').hidden = !(ui.forAnnotate && canAnnotate(ui.roles ?? []));
   renderFilters();
   renderHead();
   renderBody();
@@ -304,5 +478,16 @@ function bind() {
 
 readUrl();
 bind();
+bindUpload();
 load();
+if (ui.roles === null) {
+  // No roles in the page (the mock server's template): ask the API, as the other pages do.
+  getMe().then(
+    (me) => {
+      ui.roles = Array.isArray(me?.roles) ? me.roles : [];
+      render();
+    },
+    () => {},
+  );
+}
 window.__takes = ui;

@@ -7,6 +7,7 @@ import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '.
 import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
 import { gridLabel } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
+import { canAnnotate, pageRoles } from '../ui/roles.js';
 
 /**
  * Viewer page controller: reads ?takes=1,2 (and optional &layout=overlay), loads each
@@ -93,6 +94,7 @@ function renderLegend() {
           }),
           meta ? el('div', { class: 'legend-meta', text: meta }) : null,
           el('a', { class: 'legend-spine', href: `/spine/${encodeURIComponent(id)}/`, title: 'Rigid vs deformable spine, length ratios, exaggeration knob (or how to reconstruct one)', text: 'Spine view →' }),
+          canAnnotate(pageRoles() ?? []) ? [' · ', el('a', { class: 'legend-spine legend-annotate', href: `/annotate/${encodeURIComponent(id)}/`, title: 'Annotate Effort on this take', text: 'Annotate →' })] : null,
         ),
       );
     }),

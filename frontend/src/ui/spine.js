@@ -363,3 +363,34 @@ export function hasCapturedSpine(take) {
   if (take?.kind === 'markers') return ['C7', 'T10'].every((m) => joints.some((j) => j === m || j.endsWith(`:${m}`)));
   return joints.includes('Spine1') || joints.includes('CC_Base_Spine02');
 }
+
+export const SPINE_JOB_TYPES = ['spine_reconstruct', 'spine_exaggerate'];
+
+/** A take a spine job made (it carries spine data), from its provenance. */
+export function isDeformableTake(take) {
+  return SPINE_JOB_TYPES.includes(take?.provenance?.type);
+}
+
+/**
+ * Where the spine view leads somewhere: skeleton takes (spine_reconstruct maps them to the
+ * 17 joints), deformable takes, and C3D captures with trunk markers. A marker-only C3D
+ * without them can neither be reconstructed nor exaggerated.
+ */
+export function spineViewUseful(take) {
+  return take?.kind !== 'markers' || isDeformableTake(take) || hasCapturedSpine(take);
+}
+
+/**
+ * The deformable takes made from `takeId` (spine jobs whose source takes include it), newest
+ * first; `takes` is a list of API take records.
+ */
+export function deformableVersions(takes, takeId) {
+  const id = String(takeId);
+  return (Array.isArray(takes) ? takes : [])
+    .filter((t) => isDeformableTake(t) && String(t.id) !== id)
+    .filter((t) => {
+      const sources = [...(t.source_takes ?? []), ...(t.provenance?.source_takes ?? [])].map(String);
+      return sources.includes(id) || String(t.provenance?.rigid_take ?? '') === id;
+    })
+    .sort((a, b) => Number(b.id) - Number(a.id));
+}

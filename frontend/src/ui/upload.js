@@ -1,0 +1,93 @@
+import { apiFieldErrors } from './params.js';
+
+/**
+ * The take list's upload form without the DOM: the server's limits (which the template
+ * states), the checks made before sending, and what a 201 / 202 / error answer means.
+ */
+
+export const UPLOAD_FIELDS = ['file', 'name', 'performer', 'session', 'content', 'style', 'intensity'];
+export const DEFAULT_LIMITS = Object.freeze({ maxBytes: 200 * 1024 * 1024, syncMaxBytes: 16 * 1024 * 1024, extensions: ['.bvh', '.c3d'] });
+
+/** 1536 -> "1.5 KB", 200 * 2^20 -> "200 MB" (binary units, as the settings are written). */
+export function formatBytes(n) {
+  const v = Number(n);
+  if (!Number.isFinite(v) || v < 0) return '—';
+  if (v < 1024) return `${v} B`;
+  const units = ['KB', 'MB', 'GB', 'TB'];
+  let x = v / 1024;
+  let i = 0;
+  while (x >= 1024 && i < units.length - 1) {
+    x /= 1024;
+    i += 1;
+  }
+  const text = x >= 100 || Number.isInteger(x) ? String(Math.round(x)) : x.toFixed(1).replace(/\.0$/, '');
+  return `${text} ${units[i]}`;
+}
+
+/** Limits from the form's data attributes (`data-max-bytes`, ...), defaults where absent. */
+export function readLimits(dataset = {}) {
+  const int = (v, d) => (Number.isFinite(Number.parseInt(v, 10)) && Number.parseInt(v, 10) > 0 ? Number.parseInt(v, 10) : d);
+  const exts = String(dataset.extensions ?? '')
+    .split(',')
+    .map((e) => e.trim().toLowerCase())
+    .filter(Boolean)
+    .map((e) => (e.startsWith('.') ? e : `.${e}`));
+  return {
+    maxBytes: int(dataset.maxBytes, DEFAULT_LIMITS.maxBytes),
+    syncMaxBytes: int(dataset.syncMaxBytes, DEFAULT_LIMITS.syncMaxBytes),
+    extensions: exts.length ? exts : [...DEFAULT_LIMITS.extensions],
+  };
+}
+
+export function extensionOf(name) {
+  const s = String(name ?? '');
+  const dot = s.lastIndexOf('.');
+  return dot > 0 || (dot === 0 && s.length > 1) ? s.slice(dot).toLowerCase() : '';
+}
+
+/** "BVH or C3D, up to 200 MB; files over 16 MB are imported by a background job." */
+export function describeLimits(limits) {
+  const types = limits.extensions.map((e) => e.slice(1).toUpperCase()).join(' or ');
+  return `${types}, up to ${formatBytes(limits.maxBytes)}; files over ${formatBytes(limits.syncMaxBytes)} are imported by a background job.`;
+}
+
+/** A chosen file ({name, size}) -> an error message, or null when it may be sent. */
+export function checkUploadFile(file, limits = DEFAULT_LIMITS) {
+  if (!file) return `Choose a ${limits.extensions.map((e) => e.slice(1).toUpperCase()).join(' or ')} file.`;
+  const ext = extensionOf(file.name);
+  if (!limits.extensions.includes(ext)) return `${file.name} is not a ${limits.extensions.join(' or ')} file.`;
+  if (!(file.size > 0)) return `${file.name} is empty.`;
+  if (file.size > limits.maxBytes) return `${file.name} is ${formatBytes(file.size)}; the limit is ${formatBytes(limits.maxBytes)}.`;
+  return null;
+}
+
+/** The take's name suggested from a file name: "walk_01.bvh" -> "walk_01". */
+export function nameFromFile(name) {
+  const s = String(name ?? '');
+  const ext = extensionOf(s);
+  return ext ? s.slice(0, -ext.length) : s;
+}
+
+/** A successful answer: 202 {"job": id} -> {kind: 'job', job}; 201 take -> {kind: 'take', take}. */
+export function uploadOutcome(status, body) {
+  if (status === 202 || (body && body.job !== undefined && body.job !== null && body.name === undefined)) {
+    const job = typeof body?.job === 'object' && body.job !== null ? body.job.id : body?.job;
+    return { kind: 'job', job: job ?? body?.id ?? null };
+  }
+  return { kind: 'take', take: body };
+}
+
+/**
+ * An ApiError from the upload -> messages per form field and general ones. A 413 (the body
+ * is over the limit) and a 415 (file type) belong to the file field even without `fields`.
+ */
+export function uploadErrors(err) {
+  const { byField, general } = apiFieldErrors(err?.fields ?? {}, UPLOAD_FIELDS);
+  const any = Object.keys(byField).length > 0 || general.length > 0;
+  if (!any) {
+    const msg = err?.message || String(err);
+    if (err?.status === 413 || err?.status === 415) byField.file = [msg];
+    else general.push(msg);
+  }
+  return { byField, general };
+}
