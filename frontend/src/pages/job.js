@@ -28,6 +28,7 @@ import {
 import { adaptJobPlots } from '../ui/jobPlots.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { paramsToQuery } from '../ui/params.js';
+import { canRunJobs, pageRoles } from '../ui/roles.js';
 import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, rangeRows, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
 
 /**
@@ -192,7 +193,7 @@ function renderHeader() {
   const actions = [];
   if (canCancel(job)) actions.push(el('button', { type: 'button', class: 'btn btn-danger', id: 'btn-cancel', disabled: ui.busy, text: 'Cancel job', onclick: () => act('cancel') }));
   if (canRetry(job)) actions.push(el('button', { type: 'button', class: 'btn btn-primary', id: 'btn-retry', disabled: ui.busy, text: 'Retry', onclick: () => act('retry') }));
-  actions.push(el('a', { class: 'btn', href: `/jobs/new/${paramsToQuery(job.type, job.params)}`, title: 'Open the launcher with these parameters', text: 'Run again…' }));
+  if (canRunJobs(pageRoles() ?? ['admin'])) actions.push(el('a', { class: 'btn', href: `/jobs/new/${paramsToQuery(job.type, job.params)}`, title: 'Open the launcher with these parameters', text: 'Run again…' }));
   $('job-actions').replaceChildren(...actions);
 
   const prog = $('job-progress');
@@ -343,6 +344,9 @@ function spineLinkBox(take) {
     'div',
     { class: 'spine-link-box' },
     el('a', { class: 'btn btn-primary', id: 'open-spine', href: spineViewUrl(take), text: 'Open spine view' }),
+    // rig: "source" exists for export to an animation package: offer it where the take appears.
+    t && !t.error && t.kind === 'markers' ? null : el('a', { class: 'btn', id: 'spine-export-bvh', href: takeExportUrl(take, 'bvh'), download: '', text: 'Export BVH' }),
+    el('a', { class: 'btn', id: 'spine-export-csv', href: takeExportUrl(take, 'csv'), download: '', text: 'Export CSV' }),
     el('span', { class: 'muted' }, ` rigid vs deformable, spine curve, length ratios and the exaggeration knob for take #${take}${name ? ` ${name}` : ''}`),
   );
 }

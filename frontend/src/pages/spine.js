@@ -1,14 +1,16 @@
 import '../styles/spine.css';
-import { createJob, getFrames, getMe, getSpine, getTake } from '../api/index.js';
+import { createJob, getFrames, getJob, getMe, getSpine, getTake, listTakes } from '../api/index.js';
 import { TimeChart } from '../charts/TimeChart.js';
 import { badge, el } from '../ui/dom.js';
 import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
-import { jobPageUrl } from '../ui/jobs.js';
+import { jobPageUrl, jobResultTake, splitError, takeExportUrl, waitForJob } from '../ui/jobs.js';
+import { errorMessages } from '../ui/params.js';
 import {
   chartSeries,
   clampKnob,
   debounce,
+  deformableVersions,
   hasCapturedSpine,
   isNeutral,
   KNOB,
@@ -55,7 +57,10 @@ const ui = {
   roles: null,
   creating: false,
   createdJob: null,
+  createdJobState: null, // the created job's latest {state, progress, error}
+  createdTake: null, // the take it made, once it succeeded
   createError: null,
+  derived: null, // deformable takes made from a take without spine data (no-spine state)
   showSpine: true,
   knob: { ...KNOB }, // widened to include the take's own c when it lies outside
 };
@@ -125,6 +130,7 @@ function renderLegend() {
           ui.preview ? el('div', { class: 'legend-meta' }, el('span', { class: 'legend-swatch legend-swatch-inline', style: `background:${COLORS.preview}` }), ` preview: ${knobLabel(ui.previewFor.c, s.neutral_c)} (${ui.previewFor.variant})`) : null,
         ]
       : [];
+    extra.push(el('div', { class: 'legend-meta legend-export' }, exportLinks(ui.deformable.id, ui.deformable.take, 'legend-export')));
     items.push(legendItem(ui.deformable, ui.spine ? 'deformable' : 'take', extra));
   }
   $('take-legend').replaceChildren(...items);
@@ -252,13 +258,46 @@ function renderKnob() {
   const parts = [];
   if (inflight) parts.push(el('span', { class: 'muted', text: `Loading preview c = ${ui.c}…` }));
   else if (ui.previewError) parts.push(el('span', { class: 'is-error', text: `Preview failed: ${ui.previewError}` }));
-  if (ui.createdJob) parts.push(el('span', {}, 'Job ', el('a', { id: 'created-job-link', href: jobPageUrl(ui.createdJob), text: `#${ui.createdJob}` }), ' queued: spine_exaggerate'));
+  if (ui.createdJob) parts.push(createdJobStatus());
   if (ui.createError) parts.push(el('span', { class: 'is-error', text: ui.createError }));
   status.replaceChildren(...parts);
   const btn = $('btn-create');
   const allowed = ui.roles === null || ui.roles.some((r) => CREATE_ROLES.includes(r));
   btn.disabled = ui.creating || !allowed || !ui.spine;
   btn.title = allowed ? `Run spine_exaggerate on take #${ui.takeId} with c = ${ui.c} (${ui.variant})` : 'Creating takes needs the researcher or admin role';
+}
+
+function exportLinks(id, take, prefix = 'export') {
+  const links = [];
+  if (take?.kind !== 'markers') links.push(el('a', { class: 'export-link', id: `${prefix}-bvh`, href: takeExportUrl(id, 'bvh'), download: '', text: 'BVH' }));
+  links.push(el('a', { class: 'export-link', id: `${prefix}-csv`, href: takeExportUrl(id, 'csv'), download: '', text: 'CSV' }));
+  return el('span', { class: 'export-links' }, 'Export ', links);
+}
+
+function createdJobStatus() {
+  const job = ui.createdJobState;
+  const state = job?.state ?? 'queued';
+  const link = el('a', { id: 'created-job-link', href: jobPageUrl(ui.createdJob), text: `Job #${ui.createdJob}` });
+  if (state === 'succeeded' && ui.createdTake) {
+    const id = ui.createdTake;
+    return el(
+      'span',
+      { class: 'created-done', id: 'created-done' },
+      link,
+      ' done → take ',
+      el('a', { id: 'created-take-viewer', href: viewerUrl([id]), title: 'Open the new take in the viewer', text: `#${id}` }),
+      ' · ',
+      el('a', { id: 'created-take-spine', href: `/spine/${encodeURIComponent(id)}/`, text: 'spine view' }),
+      ' · ',
+      exportLinks(id, null, 'created-export'),
+    );
+  }
+  if (state === 'failed' || state === 'cancelled') {
+    const first = splitError(job?.error || job?.message || '').headline;
+    return el('span', { class: 'is-error' }, link, ` ${state}${first ? `: ${first}` : ''}`);
+  }
+  const pct = Number.isFinite(Number(job?.progress)) && state === 'running' ? ` ${Math.round(Number(job.progress) * 100)}%` : '';
+  return el('span', {}, link, ` ${state}${pct}: spine_exaggerate…`);
 }
 
 function buildKnob() {
@@ -362,19 +401,34 @@ async function createExaggerated() {
   ui.creating = true;
   ui.createError = null;
   renderKnob();
+  ui.createdJobState = null;
+  ui.createdTake = null;
   try {
     const res = await createJob('spine_exaggerate', { take: Number(ui.takeId), c: ui.c, variant: ui.variant });
     ui.createdJob = res?.job ?? res?.id ?? null;
+    ui.createdJobState = res && typeof res === 'object' && res.state ? res : null;
   } catch (err) {
-    const fields = err?.fields?.params ?? err?.fields ?? {};
-    const detail = Object.entries(fields)
-      .map(([k, v]) => `${k}: ${Array.isArray(v) ? v.join(' ') : typeof v === 'object' ? JSON.stringify(v) : v}`)
-      .join('; ');
+    const detail = errorMessages(err?.fields?.params ?? err?.fields ?? {}).join('; ');
     ui.createError = `Could not create the job: ${err.message}${detail ? ` (${detail})` : ''}`;
   }
   ui.creating = false;
   renderKnob();
+  // The job usually takes about a second: follow it to the take it makes.
+  if (ui.createdJob !== null) followCreatedJob(ui.createdJob);
   return ui.createdJob;
+}
+
+async function followCreatedJob(id) {
+  const job = await waitForJob(id, {
+    getJob,
+    onUpdate: (j) => {
+      if (ui.createdJob !== id) return;
+      ui.createdJobState = j;
+      if (j?.state === 'succeeded') ui.createdTake = jobResultTake(j.result);
+      renderKnob();
+    },
+  });
+  return job;
 }
 
 // ---- wiring ---------------------------------------------------------------------------
@@ -499,10 +553,51 @@ function addSlot(slot, role) {
   });
 }
 
-function noSpine(take) {
+function derivedList(list) {
+  return el(
+    'div',
+    { class: 'derived-takes', id: 'derived-takes' },
+    el('div', {}, `Its deformable version${list.length === 1 ? '' : 's'} (made from this take):`),
+    el(
+      'ul',
+      {},
+      list.map((t) =>
+        el(
+          'li',
+          {},
+          el('a', { class: 'derived-spine', href: `/spine/${encodeURIComponent(t.id)}/`, text: `${t.name || `Take ${t.id}`} (#${t.id})` }),
+          el('span', { class: 'muted', text: ` · ${t.provenance?.type ?? ''}` }),
+        ),
+      ),
+    ),
+  );
+}
+
+async function noSpine(take) {
   setState('no-spine');
   const name = take ? `${take.name || `Take ${ui.takeId}`} (#${ui.takeId})` : `Take #${ui.takeId}`;
   const captured = hasCapturedSpine(take);
+  // A take whose reconstruction exists has no spine itself, but its deformable takes do.
+  try {
+    const data = await listTakes({ derived_from: ui.takeId, page_size: 50 });
+    ui.derived = deformableVersions(data?.results, ui.takeId);
+  } catch {
+    ui.derived = [];
+  }
+  if (ui.derived.length) {
+    showMessage('info', 'The spine is on its deformable version', [
+      el('div', {}, `${name} is the rigid take; its spine data lives on the take a spine job made from it.`),
+      derivedList(ui.derived),
+      el(
+        'div',
+        { class: 'message-actions' },
+        el('a', { class: 'btn btn-primary', id: 'link-derived', href: `/spine/${encodeURIComponent(ui.derived[0].id)}/`, text: `Open the spine view of #${ui.derived[0].id}` }),
+        ' ',
+        el('a', { class: 'btn', id: 'link-reconstruct', href: newJobUrl('spine_reconstruct', ui.takeId), text: 'Reconstruct again…' }),
+      ),
+    ]);
+    return;
+  }
   showMessage('info', 'No deformable spine yet', [
     el('div', {}, `${name} has no spine data. Run `, el('code', { text: 'spine_reconstruct' }), ' on it with a trained spine model (', el('code', { text: 'spine_train' }), ') to add one.'),
     captured ? el('div', {}, 'Its own data carries a spine (trunk markers or a multi-joint BVH spine): ', el('code', { text: 'spine_exaggerate' }), ' at c = 0.5 (neutral) makes a deformable take of that captured spine.') : null,

@@ -232,3 +232,32 @@ export function classificationRows(result) {
     };
   });
 }
+
+/**
+ * The take a job made, whether its result names one (`take`: spine_reconstruct,
+ * spine_exaggerate) or a list (`takes`: import, interpolate — the first); null when none.
+ */
+export function jobResultTake(result) {
+  const one = takeIdOf(result?.take ?? null);
+  if (one !== null) return one;
+  return resultTakeIds(result)[0] ?? null;
+}
+
+/**
+ * Polls getJob(id) until the job leaves queued/running, calling onUpdate with each answer;
+ * resolves the last job. A failed request is retried on the next tick; `signal` stops it.
+ */
+export async function waitForJob(id, { getJob, onUpdate = () => {}, intervalMs = 1000, signal, sleep = (ms) => new Promise((r) => setTimeout(r, ms)) } = {}) {
+  let last = null;
+  for (;;) {
+    if (signal?.aborted) return last;
+    try {
+      last = await getJob(id, { signal });
+      onUpdate(last);
+      if (!isActive(last?.state)) return last;
+    } catch (err) {
+      if (err?.name === 'AbortError') return last;
+    }
+    await sleep(intervalMs);
+  }
+}
