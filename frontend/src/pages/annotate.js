@@ -30,7 +30,7 @@ import {
   valueToPct,
 } from '../ui/effort.js';
 import { formatClock, formatCount, formatFps } from '../ui/format.js';
-import { IDLE, liveSpan, markReducer } from '../ui/marking.js';
+import { IDLE, checkTypedSpan, liveSpan, markReducer } from '../ui/marking.js';
 import { OTHER_COLORS, OWN_COLOR, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../ui/timeline.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 import { mountViewControls } from '../ui/viewControls.js';
@@ -276,9 +276,21 @@ function segmentFor(start, end) {
   return state.segments.find((s) => s.start_frame <= start && end <= s.end_frame) ?? null;
 }
 
+/** The typed-span error of this draft, if its start / end inputs hold a refused span. */
+function spanErrorFor(draft) {
+  return draft && state.spanError?.draft === draft ? state.spanError.message : null;
+}
+
 async function save() {
   const d = state.draft;
   if (!d || state.saving || !state.canAnnotate) return null;
+  const typed = spanErrorFor(d);
+  if (typed) {
+    state.error = null;
+    renderEditor();
+    editorEls.start?.focus();
+    return null;
+  }
   if (!(d.end_frame > d.start_frame)) {
     state.error = 'The span is empty: its end must come after its start.';
     renderEditor();
@@ -732,10 +744,17 @@ function buildEditor() {
   const endIn = el('input', { type: 'number', id: 'ed-end', min: '1', step: '1', 'aria-label': 'End frame (exclusive)' });
   const onSpan = () => {
     if (!state.draft) return;
-    const s = Math.max(0, Math.min(Math.round(Number(start.value) || 0), state.frameCount - 1));
-    const e = Math.max(s + 1, Math.min(Math.round(Number(endIn.value) || 0), state.frameCount));
-    state.draft.start_frame = s;
-    state.draft.end_frame = e;
+    // A bad span is refused with a message (and Save stays refused) instead of being clamped
+    // into a span nobody typed; the error belongs to this draft only.
+    const span = checkTypedSpan(start.value, endIn.value, state.frameCount);
+    if (span.error) {
+      state.spanError = { draft: state.draft, message: span.error };
+      renderEditor();
+      return;
+    }
+    state.spanError = null;
+    state.draft.start_frame = span.start;
+    state.draft.end_frame = span.end;
     renderTimeline();
     renderEditor();
   };
@@ -811,8 +830,14 @@ function renderEditor() {
   $('editor-title').textContent = title;
   $('editor-sub').textContent = a && !isOwn(a) ? `by ${a.annotator} · read-only` : d && d.id === null ? 'unsaved' : a ? `by you · ${regionLabel(a.body_region)}` : '';
   const e = editorEls;
-  e.start.value = String(view.start_frame);
-  e.end.value = String(view.end_frame);
+  const spanError = spanErrorFor(d);
+  if (!spanError) {
+    // Keep a refused span as typed, so the annotator sees what to correct.
+    e.start.value = String(view.start_frame);
+    e.end.value = String(view.end_frame);
+  }
+  e.start.classList.toggle('is-invalid', Boolean(spanError));
+  e.end.classList.toggle('is-invalid', Boolean(spanError));
   e.start.max = String(state.frameCount - 1);
   e.end.max = String(state.frameCount);
   e.region.value = view.body_region;
@@ -841,8 +866,9 @@ function renderEditor() {
   e.saveBtn.disabled = state.saving;
   e.delBtn.disabled = state.saving;
   const err = $('editor-error');
-  err.hidden = !state.error;
-  err.textContent = state.error || '';
+  const message = spanError || state.error;
+  err.hidden = !message;
+  err.textContent = message || '';
 }
 
 // ---- segments ---------------------------------------------------------------------------

@@ -77,3 +77,24 @@ export function liveSpan(state, playhead, frameCount) {
   if (state.phase === 'dragging' || state.phase === 'span') return { start: state.start, end: state.end, open: false };
   return null;
 }
+
+/**
+ * The span typed into the editor's start / end inputs (end exclusive), checked rather than
+ * clamped: a silently "fixed" span (start 120, end 50 -> [120, 121)) saves something the
+ * annotator never meant. Returns {start, end} or {error} with a message for the editor.
+ */
+export function checkTypedSpan(startText, endText, frameCount) {
+  const last = Math.max(frameCount - 1, 0);
+  const whole = (text) => {
+    const t = String(text ?? '').trim();
+    return t !== '' && /^-?\d+$/.test(t) ? Number(t) : null;
+  };
+  const start = whole(startText);
+  const end = whole(endText);
+  if (start === null) return { error: 'The start must be a whole frame number.' };
+  if (end === null) return { error: 'The end must be a whole frame number.' };
+  if (start < 0 || start > last) return { error: `The start must be a frame from 0 to ${last}.` };
+  if (end > frameCount) return { error: `The take has ${frameCount} frames: the end (exclusive) can be at most ${frameCount}.` };
+  if (end <= start) return { error: `The end (${end}) must come after the start (${start}); the end is exclusive, so one frame at ${start} ends at ${start + 1}.` };
+  return { start, end };
+}
