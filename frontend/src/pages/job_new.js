@@ -2,7 +2,8 @@ import '../styles/job_new.css';
 import { createJob, listJobTypes, listModels } from '../api/index.js';
 import { el, setChildren } from '../ui/dom.js';
 import { humanizeKey, jobPageUrl } from '../ui/jobs.js';
-import { apiFieldErrors, collectParams, initialRaw, parseField } from '../ui/params.js';
+import { apiFieldErrors, collectParams, initialJobType, initialRaw, menuJobTypes, parseField } from '../ui/params.js';
+import { canRunJobs, pageRoles } from '../ui/roles.js';
 import { createTakePicker } from '../ui/takePicker.js';
 
 /**
@@ -72,8 +73,10 @@ function fieldInput(field, raw) {
       const preview = el('span', { class: 'field-preview' });
       const update = (text) => {
         const r = parseField({ ...field, required: false }, text);
-        preview.textContent = r.error ? r.error : r.omit ? '' : `${r.value.length} value${r.value.length === 1 ? '' : 's'}: ${r.value.join(', ')}`;
-        preview.classList.toggle('is-error', Boolean(r.error));
+        // Once submit has listed this error under the field, the live preview does not repeat it.
+        const shown = r.error && (ui.errors[field.name] || []).includes(r.error);
+        preview.textContent = r.error ? (shown ? '' : r.error) : r.omit ? '' : `${r.value.length} value${r.value.length === 1 ? '' : 's'}: ${r.value.join(', ')}`;
+        preview.classList.toggle('is-error', Boolean(r.error) && !shown);
       };
       update(raw);
       return el(
@@ -237,9 +240,33 @@ async function submit(e) {
   renderFields();
 }
 
+/** Viewers and experts cannot run jobs: say so up front instead of after a filled-in form. */
+function lockForRole() {
+  const roles = pageRoles();
+  if (roles === null || canRunJobs(roles)) return false;
+  ui.locked = true;
+  const form = $('job-form');
+  form.replaceChildren(
+    el(
+      'div',
+      { class: 'notice notice-info', id: 'role-notice', role: 'status' },
+      el('strong', { text: 'Running jobs needs the researcher or admin role. ' }),
+      `You are signed in as ${roles.length ? roles.join(', ') : 'a user without a role'}. `,
+      el('a', { href: '/jobs/', text: 'Browse the jobs' }),
+      ' and their results, or ask an admin for the researcher role.',
+    ),
+  );
+  return true;
+}
+
 async function main() {
   window.__jobNew = ui;
   $('job-form').addEventListener('submit', submit);
+  if (lockForRole()) {
+    $('type-list').replaceChildren(el('div', { class: 'muted', text: 'Job types are listed for researchers and admins.' }));
+    ui.ready = true;
+    return;
+  }
   const [types, models] = await Promise.allSettled([listJobTypes(), listModels({ page_size: 100 })]);
   if (models.status === 'fulfilled') ui.models = Array.isArray(models.value?.results) ? models.value.results : null;
   if (types.status === 'rejected') {
@@ -248,9 +275,9 @@ async function main() {
     renderFields();
     return;
   }
-  ui.types = types.value.map((t) => ({ ...t, fields: Array.isArray(t.fields) ? t.fields : [] }));
   const wanted = search.get('type');
-  const first = ui.types.find((t) => t.type === wanted) ?? ui.types[0];
+  ui.types = menuJobTypes(types.value, wanted);
+  const first = initialJobType(ui.types, wanted);
   if (first) {
     // Only the type named in the URL is prefilled from the query string.
     ui.raw[first.type] = initialRaw(first.fields, first.type === wanted ? search : new URLSearchParams());

@@ -4,6 +4,7 @@ import { el } from '../ui/dom.js';
 import { formatCount } from '../ui/format.js';
 import { canCancel, canRetry, formatDateTime, formatProgress, formatRelative, isActive, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
+import { canRunJobs, pageRoles } from '../ui/roles.js';
 
 /**
  * Job list: GET /api/jobs/ with state/type/ordering filters and paging (all in the URL),
@@ -144,7 +145,7 @@ function render() {
   } else if (!ui.loading && ui.results.length === 0) {
     const filtered = ui.filters.state || ui.filters.type;
     body.replaceChildren(
-      el('tr', {}, el('td', { colspan: cols, class: 'table-message' }, filtered ? 'No jobs match these filters.' : el('span', {}, 'No jobs yet. ', el('a', { href: '/jobs/new/', text: 'Launch one' }), '.'))),
+      el('tr', {}, el('td', { colspan: cols, class: 'table-message' }, filtered ? 'No jobs match these filters.' : el('span', {}, 'No jobs yet.', canRunJobs(pageRoles() ?? ['admin']) ? [' ', el('a', { href: '/jobs/new/', text: 'Launch one' }), '.'] : null))),
     );
   } else if (ui.results.length) {
     body.replaceChildren(...ui.results.map(row));

@@ -4,7 +4,7 @@ import { el, setChildren } from '../ui/dom.js';
 import { FACTORS, capitalize, polesFor } from '../ui/effort.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { formatDateTime, formatRelative, jobPageUrl } from '../ui/jobs.js';
-import { parseNumbers } from '../ui/params.js';
+import { errorMessages, parseNumbers } from '../ui/params.js';
 import { surveyPayload } from '../ui/surveyForm.js';
 import { createTakePicker } from '../ui/takePicker.js';
 
@@ -49,12 +49,9 @@ export function errorSummary(map, labels = {}, order = []) {
   return keys
     .sort((a, b) => rank(a) - rank(b))
     .flatMap((k) => {
-      const msgs = Array.isArray(map[k]) ? map[k] : [map[k]];
       const label = k === 'non_field_errors' ? '' : labels[k] || k.replace(/_/g, ' ');
-      return msgs.map((m) => {
-        const text = typeof m === 'object' && m !== null ? JSON.stringify(m) : String(m);
-        return { key: k, text: label ? `${label}: ${text}` : text };
-      });
+      // Nested API errors ({"2": ["..."]} for the third alpha) read as "item 3: ...".
+      return errorMessages(map[k]).map((text) => ({ key: k, text: label ? `${label}: ${text}` : text }));
     });
 }
 
@@ -259,7 +256,7 @@ function clearErrors() {
 function showErrors(map) {
   let first = null;
   for (const [key, msgs] of Object.entries(map)) {
-    const list = Array.isArray(msgs) ? msgs.map(String) : [typeof msgs === 'object' ? JSON.stringify(msgs) : String(msgs)];
+    const list = errorMessages(msgs);
     const f = fields[key];
     if (f?.node) {
       f.node.classList.add('has-error');

@@ -157,6 +157,14 @@ export function paramsToQuery(type, params = {}) {
   return s ? `?${s}` : '';
 }
 
+/**
+ * Readable lines from any API error value: strings, lists, and nested objects such as a
+ * list field's per-item errors ({"2": ["..."]} -> "item 3: ..."); never raw JSON.
+ */
+export function errorMessages(value, prefix = '') {
+  return messages(value, prefix);
+}
+
 function messages(value, prefix = '') {
   if (value === null || value === undefined) return [];
   if (typeof value === 'string') return [prefix + value];
@@ -188,4 +196,31 @@ export function apiFieldErrors(fields, known = []) {
     }
   }
   return { byField, general };
+}
+
+/**
+ * Job types the server runs for itself: `import` stages large uploads (the take list's upload
+ * form is the way in), `survey_generate` is started by creating a campaign, `positions` is
+ * computed when the viewer first asks. They stay out of the launcher's menu unless the URL
+ * names one (a job page's "Run again…").
+ */
+export const INTERNAL_JOB_TYPES = ['import', 'positions', 'survey_generate'];
+/** Fields only the server sets (an import's staged upload). */
+export const INTERNAL_FIELDS = { import: ['upload'] };
+export const DEFAULT_JOB_TYPE = 'interpolate';
+
+/** The launcher's menu: user-facing types, plus `wanted` when the URL asks for an internal one. */
+export function menuJobTypes(types, wanted = null) {
+  return (types || [])
+    .filter((t) => !INTERNAL_JOB_TYPES.includes(t.type) || t.type === wanted)
+    .map((t) => {
+      const hidden = INTERNAL_FIELDS[t.type] ?? [];
+      const fields = Array.isArray(t.fields) ? t.fields.filter((f) => !hidden.includes(f.name)) : [];
+      return { ...t, fields };
+    });
+}
+
+/** The type the launcher opens on: the URL's, else the default, else the first in the menu. */
+export function initialJobType(menu, wanted = null) {
+  return menu.find((t) => t.type === wanted) ?? menu.find((t) => t.type === DEFAULT_JOB_TYPE) ?? menu[0] ?? null;
 }

@@ -1,6 +1,9 @@
 import { FACTOR_KEYS, polesFor } from './effort.js';
 import { parseNumbers } from './params.js';
 
+export const ALPHA_MIN = -2;
+export const ALPHA_MAX = 2;
+
 /**
  * Survey create form -> POST /api/surveys/ body, or field errors keyed like the API's.
  * Raw values are strings as the inputs hold them; segments are rows
@@ -21,7 +24,12 @@ export function surveyPayload(raw) {
   const alphas = parseNumbers(raw.alphas);
   if (alphas.error) errors.alphas = [alphas.error];
   else if (alphas.value.length === 0) errors.alphas = ['Give at least one alpha.'];
-  else payload.alphas = alphas.value;
+  else {
+    // The API's bound (surveys.serializers); caught here so the answer is not a 400.
+    const out = alphas.value.filter((a) => a < ALPHA_MIN || a > ALPHA_MAX);
+    if (out.length) errors.alphas = out.map((a) => `α = ${a} is outside [${ALPHA_MIN}, ${ALPHA_MAX}].`);
+    else payload.alphas = alphas.value;
+  }
   if (!['high', 'low', 'both'].includes(raw.controls)) errors.controls = ['Choose high, low or both.'];
   else payload.controls = raw.controls;
   const int = (key, min) => {
