@@ -1,8 +1,11 @@
 from __future__ import annotations
 
+from typing import Any
+
 from rest_framework import serializers
 
 from common.fields import IdField
+from common.roles import RESEARCHER, has_role
 from laban.models import FACTORS
 from motions.models import Take
 
@@ -76,6 +79,18 @@ class CampaignSerializer(serializers.ModelSerializer):
 
     def get_questions(self, campaign: Campaign) -> int:
         return campaign.questions.count()
+
+    #: What an expert taking the survey does not see: which takes (and frame ranges) the
+    #: clips come from, and the job that made them, so the sources cannot be studied first.
+    SOURCES = ("low_take", "high_take", "segment_list", "job")
+
+    def to_representation(self, instance: Campaign) -> dict[str, Any]:
+        data: dict[str, Any] = super().to_representation(instance)
+        request = self.context.get("request")
+        if request is not None and not has_role(request.user, RESEARCHER):
+            for key in self.SOURCES:
+                data.pop(key, None)
+        return data
 
 
 class ResponseSerializer(serializers.Serializer):

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { normalisePlot } from '../src/charts/plotData.js';
+import { niceTicks, normalisePlot } from '../src/charts/plotData.js';
 import { plotSvg } from '../src/charts/svgChart.js';
 import { agreementFigure, alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
 
@@ -49,6 +49,9 @@ describe('dashboard plots', () => {
     expect(p.x_ticks).toEqual(['05-01', '05-02', '05-03', '05-04']);
     expect(p.series.map((s) => s.name)).toEqual(['succeeded', 'failed', 'weird']);
     expect(p.series[0].y).toEqual([3, 0, 1, 0]);
+    expect(p.y_range).toEqual([0, 5]); // whole jobs: ticks 0..5, not 0.2, 0.4 ...
+    const { step } = niceTicks(...normalisePlot(p).yDomain, 5);
+    expect(Number.isInteger(step)).toBe(true);
     expect(p.series[1].y).toEqual([2, 0, 0, 0]);
     const n = normalisePlot(p);
     expect(n.stacked).toBe(true);

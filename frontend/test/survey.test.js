@@ -66,6 +66,11 @@ describe('analysis shaping', () => {
     expect(g.map((x) => x.control)).toEqual(['high', 'low']);
     expect(g[0].rows.map((r) => r.alpha)).toEqual([-0.5, 1.5]);
   });
+  it('draws no curve for a fit that did not converge, and says why', () => {
+    const p = ratePlot(rates, { high: { intercept: 46.4, slope: -46.7, converged: false }, low: { intercept: 0, slope: 1, converged: true } });
+    expect(p.series.map((s) => s.name)).toEqual(['high control', 'low control', 'logistic fit · low']);
+    expect(p.note).toMatch(/No curve for the high control: the fit did not converge/);
+  });
   it('builds the rate plot with CI bands, markers and fitted curves', () => {
     const p = ratePlot(rates, { high: { intercept: -1, slope: 2 }, low: null });
     expect(p.series.map((s) => s.name)).toEqual(['high control', 'low control', 'logistic fit · high']);

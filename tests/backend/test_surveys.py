@@ -299,3 +299,15 @@ def test_experts_cannot_look_up_which_survey_clip_is_generated(campaign, expert,
     listed = {t["id"] for t in expert.get("/api/takes/", {"page_size": 500}).json()["results"]}
     assert q["left"] not in listed and q["right"] not in listed
     assert researcher.get(f"/api/takes/{q['left']}/").status_code == 200
+
+
+def test_experts_are_not_told_which_takes_a_campaign_compares(campaign, expert, researcher):
+    """The experts' survey list linked the campaign's low and high takes, so an expert could
+    study the sources before the blind comparison."""
+    hidden = {"low_take", "high_take", "segment_list", "job"}
+    for body in (
+        expert.get(f"/api/surveys/{campaign.pk}/").json(),
+        expert.get("/api/surveys/").json()["results"][0],
+    ):
+        assert not hidden & set(body) and body["name"] == "punch weight"
+    assert hidden <= set(researcher.get(f"/api/surveys/{campaign.pk}/").json())

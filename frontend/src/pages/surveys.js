@@ -95,7 +95,8 @@ function renderList() {
         el('td', { class: 'num muted', text: String(s.id) }),
         el('td', {}, el('div', { class: 'sv-name', text: s.name }), s.segment_list?.length ? el('div', { class: 'muted small', text: `${s.segment_list.length} segment${s.segment_list.length === 1 ? '' : 's'}` }) : null),
         el('td', {}, el('span', { class: 'quality', text: `${capitalize(s.factor)} · ${capitalize(s.pole)}` })),
-        el('td', {}, el('a', { href: `/viewer/?takes=${s.low_take},${s.high_take}`, text: `#${s.low_take} → #${s.high_take}` })),
+        // Experts are not told the source takes (the API leaves them out for them).
+        el('td', {}, s.low_take != null && s.high_take != null ? el('a', { href: `/viewer/?takes=${s.low_take},${s.high_take}`, text: `#${s.low_take} → #${s.high_take}` }) : '—'),
         el('td', { text: s.controls }),
         el('td', { class: 'num', text: String(s.questions ?? '—') }),
         el('td', {}, stateBadge(s.state)),

@@ -37,6 +37,7 @@ export function ratePlot(rates = [], psychometric = null) {
   const combos = new Set(groups.map((g) => `${g.factor}|${g.pole}`));
   const series = [];
   const alphas = rates.map((r) => Number(r.alpha)).filter(Number.isFinite);
+  const unconverged = [];
   groups.forEach((g, i) => {
     const color = combos.size === 1 ? (CONTROL_COLORS[g.control] ?? SERIES_COLORS[i % SERIES_COLORS.length]) : SERIES_COLORS[i % SERIES_COLORS.length];
     const prefix = combos.size > 1 ? `${g.factor} ${g.pole} · ` : '';
@@ -60,6 +61,12 @@ export function ratePlot(rates = [], psychometric = null) {
     for (const control of ['high', 'low', 'both']) {
       const fit = fitFor(psychometric, control);
       if (!fit) continue;
+      // A fit that did not converge (separated answers: every choice one way on one side of
+      // some alpha) has no meaningful curve; drawing its step would read as a sharp threshold.
+      if (fit.converged === false) {
+        unconverged.push(control);
+        continue;
+      }
       series.push({
         name: `logistic fit · ${control}`,
         x: xs,
@@ -78,7 +85,9 @@ export function ratePlot(rates = [], psychometric = null) {
     y_range: [0, 1],
     ref_y: 0.5,
     series,
-    note: 'Markers: observed rate among decided answers; band: 95 % CI; dashed: fitted logistic (psychometric) curve.',
+    note:
+      'Markers: observed rate among decided answers; band: 95 % CI; dashed: fitted logistic (psychometric) curve.' +
+      (unconverged.length ? ` No curve for the ${unconverged.join(' and ')} control${unconverged.length > 1 ? 's' : ''}: the fit did not converge (the answers separate perfectly, so no slope can be estimated).` : ''),
   };
 }
 

@@ -92,8 +92,12 @@ export function jobsPerDayPlot(perDay, { today, days = 14 } = {}) {
     for (const r of rows) if (String(r.state) === state && index.has(String(r.day))) y[index.get(String(r.day))] += Number(r.n) || 0;
     return { name: state, x: range.map((_, i) => i), y, color: STATE_COLORS[state] };
   });
+  // Jobs are counted whole: at least 0-5 on the axis, so a quiet fortnight gets ticks at
+  // 1, 2, 3 ... rather than 0.2, 0.4 ... jobs.
+  const busiest = Math.max(0, ...range.map((_, i) => series.reduce((sum, s) => sum + s.y[i], 0)));
   return {
     id: 'jobs-per-day',
+    y_range: [0, Math.max(5, busiest)],
     title: 'Jobs per day',
     kind: 'bar',
     stacked: true,
