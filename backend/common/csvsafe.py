@@ -14,15 +14,23 @@ from typing import Any
 FORMULA_STARTS = ("=", "+", "-", "@", "\t", "\r")
 
 
+def _needs_quote(value: str) -> bool:
+    """A spreadsheet would run it (leading spaces are trimmed by some importers), or it is
+    already a quoted form of such text (so that a typed apostrophe survives the round trip)."""
+    return value.lstrip(" ").startswith(FORMULA_STARTS) or (
+        value.startswith("'") and _needs_quote(value[1:])
+    )
+
+
 def cell(value: Any) -> Any:
     """``value`` as it is safe to write into a CSV cell."""
-    if isinstance(value, str) and value.startswith(FORMULA_STARTS):
+    if isinstance(value, str) and _needs_quote(value):
         return "'" + value
     return value
 
 
 def read_cell(value: Any) -> Any:
-    """The text :func:`cell` was given, from a cell read back."""
-    if isinstance(value, str) and value.startswith("'") and value[1:].startswith(FORMULA_STARTS):
+    """The text :func:`cell` was given, from a cell read back: ``read_cell(cell(v)) == v``."""
+    if isinstance(value, str) and value.startswith("'") and _needs_quote(value[1:]):
         return value[1:]
     return value

@@ -182,9 +182,12 @@ def create_panel(*, name: str, takes: list[Take], experts: list[Any], user: Any)
 def update_panel(*, panel: Panel, user: Any, data: dict[str, Any]) -> Panel:
     """Rename a panel or change its takes and experts; a closed one only an admin may change
     (409 otherwise): its experts and takes bound the results that were frozen with it."""
-    if not panel.is_open and ADMIN not in role_names(user):
-        raise _refuse_frozen(panel, "its name, takes and experts cannot change any more")
     with transaction.atomic():
+        # Read again under a row lock: a close that lands after the view loaded the panel
+        # must not be overridden.
+        panel = Panel.objects.select_for_update().get(pk=panel.pk)
+        if not panel.is_open and ADMIN not in role_names(user):
+            raise _refuse_frozen(panel, "its name, takes and experts cannot change any more")
         if "name" in data:
             panel.name = data["name"]
             panel.save(update_fields=["name"])
@@ -198,9 +201,11 @@ def update_panel(*, panel: Panel, user: Any, data: dict[str, Any]) -> Panel:
 def delete_panel(*, panel: Panel, user: Any) -> None:
     """Delete a panel (its annotations stay, without it); a closed one only an admin may
     delete (409 otherwise), since its annotations would no longer be frozen."""
-    if not panel.is_open and ADMIN not in role_names(user):
-        raise _refuse_frozen(panel, "it cannot be deleted")
-    panel.delete()
+    with transaction.atomic():
+        panel = Panel.objects.select_for_update().get(pk=panel.pk)
+        if not panel.is_open and ADMIN not in role_names(user):
+            raise _refuse_frozen(panel, "it cannot be deleted")
+        panel.delete()
 
 
 def close_panel(*, panel: Panel) -> Panel:

@@ -670,8 +670,9 @@ def delete_take(*, take: Take, user: Any = None) -> None:
     ``user`` is an admin: deleting it would delete the frozen annotations with it.
     """
     if user is not None and ADMIN not in role_names(user):
-        closed = take.panels.filter(is_open=False).order_by("closed_at", "pk").first()
-        if closed is not None and take.annotations.exists():
+        frozen = take.annotations.filter(panel__is_open=False).select_related("panel").first()
+        closed = frozen.panel if frozen is not None else None
+        if closed is not None:
             raise ServiceError(
                 f"take {take.pk} holds the frozen results of closed annotation panel "
                 f"{closed.name!r} (id {closed.pk}); only an admin may delete it",

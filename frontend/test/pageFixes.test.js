@@ -87,6 +87,23 @@ describe('job results and polling', () => {
   });
 });
 
+describe('waitForJob gives up', () => {
+  it('stops at once on a client error such as a deleted job, and keeps retrying a 429', async () => {
+    const gone = Object.assign(new Error('not found'), { status: 404 });
+    await expect(waitForJob(9, { getJob: async () => { throw gone; }, sleep: async () => {} })).rejects.toBe(gone);
+    const answers = [Object.assign(new Error('slow down'), { status: 429 }), { state: 'succeeded' }];
+    const job = await waitForJob(9, { getJob: async () => { const a = answers.shift(); if (a instanceof Error) throw a; return a; }, sleep: async () => {} });
+    expect(job.state).toBe('succeeded');
+  });
+  it('asks less often as a job runs on', async () => {
+    const waits = [];
+    let n = 0;
+    await waitForJob(9, { getJob: async () => ({ state: ++n < 40 ? 'running' : 'succeeded' }), sleep: async (ms) => waits.push(ms) });
+    expect(waits.slice(0, 10).every((ms) => ms === 1000)).toBe(true);
+    expect(waits.at(-1)).toBe(10000);
+  });
+});
+
 describe('launcher menu', () => {
   const types = [
     { type: 'import', fields: [{ name: 'upload' }, { name: 'path' }] },

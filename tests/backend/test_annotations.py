@@ -286,3 +286,14 @@ def test_a_comment_that_a_spreadsheet_would_run_is_exported_as_text_and_imports_
     )
     assert response.status_code == 201, response.json()
     assert EffortAnnotation.objects.get().comment == evil
+
+
+@pytest.mark.parametrize(
+    "text", ["=1+1", "'=1+1", "'-)", " =HYPERLINK(1)", "-", "'plain", "plain", "''=a", "@x", ""]
+)
+def test_csv_cells_round_trip_whatever_was_typed(text):
+    from common.csvsafe import cell, read_cell
+
+    assert read_cell(cell(text)) == text
+    written = cell(text)
+    assert not written.lstrip(" ").startswith(("=", "+", "-", "@"))  # never a formula

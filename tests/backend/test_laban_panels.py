@@ -135,3 +135,16 @@ def test_only_laban_experts_sit_on_a_panel(take, researcher):
     )
     error = assert_error_shape(response, 400)
     assert "vic" in error["fields"]["experts"][0] and "Laban experts" in error["message"]
+
+
+def test_a_take_whose_closed_panel_made_nothing_on_it_can_still_be_deleted(take, researcher):
+    """The guard looked at any closed panel and any annotation: a take with only open-panel
+    or panel-less annotations could not be deleted, while frozen ones moved off a panel's
+    take list were not protected."""
+    ann = expert_client("ann")
+    closed = open_panel(researcher, take, ["ann"], name="empty")
+    assert researcher.post(f"/api/panels/{closed}/close/").status_code == 200
+    other = expert_client("bob")  # not on the closed panel: annotates freely
+    assert other.post("/api/annotations/", span(take, weight=0.3)).status_code == 201
+    assert ann.get("/api/annotations/").status_code == 200
+    assert researcher.delete(f"/api/takes/{take.pk}/").status_code == 204

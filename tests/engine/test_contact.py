@@ -367,3 +367,32 @@ def test_band_gain_and_band_mix_keep_a_walk_s_planted_feet(motion_data_dir: Path
     on_a = style.band_mix(a, b, [0.0, 0.0, 0.0], path=path, feet="contact", timing="a")
     assert on_a.n_frames == a.n_frames
     assert np.median(planted_report(on_a, legs, planted, 0.0)[1]) < 2 * own
+
+
+@pytest.mark.data
+def test_a_planted_foot_slows_onto_its_footprint_instead_of_stopping_dead(
+    motion_data_dir: Path,
+) -> None:
+    """dataset-1 walk, band-equalised: with a constant fade-in the foot reached each footprint
+    at the edited take's speed and stopped in one frame (4.5-7.7 cm/frame² at every footfall,
+    against 0.9-3.8 for the free output). The fade continues the correction's rate, so the
+    ankle's acceleration at a footfall stays near the free output's."""
+    from motionlab.laban import style
+
+    paths = data_files(WALK.format("normal"))
+    if not paths:
+        pytest.fail(f"expected the Bandai Namco dataset-1 walks under {motion_data_dir}")
+    a = read_bvh(paths[0])
+    legs = contact.find_legs(a.skeleton)
+    planted = contact.detect_contacts(a, legs)
+    ankles = [g.ankle for g in legs]
+
+    def accel(m: Motion) -> np.ndarray:
+        return np.linalg.norm(np.diff(motion_world_positions(m)[:, ankles], 2, axis=0), axis=-1)
+
+    for gains in ([0.0, 0.0, 0.0], [1.0, 3.0, 3.0]):
+        kept, free = accel(style.band_gain(a, gains)), accel(style.band_gain(a, gains, feet="free"))
+        starts = [(k, s) for k in range(2) for s, _ in contact.runs(planted[:, k]) if s > 1]
+        assert len(starts) >= 8
+        for k, s in starts:
+            assert kept[s - 1, k] <= 2 * free[s - 1, k] + 0.5, (gains, k, s, kept[s - 1, k])

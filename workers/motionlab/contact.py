@@ -26,11 +26,12 @@ returned as it was, bit for bit. Vertical is ``+Y`` (the project's convention).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import distance_transform_edt, gaussian_filter1d, maximum_filter1d
+from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
 from motionlab import rotations as rot
 from motionlab.kinematics import (
@@ -197,16 +198,47 @@ def _arc(x: FloatArray, y: FloatArray) -> FloatArray:
     return np.where(n > 1e-12, q / np.maximum(n, 1e-300), rot.identity(q.shape[:-1]))
 
 
+def _ease(x: FloatArray) -> FloatArray:
+    """Smoothstep on [0, 1]: zero slope at both ends, so a fade changes no velocity."""
+    return x * x * (3.0 - 2.0 * x)
+
+
 def _spread(
-    delta: FloatArray, planted: BoolArray, blend_frames: int
-) -> tuple[FloatArray, FloatArray]:
-    """Each frame's correction and its weight: its own on planted frames, fading linearly to
-    zero over ``blend_frames`` from the nearest planted frame elsewhere."""
-    if not planted.any():
-        return np.zeros_like(delta), np.zeros(delta.shape[0])
-    dist, (idx,) = distance_transform_edt(~planted, return_indices=True)
-    w = np.clip(1.0 - dist / (blend_frames + 1.0), 0.0, 1.0)
-    return delta[idx] * w[:, None], w
+    ankle: FloatArray, goal: FloatArray, planted: BoolArray, blend_frames: int
+) -> FloatArray:
+    """Each frame's ankle correction for one leg: ``goal - ankle`` on planted frames; around
+    each planted run it continues the run's edge correction, value and rate (one-sided
+    difference inside the run), under a smoothstep weight that falls to zero over
+    ``blend_frames`` (fewer where two runs are closer than two fades). With ``w = 1`` and
+    ``w' = 0`` at the edge, position and velocity both meet the run's: the foot slows onto
+    its footprint instead of stopping dead (a jump of 5 cm/frame² at every footfall with a
+    constant fade). Where no correction is needed it is zero everywhere."""
+    T = ankle.shape[0]
+    delta = np.zeros_like(ankle)
+    spans = runs(planted)
+    for s, e in spans:
+        delta[s:e] = goal[s:e] - ankle[s:e]
+    gaps: list[tuple[tuple[int, int] | None, tuple[int, int] | None]] = [
+        (None, spans[0]), *itertools.pairwise(spans), (spans[-1], None)
+    ] if spans else []  # fmt: skip
+    for before, after in gaps:
+        lo = before[1] if before else 0  # first frame of the gap
+        hi = after[0] if after else T  # one past its last frame
+        gap = hi - lo
+        width = min(blend_frames, gap // 2 if (before and after) else gap)
+        if width < 1:
+            continue
+        k = np.arange(1, width + 1)
+        w = _ease(1.0 - k / (width + 1.0))[:, None]
+        if before:
+            s, e = before
+            rate = delta[e - 1] - delta[e - 2] if e - s > 1 else np.zeros(3)
+            delta[lo - 1 + k] += w * (delta[e - 1] + k[:, None] * rate)
+        if after:
+            s, e = after
+            rate = delta[s + 1] - delta[s] if e - s > 1 else np.zeros(3)
+            delta[hi - k] += w * (delta[s] - k[:, None] * rate)
+    return delta
 
 
 def _straight_hinge(
@@ -293,9 +325,10 @@ def lock_feet(
     ankle = pos[:, [g.ankle for g in legs]]
     scale = leg_length(sk, legs)
     tol = 1e-9 * max(scale, 1e-9)
-    delta = np.where(planted[..., None], goals - ankle, 0.0)
-    spread = [_spread(delta[:, k], planted[:, k], blend_frames) for k in range(len(legs))]
-    delta = np.stack([d for d, _ in spread], axis=1)
+    delta = np.stack(
+        [_spread(ankle[:, k], goals[:, k], planted[:, k], blend_frames) for k in range(len(legs))],
+        axis=1,
+    )
     if floor is not None:
         lift = np.maximum(floor - (ankle[..., UP] + delta[..., UP]), 0.0)
         delta[..., UP] += lift
@@ -407,7 +440,7 @@ def plant_like(
             f"the edit has {motion.n_frames} frames and its reference {reference.n_frames}"
         )
     legs = find_legs(motion.skeleton) if legs is None else legs
-    if not legs:
+    if not legs or motion.n_frames == 0:
         T = motion.n_frames
         return lock_feet(motion, legs, np.zeros((T, 0), bool), np.zeros((T, 0, 3)))
     ref = forward_kinematics(

@@ -418,17 +418,30 @@ async function createExaggerated() {
   return ui.createdJob;
 }
 
+let following = null;
+
 async function followCreatedJob(id) {
-  const job = await waitForJob(id, {
-    getJob,
-    onUpdate: (j) => {
-      if (ui.createdJob !== id) return;
-      ui.createdJobState = j;
-      if (j?.state === 'succeeded') ui.createdTake = jobResultTake(j.result);
+  following?.abort(); // a newer job replaces the one followed so far
+  const controller = new AbortController();
+  following = controller;
+  try {
+    return await waitForJob(id, {
+      getJob,
+      signal: controller.signal,
+      onUpdate: (j) => {
+        if (ui.createdJob !== id) return;
+        ui.createdJobState = j;
+        if (j?.state === 'succeeded') ui.createdTake = jobResultTake(j.result);
+        renderKnob();
+      },
+    });
+  } catch (err) {
+    if (ui.createdJob === id) {
+      ui.createError = `Could not follow job #${id}: ${err.message}`;
       renderKnob();
-    },
-  });
-  return job;
+    }
+    return null;
+  }
 }
 
 // ---- wiring ---------------------------------------------------------------------------

@@ -5,7 +5,7 @@ import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../
 import { canAnnotate, canUpload, pageRoles } from '../ui/roles.js';
 import { spineViewUseful } from '../ui/spine.js';
 import { checkUploadFile, describeLimits, formatBytes, nameFromFile, readLimits, uploadErrors, uploadOutcome } from '../ui/upload.js';
-import { jobPageUrl, takeExportUrl } from '../ui/jobs.js';
+import { jobPageUrl, takeExportUrl, waitForJob } from '../ui/jobs.js';
 
 /**
  * Take list page: filterable, sortable, paged table from GET /api/takes/, with a
@@ -282,24 +282,24 @@ function renderUpload() {
 
 async function followImportJob(job) {
   // The job page has the whole story; here only the outcome, so the new take gets a link.
-  for (let i = 0; i < 600; i += 1) {
-    await new Promise((r) => setTimeout(r, 1000));
-    let data;
-    try {
-      data = await getJob(job);
-    } catch {
-      continue;
-    }
+  const update = (data) => {
     if (ui.upload.result?.job !== job) return;
     ui.upload.result = { ...ui.upload.result, state: data.state };
     const ids = Array.isArray(data.result?.takes) ? data.result.takes : [];
     if (data.state === 'succeeded' && ids.length) ui.upload.result.take = String(ids[0]);
     renderUpload();
-    if (!['queued', 'running'].includes(data.state)) {
-      if (data.state === 'succeeded') load();
-      return;
+  };
+  let data = null;
+  try {
+    data = await waitForJob(job, { getJob, onUpdate: update });
+  } catch (err) {
+    if (ui.upload.result?.job === job) {
+      ui.upload.result = { ...ui.upload.result, state: `unknown (${err.message}); see the job page` };
+      renderUpload();
     }
+    return;
   }
+  if (data?.state === 'succeeded' && ui.upload.result?.job === job) load();
 }
 
 async function submitUpload(e) {

@@ -247,9 +247,9 @@ export function jobResultTake(result) {
  * Polls getJob(id) until the job leaves queued/running, calling onUpdate with each answer;
  * resolves the last job. A failed request is retried on the next tick; `signal` stops it.
  */
-export async function waitForJob(id, { getJob, onUpdate = () => {}, intervalMs = 1000, signal, sleep = (ms) => new Promise((r) => setTimeout(r, ms)) } = {}) {
+export async function waitForJob(id, { getJob, onUpdate = () => {}, intervalMs = 1000, maxIntervalMs = 10000, signal, sleep = (ms) => new Promise((r) => setTimeout(r, ms)) } = {}) {
   let last = null;
-  for (;;) {
+  for (let polls = 0; ; polls += 1) {
     if (signal?.aborted) return last;
     try {
       last = await getJob(id, { signal });
@@ -257,7 +257,12 @@ export async function waitForJob(id, { getJob, onUpdate = () => {}, intervalMs =
       if (!isActive(last?.state)) return last;
     } catch (err) {
       if (err?.name === 'AbortError') return last;
+      // A client error other than a timeout or a rate limit will not go away by asking
+      // again (the job was deleted, the session expired): stop, and let the caller say so.
+      const status = Number(err?.status);
+      if (status >= 400 && status < 500 && status !== 408 && status !== 429) throw err;
     }
-    await sleep(intervalMs);
+    // Every second at first; a long job (a large import) is asked less and less often.
+    await sleep(Math.min(maxIntervalMs, intervalMs * 1.25 ** Math.max(0, polls - 10)));
   }
 }

@@ -353,14 +353,38 @@ def _plant_feet(
         for s, e in pieces:
             pl, ph = feet.ankles_low[lo[s:e], k], feet.ankles_high[hi[s:e], k]
             hl, hh = feet.hips_low[lo[s:e], k], feet.hips_high[hi[s:e], k]
-            # Where the inputs stand relative to the hip, about the output's own hip.
-            g = hips[s:e, k].mean(axis=0) + (1 - a) * (pl - hl.mean(0)) + a * (ph - hh.mean(0))
+            # Where the inputs stand relative to the hip, turned from each input's facing to
+            # the output's (an extrapolated output may face elsewhere), about the output's hip.
+            out_yaw = _facing(hips[s:e])
+            rel_low = _turn(pl - hl.mean(0), out_yaw - _facing(feet.hips_low[lo[s:e]]))
+            rel_high = _turn(ph - hh.mean(0), out_yaw - _facing(feet.hips_high[hi[s:e]]))
+            g = hips[s:e, k].mean(axis=0) + (1 - a) * rel_low + a * rel_high
             g[:, contact.UP] = (1 - a) * pl[:, contact.UP] + a * ph[:, contact.UP]
             goals[s:e, k] = g
     blend = max(round(contact.BLEND_SECONDS / motion.frame_time), 1)
     return contact.lock_feet(
         motion, feet.legs, planted, goals, blend_frames=blend, world=world, floor=feet.floor
     )
+
+
+def _facing(hips: FloatArray) -> float:
+    """The mean heading (radians about the vertical) of the line between the two hip joints
+    over some frames ``(n, 2, 3)``; 0 without two legs. Measured as ``atan2(z, x)`` of the
+    left-to-right hip line, so turning a vector by the difference of two headings carries
+    it from one body's facing to the other's."""
+    if hips.shape[1] < 2:
+        return 0.0
+    line = hips[:, 0] - hips[:, 1]
+    return float(np.arctan2(line[:, 2].mean(), line[:, 0].mean()))
+
+
+def _turn(v: FloatArray, angle: float) -> FloatArray:
+    """Vectors ``(..., 3)`` turned by ``angle`` about the vertical, raising ``atan2(z, x)``."""
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.array(v, dtype=np.float64, copy=True)
+    out[..., 0] = c * v[..., 0] - s * v[..., 2]
+    out[..., 2] = s * v[..., 0] + c * v[..., 2]
+    return out
 
 
 def _travel_joints(low: Motion, high: Motion) -> list[int]:
