@@ -49,9 +49,11 @@ describe('dashboard plots', () => {
     expect(p.x_ticks).toEqual(['05-01', '05-02', '05-03', '05-04']);
     expect(p.series.map((s) => s.name)).toEqual(['succeeded', 'failed', 'weird']);
     expect(p.series[0].y).toEqual([3, 0, 1, 0]);
-    expect(p.y_range).toEqual([0, 5]); // whole jobs: ticks 0..5, not 0.2, 0.4 ...
-    const { step } = niceTicks(...normalisePlot(p).yDomain, 5);
-    expect(Number.isInteger(step)).toBe(true);
+    expect(p.y_range).toEqual([0, 5]); // whole jobs: ticks 0..5, not 0.5, 1.0 ...
+    const quiet = jobsPerDayPlot([{ day: '2024-05-01', state: 'succeeded', n: 3 }], { today: '2024-05-02', days: 2 });
+    const domain = normalisePlot(quiet).yDomain;
+    expect(domain).toEqual([0, 5]);
+    expect(Number.isInteger(niceTicks(...domain, 5).step)).toBe(true);
     expect(p.series[1].y).toEqual([2, 0, 0, 0]);
     const n = normalisePlot(p);
     expect(n.stacked).toBe(true);

@@ -372,6 +372,8 @@ export function normalisePlot(raw, index = 0) {
       }
       extentOf([...up, ...down], ye);
     }
+    // A y_range widens the axis to at least that range (bars never clip).
+    if (Array.isArray(p.y_range)) extentOf(p.y_range.map(Number).filter(Number.isFinite), ye);
     const [lo, hi] = safeDomain(ye);
     out.yDomain = niceDomain(lo, hi);
     out.empty = values.length === 0 || out.series.length === 0;
