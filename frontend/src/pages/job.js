@@ -191,8 +191,9 @@ function renderHeader() {
   $('job-state').replaceChildren(stateBadge(job.state));
 
   const actions = [];
-  if (canCancel(job)) actions.push(el('button', { type: 'button', class: 'btn btn-danger', id: 'btn-cancel', disabled: ui.busy, text: 'Cancel job', onclick: () => act('cancel') }));
-  if (canRetry(job)) actions.push(el('button', { type: 'button', class: 'btn btn-primary', id: 'btn-retry', disabled: ui.busy, text: 'Retry', onclick: () => act('retry') }));
+  const mayAct = canRunJobs(pageRoles() ?? ['admin']); // viewers and experts cannot cancel or retry
+  if (mayAct && canCancel(job)) actions.push(el('button', { type: 'button', class: 'btn btn-danger', id: 'btn-cancel', disabled: ui.busy, text: 'Cancel job', onclick: () => act('cancel') }));
+  if (mayAct && canRetry(job)) actions.push(el('button', { type: 'button', class: 'btn btn-primary', id: 'btn-retry', disabled: ui.busy, text: 'Retry', onclick: () => act('retry') }));
   if (canRunJobs(pageRoles() ?? ['admin'])) actions.push(el('a', { class: 'btn', href: `/jobs/new/${paramsToQuery(job.type, job.params)}`, title: 'Open the launcher with these parameters', text: 'Run again…' }));
   $('job-actions').replaceChildren(...actions);
 

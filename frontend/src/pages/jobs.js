@@ -105,13 +105,17 @@ async function act(job, kind) {
   }
 }
 
+// Viewers and Laban experts cannot cancel or retry jobs (the API refuses them): no buttons.
+const roles = pageRoles();
+const mayAct = roles === null || canRunJobs(roles);
+
 function actionButtons(job) {
   const busy = ui.busy.has(job.id);
   return el(
     'div',
     { class: 'row-actions' },
-    canCancel(job) ? el('button', { type: 'button', class: 'btn btn-small btn-danger', disabled: busy, dataset: { action: 'cancel' }, text: 'Cancel', onclick: () => act(job, 'cancel') }) : null,
-    canRetry(job) ? el('button', { type: 'button', class: 'btn btn-small', disabled: busy, dataset: { action: 'retry' }, text: 'Retry', onclick: () => act(job, 'retry') }) : null,
+    mayAct && canCancel(job) ? el('button', { type: 'button', class: 'btn btn-small btn-danger', disabled: busy, dataset: { action: 'cancel' }, text: 'Cancel', onclick: () => act(job, 'cancel') }) : null,
+    mayAct && canRetry(job) ? el('button', { type: 'button', class: 'btn btn-small', disabled: busy, dataset: { action: 'retry' }, text: 'Retry', onclick: () => act(job, 'retry') }) : null,
   );
 }
 
