@@ -317,7 +317,12 @@ _PENDING_DIRS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar
 def atomic_takes() -> Iterator[None]:
     """A transaction for several takes at once (a generated family): if it rolls back, at
     its end or at commit (SQLite and PostgreSQL check foreign keys then), the folders of
-    the takes created inside it are removed too, so no file outlives its row."""
+    the takes created inside it are removed too, so no file outlives its row.
+
+    Use it as the outermost transaction (nested in another ``atomic_takes`` is fine: the
+    outer one takes over the folders). Inside a plain ``transaction.atomic()`` the real
+    commit happens outside it, where a rollback cannot be seen, so the guarantee holds
+    only for failures inside the block."""
     created: list[str] = []
     parent = _PENDING_DIRS.get()
     token = _PENDING_DIRS.set(created)

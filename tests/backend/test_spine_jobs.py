@@ -446,8 +446,10 @@ def test_spine_reconstruct_puts_a_learned_spine_into_a_rigid_take(researcher, sp
         assert job.state == "succeeded", job.error
         res = job.result
         assert set(res) == {
-            "take", "model", "source_take", "frames", "jitter", "jitter_pelvis_frame", "rig"
+            "take", "model", "source_take", "frames", "jitter", "jitter_pelvis_frame", "rig",
+            "units",
         }  # fmt: skip
+        assert "mm²/frame²" in res["units"]
         assert res["model"] == spine_model.pk and res["source_take"] == target.pk
         assert res["frames"] == target.frame_count
         assert {"none", "ukf", "smoother"} <= set(res["jitter"])

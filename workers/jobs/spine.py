@@ -316,6 +316,13 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
         "jitter": jit["world"],
         "jitter_pelvis_frame": jit["pelvis"],
         "rig": rig,
+        "units": (
+            "jitter: mean squared second difference of the spine's control points per frame, "
+            "in mm²/frame² when the model was trained on metres (C3D captures), else in the "
+            "training units² x 10⁶; as the viewer shows them (world) and with the pelvis's own "
+            "motion removed (pelvis frame, where the filters act); none = per-frame learner "
+            "output, ukf = causal unscented Kalman filter, smoother = zero-phase low-pass"
+        ),
     }
 
 

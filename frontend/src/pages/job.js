@@ -1,5 +1,5 @@
 import '../styles/job.css';
-import { cancelJob, getJob, getJobPlots, getTake, listJobTypes, retryJob } from '../api/index.js';
+import { cancelJob, getJob, getJobPlots, getTake, listJobTypes, listModels, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
 import { badge, el } from '../ui/dom.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
@@ -44,6 +44,7 @@ const ui = {
   job: null,
   types: [],
   takes: new Map(), // id -> take | {error}
+  models: new Map(), // id -> trained model (name, algorithm)
   plots: [],
   cards: [],
   plotsRendered: 0,
@@ -63,6 +64,14 @@ let pollTimer = null;
 
 const isTakeKey = (key) => /(^|_)take$/.test(key);
 const isTakesKey = (key) => /(^|_)takes$/.test(key);
+const isModelKey = (key) => key === 'model' || fieldKind(key) === 'model';
+
+/** "#1 spine (final)" for a trained model id, or "#1" until the registry has answered. */
+function modelRef(id) {
+  const m = ui.models.get(Number(id));
+  const label = m ? `${m.name || m.algorithm}${m.name && m.algorithm && !m.name.includes(m.algorithm) ? ` (${m.algorithm})` : ''}` : '';
+  return el('span', { class: 'take-ref', title: 'trained model (see the dashboard\'s model registry)' }, el('span', { class: 'take-ref-id', text: `#${id}` }), label ? ` ${label}` : '');
+}
 
 function fieldKind(name) {
   const type = ui.types.find((t) => t.type === ui.job?.type);
@@ -147,6 +156,7 @@ function valueView(value, key = '', { classes, depth = 0 } = {}) {
   if (kind === 'empty') return el('span', { class: 'muted', text: Array.isArray(value) ? '[ ]' : '—' });
   if (kind === 'scalar') {
     if (typeof value === 'number' && (isTakeKey(key) || fieldKind(key) === 'take')) return takeLink(value);
+    if (typeof value === 'number' && isModelKey(key)) return modelRef(value);
     if (typeof value === 'number') return el('span', { class: 'num-value', text: formatNumber(value) });
     if (typeof value === 'boolean') return el('span', { class: `bool bool-${value}`, text: value ? 'yes' : 'no' });
     return el('span', { text: String(value) });
@@ -629,6 +639,12 @@ function main() {
       if (ui.job) renderAll();
     })
     .catch(() => {});
+  listModels({ page_size: 500 })
+    .then((page) => {
+      for (const m of page?.results ?? []) ui.models.set(Number(m.id), m);
+      if (ui.job) renderAll();
+    })
+    .catch(() => {}); // the ids still show
   poll();
 }
 
