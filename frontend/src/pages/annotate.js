@@ -556,7 +556,7 @@ function renderTimeline() {
     root,
     head,
     el('div', { class: 'tl-body', id: 'tl-body' }, ...rows, el('div', { class: 'tl-playhead', id: 'tl-playhead' })),
-    othersHidden ? el('p', { class: 'tl-note muted', text: 'Only your own annotations are shown: other annotators’ stay hidden while a panel is open (blind annotation).' }) : null,
+    othersHidden ? el('p', { class: 'tl-note muted', text: 'Only your own annotations are shown: nobody else has annotated this take yet, or a panel you sit on is open and keeps the others’ hidden (blind annotation).' }) : null,
   );
   updatePlayhead();
 }
