@@ -301,7 +301,10 @@ def _check_band_length(takes: dict[str, Take]) -> None:
     """Frequency bands need two frames at least (one frame is its own low-pass band)."""
     for name, take in takes.items():
         if take.frame_count < 2:
-            message = f"take {take.pk} has 1 frame; frequency bands need 2 frames at least"
+            message = (
+                f"take {take.pk} has {take.frame_count} frame; frequency bands need 2 frames "
+                "at least"
+            )
             raise serializers.ValidationError({name: message})
 
 

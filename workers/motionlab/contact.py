@@ -50,8 +50,10 @@ __all__ = [
     "CONTACT_SPEED",
     "MAX_DROP",
     "Leg",
+    "clean_legs",
     "detect_contacts",
     "find_legs",
+    "frames_for",
     "leg_length",
     "lock_feet",
     "no_correction",
@@ -158,6 +160,23 @@ def clean(mask: BoolArray, min_frames: int) -> BoolArray:
     return out
 
 
+def frames_for(seconds: float, frame_time: float) -> int:
+    """How many frames (at least one) ``seconds`` last at ``frame_time``."""
+    return max(round(seconds / frame_time), 1)
+
+
+def clean_legs(
+    mask: BoolArray, frame_time: float, min_seconds: float = CONTACT_MIN_SECONDS
+) -> BoolArray:
+    """:func:`clean` on each leg's column of a ``(T, L)`` planted mask, runs and gaps shorter
+    than ``min_seconds`` removed."""
+    k = frames_for(min_seconds, frame_time)
+    out = np.asarray(mask, dtype=bool).copy()
+    for i in range(out.shape[1]):
+        out[:, i] = clean(out[:, i], k)
+    return out
+
+
 def detect_contacts(
     motion: Motion,
     legs: list[Leg],
@@ -185,8 +204,7 @@ def detect_contacts(
     floor = np.percentile(h, 5)
     v = np.linalg.norm(np.gradient(ankles, motion.frame_time, axis=0), axis=-1)
     planted = (h - floor < height * scale) & (v < speed * scale)
-    k = max(round(min_seconds / motion.frame_time), 1)
-    return np.stack([clean(planted[:, i], k) for i in range(len(legs))], axis=1)
+    return clean_legs(planted, motion.frame_time, min_seconds)
 
 
 def _arc(x: FloatArray, y: FloatArray) -> FloatArray:
@@ -441,14 +459,13 @@ def plant_like(
         )
     legs = find_legs(motion.skeleton) if legs is None else legs
     if not legs or motion.n_frames == 0:
-        T = motion.n_frames
-        return lock_feet(motion, legs, np.zeros((T, 0), bool), np.zeros((T, 0, 3)))
+        return motion, no_correction()
     ref = forward_kinematics(
         reference.skeleton.parents, reference.rotations, reference.translations
     )
     if planted is None:
         planted = detect_contacts(reference, legs, positions=ref[0])
     goals = ref[0][:, [g.ankle for g in legs]]
-    blend = max(round(BLEND_SECONDS / motion.frame_time), 1)
+    blend = frames_for(BLEND_SECONDS, motion.frame_time)
     floor = float(goals[..., UP].min())
     return lock_feet(motion, legs, planted, goals, blend_frames=blend, floor=floor)

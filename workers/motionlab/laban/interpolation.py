@@ -63,8 +63,11 @@ Steps, each a documented choice:
    planted on the output frames where *both* inputs plant it (at the path step the frame
    stands for). Its goal there: the height ``(1 - a) h_low + a h_high`` with ``a`` the alpha
    clamped to ``[0, 1]`` (both takes stand on one floor, so no extrapolated height), and on the
-   ground plane the output's own mean position over the planted run plus the inputs' small
-   movements within it, blended with the same ``a``. Two-bone IK puts the ankle there,
+   ground plane the output's own hip (its mean over the planted run) plus where the inputs
+   stand relative to their hips, each turned from its own facing to the output's, blended
+   with the same ``a`` (the output's own mean foot position inherits the extrapolated legs'
+   error, and a world-frame offset would depend on which way each take faces). Two-bone IK
+   puts the ankle there,
    lowering the body where a leg cannot reach. No ankle, planted or swinging, goes below the
    lowest ankle of either input (a tired vs active run's swing foot dipped 25 cm under it at
    ``alpha = -2``): the same IK lifts it there. Wherever the output already is an input
@@ -93,6 +96,7 @@ __all__ = [
     "align_takes",
     "blend_durations",
     "check_compatible",
+    "check_feet",
     "collapse",
     "interpolate",
     "interpolate_aligned",
@@ -102,6 +106,13 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 Timing = Literal["low", "high", "blend", "aligned"]
 Feet = Literal["contact", "free"]
+
+
+def check_feet(feet: str) -> None:
+    """A ``feet`` argument is ``"contact"`` or ``"free"`` (ValueError otherwise)."""
+    if feet not in ("contact", "free"):
+        raise ValueError(f"feet must be 'contact' or 'free'; got {feet!r}")
+
 
 #: The range 7.5 explored, ``alpha = -2 ... 2``.
 ALPHA_RANGE = (-2.0, 2.0)
@@ -326,11 +337,7 @@ def _plant_feet(
 ) -> tuple[Motion, dict[str, float | int]]:
     """Keep the feet both inputs plant where the inputs plant them (step 5)."""
     lo, hi = path[steps, 0], path[steps, 1]
-    min_frames = max(round(contact.CONTACT_MIN_SECONDS / motion.frame_time), 1)
-    planted = feet.planted_low[lo] & feet.planted_high[hi]
-    planted = np.stack(
-        [contact.clean(planted[:, k], min_frames) for k in range(len(feet.legs))], axis=1
-    )
+    planted = contact.clean_legs(feet.planted_low[lo] & feet.planted_high[hi], motion.frame_time)
     world = forward_kinematics(motion.skeleton.parents, motion.rotations, motion.translations)
     ankles = world[0][:, [g.ankle for g in feet.legs]]
     hips = world[0][:, [g.hip for g in feet.legs]]
@@ -361,7 +368,7 @@ def _plant_feet(
             g = hips[s:e, k].mean(axis=0) + (1 - a) * rel_low + a * rel_high
             g[:, contact.UP] = (1 - a) * pl[:, contact.UP] + a * ph[:, contact.UP]
             goals[s:e, k] = g
-    blend = max(round(contact.BLEND_SECONDS / motion.frame_time), 1)
+    blend = contact.frames_for(contact.BLEND_SECONDS, motion.frame_time)
     return contact.lock_feet(
         motion, feet.legs, planted, goals, blend_frames=blend, world=world, floor=feet.floor
     )
@@ -552,8 +559,7 @@ def interpolate(
         raise ValueError(f"min_duration_fraction must be in (0, 1]; got {min_duration_fraction}")
     if timing not in ("low", "high", "blend", "aligned"):
         raise ValueError(f"timing must be 'low', 'high', 'blend' or 'aligned'; got {timing!r}")
-    if feet not in ("contact", "free"):
-        raise ValueError(f"feet must be 'contact' or 'free'; got {feet!r}")
+    check_feet(feet)
     if alignment is None:
         alignment = align_takes(low, high, window=window)
     elif alignment.low is not low or alignment.high is not high:

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from motionlab import contact, rotations
 from motionlab.kinematics import Motion, Skeleton
-from motionlab.laban.interpolation import Feet, check_compatible, collapse
+from motionlab.laban.interpolation import Feet, check_compatible, check_feet, collapse
 from motionlab.signal import bands as sbands
 from motionlab.signal import dtw as sdtw
 from motionlab.signal import timenorm
@@ -182,7 +182,7 @@ def band_gain(
     take's 2.4). ``"free"`` leaves the equalised angles alone. ``feet_report`` receives the
     planting's report (:func:`motionlab.contact.lock_feet`).
     """
-    _check_feet(feet)
+    check_feet(feet)
     m = _check_motion(motion)
     mb = band_decompose(m, joints, levels)
     g = _pad_per_band(gains, mb.n_bands, "gains")
@@ -193,11 +193,6 @@ def band_gain(
     )
     out = Motion(m.skeleton, m.frame_time, q, m.translations.copy())
     return _feet(out, m, None, feet, feet_report)
-
-
-def _check_feet(feet: str) -> None:
-    if feet not in ("contact", "free"):
-        raise ValueError(f"feet must be 'contact' or 'free'; got {feet!r}")
 
 
 def _feet(
@@ -255,7 +250,7 @@ def band_mix(
     formula as it is, so that every band from ``b`` gives ``b``'s angles exactly; with
     ``"contact"`` only every band from ``a`` is still exact.
     """
-    _check_feet(feet)
+    check_feet(feet)
     check_compatible(_check_motion(a, "a"), _check_motion(b, "b"), ("a", "b"))
     if timing not in ("aligned", "a"):
         raise ValueError(f"timing must be 'aligned' or 'a'; got {timing!r}")
@@ -296,11 +291,7 @@ def band_mix(
         both, reference = both[first], a
     else:
         reference = Motion(a.skeleton, a.frame_time, a.rotations[path[:, 0]], t)
-    k = max(round(contact.CONTACT_MIN_SECONDS / a.frame_time), 1)
-    planted = np.zeros((out.n_frames, 0), dtype=bool)
-    if legs:
-        planted = np.stack([contact.clean(both[:, i], k) for i in range(len(legs))], axis=1)
-    return _feet(out, reference, planted, feet, feet_report)
+    return _feet(out, reference, contact.clean_legs(both, a.frame_time), feet, feet_report)
 
 
 @dataclass(frozen=True, eq=False)
