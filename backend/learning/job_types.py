@@ -765,11 +765,6 @@ class SpineExaggerateParams(serializers.Serializer):
         return _check_c(value)
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
-        if attrs.get("rig") == "source" and attrs.get("limbs"):
-            raise serializers.ValidationError(
-                {"rig": "limb exaggeration is carried by the standard rig only: use rig "
-                        "'standard' with limbs, or rig 'source' without"}
-            )  # fmt: skip
         if attrs.get("rig") == "source":
             take = attrs["take"]
             rigid = (take.provenance or {}).get("rigid_take")

@@ -646,11 +646,30 @@ def test_the_neutral_knob_on_a_bvh_spine_returns_the_source_on_its_own_rig(resea
     assert_allclose(motion_world_positions(out), motion_world_positions(src), atol=1e-3)
 
 
+def test_limbs_ride_the_own_rig_too(researcher):
+    """limbs with rig "source": the take keeps its own joints, its trunk is the limb-free
+    result's and its limbs swing as on the standard rig (the neutral knob is the take)."""
+    take = make_rigid_cmu_take(seconds=2.0, seed=3, style=1.0)
+    runs = {}
+    for c, limbs in ((0.5, True), (1.5, False), (1.5, True)):
+        job = run_job_now("spine_exaggerate", {"take": take.pk, "c": c, "rig": "source",
+                                               "limbs": limbs})  # fmt: skip
+        assert job.state == "succeeded", job.error
+        assert job.result["rig"] == "source" and job.result["limbs"] is limbs
+        runs[(c, limbs)] = motion_services.load_motion(Take.objects.get(pk=job.result["take"]))
+    src = motion_services.load_motion(take)
+    names = src.skeleton.names
+    assert all(m.skeleton.names == names for m in runs.values())
+    assert_allclose(motion_world_positions(runs[(0.5, True)]), motion_world_positions(src),
+                    atol=1e-3)  # fmt: skip
+    plain, limbs = (motion_world_positions(runs[(1.5, k)]) for k in (False, True))
+    trunk = [names.index(n) for n in ("Spine1", "Head")]
+    assert_allclose(limbs[:, trunk], plain[:, trunk], atol=1e-9)
+    assert np.abs(limbs - plain).max() > 1e-2
+
+
 def test_source_rig_refusals_are_400s(researcher, spine_model):
     take = make_deformable_take()
-    r = post(researcher, "spine_exaggerate", {"take": take.pk, "c": 1.0, "rig": "source",
-                                               "limbs": True})  # fmt: skip
-    assert "rig" in str(assert_error_shape(r, 400)["fields"])
     r = post(researcher, "spine_reconstruct", {"model": spine_model.pk, "take": take.pk,
                                                 "rig": "sideways"})  # fmt: skip
     assert "rig" in str(assert_error_shape(r, 400)["fields"])

@@ -602,13 +602,13 @@ def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
     branches from; the neck joints between thorax and head by
     ``d_thorax + f (d_head - d_thorax)``. Those spine and neck joints get position
     channels (BVH allows them on any joint), so their segments lengthen and shorten; arms and
-    head hang from them with their own rotations. Limb exaggeration (``data.limbs``) lives on
-    the standard joints only and is refused here.
+    head hang from them with their own rotations. With limb exaggeration (``data.limbs``)
+    each limb joint the standard body maps to (clavicles to feet) turns in the world as the
+    standard limb does, ``G'[m] = D_j G[m]`` with ``D_j = G_exaggerated[j] G_rigid[j]*`` (the
+    standard body takes its joints' world rotations from the rig, so ``D_j`` is the turn the
+    knob gave that segment), and the joints between them (twist bones, fingers, toes) keep
+    their local rotations and follow.
     """
-    if data.limbs:
-        raise ValueError(
-            "limb exaggeration is carried by the standard rig only; use rig 'standard'"
-        )
     if source.n_frames != data.n_frames:
         raise ValueError(f"the source has {source.n_frames} frames, the spine {data.n_frames}")
     sk = source.skeleton
@@ -653,7 +653,34 @@ def deformable_on_rig(data: SpineData, source: Motion) -> Motion:
         names=sk.names, parents=sk.parents, offsets=sk.offsets, channels=channels,
         end_sites=sk.end_sites, end_site_parents=sk.end_site_parents,
     )  # fmt: skip
-    return Motion(skeleton, source.frame_time, source.rotations, trans)
+    local = _limbs_on_rig(data, source, table, wrot) if data.limbs else source.rotations
+    return Motion(skeleton, source.frame_time, local, trans)
+
+
+def _limbs_on_rig(
+    data: SpineData, source: Motion, table: dict[str, str], world: FloatArray
+) -> FloatArray:
+    """The source's local rotations with its limbs turned as the exaggerated standard limbs
+    (:func:`deformable_on_rig`); ``world`` holds the source's world rotations."""
+    _, w_rigid = _world(data.rigid)
+    _, w_exag = _world(data.body())
+    sk = source.skeleton
+    turns = {
+        sk.index(table[STANDARD_JOINTS[j]]):
+            rot.multiply(w_exag[:, j], rot.conjugate(w_rigid[:, j]))
+        for j in LIMB_JOINTS
+    }  # fmt: skip
+    new_world = world.copy()
+    local = source.rotations.copy()
+    for j in range(sk.n_joints):  # parents come before their children
+        p = int(sk.parents[j])
+        if j in turns:  # a limb joint: its world turn, as a local rotation under its parent
+            new_world[:, j] = rot.multiply(turns[j], world[:, j])
+            parent = new_world[:, p] if p >= 0 else rot.IDENTITY
+            local[:, j] = rot.multiply(rot.conjugate(parent), new_world[:, j])
+        elif p >= 0:  # any other joint keeps its local rotation and follows its parent
+            new_world[:, j] = rot.multiply(new_world[:, p], source.rotations[:, j])
+    return rot.normalize(local)
 
 
 # ---------------------------------------------------------------------------- learners
