@@ -26,16 +26,21 @@ FILES = {
 }  # fmt: skip
 
 
+def _first_seconds(pattern: str, motion_data_dir) -> Motion:
+    """The first 240 frames of the first file matching ``pattern``."""
+    files = data_files(pattern)
+    if not files:
+        pytest.fail(f"no {pattern} under {motion_data_dir}")
+    full = read_bvh(files[0])
+    return Motion(full.skeleton, full.frame_time, full.rotations[:240], full.translations[:240])
+
+
 @pytest.mark.parametrize("rig", sorted(FILES))
 def test_the_spine_rides_a_real_rig_neutral_exactly_and_exaggerated_on_the_trunk_only(
     rig: str, motion_data_dir
 ) -> None:
     pattern, thorax, head, legs = FILES[rig]
-    files = data_files(pattern)
-    if not files:
-        pytest.fail(f"no {pattern} under {motion_data_dir}")
-    full = read_bvh(files[0])
-    m = Motion(full.skeleton, full.frame_time, full.rotations[:240], full.translations[:240])
+    m = _first_seconds(pattern, motion_data_dir)
     data = pipeline.spine_data_from_bvh(m)
     p0, w0 = forward_kinematics(m.skeleton.parents, m.rotations, m.translations)
     neutral = pipeline.deformable_on_rig(data, m)
@@ -67,11 +72,7 @@ def test_limb_exaggeration_rides_a_real_rig_as_it_turns_the_standard_limbs(
     between (twist bones, fingers) follow with their own local rotations, the trunk is the
     limb-free result, and the neutral knob still returns the take."""
     pattern, thorax, head, _ = FILES[rig]
-    files = data_files(pattern)
-    if not files:
-        pytest.fail(f"no {pattern} under {motion_data_dir}")
-    full = read_bvh(files[0])
-    m = Motion(full.skeleton, full.frame_time, full.rotations[:240], full.translations[:240])
+    m = _first_seconds(pattern, motion_data_dir)
     data = pipeline.spine_data_from_bvh(m)
     names = m.skeleton.names
     p0, _ = forward_kinematics(m.skeleton.parents, m.rotations, m.translations)
