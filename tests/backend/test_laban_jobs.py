@@ -241,7 +241,7 @@ def test_band_gain_of_one_reproduces_the_take(researcher):
     # Feet are planted by default; with gains of 1 there is nothing to correct.
     assert {k: v for k, v in job.result["feet"].items() if k != "units"} == {
         "mode": "contact", "note": None, "frames": 0, "max_correction": 0.0, "max_lift": 0.0,
-        "max_drop": 0.0, "max_residual": 0.0,
+        "max_drop": 0.0, "max_residual": 0.0, "max_toe_lift": 0.0,
     }  # fmt: skip
     assert out.provenance["feet"] == "contact"
     plots = {p["id"]: p for p in researcher.get(f"/api/jobs/{job.pk}/plots/").json()["plots"]}
@@ -327,7 +327,7 @@ def test_interpolate_plants_the_feet_by_default_and_reports_it(researcher):
     assert [r["alpha"] for r in feet["per_alpha"]] == [0.0, 2.0]
     assert feet["per_alpha"][0] == {
         "alpha": 0.0, "frames": 0, "max_correction": 0.0, "max_lift": 0.0, "max_residual": 0.0,
-        "max_drop": 0.0,
+        "max_drop": 0.0, "max_toe_lift": 0.0,
     }  # fmt: skip
     generated = Take.objects.get(pk=job.result["takes"][1])
     assert generated.provenance["feet"] == "contact"

@@ -252,6 +252,74 @@ def test_an_extrapolated_run_keeps_its_swing_feet_above_the_floor(motion_data_di
             assert report[2]["frames"] == 0
 
 
+@pytest.mark.data
+@pytest.mark.parametrize("movement", ["run", "dash"])
+def test_extrapolated_toes_stay_on_or_above_the_inputs_lowest_toe(
+    movement: str, motion_data_dir: Path
+) -> None:
+    """dataset-1 tired (low) vs active (high): the extrapolated feet pitched the toe joints
+    3-4 cm under the inputs' lowest toe; the foot now turns about the ankle to keep the toe on
+    it, and alpha 0 on the low clock is left as the plain slerp gives it."""
+    paths = [data_files(f"bandai-namco-motiondataset-1/data/dataset-1_{movement}_{s}_001.bvh")
+             for s in ("tired", "active")]  # fmt: skip
+    if not all(paths):
+        pytest.fail(f"expected the Bandai Namco dataset-1 {movement} takes under {motion_data_dir}")
+    low, high = (read_bvh(p[0]) for p in paths)
+    legs = contact.find_legs(low.skeleton)
+    assert all(g.toe is not None for g in legs)
+    floor = contact.toe_floor([low, high], legs)
+    assert floor is not None
+
+    def lowest_toe(m: Motion) -> float:
+        return float(contact.toe_positions(legs, *world(m))[..., 1].min())
+
+    al = align_takes(low, high)
+    alphas = [-2.0, -1.0, 2.0]
+    free = interpolate(low, high, alphas, timing="blend", alignment=al, feet="free")
+    report: list[dict] = []
+    kept = interpolate(low, high, alphas, timing="blend", alignment=al, feet_report=report)
+    assert min(lowest_toe(f) for f in free) < floor - 3.0  # the defect
+    for k, r in zip(kept, report, strict=True):
+        assert lowest_toe(k) > floor - 1e-6
+        assert r["max_toe_lift"] >= 0.0
+    assert max(r["max_toe_lift"] for r in report) > 1.0
+    zero, zero_free = (interpolate(low, high, 0.0, timing="low", alignment=al, feet=f)[0]
+                       for f in ("contact", "free"))  # fmt: skip
+    assert_array_equal(zero.rotations, zero_free.rotations)  # alpha 0 is the low take
+
+
+def test_lifting_a_toe_turns_only_the_foot_and_puts_the_toe_on_the_floor(walk) -> None:
+    """SYNTHETIC: the synthetic figure's feet pitched 40 degrees toes-down. The toe comes up to
+    the floor exactly; ankles, the rest of the body and every other local rotation stay."""
+    legs = contact.find_legs(walk.skeleton)
+    assert all(g.toe is not None for g in legs)
+    m = Motion(walk.skeleton, walk.frame_time, walk.rotations[:30].copy(), walk.translations[:30])
+    pos, wrot = world(m)
+    floor = float(contact.toe_positions(legs, pos, wrot)[..., 1].min())
+    pitched = m.rotations.copy()
+    for g in legs:
+        pitched[:, g.ankle] = rot.multiply(pitched[:, g.ankle],
+                                           rot.from_axis_angle([1.0, 0.0, 0.0], 0.7))  # fmt: skip
+    dipped = Motion(m.skeleton, m.frame_time, pitched, m.translations)
+    p_dip, w_dip = world(dipped)
+    toes = contact.toe_positions(legs, p_dip, w_dip)[..., 1]
+    assert toes.min() < floor - 1e-3  # the pitch sent a toe under the floor
+    out, lifted = contact.lift_toes(dipped, legs, floor)
+    assert_allclose(lifted, floor - toes.min())
+    p_out, w_out = world(out)
+    after = contact.toe_positions(legs, p_out, w_out)[..., 1]
+    assert after.min() > floor - 1e-9
+    under = toes < floor
+    assert_allclose(after[under], floor, atol=1e-9)  # lifted exactly onto it, no higher
+    assert_allclose(after[~under], toes[~under], atol=1e-12)
+    ankles = [g.ankle for g in legs]
+    assert_allclose(p_out[:, ankles], p_dip[:, ankles], atol=1e-9)
+    others = [j for j in range(m.skeleton.n_joints) if j not in ankles]
+    assert_array_equal(out.rotations[:, others], dipped.rotations[:, others])
+    same, nothing = contact.lift_toes(m, legs, floor)
+    assert same is m and nothing == 0.0
+
+
 def test_a_straight_leg_bends_its_knee_forwards_to_reach_a_goal_above(walk) -> None:
     """SYNTHETIC: knees at identity (the synthetic figure's legs hang straight), so no frame
     has a bend to take the hinge from: the hinge is the hip-to-hip axis. Goal 5 cm above the

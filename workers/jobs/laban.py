@@ -756,6 +756,7 @@ def _feet_numbers(report: dict[str, Any]) -> dict[str, Any]:
         "max_lift": round(report["max_lift"], 4),
         "max_drop": round(report["max_drop"], 4),
         "max_residual": round(report["max_residual"], 4),
+        "max_toe_lift": round(report["max_toe_lift"], 4),
     }
 
 

@@ -19,6 +19,9 @@ sees that first. The cure animators use is the one here:
    of the leg's reach, the whole body is lowered just enough (a smoothed per-frame drop on the
    topmost joint with position channels). Corrections fade in and out over ``blend_frames``
    around each planted run, so nothing pops.
+4. :func:`lift_toes` (``lock_feet(toe_floor=...)``) - an extrapolated foot can pitch its toes
+   through the ground while its ankle is fine; where a toe dips under the inputs' lowest toe
+   the foot turns about its ankle until the toe is on it.
 
 Where every correction is zero (``alpha = 0`` or ``1`` on that take's own clock) the motion is
 returned as it was, bit for bit. Vertical is ``+Y`` (the project's convention).
@@ -55,10 +58,13 @@ __all__ = [
     "find_legs",
     "frames_for",
     "leg_length",
+    "lift_toes",
     "lock_feet",
     "no_correction",
     "plant_like",
     "runs",
+    "toe_floor",
+    "toe_positions",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -79,12 +85,15 @@ UP = 1
 
 @dataclass(frozen=True)
 class Leg:
-    """Joint indices of one leg: ``hip`` (femur), ``knee`` (tibia), ``ankle`` (foot)."""
+    """Joint indices of one leg: ``hip`` (femur), ``knee`` (tibia), ``ankle`` (foot); ``toe``
+    is the toe's offset in the ankle's frame (its toe joint's, else the foot's end site), or
+    ``None`` when the foot has neither."""
 
     side: str
     hip: int
     knee: int
     ankle: int
+    toe: tuple[float, float, float] | None = None
 
 
 def _is_ancestor(parents: NDArray[np.int64], ancestor: int, j: int) -> bool:
@@ -123,10 +132,90 @@ def find_legs(skeleton: Skeleton) -> list[Leg]:
                 <= 0
             ):
                 break  # a zero-length thigh or shin has no knee to bend
-            legs.append(Leg(side.lower(), hip, knee, ankle))
+            legs.append(Leg(side.lower(), hip, knee, ankle, _toe_offset(skeleton, ankle)))
         if len(legs) == 2:
             return legs
     return []
+
+
+def _toe_offset(skeleton: Skeleton, ankle: int) -> tuple[float, float, float] | None:
+    """The longest rest offset from the ankle to a child joint (the toes), else to one of
+    its end sites; ``None`` when the ankle has neither or they coincide with it."""
+    offsets = np.asarray(skeleton.offsets, dtype=np.float64)
+    children = [offsets[j] for j in range(skeleton.n_joints) if int(skeleton.parents[j]) == ankle]
+    if not children:
+        ends = np.asarray(skeleton.end_site_parents) == ankle
+        children = list(np.asarray(skeleton.end_sites, dtype=np.float64)[ends])
+    if not children:
+        return None
+    best = max(children, key=lambda o: float(np.linalg.norm(o)))
+    if not float(np.linalg.norm(best)) > 0:
+        return None
+    return (float(best[0]), float(best[1]), float(best[2]))
+
+
+def toe_positions(legs: list[Leg], positions: FloatArray, rotations: FloatArray) -> FloatArray:
+    """World toe positions (T, L, 3) from forward kinematics; NaN for a leg without a toe."""
+    out = np.full((positions.shape[0], len(legs), 3), np.nan)
+    for k, g in enumerate(legs):
+        if g.toe is not None:
+            out[:, k] = positions[:, g.ankle] + rot.rotate(rotations[:, g.ankle], np.array(g.toe))
+    return out
+
+
+def toe_floor(motions: list[Motion], legs: list[Leg]) -> float | None:
+    """The lowest toe height of ``motions`` (the inputs an edit came from), or ``None``."""
+    if not any(g.toe is not None for g in legs):
+        return None
+    lows = []
+    for m in motions:
+        pos, wrot = forward_kinematics(m.skeleton.parents, m.rotations, m.translations)
+        lows.append(float(np.nanmin(toe_positions(legs, pos, wrot)[..., UP])))
+    return min(lows)
+
+
+def lift_toes(
+    motion: Motion,
+    legs: list[Leg],
+    floor: float,
+    world: tuple[FloatArray, FloatArray] | None = None,
+) -> tuple[Motion, float]:
+    """``motion`` with every toe at or above ``floor``: where a toe dips under it (an
+    extrapolated foot pitched through the ground) the foot turns about its ankle, in the
+    vertical plane of ankle and toe, until the toe is on the floor; the ankle stays where it
+    is and the joints below the foot keep their local rotations. The turn is zero wherever
+    the toe is on or above the floor, so it is continuous in time as the toe's path is; a
+    motion whose toes never dip comes back as it was. Returns the motion and the largest
+    lift of a toe, in the take's length units."""
+    sk = motion.skeleton
+    if motion.n_frames == 0 or not any(g.toe is not None for g in legs):
+        return motion, 0.0
+    pos, wrot = world or forward_kinematics(sk.parents, motion.rotations, motion.translations)
+    toes = toe_positions(legs, pos, wrot)
+    scale = max(leg_length(sk, legs), 1e-9)
+    low = np.nan_to_num(floor - toes[..., UP], nan=0.0)
+    if not (low > 1e-9 * scale).any():
+        return motion, 0.0
+    rotations = motion.rotations.copy()
+    for k, g in enumerate(legs):
+        f = low[:, k] > 1e-9 * scale
+        if g.toe is None or not f.any():
+            continue
+        a = pos[f, g.ankle]
+        v = toes[f, k] - a
+        length = np.linalg.norm(v, axis=-1)
+        rise = np.clip(floor - a[:, UP], -length, length)  # the toe's height over the ankle
+        flat = v.copy()
+        flat[:, UP] = 0.0
+        n = np.linalg.norm(flat, axis=-1, keepdims=True)
+        ahead = np.where(n > 1e-12 * scale, flat / np.maximum(n, 1e-300), 0.0)
+        target = ahead * np.sqrt(np.maximum(length**2 - rise**2, 0.0))[:, None]
+        target[:, UP] = rise
+        new = rot.multiply(_arc(v, target), wrot[f, g.ankle])
+        p = int(sk.parents[g.ankle])
+        parent = wrot[f, p] if p >= 0 else rot.identity(int(f.sum()))
+        rotations[f, g.ankle] = rot.normalize(rot.multiply(rot.conjugate(parent), new))
+    return Motion(sk, motion.frame_time, rotations, motion.translations), float(low.max())
 
 
 def leg_length(skeleton: Skeleton, legs: list[Leg]) -> float:
@@ -309,7 +398,28 @@ def _position_root(skeleton: Skeleton, legs: list[Leg]) -> int | None:
 def no_correction() -> dict[str, float | int]:
     """The report of :func:`lock_feet` when nothing was corrected (or planting was off)."""
     return {"frames": 0, "max_correction": 0.0, "max_lift": 0.0, "max_drop": 0.0,
-            "max_residual": 0.0}  # fmt: skip
+            "max_residual": 0.0, "max_toe_lift": 0.0}  # fmt: skip
+
+
+def _with_toes(
+    out: Motion,
+    motion: Motion,
+    legs: list[Leg],
+    toe_floor: float | None,
+    report: dict[str, float | int],
+    world: tuple[FloatArray, FloatArray] | None,
+) -> tuple[Motion, dict[str, float | int]]:
+    """:func:`lock_feet`'s last step: :func:`lift_toes` on ``out`` (``motion`` after the ankle
+    pass), and the frames changed by either pass."""
+    if toe_floor is None:
+        return out, report
+    out, lifted = lift_toes(out, legs, toe_floor, world if out is motion else None)
+    report["max_toe_lift"] = lifted
+    if lifted > 0:
+        changed = np.any(out.rotations != motion.rotations, axis=(1, 2))
+        changed |= np.any(out.translations != motion.translations, axis=(1, 2))
+        report["frames"] = int(changed.sum())
+    return out, report
 
 
 def lock_feet(
@@ -320,6 +430,7 @@ def lock_feet(
     blend_frames: int = 4,
     world: tuple[FloatArray, FloatArray] | None = None,
     floor: float | None = None,
+    toe_floor: float | None = None,
 ) -> tuple[Motion, dict[str, float | int]]:
     """``motion`` with each planted ankle moved onto its goal (module docstring, step 3).
 
@@ -332,7 +443,8 @@ def lock_feet(
     report: ``frames`` changed, largest ankle ``max_correction``, largest ``max_lift`` onto
     the floor, body ``max_drop`` and ``max_residual`` (the largest distance left between a
     planted ankle and its goal: out of reach even after the capped drop, or no joint to
-    lower), in the take's length units.
+    lower), in the take's length units. With ``toe_floor`` no toe is left under it
+    (:func:`lift_toes`, after the ankles; the report's ``max_toe_lift``).
     """
     T = motion.n_frames
     sk = motion.skeleton
@@ -353,7 +465,7 @@ def lock_feet(
         report["max_lift"] = float(lift.max())
     active = np.linalg.norm(delta, axis=-1) > tol
     if not active.any():
-        return motion, report
+        return _with_toes(motion, motion, legs, toe_floor, report, (pos, wrot))
     goal = ankle + delta
 
     # Lower the body where a goal is out of the leg's reach.
@@ -433,7 +545,7 @@ def lock_feet(
     reached = forward_kinematics(sk.parents, rotations, translations)[0][:, [g.ankle for g in legs]]
     left = np.linalg.norm(reached - goals, axis=-1)[planted]
     report["max_residual"] = float(left.max()) if left.size else 0.0
-    return out, report
+    return _with_toes(out, motion, legs, toe_floor, report, None)
 
 
 def plant_like(
@@ -468,4 +580,5 @@ def plant_like(
     goals = ref[0][:, [g.ankle for g in legs]]
     blend = frames_for(BLEND_SECONDS, motion.frame_time)
     floor = float(goals[..., UP].min())
-    return lock_feet(motion, legs, planted, goals, blend_frames=blend, floor=floor)
+    return lock_feet(motion, legs, planted, goals, blend_frames=blend, floor=floor,
+                     toe_floor=toe_floor([reference], legs))  # fmt: skip

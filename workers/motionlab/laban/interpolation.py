@@ -70,9 +70,11 @@ Steps, each a documented choice:
    puts the ankle there,
    lowering the body where a leg cannot reach. No ankle, planted or swinging, goes below the
    lowest ankle of either input (a tired vs active run's swing foot dipped 25 cm under it at
-   ``alpha = -2``): the same IK lifts it there. Wherever the output already is an input
-   (``alpha = 0`` or ``1`` on that take's clock, or ``"aligned"``) every goal is where the foot
-   is, and the motion is returned untouched.
+   ``alpha = -2``): the same IK lifts it there. No toe goes below the inputs' lowest toe
+   either (extrapolated feet pitched the toes up to 4 cm through it on the Bandai Namco run
+   and dash): the foot turns about its ankle until the toe is on it. Wherever the output
+   already is an input (``alpha = 0`` or ``1`` on that take's clock, or ``"aligned"``) every
+   goal is where the foot is, and the motion is returned untouched.
 """
 
 from __future__ import annotations
@@ -305,6 +307,8 @@ class _Feet:
     ankles_high: FloatArray
     hips_low: FloatArray
     hips_high: FloatArray
+    #: The lowest toe of either input: no generated toe goes below it.
+    toe_floor: float | None = None
 
     @property
     def floor(self) -> float | None:
@@ -329,6 +333,7 @@ class _Feet:
             ph[:, ankles],
             pl[:, hips],
             ph[:, hips],
+            contact.toe_floor([low, high], legs),
         )
 
 
@@ -370,7 +375,14 @@ def _plant_feet(
             goals[s:e, k] = g
     blend = contact.frames_for(contact.BLEND_SECONDS, motion.frame_time)
     return contact.lock_feet(
-        motion, feet.legs, planted, goals, blend_frames=blend, world=world, floor=feet.floor
+        motion,
+        feet.legs,
+        planted,
+        goals,
+        blend_frames=blend,
+        world=world,
+        floor=feet.floor,
+        toe_floor=feet.toe_floor,
     )
 
 
