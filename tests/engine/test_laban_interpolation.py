@@ -267,3 +267,32 @@ def test_extrapolated_bandai_walks_travel_without_jumps(motion_data_dir: Path) -
         for alpha in (-2.0, -1.5, 1.5, 2.0):
             (out,) = interpolate(low, high, alpha, timing=timing, alignment=al)
             assert ground_speed(out, hips).max() < 1.5 * top, (timing, alpha)
+
+
+@pytest.mark.data
+def test_an_extrapolated_standing_take_stays_where_it_stands_on_the_blend_clock(
+    motion_data_dir: Path,
+) -> None:
+    """Bandai Namco raise-up-both-hands, exhausted (low) vs active (high): the figure stands
+    and sways a few cm. At alpha -2 the blend clock stretches the take 2.2 times, and
+    charging the swaying hips' velocity for all that time walked the figure off: 141, 75 and
+    62 cm on pairs 1, 3 and 10, where the pose-wise extrapolation on the aligned axis
+    (step 3) reaches 28, 35 and 33 cm. Now the hips stay within reach of step 3."""
+    pattern = "bandai-namco-motiondataset-2/data/dataset-2_raise-up-both-hands_{}_{:03d}.bvh"
+    for pair in (1, 3, 10):
+        paths = [data_files(pattern.format(s, pair)) for s in ("exhausted", "active")]
+        if not all(paths):
+            pytest.fail(f"expected the raise-up-both-hands takes under {motion_data_dir}")
+        low, high = (read_bvh(p[0]) for p in paths)
+        hips = low.skeleton.index("Hips")
+        al = align_takes(low, high)
+
+        def wander(m: Motion, hips: int = hips) -> float:
+            x = motion_world_positions(m)[:, hips][:, [0, 2]]
+            return float(np.linalg.norm(x - x[0], axis=1).max())
+
+        for alpha in (-2.0, -1.0, 2.0):
+            (blend,) = interpolate(low, high, alpha, timing="blend", alignment=al, feet="free")
+            (posewise,) = interpolate(low, high, alpha, timing="aligned", alignment=al,
+                                      feet="free")  # fmt: skip
+            assert wander(blend) < 1.25 * wander(posewise) + 2.0, (pair, alpha)
