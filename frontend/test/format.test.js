@@ -9,6 +9,15 @@ describe('format helpers', () => {
     expect(formatClock(4.1, 2)).toBe('0:04.10');
   });
 
+  it('carries a value that rounds up to the next minute or hour instead of showing :60', () => {
+    // frame 1800 of a 30.00003 fps capture (Bandai Namco BVH frame time 0.0333333)
+    expect(formatClock(1800 / 30.00003)).toBe('1:00.0');
+    expect(formatClock(3599.97)).toBe('1:00:00.0');
+    expect(formatClock(59.996, 2)).toBe('1:00.00');
+    expect(formatClock(119.6, 0)).toBe('2:00');
+    expect(formatClock(59.94)).toBe('0:59.9');
+  });
+
   it('formats frame rates without trailing zeros', () => {
     expect(formatFps(30)).toBe('30');
     expect(formatFps(29.97)).toBe('29.97');

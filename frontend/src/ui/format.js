@@ -2,7 +2,10 @@
 
 /** 83.4 -> "1:23.4"; 3723 -> "1:02:03.0" */
 export function formatClock(seconds, decimals = 1) {
-  const s = Math.max(0, Number(seconds) || 0);
+  // Rounded to the shown precision before splitting into h/m/s: 59.99994 s (frame 1800 at
+  // 30.00003 fps) must read 1:00.0, not 0:60.0.
+  const scale = 10 ** Math.max(0, decimals);
+  const s = Math.round(Math.max(0, Number(seconds) || 0) * scale) / scale;
   const h = Math.floor(s / 3600);
   const m = Math.floor((s % 3600) / 60);
   const rest = s - h * 3600 - m * 60;
