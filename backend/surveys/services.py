@@ -451,6 +451,29 @@ def _fetch(name: str, params: list[Any]) -> list[tuple[Any, ...]]:
         return cursor.fetchall()
 
 
+def _check_answerable(campaign: Campaign) -> None:
+    """Refuse (409) to serve or take answers unless the campaign is ready.
+
+    A closed campaign takes no more answers, also from an expert whose page still shows a
+    question served before it closed: its results stay as they were when it closed. The
+    codes tell such a refusal from "you already answered this question" (``conflict``),
+    which a client may treat as saved.
+    """
+    if campaign.state == Campaign.State.READY:
+        return
+    if campaign.state == Campaign.State.CLOSED:
+        raise ServiceError(
+            f"campaign {campaign.pk} is closed: it takes no more answers",
+            code="campaign_closed",
+            status_code=409,
+        )
+    raise ServiceError(
+        f"the campaign is {campaign.state}, not ready",
+        code="campaign_not_ready",
+        status_code=409,
+    )
+
+
 def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[str, Any] | None:
     """The expert's next unanswered question in their order; recorded as served to them.
 
@@ -458,10 +481,7 @@ def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[st
     expert answered each; the chosen question with its clips and any stored side) and, the
     first time a question is shown, one insert of its side.
     """
-    if campaign.state != Campaign.State.READY:
-        raise ServiceError(
-            f"the campaign is {campaign.state}, not ready", code="conflict", status_code=409
-        )
+    _check_answerable(campaign)
     rows = _fetch("order", [expert.pk, campaign.pk])
     answered = {qid for qid, response in rows if response is not None}
     order = _shuffled([qid for qid, _ in rows], campaign, expert)
@@ -501,6 +521,7 @@ def record_response(*, campaign: Campaign, expert: Any, data: dict[str, Any]) ->
     One read (the question in this campaign with the side it was served on) and one insert;
     the database's unique constraint refuses a second answer, also between concurrent posts.
     """
+    _check_answerable(campaign)
     # Beyond the id column's range no question can match (and SQLite refuses such a number).
     in_range = 0 < data["question"] < 2**63
     found = _fetch("question", [expert.pk, data["question"], campaign.pk]) if in_range else []

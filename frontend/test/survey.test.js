@@ -2,10 +2,21 @@ import { describe, expect, it } from 'vitest';
 import { bradleyTerryPlot, formatP, logistic, psychometricRows, ratePlot, rateGroups } from '../src/ui/analysis.js';
 import { normalisePlot } from '../src/charts/plotData.js';
 import { plotSvg } from '../src/charts/svgChart.js';
-import { choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../src/ui/survey.js';
+import { answerOutcome, choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../src/ui/survey.js';
 import { surveyPayload } from '../src/ui/surveyForm.js';
 
 describe('survey player helpers', () => {
+  it('tells a closed campaign from a double submission when an answer is refused', () => {
+    // closed while the pair was on screen: not saved, and no more answers
+    expect(answerOutcome({ status: 409, code: 'campaign_closed' })).toBe('closed');
+    expect(answerOutcome({ status: 409, code: 'campaign_not_ready' })).toBe('closed');
+    // already answered (another tab, a double click): the stored answer stands
+    expect(answerOutcome({ status: 409, code: 'conflict' })).toBe('saved');
+    // anything else: not saved, the expert may answer again
+    expect(answerOutcome({ status: 0, code: 'network_error' })).toBe('retry');
+    expect(answerOutcome({ status: 400, code: 'invalid' })).toBe('retry');
+    expect(answerOutcome({ status: 500, code: 'http_500' })).toBe('retry');
+  });
   it('maps answer keys', () => {
     expect(['ArrowLeft', '1', 'ArrowRight', '2', 'ArrowDown', '0', 'c', 'C', 'x'].map(choiceForKey)).toEqual(['left', 'left', 'right', 'right', 'cannot_tell', 'cannot_tell', 'cannot_tell', 'cannot_tell', null]);
   });

@@ -311,3 +311,30 @@ def test_experts_are_not_told_which_takes_a_campaign_compares(campaign, expert, 
     ):
         assert not hidden & set(body) and body["name"] == "punch weight"
     assert hidden <= set(researcher.get(f"/api/surveys/{campaign.pk}/").json())
+
+
+def test_a_closed_campaign_refuses_answers_even_to_a_question_already_on_screen(
+    campaign, expert, researcher
+):
+    # The expert's page shows a pair served while the campaign was ready ...
+    q = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
+    url = f"/api/surveys/{campaign.pk}/responses/"
+    assert expert.post(url, {"question": q["id"], "choice": "left"}).status_code == 201
+    following = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
+    # ... when the campaign closes: the answer is refused with its own code (not the
+    # "already answered" conflict a page may treat as saved), and nothing is stored.
+    Campaign.objects.filter(pk=campaign.pk).update(state=Campaign.State.CLOSED)
+    refused = expert.post(url, {"question": following["id"], "choice": "right"})
+    assert_error_shape(refused, 409, "campaign_closed")
+    assert "closed" in refused.json()["error"]["message"]
+    assert_error_shape(expert.get(f"/api/surveys/{campaign.pk}/next/"), 409, "campaign_closed")
+    assert Response.objects.filter(question__campaign=campaign).count() == 1
+    # the results stay readable to the researcher
+    assert researcher.get(f"/api/surveys/{campaign.pk}/analysis/").json()["responses"] == 1
+
+
+def test_a_second_answer_to_one_question_is_a_conflict_not_a_closed_campaign(campaign, expert):
+    q = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
+    url = f"/api/surveys/{campaign.pk}/responses/"
+    assert expert.post(url, {"question": q["id"], "choice": "left"}).status_code == 201
+    assert_error_shape(expert.post(url, {"question": q["id"], "choice": "left"}), 409, "conflict")

@@ -1,7 +1,7 @@
 import '../styles/survey.css';
 import { getFrames, getSurvey, nextQuestion, postResponse } from '../api/index.js';
 import { el } from '../ui/dom.js';
-import { choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../ui/survey.js';
+import { CLOSED_CODES, answerOutcome, choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../ui/survey.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 
 /**
@@ -25,6 +25,7 @@ const state = {
   ready: false,
   busy: false,
   done: false,
+  closed: false,
   error: null,
   shownAt: null,
   prefetch: null, // Promise<question|null>
@@ -120,6 +121,27 @@ async function show(q) {
   prefetchNext();
 }
 
+/** The campaign stopped taking answers while the expert was answering: say so and stop. */
+function closed(err, lastSaved = false) {
+  state.busy = false;
+  state.ready = false;
+  state.question = null;
+  state.closed = true;
+  document.body.dataset.surveyReady = 'false';
+  document.body.dataset.surveyClosed = 'true';
+  viewer.pause();
+  setButtons(false);
+  for (const b of document.querySelectorAll('.sv-choice')) b.classList.remove('is-chosen');
+  $('sv-prompt').textContent = 'Survey closed';
+  $('sv-status').textContent = lastSaved ? '' : 'Not saved: the campaign is closed.';
+  const saved = `Your ${state.answered} earlier answer${state.answered === 1 ? ' is' : 's are'} saved.`;
+  const closedNow = err?.code === 'campaign_closed';
+  showMessage('error', closedNow ? 'This campaign was closed' : 'This campaign is not taking answers now', [
+    closedNow ? 'The researcher closed it while you were answering, so it takes no more answers.' : describeError(err),
+    lastSaved ? `Your last answer was saved. ${saved}` : `Your answer to this pair was not saved. ${saved}`,
+  ]);
+}
+
 function finish() {
   state.done = true;
   state.ready = false;
@@ -150,7 +172,12 @@ async function answer(choice) {
   try {
     await postResponse(state.id, body);
   } catch (err) {
-    if (err?.status !== 409) {
+    const outcome = answerOutcome(err);
+    if (outcome === 'closed') {
+      closed(err);
+      return false;
+    }
+    if (outcome === 'retry') {
       // Not saved: keep the pair so the expert can answer again.
       state.busy = false;
       state.ready = true;
@@ -159,6 +186,7 @@ async function answer(choice) {
       $('sv-status').textContent = `Not saved: ${describeError(err)}`;
       return false;
     }
+    // 'saved': this question was already answered (a double submission): its answer stands.
   }
   setTimeout(() => btn?.classList.remove('is-chosen'), 160);
   state.lastResponseMs = responseMs;
@@ -169,11 +197,13 @@ async function answer(choice) {
   let next = state.prefetch ? await state.prefetch : undefined;
   state.prefetch = null;
   try {
+    // A prefetched pair may be shown: if the campaign closes meanwhile, its answer is refused.
     if (next === undefined || (next && next.id === q.id)) next = await nextQuestion(state.id);
     else if (next === null) next = await nextQuestion(state.id); // confirm the end
   } catch (err) {
     state.busy = false;
-    showMessage('error', 'The next question could not be loaded', [describeError(err)]);
+    if (CLOSED_CODES.includes(err?.code)) closed(err, true);
+    else showMessage('error', 'The next question could not be loaded', [describeError(err)]);
     return true;
   }
   state.busy = false;
@@ -226,6 +256,9 @@ function exposeHooks() {
     get done() {
       return state.done;
     },
+    get closed() {
+      return Boolean(state.closed);
+    },
     get lastResponseMs() {
       return state.lastResponseMs;
     },
@@ -264,7 +297,8 @@ async function main() {
     q = await nextQuestion(state.id);
   } catch (err) {
     const lines = [describeError(err)];
-    if (err?.status === 409) lines.push('The campaign is not ready yet (its pairs are still being generated, or it is closed).');
+    if (err?.code === 'campaign_closed') lines.push('The campaign is closed: it takes no more answers.');
+    else if (err?.status === 409) lines.push('The campaign is not ready yet: its pairs are still being generated.');
     if (err?.status === 403) lines.push('Answering surveys needs the Laban expert role.');
     $('sv-prompt').textContent = 'Survey unavailable';
     showMessage('error', 'The survey cannot be answered now', lines);

@@ -25,6 +25,24 @@ export function choiceForKey(key) {
   }
 }
 
+/** Error codes of a campaign that takes no answers now (the API's 409s other than "already answered"). */
+export const CLOSED_CODES = ['campaign_closed', 'campaign_not_ready'];
+
+/**
+ * What a failed POST of an answer means for the sitting:
+ * - 'saved': a 409 "already answered" (a double submission, or another tab answered it first);
+ *   the answer on record stands, so move on;
+ * - 'closed': the campaign was closed (or is being regenerated) while the pair was on screen;
+ *   the answer was NOT saved and no more will be;
+ * - 'retry': anything else (network, 5xx, 400): not saved, keep the pair so the expert can
+ *   answer again.
+ */
+export function answerOutcome(err) {
+  if (CLOSED_CODES.includes(err?.code)) return 'closed';
+  if (err?.status === 409) return 'saved';
+  return 'retry';
+}
+
 /**
  * @param {() => number} now clock in milliseconds (performance.now in the page)
  */
