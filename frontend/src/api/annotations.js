@@ -86,3 +86,8 @@ export function importAnnotations(file, { signal } = {}) {
 export function getAgreement(take, { body_region: region = 'whole_body' } = {}, { signal } = {}) {
   return request(`/api/takes/${idPart(take, 'take')}/agreement/${toQuery({ body_region: region })}`, { signal });
 }
+
+/** The panels the caller may see (researchers all; experts the ones they sit on). */
+export function listPanels({ signal } = {}) {
+  return listAll('/api/panels/', {}, { signal });
+}

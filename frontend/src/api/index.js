@@ -13,6 +13,7 @@ export {
   importAnnotations,
   listAll,
   listAnnotations,
+  listPanels,
   listSegments,
   updateAnnotation,
   updateSegment,

@@ -11,6 +11,7 @@ import {
   getTake,
   importAnnotations,
   listAnnotations,
+  listPanels,
   listSegments,
   updateAnnotation,
   updateSegment,
@@ -33,6 +34,7 @@ import { formatClock, formatCount, formatFps } from '../ui/format.js';
 import { IDLE, checkTypedSpan, liveSpan, markReducer } from '../ui/marking.js';
 import { OTHER_COLORS, OWN_COLOR, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../ui/timeline.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
+import { panelLock, panelName } from '../ui/panels.js';
 import { mountViewControls } from '../ui/viewControls.js';
 
 /**
@@ -58,6 +60,8 @@ const state = {
   canSegment: false,
   annotations: [],
   segments: [],
+  panels: [],
+  lock: { blocked: null, frozen: new Map() },
   agreement: null,
   agreementRegion: 'whole_body',
   agreementError: null,
@@ -202,6 +206,19 @@ function isOwn(a) {
   return Boolean(a && state.me && a.annotator === state.me.username);
 }
 
+/** The closed panel that made this annotation read-only for the signed-in expert, if any. */
+function frozenBy(a) {
+  return a ? (state.lock.frozen.get(a.id) ?? null) : null;
+}
+
+function editable(a) {
+  return Boolean(a && isOwn(a) && state.canAnnotate && !frozenBy(a));
+}
+
+function refreshLock() {
+  state.lock = panelLock({ panels: state.panels, takeId: state.takeId, me: state.me, annotations: state.annotations });
+}
+
 function selected() {
   return state.annotations.find((a) => a.id === state.selectedId) ?? null;
 }
@@ -228,6 +245,10 @@ function draftFromAnnotation(a) {
 /** Span marking transitions; a finished span opens in the editor. */
 function dispatchMark(action) {
   if (!state.canAnnotate) return;
+  if (state.lock.blocked) {
+    flash(`${panelName(state.lock.blocked)} is closed: no new annotations on this take.`);
+    return;
+  }
   const before = state.mark;
   state.mark = markReducer(state.mark, action, state.frameCount);
   if (state.mark.phase === 'span' && (before !== state.mark)) {
@@ -265,7 +286,7 @@ function select(id) {
   state.mark = IDLE;
   state.error = null;
   const a = selected();
-  state.draft = a && isOwn(a) && state.canAnnotate ? draftFromAnnotation(a) : null;
+  state.draft = editable(a) ? draftFromAnnotation(a) : null;
   if (a) state.region = a.body_region;
   renderMarkStatus();
   renderTimeline();
@@ -334,7 +355,7 @@ async function save() {
 
 async function removeSelected() {
   const a = selected();
-  if (!a || !isOwn(a) || !state.canAnnotate || state.saving) return false;
+  if (!editable(a) || state.saving) return false;
   state.saving = true;
   renderEditor();
   try {
@@ -557,8 +578,21 @@ function renderTimeline() {
     head,
     el('div', { class: 'tl-body', id: 'tl-body' }, ...rows, el('div', { class: 'tl-playhead', id: 'tl-playhead' })),
     othersHidden ? el('p', { class: 'tl-note muted', text: 'Only your own annotations are shown: nobody else has annotated this take yet, or a panel you sit on is open and keeps the others’ hidden (blind annotation).' }) : null,
+    lockNote(),
   );
   updatePlayhead();
+}
+
+/** Why the signed-in expert's annotations here are read-only, if a closed panel froze them. */
+function lockNote() {
+  if (!state.canAnnotate) return null;
+  const { blocked, frozen } = state.lock;
+  const panel = blocked ?? frozen.values().next().value ?? null;
+  if (!panel) return null;
+  const text = blocked
+    ? `${panelName(panel)} froze its results: your annotations on this take are read-only and no new ones can be added.`
+    : `${panelName(panel)} froze the ${frozen.size} annotation${frozen.size === 1 ? '' : 's'} you made under it: ${frozen.size === 1 ? 'it is' : 'they are'} read-only.`;
+  return el('p', { class: 'tl-note tl-locked', id: 'tl-locked', role: 'status', text });
 }
 
 function liveElement() {
@@ -817,7 +851,12 @@ function renderEditor() {
     $('editor-title').textContent = 'Annotation';
     $('editor-sub').textContent = '';
     $('editor-empty').replaceChildren(
-      ...(state.canAnnotate
+      ...(state.canAnnotate && state.lock.blocked
+        ? [
+            el('p', { id: 'editor-locked', text: `${panelName(state.lock.blocked)}: its results are frozen, so your annotations on this take are read-only and no new ones can be added.` }),
+            el('p', { class: 'muted', text: 'A researcher may open a new panel on this take. Click an annotation on the timeline to see its values.' }),
+          ]
+        : state.canAnnotate
         ? [
             el('p', {}, 'Play the take and press ', el('kbd', { text: '[' }), ' at the start of a movement quality and ', el('kbd', { text: ']' }), ' at its end, or drag across a timeline row.'),
             el('p', { class: 'muted', text: 'Click an annotation on the timeline to edit it.' }),
@@ -828,7 +867,8 @@ function renderEditor() {
   }
   const title = d ? (d.id === null ? 'New annotation' : `Annotation #${d.id}`) : `Annotation #${a.id}`;
   $('editor-title').textContent = title;
-  $('editor-sub').textContent = a && !isOwn(a) ? `by ${a.annotator} · read-only` : d && d.id === null ? 'unsaved' : a ? `by you · ${regionLabel(a.body_region)}` : '';
+  const frozen = frozenBy(a);
+  $('editor-sub').textContent = a && !isOwn(a) ? `by ${a.annotator} · read-only` : frozen ? 'by you · read-only (panel closed)' : d && d.id === null ? 'unsaved' : a ? `by you · ${regionLabel(a.body_region)}` : '';
   const e = editorEls;
   const spanError = spanErrorFor(d);
   if (!spanError) {
@@ -1089,7 +1129,7 @@ function bindIo() {
       downloadExport(format);
     });
   }
-  $('import-label').hidden = !state.canAnnotate;
+  $('import-label').hidden = !state.canAnnotate || Boolean(state.lock.blocked);
   $('import-file').addEventListener('change', async (e) => {
     const file = e.target.files?.[0];
     if (!file) return;
@@ -1099,6 +1139,7 @@ function bindIo() {
       const res = await importAnnotations(file);
       status.textContent = importSummary(res, file.name);
       state.annotations = await listAnnotations(state.takeId);
+      refreshLock();
       renderTimeline();
       loadAgreement();
     } catch (err) {
@@ -1205,7 +1246,7 @@ function bindKeys() {
         return;
       case 'Delete':
       case 'Backspace':
-        if (isDeleteShortcut(e) && selected() && isOwn(selected())) {
+        if (isDeleteShortcut(e) && editable(selected())) {
           e.preventDefault();
           removeSelected();
         }
@@ -1367,7 +1408,7 @@ async function main() {
   viewer.addTake(frames, { name: take.name || `Take ${state.takeId}` });
   viewer.setFrame(0);
 
-  const [me, annotations, segments] = await Promise.allSettled([getMe(), listAnnotations(state.takeId), listSegments(state.takeId)]);
+  const [me, annotations, segments, panels] = await Promise.allSettled([getMe(), listAnnotations(state.takeId), listSegments(state.takeId), listPanels()]);
   state.me = me.status === 'fulfilled' ? me.value : { username: '', roles: [] };
   const roles = new Set(state.me.roles ?? []);
   state.canAnnotate = roles.has('laban_expert') || roles.has('admin');
@@ -1380,6 +1421,10 @@ async function main() {
   else problems.push(`Annotations: ${describeError(annotations.reason)}`);
   if (segments.status === 'fulfilled') state.segments = segments.value;
   else problems.push(`Segments: ${describeError(segments.reason)}`);
+  // Without the panels the page cannot tell frozen annotations; the server still refuses them.
+  if (panels.status === 'fulfilled') state.panels = panels.value;
+  refreshLock();
+  if (state.lock.blocked) $('mark-buttons').hidden = true;
   bindIo();
   if (problems.length) showMessage('error', 'Some data could not be loaded', problems);
   else $('an-message').hidden = true;
