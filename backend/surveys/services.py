@@ -73,10 +73,9 @@ def _check_range(rng: Any, take: Take, what: str) -> tuple[int, int]:
         or not all(isinstance(v, int) for v in rng)
         or not 0 <= rng[0] < rng[1] <= take.frame_count
     ):
-        raise ServiceError(
-            f"{what} must be [start, end) within [0, {take.frame_count}]",
-            fields={"segments": [what]},
-        )
+        message = f"{what} must be [start, end) within [0, {take.frame_count}]"
+        # The form lists fields, not the message: the field error must say what is wrong.
+        raise ServiceError(message, fields={"segments": [message]})
     return int(rng[0]), int(rng[1])
 
 
@@ -256,12 +255,11 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
     rows = []
     for i, seg in enumerate(segments):
         if not isinstance(seg, dict) or not seg.get("name") or not isinstance(seg["name"], str):
-            raise ServiceError(f"segment {i + 1} needs a name", fields={"segments": [i]})
+            message = f"segment {i + 1} needs a name"
+            raise ServiceError(message, fields={"segments": [message]})
         if len(seg["name"]) > SEGMENT_NAME_MAX:
-            raise ServiceError(
-                f"segment {i + 1}'s name is longer than {SEGMENT_NAME_MAX} characters",
-                fields={"segments": [i]},
-            )
+            message = f"segment {i + 1}'s name is longer than {SEGMENT_NAME_MAX} characters"
+            raise ServiceError(message, fields={"segments": [message]})
         factor = seg.get("factor") or data["factor"]
         pole = seg.get("pole") or data["pole"]
         check_factor_pole(factor, pole, f"segment {seg['name']!r}: ")
