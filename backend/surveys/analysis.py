@@ -247,7 +247,7 @@ def responses_csv(campaign: Campaign) -> str:
             r.expert.username,
             r.choice,
             "" if r.chose_generated is None else int(r.chose_generated),
-            r.response_ms or "",
+            "" if r.response_ms is None else r.response_ms,  # 0 ms is a time, not a blank
             int(r.new_quality),
             r.note,
             r.created_at.isoformat(),

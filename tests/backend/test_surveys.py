@@ -338,3 +338,37 @@ def test_a_second_answer_to_one_question_is_a_conflict_not_a_closed_campaign(cam
     url = f"/api/surveys/{campaign.pk}/responses/"
     assert expert.post(url, {"question": q["id"], "choice": "left"}).status_code == 201
     assert_error_shape(expert.post(url, {"question": q["id"], "choice": "left"}), 409, "conflict")
+
+
+def test_a_bad_segment_names_its_problem_in_the_field_errors_the_form_shows(researcher, pair):
+    low, high = pair
+    base = {"name": "x", "low_take": low.pk, "high_take": high.pk, "factor": "weight"}
+    out_of_take = {"name": "s", "low_range": [0, 999], "high_range": [0, 10]}
+    error = assert_error_shape(
+        researcher.post("/api/surveys/", {**base, "pole": "strong", "segments": [out_of_take]}),
+        400,
+    )
+    (message,) = error["fields"]["segments"]
+    assert f"within [0, {low.frame_count}]" in message and "low_range" in message
+    unnamed = {"low_range": [0, 10], "high_range": [0, 10]}
+    error = assert_error_shape(
+        researcher.post("/api/surveys/", {**base, "pole": "strong", "segments": [unnamed]}), 400
+    )
+    assert error["fields"]["segments"] == ["segment 1 needs a name"]
+
+
+def test_the_csv_export_keeps_a_response_time_of_zero(campaign, expert, researcher):
+    q = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
+    expert.post(
+        f"/api/surveys/{campaign.pk}/responses/",
+        {"question": q["id"], "choice": "left", "response_ms": 0},
+    )
+    import csv
+    import io
+
+    rows = list(
+        csv.DictReader(
+            io.StringIO(researcher.get(f"/api/surveys/{campaign.pk}/export/").content.decode())
+        )
+    )
+    assert [r["response_ms"] for r in rows] == ["0"]
