@@ -81,6 +81,13 @@ class CampaignViewSet(
         )
         return Response(StoredResponseSerializer(stored).data, status=status.HTTP_201_CREATED)
 
+    @extend_schema(request=None, responses={200: CampaignSerializer})
+    @action(detail=True, methods=["post"])
+    def close(self, request: Request, pk: str | None = None) -> Response:
+        """Stop taking answers; the answers and the analysis stay (researchers, admins)."""
+        campaign = services.close_campaign(campaign=self.get_object())
+        return Response(CampaignSerializer(campaign, context={"request": request}).data)
+
     @extend_schema(responses={200: dict})
     @action(detail=True, methods=["get"])
     def analysis(self, request: Request, pk: str | None = None) -> Response:

@@ -42,6 +42,9 @@ class Campaign(models.Model):
         settings.AUTH_USER_MODEL, null=True, on_delete=models.SET_NULL, related_name="+"
     )
     created_at = models.DateTimeField(auto_now_add=True)
+    closed_at = models.DateTimeField(
+        null=True, blank=True, help_text="When it stopped taking answers (the first close)"
+    )
 
     class Meta:
         ordering = ["-created_at"]

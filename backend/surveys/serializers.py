@@ -62,8 +62,9 @@ class CampaignSerializer(serializers.ModelSerializer):
             "job",
             "questions",
             "created_at",
+            "closed_at",
         ]
-        read_only_fields = ["id", "state", "job", "created_at"]
+        read_only_fields = ["id", "state", "job", "created_at", "closed_at"]
 
     def get_segment_list(self, campaign: Campaign) -> list[dict]:
         return [

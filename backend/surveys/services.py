@@ -13,6 +13,7 @@ from typing import Any
 from django.conf import settings
 from django.db import IntegrityError, connection, transaction
 from django.db.models import ProtectedError
+from django.utils import timezone
 
 from common.errors import ServiceError
 from laban.models import FACTORS, POLES
@@ -447,6 +448,29 @@ def _fetch(name: str, params: list[Any]) -> list[tuple[Any, ...]]:
     with connection.cursor() as cursor:
         cursor.execute(_sql(connection.vendor)[name], params)
         return cursor.fetchall()
+
+
+def close_campaign(*, campaign: Campaign) -> Campaign:
+    """Stop a campaign taking answers (researchers and admins, ``POST .../close/``).
+
+    Its answers and analysis stay as they are. Closing twice keeps the first close time; a
+    campaign whose clips are still being generated cannot be closed (409: wait for its job,
+    which may fail instead).
+    """
+    with transaction.atomic():
+        campaign = Campaign.objects.select_for_update().get(pk=campaign.pk)
+        if campaign.state == Campaign.State.GENERATING:
+            raise ServiceError(
+                f"campaign {campaign.pk} is still generating its clips: close it once its job "
+                "has finished",
+                code="conflict",
+                status_code=409,
+            )
+        if campaign.state != Campaign.State.CLOSED:
+            campaign.state = Campaign.State.CLOSED
+            campaign.closed_at = timezone.now()
+            campaign.save(update_fields=["state", "closed_at"])
+    return campaign
 
 
 def _check_answerable(campaign: Campaign) -> None:

@@ -333,6 +333,36 @@ def test_a_closed_campaign_refuses_answers_even_to_a_question_already_on_screen(
     assert researcher.get(f"/api/surveys/{campaign.pk}/analysis/").json()["responses"] == 1
 
 
+def test_a_researcher_closes_a_campaign_through_the_api_and_it_stays_closed(
+    campaign, expert, researcher, client_for
+):
+    """POST /api/surveys/{id}/close/: researchers and admins only; the first close time is
+    kept; answers stop and the analysis stays."""
+    q = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
+    url = f"/api/surveys/{campaign.pk}/responses/"
+    assert expert.post(url, {"question": q["id"], "choice": "left"}).status_code == 201
+    close = f"/api/surveys/{campaign.pk}/close/"
+    assert_error_shape(expert.post(close), 403)
+    assert_error_shape(client_for("viewer").post(close), 403)
+    assert Campaign.objects.get(pk=campaign.pk).state == Campaign.State.READY
+    first = researcher.post(close)
+    assert first.status_code == 200, first.content
+    body = first.json()
+    assert body["state"] == "closed" and body["closed_at"]
+    again = researcher.post(close).json()
+    assert again["closed_at"] == body["closed_at"]  # closing twice keeps the first time
+    following = expert.get(f"/api/surveys/{campaign.pk}/next/")
+    assert_error_shape(following, 409, "campaign_closed")
+    assert researcher.get(f"/api/surveys/{campaign.pk}/analysis/").json()["responses"] == 1
+
+
+def test_a_campaign_still_generating_cannot_be_closed(campaign, researcher):
+    Campaign.objects.filter(pk=campaign.pk).update(state=Campaign.State.GENERATING)
+    error = assert_error_shape(researcher.post(f"/api/surveys/{campaign.pk}/close/"), 409)
+    assert "generating" in error["message"]
+    assert Campaign.objects.get(pk=campaign.pk).closed_at is None
+
+
 def test_a_second_answer_to_one_question_is_a_conflict_not_a_closed_campaign(campaign, expert):
     q = expert.get(f"/api/surveys/{campaign.pk}/next/").json()
     url = f"/api/surveys/{campaign.pk}/responses/"

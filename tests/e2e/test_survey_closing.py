@@ -39,3 +39,32 @@ def test_answering_after_the_campaign_closed_is_refused_and_the_page_says_so(
     assert page.locator(".sv-choice:enabled").count() == 0
     assert Response.objects.filter(expert=expert).count() == 1
     assert errors == []
+
+
+def test_a_researcher_closes_the_campaign_from_its_analysis_page(
+    browser, live_server, django_user_model
+):
+    """The analysis page's "Close campaign" (researchers only, after a confirm) closes it
+    through POST .../close/ and the header then says closed; experts see no such button."""
+    owner = django_user_model.objects.create_user("closing-owner", password="x-Test-pw-9")
+    low, high = make_take("punch low", 0.5, 3), make_take("punch high", 1.5, 4)
+    campaign = ready_campaign(owner, low, high)
+    _, expert_page, _ = login(browser, live_server, django_user_model, "close-exp", "laban_expert")
+    expert_page.goto(f"{live_server.url}/surveys/{campaign.pk}/")
+    expert_page.wait_for_selector("#analysis-error:not([hidden])", timeout=30_000)
+    assert expert_page.locator("#close-campaign").is_hidden()
+
+    _, page, errors = login(browser, live_server, django_user_model, "close-res", "researcher")
+    page.goto(f"{live_server.url}/surveys/{campaign.pk}/")
+    page.wait_for_selector("#close-campaign:not([hidden])", timeout=30_000)
+    button = page.locator("#close-campaign")
+    page.once("dialog", lambda dialog: dialog.accept())
+    button.click()
+    page.wait_for_function(
+        "() => document.getElementById('analysis-info').textContent.includes('closed')",
+        timeout=10_000,
+    )
+    assert button.is_hidden()
+    campaign.refresh_from_db()
+    assert campaign.state == Campaign.State.CLOSED and campaign.closed_at is not None
+    assert errors == []

@@ -19,6 +19,7 @@ export {
   updateSegment,
 } from './annotations.js';
 export {
+  closeSurvey,
   createSurvey,
   getSurvey,
   getSurveyAnalysis,

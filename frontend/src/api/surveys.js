@@ -37,6 +37,11 @@ export function postResponse(id, answer, { signal } = {}) {
   return request(`${surveyUrl(id)}responses/`, { method: 'POST', body: answer, signal });
 }
 
+/** POST .../close/ -> the campaign, closed (researchers, admins): it takes no more answers. */
+export function closeSurvey(id, { signal } = {}) {
+  return request(`${surveyUrl(id)}close/`, { method: 'POST', signal });
+}
+
 export function getSurveyAnalysis(id, { signal } = {}) {
   return request(`${surveyUrl(id)}analysis/`, { signal });
 }

@@ -1,5 +1,5 @@
 import '../styles/survey_analysis.css';
-import { getMe, getSurvey, getSurveyAnalysis, surveyExportUrl, surveyPlayUrl } from '../api/index.js';
+import { closeSurvey, getMe, getSurvey, getSurveyAnalysis, surveyExportUrl, surveyPlayUrl } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
 import { bradleyTerryPlot, formatMaybe, formatP, psychometricRows, ratePlot } from '../ui/analysis.js';
 import { el } from '../ui/dom.js';
@@ -110,8 +110,36 @@ function render() {
   if (s) {
     $('analysis-title').textContent = s.name || `Survey ${state.id}`;
     $('crumb-name').textContent = s.name || `Survey ${state.id}`;
-    $('analysis-info').replaceChildren(stateBadge(s.state), ` ${capitalize(s.factor)} · ${capitalize(s.pole)} · takes #${s.low_take} → #${s.high_take} · controls ${s.controls} · ${s.questions} questions`);
+    renderInfo(s);
   }
+}
+
+function renderInfo(s) {
+  const closed = s.state === 'closed' && s.closed_at ? ` · closed ${new Date(s.closed_at).toISOString().slice(0, 16).replace('T', ' ')} UTC` : '';
+  $('analysis-info').replaceChildren(stateBadge(s.state), ` ${capitalize(s.factor)} · ${capitalize(s.pole)} · takes #${s.low_take} → #${s.high_take} · controls ${s.controls} · ${s.questions} questions${closed}`);
+}
+
+/** Researchers and admins close a ready campaign: experts can no longer answer. */
+function offerClose(roles) {
+  const button = $('close-campaign');
+  const s = state.survey;
+  button.hidden = !(s && s.state === 'ready' && roles.some((r) => r === 'researcher' || r === 'admin'));
+  if (button.hidden) return;
+  button.addEventListener('click', async () => {
+    if (!window.confirm(`Close "${s.name}"? Experts can no longer answer it; the answers so far and this analysis stay.`)) return;
+    button.disabled = true;
+    try {
+      state.survey = { ...s, ...(await closeSurvey(state.id)) };
+      button.hidden = true;
+      $('play-link').hidden = true;
+      renderInfo(state.survey);
+    } catch (err) {
+      const box = $('analysis-error');
+      box.textContent = `The campaign could not be closed: ${err?.message || String(err)}`;
+      box.hidden = false;
+      button.disabled = false;
+    }
+  });
 }
 
 async function main() {
@@ -135,10 +163,12 @@ async function main() {
   $('export-csv').href = surveyExportUrl(state.id);
   const [survey, analysis, me] = await Promise.allSettled([getSurvey(state.id), getSurveyAnalysis(state.id), getMe()]);
   if (survey.status === 'fulfilled') state.survey = survey.value;
-  if (me.status === 'fulfilled' && (me.value.roles ?? []).includes('laban_expert') && state.survey?.state === 'ready') {
+  const roles = me.status === 'fulfilled' ? (me.value.roles ?? []) : [];
+  if (roles.includes('laban_expert') && state.survey?.state === 'ready') {
     $('play-link').href = surveyPlayUrl(state.id);
     $('play-link').hidden = false;
   }
+  offerClose(roles);
   if (analysis.status === 'rejected') {
     state.error = analysis.reason?.message || String(analysis.reason);
     const box = $('analysis-error');
