@@ -247,6 +247,22 @@ MAX_JOINTS = 256
 MAX_DTW_CELLS = 16_000_000
 
 
+def _check_same_joints(takes: list[Take], message: str, field: str | None = None) -> None:
+    """400 unless every take has the first one's joint names and parents (what the rotation
+    methods need; rest and End Site offsets may differ, see ``Skeleton.same_joints``)."""
+    first = takes[0].skeleton
+    for take in takes[1:]:
+        if first is None or not first.same_joints(take.skeleton):
+            detail = (
+                f"{message} (the same joint names and parents): take {takes[0].pk} has "
+                f"{first.joint_count if first else 0} joints, take {take.pk} "
+                f"{take.skeleton.joint_count if take.skeleton else 0}"
+            )
+            if first and take.skeleton and first.joint_count == take.skeleton.joint_count:
+                detail += " with other names or parents"
+            raise serializers.ValidationError({field: detail} if field else detail)
+
+
 def _check_alignment(a: Take, b: Take, names: str) -> None:
     cells = int(a.frame_count) * int(b.frame_count)
     if cells > MAX_DTW_CELLS:
@@ -359,8 +375,7 @@ class BandMixParams(serializers.Serializer):
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         a, b = attrs["take_a"], attrs["take_b"]
         _check_band_length({"take_a": a, "take_b": b})
-        if a.skeleton_id != b.skeleton_id:
-            raise serializers.ValidationError("take_a and take_b must share one skeleton")
+        _check_same_joints([a, b], "take_a and take_b must share one skeleton")
         _check_alignment(a, b, "take_a and take_b")
         aligned = a.frame_count + b.frame_count - 1  # the longest a DTW path can be
         _check_levels(attrs.get("levels"), aligned)
@@ -402,11 +417,11 @@ class TimenormParams(serializers.Serializer):
     joints = joint_names(help_text="joints to plot (default: arm and trunk joints)")
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
-        skeletons = {t.skeleton_id for t in attrs["takes"]}
-        if len(skeletons) > 1:
-            raise serializers.ValidationError(
-                {"takes": "time normalisation averages joint angles: the takes need one skeleton"}
-            )
+        _check_same_joints(
+            attrs["takes"],
+            "time normalisation averages joint angles: the takes need one skeleton",
+            "takes",
+        )
         _check_joints(attrs["takes"][:1], attrs.get("joints"))
         return attrs
 
@@ -439,8 +454,8 @@ class InterpolateParams(serializers.Serializer):
         return value
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
-        if attrs["low_take"].skeleton_id != attrs["high_take"].skeleton_id:
-            raise serializers.ValidationError("low_take and high_take must share one skeleton")
+        pair = [attrs["low_take"], attrs["high_take"]]
+        _check_same_joints(pair, "low_take and high_take must share one skeleton")
         _check_alignment(attrs["low_take"], attrs["high_take"], "low_take and high_take")
         return attrs
 
@@ -496,6 +511,18 @@ class PersonalityApplyParams(serializers.Serializer):
             raise serializers.ValidationError(
                 {"target": f"model {attrs['model'].pk} knows the classes {classes}"}
             )
+        # The transfer copies bands from the model's training takes with the take's joints;
+        # a take of another rig would only fail in the worker.
+        take = attrs["take"]
+        trained = list(attrs["model"].training_takes.select_related("skeleton"))
+        if trained and not any(
+            take.skeleton is not None and take.skeleton.same_joints(t.skeleton) for t in trained
+        ):
+            joints = take.skeleton.joint_count if take.skeleton else 0
+            raise serializers.ValidationError(
+                {"take": f"model {attrs['model'].pk} was trained on takes of other rigs: none "
+                 f"has the joints of take {take.pk} ({joints} joints) to transfer from"}
+            )  # fmt: skip
         return attrs
 
 

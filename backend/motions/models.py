@@ -64,6 +64,21 @@ class Skeleton(models.Model):
     def joint_count(self) -> int:
         return len(self.joint_names)
 
+    def same_joints(self, other: Skeleton | None) -> bool:
+        """True when ``other`` has this skeleton's joint names and parents.
+
+        What the rotation-space methods need of two takes (interpolation, band mixing, time
+        normalisation, personality transfer; see ``motionlab.laban.interpolation``): rows that
+        differ only in rest offsets or End Site offsets (Bandai Namco's "normal" takes carry
+        End Sites the other styles zero) hold the same rig.
+        """
+        if other is None:
+            return False
+        return other.pk == self.pk or (
+            list(other.joint_names) == list(self.joint_names)
+            and [int(p) for p in other.parents] == [int(p) for p in self.parents]
+        )
+
     def clean(self) -> None:
         n = len(self.joint_names)
         if not (len(self.parents) == len(self.offsets) == len(self.channels) == n):

@@ -208,7 +208,7 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
     from learning.services import enqueue_on_commit
 
     low, high = data["low_take"], data["high_take"]
-    if low.skeleton_id is None or low.skeleton_id != high.skeleton_id:
+    if low.skeleton is None or not low.skeleton.same_joints(high.skeleton):
         raise ServiceError(
             "low_take and high_take must be skeleton takes of one skeleton",
             fields={"high_take": ["skeleton differs from low_take"]},

@@ -525,3 +525,72 @@ def test_an_interpolated_family_that_fails_half_way_leaves_no_take_and_no_file(
     assert job.state == "failed" and "disk went away" in job.error
     assert set(Take.objects.values_list("pk", flat=True)) == before
     assert set(media_files()) == files
+
+
+def take_with_end_sites(phrase: str, level: str, seed: int, end_site: float) -> Take:
+    """A synthetic take whose End Site offsets are ``end_site`` along x: a second Skeleton row
+    of the same rig, as Bandai Namco's "normal" takes make beside their other styles."""
+    import dataclasses
+
+    motion = synthetic.phrase(
+        phrase, intensity=0.5 if level == "low" else 1.5, seconds=2.0, seed=seed
+    )
+    skel = motion.skeleton
+    ends = np.zeros_like(skel.end_sites)
+    ends[:, 0] = end_site
+    motion = dataclasses.replace(motion, skeleton=dataclasses.replace(skel, end_sites=ends))
+    return motion_services.create_take_from_motion(
+        motion=motion,
+        meta=motion_services.TakeMeta(
+            name=f"synthetic {phrase} {level} {seed}", content=phrase, intensity=level,
+            style="normal" if level == "low" else "active",
+        ),
+        source=Take.Source.SYNTHETIC,
+    )  # fmt: skip
+
+
+def test_takes_of_one_rig_with_other_end_sites_interpolate_mix_and_time_normalise(researcher):
+    low = take_with_end_sites("wave", "low", 1, 0.0)
+    high = take_with_end_sites("wave", "high", 2, 10.0)
+    assert low.skeleton_id != high.skeleton_id  # two rows, one hierarchy
+    family = submit(researcher, "interpolate", low_take=low.pk, high_take=high.pk, alphas=[0.5])
+    assert family.state == "succeeded", family.error
+    mix = submit(researcher, "band_mix", take_a=low.pk, take_b=high.pk, deltas=[0.0])
+    assert mix.state == "succeeded", mix.error
+    norm = submit(researcher, "timenorm", takes=[low.pk, high.pk], length=50)
+    assert norm.state == "succeeded", norm.error
+
+
+def test_takes_of_other_joints_are_refused_naming_both(researcher):
+    low = take_with_end_sites("wave", "low", 1, 0.0)
+    other = motion_services.create_take_from_motion(
+        motion=synthetic.spine_rig(seconds=1.0),
+        meta=motion_services.TakeMeta(name="other rig"),
+        source=Take.Source.SYNTHETIC,
+    )
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {
+                "type": "interpolate",
+                "params": {"low_take": low.pk, "high_take": other.pk, "alphas": [0.5]},
+            },
+        ),
+        400,
+    )
+    message = error["message"]
+    assert "must share one skeleton" in message and f"take {other.pk}" in message
+    assert not Job.objects.exists()
+
+
+def test_personality_apply_takes_a_take_of_the_rig_with_other_end_sites(researcher):
+    takes = [take_with_end_sites(p, lv, 30 + i, 0.0) for i, (p, lv) in
+             enumerate(itertools.product(("walk", "wave", "punch"), ("low", "high")))]  # fmt: skip
+    model = submit(researcher, "personality_train", takes=[t.pk for t in takes], label="style")
+    assert model.state == "succeeded", model.error
+    subject = take_with_end_sites("wave", "low", 99, 10.0)  # a second Skeleton row
+    applied = submit(
+        researcher, "personality_apply", model=model.result["model"], take=subject.pk,
+        target="active",
+    )  # fmt: skip
+    assert applied.state == "succeeded", applied.error

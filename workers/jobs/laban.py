@@ -548,8 +548,8 @@ def handle_timenorm(job: Job, ctx: JobContext) -> dict[str, Any]:
     items = load_takes(p["takes"])
     takes = [t for t, _ in items]
     motions = [m for _, m in items]
-    skeletons = {t.skeleton_id for t in takes}
-    if len(skeletons) != 1:
+    first = takes[0].skeleton
+    if first is None or not all(first.same_joints(t.skeleton) for t in takes[1:]):
         raise ValueError("time normalisation compares joint angles: all takes need one skeleton")
 
     def group(t: Take) -> str:
@@ -865,6 +865,22 @@ def _personality_model(model_row: TrainedModel) -> tuple[Any, dict[str, Any]]:
     return clf, art
 
 
+def _no_examples_message(take: Take, target: str, example_ids: list[int], rows: Any) -> str:
+    """Why a personality cannot be transferred to ``take``: no training take of ``target``
+    is left, or none has the take's joints."""
+    if not rows:
+        return (
+            f"the model's training takes of {target!r} ({example_ids}) no longer exist: "
+            "retrain the model"
+        )
+    rigs = sorted({f"{t.skeleton.joint_count} joints" for t in rows if t.skeleton})
+    return (
+        f"no training take of {target!r} has the joints of take {take.pk} "
+        f"({take.skeleton.joint_count if take.skeleton else 0} joints); the model's examples of "
+        f"{target!r} are on rigs of {', '.join(rigs) or 'no skeleton'}"
+    )
+
+
 def handle_personality_apply(job: Job, ctx: JobContext) -> dict[str, Any]:
     from motionlab.laban import personality as lp
 
@@ -879,14 +895,12 @@ def handle_personality_apply(job: Job, ctx: JobContext) -> dict[str, Any]:
     example_ids = [
         t for t, lab in zip(art["takes"], art["labels"], strict=True) if lab == p["target"]
     ]
-    examples = [
-        m
-        for t, m in load_takes(
-            [i for i in example_ids if Take.objects.filter(pk=i, skeleton=take.skeleton).exists()]
-        )
-    ]
+    rows = Take.objects.filter(pk__in=example_ids).select_related("skeleton")
+    own = take.skeleton
+    same = {t.pk for t in rows if own is not None and own.same_joints(t.skeleton)}
+    examples = [m for t, m in load_takes([i for i in example_ids if i in same])]
     if not examples:
-        raise ValueError(f"no example of {p['target']!r} shares this take's skeleton")
+        raise ValueError(_no_examples_message(take, p["target"], example_ids, rows))
     ctx.progress(0.3, f"transferring {p['target']} from {len(examples)} examples")
     out = lp.apply_personality(motion, examples, amount=p.get("amount", 1.0))
     classes = list(clf.classes_)
