@@ -209,6 +209,13 @@ class IntensityTrainParams(serializers.Serializer):
             raise serializers.ValidationError("neutral_takes need reference='neutral'")
         if attrs.get("reference") == "neutral" and not neutral:
             _check_neutral_references([*attrs["high_takes"], *attrs["low_takes"]], "neutral_takes")
+        # Grouped CV holds out whole takes: a class of one take leaves a fold without it.
+        for name, ids in (("high_takes", high), ("low_takes", low)):
+            if len(ids) < 2:
+                raise serializers.ValidationError(
+                    {name: f"cross-validation holds out whole takes, so each class needs 2 takes "
+                     f"at least; got {len(ids)}"}
+                )  # fmt: skip
         return attrs
 
 
@@ -492,6 +499,21 @@ class PersonalityTrainParams(serializers.Serializer):
                 {"group_by": f"cross-validation by {attrs['group_by']} needs two groups or more; "
                  "the takes have one"}
             )  # fmt: skip
+        if attrs["label"] == "style" and attrs["method"] == "lda":
+            # LDA fits only on more takes than classes; each fold trains without one group.
+            classes = len({t.style.strip().lower() for t in takes})
+            keys = [
+                (t.content or "").strip().lower() if attrs["group_by"] == "content"
+                else t.performer_id
+                for t in takes
+            ]  # fmt: skip
+            fewest = min(sum(k != g for k in keys) for g in set(keys))
+            if fewest <= classes:
+                raise serializers.ValidationError(
+                    {"takes": f"leaving one {attrs['group_by']} out leaves {fewest} training takes "
+                     f"for {classes} styles; LDA needs more takes than classes (add takes, or "
+                     "use method 'forest' or 'logistic')"}
+                )  # fmt: skip
         return attrs
 
 

@@ -527,6 +527,24 @@ def test_an_interpolated_family_that_fails_half_way_leaves_no_take_and_no_file(
     assert set(media_files()) == files
 
 
+def test_intensity_train_refuses_a_class_of_one_take_before_queueing(researcher, intensity_takes):
+    # Grouped CV holds that one take out of a fold, which then lacks the class: the worker
+    # used to fail with "both classes need at least one sample".
+    high, low = intensity_takes
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {
+                "type": "intensity_train",
+                "params": {"high_takes": [high[0].pk], "low_takes": [t.pk for t in low]},
+            },
+        ),
+        400,
+    )
+    assert "each class needs 2 takes" in str(error["fields"]["params"]["high_takes"])
+    assert not Job.objects.exists()
+
+
 def take_with_end_sites(phrase: str, level: str, seed: int, end_site: float) -> Take:
     """A synthetic take whose End Site offsets are ``end_site`` along x: a second Skeleton row
     of the same rig, as Bandai Namco's "normal" takes make beside their other styles."""
@@ -594,3 +612,19 @@ def test_personality_apply_takes_a_take_of_the_rig_with_other_end_sites(research
         target="active",
     )  # fmt: skip
     assert applied.state == "succeeded", applied.error
+
+
+def test_personality_train_refuses_folds_lda_cannot_fit(researcher):
+    # Two contents of two styles: each fold would train LDA on 2 takes of 2 classes, which
+    # sklearn refuses ("The number of samples must be more than the number of classes").
+    takes = [take_with_end_sites(p, lv, 40 + i, 0.0) for i, (p, lv) in
+             enumerate(itertools.product(("walk", "wave"), ("low", "high")))]  # fmt: skip
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {"type": "personality_train", "params": {"takes": [t.pk for t in takes]}},
+        ),
+        400,
+    )
+    assert "LDA needs more takes than classes" in str(error["fields"]["params"]["takes"])
+    assert not Job.objects.exists()
