@@ -427,6 +427,11 @@ def test_spine_train_reports_the_metrics_contract_and_stores_a_safe_model(resear
         assert z.files  # plain arrays only; loading with allow_pickle=False succeeds
     plots = researcher.get(f"/api/jobs/{spine_model.job_id}/plots/").json()["plots"]
     assert {"spine-errors", "length-ratios"} <= {p["id"] for p in plots}
+    # The errors' unit is the one these takes give, on the axis too (short enough to read).
+    # (synthetic takes without an inferred unit: test_spine_errors_are_labelled_... maps units)
+    assert metrics["error_units"] == "take units² x 10⁴"
+    errors = next(p for p in plots if p["id"] == "spine-errors")
+    assert metrics["error_units"] in errors["y_label"] and len(errors["y_label"]) <= 40
     # True and reconstructed curves share a colour per segment; the true ones are dashed.
     ratios = next(p for p in plots if p["id"] == "length-ratios")["series"]
     assert {s["name"].endswith(" true") for s in ratios} == {True, False}
@@ -679,3 +684,17 @@ def test_source_rig_refusals_are_400s(researcher, spine_model):
     r = post(researcher, "spine_reconstruct",
              {"model": spine_model.pk, "take": std.result["take"], "rig": "source"})  # fmt: skip
     assert "rigid take" in assert_error_shape(r, 400)["message"]
+
+
+def test_spine_errors_are_labelled_in_the_unit_the_training_takes_give():
+    from jobs.spine import error_units
+
+    def take(kind: str, units: str | None = None) -> Take:
+        return Take(kind=kind, provenance={"units": units} if units else {})
+
+    c3d, bvh = Take.Kind.MARKERS, Take.Kind.SKELETON
+    assert error_units([take(c3d), take(c3d)]) == "cm²"  # C3D rigid fits are in metres
+    assert error_units([take(bvh, "m")]) == "cm²"
+    assert error_units([take(bvh, "cm"), take(bvh, "cm")]) == "cm² x 10⁴"
+    assert error_units([take(bvh)]) == "take units² x 10⁴"
+    assert error_units([take(c3d), take(bvh, "cm")]) == "take units² x 10⁴"

@@ -200,6 +200,21 @@ def _train_item(take: Take, mirror: bool = False) -> tuple[list[Any], float, Any
     return st, pipeline.source_trunk(source), source
 
 
+def error_units(takes: list[Take]) -> str:
+    """The unit of ``spine_position_mse`` for these takes: cm² when they are in metres (the
+    rigid fit of a C3D capture is), else their squared unit x 10⁴ (it scales by 10⁴ as if
+    metres). The y label used to say "cm² for metres" whatever the takes were."""
+    units = {
+        "m" if t.kind == Take.Kind.MARKERS else str((t.provenance or {}).get("units") or "unknown")
+        for t in takes
+    }
+    if units == {"m"}:
+        return "cm²"
+    if len(units) == 1 and units != {"unknown"}:
+        return f"{units.pop()}² x 10⁴"
+    return "take units² x 10⁴"
+
+
 def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
     p = job.params
     ids, test_ids = list(p["takes"]), list(p["test_takes"])
@@ -225,6 +240,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
         step=int(p.get("step", 4)), tables=bool(p.get("tables", True)), trunks=trunks,
     )  # fmt: skip
     ctx.progress(0.85, "plots")
+    metrics["error_units"] = error_units([rows[i] for i in ids + test_ids])
     keys = list(metrics["test_mse"])
     ctx.plots.append(
         plots.plot(
@@ -232,7 +248,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
             "Spine error per learner (train vs held-out test takes)",
             "bar",
             "learner",
-            "mean squared control-point error (cm² for metres)",
+            f"mean squared error ({metrics['error_units']})",
             [
                 plots.series(
                     "train", list(range(len(keys))), [metrics["train_mse"][k] for k in keys]

@@ -58,7 +58,7 @@ export function jitterColumns(rows) {
 
 /** metrics entries the learner table and the tables do not show (e.g. a filter summary). */
 export function otherMetrics(metrics) {
-  const shown = new Set(['train_mse', 'test_mse', 'jitter', 'selected', 'units', 'tables']);
+  const shown = new Set(['train_mse', 'test_mse', 'jitter', 'selected', 'units', 'error_units', 'tables']);
   return Object.fromEntries(Object.entries(metrics || {}).filter(([k]) => !shown.has(k)));
 }
 
