@@ -1,7 +1,7 @@
 import { afterEach, describe, expect, it, vi } from 'vitest';
 import { cancelJob, createJob, getJobPlots, listJobs, retryJob } from '../src/api/jobs.js';
 import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../src/ui/family.js';
-import { alphaLabel, classifyValue, formatNumber, formatProgress, formatSeconds, isActive, isFinished, jobDuration, matrixLabels, splitError } from '../src/ui/jobs.js';
+import { alphaLabel, classifyValue, formatNumber, formatProgress, formatSeconds, isActive, isFinished, jobDuration, matrixLabels, splitError, vectorLabels } from '../src/ui/jobs.js';
 
 afterEach(() => vi.unstubAllGlobals());
 
@@ -103,5 +103,31 @@ describe('jobs api', () => {
     const err = await createJob('interpolate', {}).catch((e) => e);
     expect(err.status).toBe(400);
     expect(err.fields.params.low_take).toEqual(['required']);
+  });
+});
+
+describe('result matrices name their rows and columns', () => {
+  // timenorm's band_regression: coefficients are joints x bands, pairs are [high, low] takes.
+  const reg = {
+    joints: ['UpperArm_L', 'UpperArm_R'],
+    bands: ['L0', 'L1', 'G2'],
+    coefficients: [[1, 0.5, -1], [0.2, 1.1, 0.9]],
+    residual_rms: [0.1, 0.2],
+    pairs: [[11, 13], [12, 14]],
+  };
+
+  it('takes row and column names from the lists beside the matrix', () => {
+    expect(matrixLabels(reg.coefficients, undefined, { key: 'coefficients', siblings: reg })).toEqual({ rows: ['UpperArm_L', 'UpperArm_R'], cols: ['L0', 'L1', 'G2'] });
+  });
+
+  it('names the roles of a pair matrix and keeps indices where nothing fits', () => {
+    expect(matrixLabels(reg.pairs, undefined, { key: 'pairs', siblings: reg })).toEqual({ rows: ['0', '1'], cols: ['high take', 'low take'] });
+    expect(matrixLabels([[1, 2, 3, 4]], undefined, { key: 'x', siblings: reg })).toEqual({ rows: ['0'], cols: ['0', '1', '2', '3'] });
+  });
+
+  it('names a per-joint vector only when a joints list of its length is beside it', () => {
+    expect(vectorLabels(reg.residual_rms, 'residual_rms', reg)).toEqual(['UpperArm_L', 'UpperArm_R']);
+    expect(vectorLabels([1, 2, 3], 'x', reg)).toBeNull();
+    expect(vectorLabels([1, 2], 'x', null)).toBeNull();
   });
 });

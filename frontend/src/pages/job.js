@@ -20,10 +20,12 @@ import {
   jobDuration,
   jobPageUrl,
   matrixLabels,
+  PAIR_COLUMNS,
   resultTakeIds,
   splitError,
   takeExportUrl,
   typeTitle,
+  vectorLabels,
 } from '../ui/jobs.js';
 import { adaptJobPlots } from '../ui/jobPlots.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
@@ -62,7 +64,8 @@ let pollTimer = null;
 
 // ---- value rendering ------------------------------------------------------------------
 
-const isTakeKey = (key) => /(^|_)take$/.test(key);
+// take, low_take, source_take, and band_mix's take_a / take_b.
+const isTakeKey = (key) => /(^|_)take(_[a-z])?$/.test(key);
 const isTakesKey = (key) => /(^|_)takes$/.test(key);
 const isModelKey = (key) => key === 'model' || fieldKind(key) === 'model';
 
@@ -88,8 +91,10 @@ function numberCell(v) {
   return el('td', { class: 'num', text: v === null || v === undefined ? '—' : formatNumber(v) });
 }
 
-function matrixTable(matrix, key, classes) {
-  const { rows, cols } = matrixLabels(matrix, classes);
+function matrixTable(matrix, key, classes, siblings) {
+  const { rows, cols } = matrixLabels(matrix, classes, { key, siblings });
+  // Take ids (timenorm's high/low pairs) link to their takes instead of being shaded as values.
+  const takeIds = key in PAIR_COLUMNS;
   const flat = matrix.flat().filter((v) => Number.isFinite(v));
   const max = flat.length ? Math.max(...flat.map(Math.abs)) : 1;
   const confusion = /confusion/i.test(key);
@@ -111,6 +116,7 @@ function matrixTable(matrix, key, classes) {
             r.map((v, j) => {
               const shade = Number.isFinite(v) && max > 0 ? Math.abs(v) / max : 0;
               const diag = confusion && i === j;
+              if (takeIds && Number.isFinite(v)) return el('td', { class: 'cell-take' }, takeLink(v));
               return el('td', { class: diag ? 'is-diag' : '', style: `--shade:${shade.toFixed(3)}`, text: v === null ? '—' : formatNumber(v) });
             }),
           ),
@@ -151,7 +157,7 @@ function vectorView(v) {
 }
 
 /** Any JSON value as DOM, picking a table for matrices and records. */
-function valueView(value, key = '', { classes, depth = 0 } = {}) {
+function valueView(value, key = '', { classes, depth = 0, siblings = null } = {}) {
   const kind = classifyValue(value);
   if (kind === 'empty') return el('span', { class: 'muted', text: Array.isArray(value) ? '[ ]' : '—' });
   if (kind === 'scalar') {
@@ -163,9 +169,11 @@ function valueView(value, key = '', { classes, depth = 0 } = {}) {
   }
   if (kind === 'vector') {
     if (isTakesKey(key) || fieldKind(key) === 'takes') return el('span', { class: 'take-refs' }, value.map((id) => takeLink(id)));
+    const names = vectorLabels(value, key, siblings);
+    if (names) return el('span', { class: 'value-list' }, names.map((n, i) => `${n} ${formatNumber(value[i])}`).join(' · '));
     return vectorView(value);
   }
-  if (kind === 'matrix') return matrixTable(value, key, classes);
+  if (kind === 'matrix') return matrixTable(value, key, classes, siblings);
   if (kind === 'records') return recordsTable(value);
   if (kind === 'object' && depth < 2) return kvTable(value, { classes, depth: depth + 1 });
   if (kind === 'list' && value.every((v) => typeof v === 'string')) return el('span', { class: 'chips' }, value.map((s) => el('span', { class: 'chip chip-static' }, el('span', { class: 'chip-text', text: s }))));
@@ -184,7 +192,7 @@ function kvTable(obj, { classes, depth = 0, skip = [] } = {}) {
       {},
       entries.map(([k, v]) => {
         const wide = ['matrix', 'records'].includes(classifyValue(v));
-        return el('tr', { class: wide ? 'is-wide' : '', dataset: { key: k } }, el('th', { title: k }, humanizeKey(k)), el('td', { class: typeof v === 'number' ? 'num' : '' }, valueView(v, k, { classes, depth })));
+        return el('tr', { class: wide ? 'is-wide' : '', dataset: { key: k } }, el('th', { title: k }, humanizeKey(k)), el('td', { class: typeof v === 'number' ? 'num' : '' }, valueView(v, k, { classes, depth, siblings: obj })));
       }),
     ),
   );
@@ -378,12 +386,15 @@ function spineMetricsView(metrics) {
   const jcols = jitterColumns(rows);
   const out = [];
   out.push(el('h3', { class: 'result-subhead', text: 'Spine error per learner' }));
+  // error_units says which case of the general units note applies to these takes.
+  const unit = typeof metrics.error_units === 'string' && metrics.error_units ? metrics.error_units : null;
+  if (unit) out.push(el('p', { class: 'spine-units', id: 'spine-error-units' }, el('span', { class: 'muted', text: 'Train and test error in: ' }), el('strong', { text: unit })));
   if (metrics.units) out.push(el('p', { class: 'spine-units', id: 'spine-units' }, el('span', { class: 'muted', text: 'Units: ' }), String(metrics.units)));
   if (rows.length) {
     out.push(
       flatTable(
         { class: 'mini-table learner-table', id: 'learner-table' },
-        [el('th', { text: 'Learner' }), el('th', { class: 'num', text: 'Train error' }), el('th', { class: 'num', text: 'Test error' }), el('th', { class: 'num', text: 'Test ÷ global PCA' }), jcols.map((k) => el('th', { class: 'num', text: k ? `Jitter (${k})` : 'Jitter' }))],
+        [el('th', { text: 'Learner' }), el('th', { class: 'num', text: unit ? `Train error (${unit})` : 'Train error' }), el('th', { class: 'num', text: unit ? `Test error (${unit})` : 'Test error' }), el('th', { class: 'num', text: 'Test ÷ global PCA' }), jcols.map((k) => el('th', { class: 'num', text: k ? `Jitter (${k})` : 'Jitter' }))],
         rows.map((r) =>
           el(
             'tr',

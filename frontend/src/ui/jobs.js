@@ -142,14 +142,41 @@ export function classifyValue(v) {
  * Class labels for a matrix's rows/columns: `classes` when its length matches, else indices.
  * @returns {{rows: string[], cols: string[]}}
  */
-export function matrixLabels(matrix, classes) {
+export function matrixLabels(matrix, classes, { key = '', siblings = null } = {}) {
   const n = matrix.length;
   const m = matrix[0]?.length ?? 0;
   const names = Array.isArray(classes) ? classes.map(String) : [];
+  const index = (k) => Array.from({ length: k }, (_, i) => String(i));
+  const pairCols = PAIR_COLUMNS[key];
   return {
-    rows: names.length === n ? names : Array.from({ length: n }, (_, i) => String(i)),
-    cols: names.length === m ? names : Array.from({ length: m }, (_, i) => String(i)),
+    // A pair matrix's rows are pairs, whatever list beside it happens to share their count.
+    rows: names.length === n ? names : (pairCols ? null : siblingLabels(siblings, ROW_LABEL_KEYS, n, key)) ?? index(n),
+    cols: names.length === m ? names : pairCols?.length === m ? pairCols : siblingLabels(siblings, COL_LABEL_KEYS, m, key) ?? index(m),
   };
+}
+
+/**
+ * Where a result matrix finds the names of its rows and columns when they are not classes:
+ * the lists beside it in the same object (timenorm's band_regression holds `coefficients`
+ * next to `joints`, its rows, and `bands`, its columns).
+ */
+export const ROW_LABEL_KEYS = ['joints', 'takes', 'features', 'groups'];
+export const COL_LABEL_KEYS = ['bands', 'features', 'groups'];
+/** Matrices whose columns are fixed roles: timenorm's `pairs` are [high take, low take]. */
+export const PAIR_COLUMNS = { pairs: ['high take', 'low take'] };
+
+/** Names for a per-joint vector (timenorm's residual_rms beside its joints), or null. */
+export function vectorLabels(values, key, siblings) {
+  return Array.isArray(values) && values.every((v) => typeof v === 'number') ? siblingLabels(siblings, ['joints'], values.length, key) : null;
+}
+
+function siblingLabels(siblings, keys, length, own) {
+  if (!siblings || typeof siblings !== 'object') return null;
+  for (const k of keys) {
+    const v = siblings[k];
+    if (k !== own && Array.isArray(v) && v.length === length && length > 0 && v.every((x) => typeof x === 'string' || typeof x === 'number')) return v.map(String);
+  }
+  return null;
 }
 
 /**
