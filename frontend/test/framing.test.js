@@ -1,6 +1,6 @@
 import * as THREE from 'three';
 import { describe, expect, it } from 'vitest';
-import { arrange, framingPose, gridLabel, placeLabels, VIEW_DIRECTIONS } from '../src/viewer/layout.js';
+import { arrange, framingPose, gridLabel, placeLabels, sceneUnits, VIEW_DIRECTIONS } from '../src/viewer/layout.js';
 
 // Two survey takes of one performer: same height, different reach and placement (an
 // extrapolated motion swings wider and drifts), as the Left / Right pair gets them.
@@ -102,5 +102,15 @@ describe('grid readout', () => {
     expect(gridLabel({ cell: 50, units: 'unknown' })).toBe('grid 50 (file units)');
     expect(gridLabel({ cell: 50, units: '' })).toBe('grid 50 (file units)');
     expect(gridLabel({ cell: 0.30000000000000004, units: 'm' })).toBe('grid 30 cm');
+  });
+});
+
+describe('grid readout of a scene mixing known and unknown units', () => {
+  it('is metric once one take has a known unit and says which takes are not to scale', () => {
+    // A Bandai Namco take (cm) beside a CMU cgspeed one (no unit): the world is metres.
+    expect(sceneUnits(['cm', 'unknown'])).toEqual({ units: 'm', unknown: 1 });
+    expect(gridLabel({ cell: 5, ...sceneUnits(['cm', 'unknown']) })).toBe('grid 5 m · 1 take of unknown units drawn as 1 unit = 1 m, not to scale');
+    expect(gridLabel({ cell: 0.5, ...sceneUnits(['mm', 'cm']) })).toBe('grid 50 cm');
+    expect(gridLabel({ cell: 5, ...sceneUnits(['unknown', '']) })).toBe('grid 5 (file units)');
   });
 });

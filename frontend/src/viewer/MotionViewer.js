@@ -1,7 +1,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildGrid, majorEveryFor } from './grid.js';
-import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels, screenRight } from './layout.js';
+import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels, sceneUnits, screenRight } from './layout.js';
 import { SkeletonActor } from './SkeletonActor.js';
 import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './timing.js';
 
@@ -285,8 +285,9 @@ export class MotionViewer {
     const snap = cell * major;
     this.grid.position.set(Math.round(centre.x / snap) * snap, floor, Math.round(centre.z / snap) * snap);
     this.scene.add(this.grid);
-    const metres = this.actors.length > 0 && this.actors.every((a) => a.unitToWorld !== 1 || /^m/.test(a.units));
-    this.gridInfo = { cell, units: metres ? 'm' : this.actors[0]?.units || 'units' };
+    // The world is in metres once one take's unit is known (a cm take next to a take of
+    // unknown unit made this read "grid 5 cm" for a 5 m grid).
+    this.gridInfo = { cell, ...sceneUnits(this.actors.map((a) => a.units)) };
     this.camera.near = height * 0.01;
     this.camera.far = Math.max(height * 2000, span * 10);
     this.camera.updateProjectionMatrix();

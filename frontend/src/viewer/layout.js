@@ -319,16 +319,32 @@ export function unitScale(units) {
 }
 
 /**
+ * The unit the viewer's world is in for takes of these units: metres as soon as one take's
+ * unit is known (known units are converted to metres), else the first take's own unit. A take
+ * of unknown unit is drawn as is, one file unit per world unit, so in a metric scene it is
+ * not to scale: `unknown` counts those takes for the readout.
+ * @param {string[]} units each take's unit
+ * @returns {{units: string, unknown: number}}
+ */
+export function sceneUnits(units) {
+  const known = units.filter((u) => unitScale(u) !== null).length;
+  if (known === 0) return { units: units[0] || 'units', unknown: 0 };
+  return { units: 'm', unknown: units.length - known };
+}
+
+/**
  * The grid readout: "grid 50 cm", "grid 2 m", "grid 10 in", or "grid 50 (file units)" when
  * the take's unit is unknown (a BVH file does not say; it is then drawn as is).
  * @param {{cell: number, units: string}} info MotionViewer.gridInfo
  */
-export function gridLabel({ cell, units } = {}) {
+export function gridLabel({ cell, units, unknown = 0 } = {}) {
   const c = Number(cell);
   if (!(c > 0)) return '';
   const n = (v) => String(Number(v.toPrecision(6)));
   const u = String(units || '').trim();
-  if (u === 'm' && c < 1) return `grid ${n(c * 100)} cm`;
+  const k = Number(unknown) > 0 ? Number(unknown) : 0;
+  const note = k ? ` · ${k} take${k === 1 ? '' : 's'} of unknown units drawn as 1 unit = 1 m, not to scale` : '';
+  if (u === 'm' && c < 1) return `grid ${n(c * 100)} cm${note}`;
   if (unitScale(u) === null) return `grid ${n(c)} (file units)`;
-  return `grid ${n(c)} ${u}`;
+  return `grid ${n(c)} ${u}${note}`;
 }
