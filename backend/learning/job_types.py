@@ -458,6 +458,11 @@ class InterpolateParams(serializers.Serializer):
     def validate_alphas(self, value: list[float]) -> list[float]:
         if not value or any(not -2.0 <= a <= 2.0 for a in value):
             raise serializers.ValidationError("give one or more alphas within [-2, 2]")
+        repeated = sorted({a for a in value if value.count(a) > 1})
+        if repeated:  # each would be the same generated take again
+            raise serializers.ValidationError(
+                f"alphas repeat: {', '.join(f'{a:g}' for a in repeated)}; give each once"
+            )
         return value
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:

@@ -199,6 +199,8 @@ def test_bad_band_parameters_are_400s_at_submit_naming_the_field(researcher):
         ("timenorm", {"takes": [take.pk, other.pk], "joints": ["Nope"]}, "Nope"),
         ("interpolate", {"low_take": take.pk, "high_take": other.pk, "alphas": [0.5] * 5000},
          "no more than 16"),
+        ("interpolate", {"low_take": take.pk, "high_take": other.pk, "alphas": [0.5, 1, 0.5]},
+         "alphas repeat: 0.5"),
         ("bands", {"take": take.pk, "jionts": ["Chest"]}, "no parameter 'jionts'"),
         # An id is an integer: 1.5 was taken for take 1.
         ("bands", {"take": take.pk + 0.5}, "expected a take id, got float"),

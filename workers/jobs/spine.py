@@ -364,7 +364,7 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
                 "there is no rig to carry it; use rig 'standard'"
             )
         on_rig = source_rig(source)
-    own = ", own rig" if on_rig is not None else ""
+    own = (", limbs" if limbs else "") + (", own rig" if on_rig is not None else "")
     new = save_deformable(
         job, out, f"{take.name} (spine c={c:g}, {variant}{own})", [take], on_rig=on_rig,
         c=c, variant=variant, limbs=limbs, rigid_take=data.meta.get("rigid_take"),
