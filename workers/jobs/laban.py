@@ -385,12 +385,14 @@ def handle_bands(job: Job, ctx: JobContext) -> dict[str, Any]:
     ctx.plots.append(
         plots.heatmap(
             "band-energy",
-            "Mean squared magnitude per band",
+            "Mean squared magnitude per band, (rad/2)²",
             [energy[j] for j in joints],
             names,
             joints,
             "band",
             "joint",
+            note="The mean over the take of each band's squared log-map magnitude (half-angles, "
+            "as in the band plots), in (rad/2)²; darker cells hold more of the joint's motion.",
         )
     )
     return {
@@ -457,7 +459,7 @@ def _compare_bands(
     ctx.plots.append(
         plots.heatmap(
             f"{prefix}-energy",
-            "Mean squared magnitude per band",
+            "Mean squared magnitude per band, (rad/2)²",
             rows,
             band_names(next(iter(tables.values())).band_labels, first.fps),
             ticks,
