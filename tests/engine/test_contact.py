@@ -320,6 +320,43 @@ def test_lifting_a_toe_turns_only_the_foot_and_puts_the_toe_on_the_floor(walk) -
     assert same is m and nothing == 0.0
 
 
+def test_a_foot_pointing_straight_down_still_gets_its_toe_onto_the_floor(walk) -> None:
+    """SYNTHETIC: both feet turned so the toe hangs exactly below the ankle (a pointed foot).
+    The ankle-toe vertical plane is undefined there; the toe used to stay where it was (7.7
+    cm under the floor) while the report claimed it was lifted. It now comes up onto the
+    floor, in front of the shin as the rest foot points, and the report is what it moved."""
+    legs = contact.find_legs(walk.skeleton)
+    m = Motion(walk.skeleton, walk.frame_time, walk.rotations[:10].copy(), walk.translations[:10])
+    pos, wrot = world(m)
+    floor = float(contact.toe_positions(legs, pos, wrot)[..., 1].min())
+    q = m.rotations.copy()
+    down = np.broadcast_to([0.0, -1.0, 0.0], (10, 3))
+    for g in legs:
+        toe = np.broadcast_to(np.array(g.toe), (10, 3))
+        p = int(m.skeleton.parents[g.ankle])
+        q[:, g.ankle] = rot.multiply(rot.conjugate(wrot[:, p]), contact._arc(toe, down))
+    pointed = Motion(m.skeleton, m.frame_time, q, m.translations)
+    p_pt, w_pt = world(pointed)
+    toes = contact.toe_positions(legs, p_pt, w_pt)
+    ankles = p_pt[:, [g.ankle for g in legs]]
+    assert_allclose((toes - ankles)[..., [0, 2]], 0.0, atol=1e-9)  # straight down
+    under = toes[..., 1] < floor
+    assert toes[..., 1].min() < floor - 5.0
+    out, lifted = contact.lift_toes(pointed, legs, floor)
+    p_out, w_out = world(out)
+    after = contact.toe_positions(legs, p_out, w_out)
+    assert_allclose(after[..., 1][under], floor, atol=1e-9)
+    assert_allclose(after[~under], toes[~under], atol=1e-9)
+    assert_allclose(lifted, float((after[..., 1] - toes[..., 1]).max()), atol=1e-9)
+    assert_allclose(p_out[:, [g.ankle for g in legs]], ankles, atol=1e-9)
+    # The toe comes up in front of the shin, as the foot points at rest under it.
+    for k, g in enumerate(legs):
+        p = int(m.skeleton.parents[g.ankle])
+        rest = rot.rotate(w_pt[:, p], np.array(g.toe))[:, [0, 2]]
+        moved = (after[:, k] - ankles[:, k])[:, [0, 2]]
+        assert (np.sum(rest * moved, axis=-1)[under[:, k]] > 0).all()
+
+
 def test_a_straight_leg_bends_its_knee_forwards_to_reach_a_goal_above(walk) -> None:
     """SYNTHETIC: knees at identity (the synthetic figure's legs hang straight), so no frame
     has a bend to take the hinge from: the hinge is the hip-to-hip axis. Goal 5 cm above the

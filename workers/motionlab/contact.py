@@ -185,8 +185,9 @@ def lift_toes(
     vertical plane of ankle and toe, until the toe is on the floor; the ankle stays where it
     is and the joints below the foot keep their local rotations. The turn is zero wherever
     the toe is on or above the floor, so it is continuous in time as the toe's path is; a
-    motion whose toes never dip comes back as it was. Returns the motion and the largest
-    lift of a toe, in the take's length units."""
+    motion whose toes never dip comes back as it was. A foot pointing straight down turns
+    towards the front of its shin (:func:`_ahead`). Returns the motion and the largest lift
+    of a toe (how far it moved up), in the take's length units."""
     sk = motion.skeleton
     if motion.n_frames == 0 or not any(g.toe is not None for g in legs):
         return motion, 0.0
@@ -197,6 +198,7 @@ def lift_toes(
     if not (low > 1e-9 * scale).any():
         return motion, 0.0
     rotations = motion.rotations.copy()
+    lifted = 0.0
     for k, g in enumerate(legs):
         f = low[:, k] > 1e-9 * scale
         if g.toe is None or not f.any():
@@ -205,17 +207,33 @@ def lift_toes(
         v = toes[f, k] - a
         length = np.linalg.norm(v, axis=-1)
         rise = np.clip(floor - a[:, UP], -length, length)  # the toe's height over the ankle
-        flat = v.copy()
-        flat[:, UP] = 0.0
-        n = np.linalg.norm(flat, axis=-1, keepdims=True)
-        ahead = np.where(n > 1e-12 * scale, flat / np.maximum(n, 1e-300), 0.0)
+        p = int(sk.parents[g.ankle])
+        parent = wrot[f, p] if p >= 0 else rot.identity(int(f.sum()))
+        ahead = _ahead(v, parent, np.array(g.toe), 1e-12 * scale)
         target = ahead * np.sqrt(np.maximum(length**2 - rise**2, 0.0))[:, None]
         target[:, UP] = rise
         new = rot.multiply(_arc(v, target), wrot[f, g.ankle])
-        p = int(sk.parents[g.ankle])
-        parent = wrot[f, p] if p >= 0 else rot.identity(int(f.sum()))
         rotations[f, g.ankle] = rot.normalize(rot.multiply(rot.conjugate(parent), new))
-    return Motion(sk, motion.frame_time, rotations, motion.translations), float(low.max())
+        lifted = max(lifted, float((rise - v[:, UP]).max()))
+    return Motion(sk, motion.frame_time, rotations, motion.translations), lifted
+
+
+def _ahead(v: FloatArray, parent: FloatArray, toe: FloatArray, eps: float) -> FloatArray:
+    """Unit horizontal directions (N, 3) of the vertical planes :func:`lift_toes` turns feet
+    in: the ankle-to-toe vectors ``v``'s own. A foot pointing straight down (or up) has none,
+    and the shortest arc to the floor would be no turn at all (the toe stayed under it): such
+    a foot turns towards where its toe points at rest under the shin (``parent``, the shin's
+    world rotations), in front of the leg; +Z if that is vertical too."""
+    flat = v.copy()
+    flat[:, UP] = 0.0
+    rest = rot.rotate(parent, toe)
+    rest[:, UP] = 0.0
+    n = np.linalg.norm(flat, axis=-1, keepdims=True)
+    flat = np.where(n > eps, flat, rest)
+    n = np.linalg.norm(flat, axis=-1, keepdims=True)
+    forward = np.zeros_like(flat)
+    forward[:, 2] = 1.0
+    return np.where(n > eps, flat / np.maximum(n, 1e-300), forward)
 
 
 def leg_length(skeleton: Skeleton, legs: list[Leg]) -> float:
