@@ -88,13 +88,36 @@ def question_count(
     return segments * (pairs * repetitions + (2 if attention_checks else 0))
 
 
+def generating_job(campaign: Campaign, *, exclude: Job | None = None) -> int | None:
+    """The id of a queued or running generation job of ``campaign`` (other than ``exclude``)."""
+    others = Job.objects.filter(
+        type="survey_generate",
+        params__campaign=campaign.pk,
+        state__in=[Job.State.QUEUED, Job.State.RUNNING],
+    )
+    if exclude is not None:
+        others = others.exclude(pk=exclude.pk)
+    return others.values_list("pk", flat=True).first()
+
+
+def closed_error(campaign: Campaign, consequence: str) -> ServiceError:
+    return ServiceError(
+        f"campaign {campaign.pk} is closed: {consequence}",
+        code="campaign_closed",
+        status_code=409,
+    )
+
+
 def check_regenerable(campaign: Campaign, *, job: Job | None = None) -> None:
     """Refuse (409) to generate a campaign's clips again once an expert has seen any of it.
 
     Generating replaces the campaign's clips and questions; a question served to an expert (let
     alone answered) would go with its serves and responses. Also refused while another
-    generation job of the campaign is queued or running (``job`` is the caller's own, if any).
+    generation job of the campaign is queued or running (``job`` is the caller's own, if any),
+    and for a closed campaign: the job would make it ready again, taking answers.
     """
+    if campaign.state == Campaign.State.CLOSED:
+        raise closed_error(campaign, "its clips and questions cannot be generated again")
     if Serve.objects.filter(question__campaign=campaign).exists() or (
         Response.objects.filter(question__campaign=campaign).exists()
     ):
@@ -105,14 +128,7 @@ def check_regenerable(campaign: Campaign, *, job: Job | None = None) -> None:
             status_code=409,
             fields={"campaign": ["already served to experts"]},
         )
-    others = Job.objects.filter(
-        type="survey_generate",
-        params__campaign=campaign.pk,
-        state__in=[Job.State.QUEUED, Job.State.RUNNING],
-    )
-    if job is not None:
-        others = others.exclude(pk=job.pk)
-    running = others.values_list("pk", flat=True).first()
+    running = generating_job(campaign, exclude=job)
     if running is not None:
         raise ServiceError(
             f"job {running} is already generating campaign {campaign.pk}",
@@ -459,7 +475,9 @@ def close_campaign(*, campaign: Campaign) -> Campaign:
     """
     with transaction.atomic():
         campaign = Campaign.objects.select_for_update().get(pk=campaign.pk)
-        if campaign.state == Campaign.State.GENERATING:
+        # A queued generation would set the campaign ready again when it runs (it refuses a
+        # closed one, but an expert could be served in between): wait for it too.
+        if campaign.state == Campaign.State.GENERATING or generating_job(campaign) is not None:
             raise ServiceError(
                 f"campaign {campaign.pk} is still generating its clips: close it once its job "
                 "has finished",
@@ -484,11 +502,7 @@ def _check_answerable(campaign: Campaign) -> None:
     if campaign.state == Campaign.State.READY:
         return
     if campaign.state == Campaign.State.CLOSED:
-        raise ServiceError(
-            f"campaign {campaign.pk} is closed: it takes no more answers",
-            code="campaign_closed",
-            status_code=409,
-        )
+        raise closed_error(campaign, "it takes no more answers")
     raise ServiceError(
         f"the campaign is {campaign.state}, not ready",
         code="campaign_not_ready",

@@ -374,3 +374,61 @@ def test_clip_order_never_follows_alpha_whatever_the_seed():
         order = survey_services.clip_order(SimpleNamespace(pk=pk), SimpleNamespace(pk=3), alphas)
         assert sorted(order) == alphas
         assert order not in (alphas, alphas[::-1]), pk
+
+
+def test_a_closed_campaign_is_not_reopened_by_generating_its_clips_again(
+    campaign,  # noqa: F811
+    researcher,
+    users,
+    django_capture_on_commit_callbacks,
+):
+    """Closed before any expert saw it: a regeneration (submitted, or a job queued before
+    the close that runs after it) used to set it ready again, its closed_at still set, and
+    experts could answer a campaign the researcher had closed."""
+    queued = Job.objects.create(type="survey_generate", params={"campaign": campaign.pk})
+    # A generation is queued: closing now would be undone when it runs.
+    refused = researcher.post(f"/api/surveys/{campaign.pk}/close/")
+    assert "generat" in assert_error_shape(refused, 409, "conflict")["message"]
+    Job.objects.filter(pk=queued.pk).update(state=Job.State.CANCELLED)
+    assert researcher.post(f"/api/surveys/{campaign.pk}/close/").status_code == 200
+    before = Job.objects.count()
+    response = researcher.post(
+        "/api/jobs/",
+        {"type": "survey_generate", "params": {"campaign": campaign.pk}},
+        format="json",
+    )
+    assert_error_shape(response, 409, "campaign_closed")
+    assert Job.objects.count() == before
+    # A job that gets past submission (queued, or retried) refuses too, and leaves it closed.
+    snapshot = _snapshot(campaign)
+    with django_capture_on_commit_callbacks(execute=True):
+        job = _regenerate(campaign, users["researcher"])
+    assert job.state == "failed" and "closed" in job.error
+    campaign.refresh_from_db()
+    assert campaign.state == Campaign.State.CLOSED and campaign.closed_at is not None
+    assert _snapshot(campaign) == snapshot
+
+
+def test_a_campaign_closed_as_its_generation_starts_stays_closed(
+    campaign,  # noqa: F811
+    users,
+    monkeypatch,
+    django_capture_on_commit_callbacks,
+):
+    real = survey_services.check_regenerable
+    calls = []
+
+    def closed_in_between(c, *, job=None):
+        real(c, job=job)
+        calls.append(job)
+        if len(calls) == 1:  # passed at the start; the researcher closes it right after
+            Campaign.objects.filter(pk=c.pk).update(state=Campaign.State.CLOSED)
+
+    monkeypatch.setattr(survey_services, "check_regenerable", closed_in_between)
+    snapshot = _snapshot(campaign)
+    with django_capture_on_commit_callbacks(execute=True):
+        job = _regenerate(campaign, users["researcher"])
+    assert job.state == "failed" and "closed" in job.error
+    campaign.refresh_from_db()
+    assert campaign.state == Campaign.State.CLOSED
+    assert _snapshot(campaign) == snapshot

@@ -41,8 +41,14 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
         pk=job.params["campaign"]
     )
     survey_services.check_regenerable(campaign, job=job)
-    # No expert is served from a campaign while its clips are being replaced.
-    Campaign.objects.filter(pk=campaign.pk).update(state=Campaign.State.GENERATING)
+    # No expert is served from a campaign while its clips are being replaced. Not a campaign
+    # closed since it was read: generating would open it again.
+    if not (
+        Campaign.objects.filter(pk=campaign.pk)
+        .exclude(state=Campaign.State.CLOSED)
+        .update(state=Campaign.State.GENERATING)
+    ):
+        raise survey_services.closed_error(campaign, "its clips cannot be generated again")
     try:
         low = motion_services.load_motion(campaign.low_take)
         high = motion_services.load_motion(campaign.high_take)
