@@ -216,7 +216,25 @@ class IntensityTrainParams(serializers.Serializer):
                     {name: f"cross-validation holds out whole takes, so each class needs 2 takes "
                      f"at least; got {len(ids)}"}
                 )  # fmt: skip
+        _check_intensity_folds(attrs["high_takes"], attrs["low_takes"])
         return attrs
+
+
+def _check_intensity_folds(high: list[Take], low: list[Take]) -> None:
+    """400 when one of the worker's grouped folds (by take id, up to 5) would train without
+    a class: two takes of a class per fold are dealt by id, not by class."""
+    from motionlab.laban.intensity import cv_folds
+
+    groups = [t.pk for t in high] + [t.pk for t in low]
+    labels = ["high"] * len(high) + ["low"] * len(low)
+    for train, test in cv_folds(groups, min(5, len(set(groups)))):
+        for name in ("high", "low"):
+            if not any(labels[i] == name for i in train):
+                held = sorted({groups[i] for i in test if labels[i] == name})
+                raise serializers.ValidationError(
+                    {f"{name}_takes": f"grouped cross-validation holds out {name} takes {held} "
+                     f"together, so one fold trains without a {name} take; add {name} takes"}
+                )  # fmt: skip
 
 
 class IntensityClassifyParams(serializers.Serializer):

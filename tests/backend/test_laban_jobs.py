@@ -547,6 +547,37 @@ def test_intensity_train_refuses_a_class_of_one_take_before_queueing(researcher,
     assert not Job.objects.exists()
 
 
+def test_intensity_train_refuses_two_high_takes_that_share_a_fold(researcher):
+    """Two high takes among ten: the 5 grouped folds hold out two takes each, and these two
+    (by their ids, as GroupKFold deals them) land in one fold, which then trains on low takes
+    only. The 2-per-class rule let it through; the worker failed with 'both classes need at
+    least one sample'."""
+    takes = [synthetic_take("wave", "high" if i in (0, 5) else "low", 60 + i) for i in range(10)]
+    high = [t.pk for i, t in enumerate(takes) if i in (0, 5)]
+    low = [t.pk for i, t in enumerate(takes) if i not in (0, 5)]
+    error = assert_error_shape(
+        researcher.post(
+            "/api/jobs/",
+            {"type": "intensity_train", "params": {"high_takes": high, "low_takes": low}},
+        ),
+        400,
+    )
+    message = str(error["fields"]["params"]["high_takes"])
+    assert "without a high take" in message and str(high[0]) in message
+    assert not Job.objects.exists()
+    # One more high take and every fold trains on both classes: accepted, and it fits.
+    response = researcher.post(
+        "/api/jobs/",
+        {
+            "type": "intensity_train",
+            "params": {"high_takes": [*high, low[0]], "low_takes": low[1:]},
+        },
+    )
+    assert response.status_code == 202, response.json()
+    job = run(response.json()["job"])
+    assert job.state == "succeeded", job.error
+
+
 def take_with_end_sites(phrase: str, level: str, seed: int, end_site: float) -> Take:
     """A synthetic take whose End Site offsets are ``end_site`` along x: a second Skeleton row
     of the same rig, as Bandai Namco's "normal" takes make beside their other styles."""

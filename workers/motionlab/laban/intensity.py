@@ -106,6 +106,7 @@ __all__ = [
     "NEUTRAL_REFERENCE_MODEL",
     "IntensityClassifier",
     "MeanSpeedClassifier",
+    "cv_folds",
     "evaluate",
     "evaluate_transfer",
     "fisher_discriminant",
@@ -671,7 +672,7 @@ def evaluate(
         predicted = np.zeros(len(std), dtype=bool)
         results: list[dict[str, Any]] = [{} for _ in std]
         ratios = []
-        for train, test in GroupKFold(n_splits=n_splits).split(np.zeros(len(std)), y_take, groups):
+        for train, test in cv_folds(groups, n_splits):
             f_ok, t_ok, takes = _fold_metrics(model, rows, y_take, train, test)
             frame_ok.extend(f_ok)
             take_ok[test] = t_ok
@@ -688,6 +689,17 @@ def evaluate(
     result = out["model"]
     result["baseline"] = out["baseline"]
     return result
+
+
+def cv_folds(groups: Sequence[Any], n_splits: int) -> list[tuple[IntArray, IntArray]]:
+    """The ``(train, test)`` take indices of :func:`evaluate`'s folds: ``GroupKFold`` on one
+    row per take, so they depend on the groups alone. A job checks them before it queues:
+    a fold whose training takes lack a class cannot be fitted."""
+    n = len(groups)
+    return [
+        (np.asarray(train, dtype=np.int64), np.asarray(test, dtype=np.int64))
+        for train, test in GroupKFold(n_splits=n_splits).split(np.zeros(n), None, list(groups))
+    ]
 
 
 def evaluate_transfer(
