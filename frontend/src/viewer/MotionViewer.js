@@ -1,7 +1,7 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildGrid, majorEveryFor } from './grid.js';
-import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels, sceneUnits, screenRight } from './layout.js';
+import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels, sceneUnits, screenRight, unitFit } from './layout.js';
 import { SkeletonActor } from './SkeletonActor.js';
 import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './timing.js';
 
@@ -41,6 +41,7 @@ export class MotionViewer {
     this.followRoot = false;
     this.picked = null;
     this.gridInfo = { cell: 1, units: 'm' };
+    this.unitFit = { scales: [], fitted: [], reference: null };
     this._lastTick = null;
     this._lastFrame = -1;
     this._followLast = null;
@@ -229,7 +230,21 @@ export class MotionViewer {
     this._emit('state', this.state());
   }
 
+  /**
+   * Give every loaded take its scale (unitFit): a take of unknown unit beside takes of known
+   * units is drawn at their median height. All loaded takes count, hidden ones too, so
+   * showing or hiding a take (family mode's α slider) never resizes another. Everything
+   * downstream (bounds, layout, grid, framing, picking, labels) reads the rescaled actor.
+   */
+  _fitUnits() {
+    const fit = unitFit(this.actors.map((a) => ({ units: a.units, height: a.fileHeight })));
+    // (The picked marker follows on the next _applyTime, which every caller of _relayout runs.)
+    this.actors.forEach((a, i) => a.setUnitToWorld(fit.scales[i], fit.fitted[i]));
+    this.unitFit = fit;
+  }
+
   _relayout() {
+    this._fitUnits();
     const shown = this.visibleActors;
     // Side by side, the gaps are kept on screen (the camera's right), so walkers coming towards
     // a three-quarter camera do not cross into the next lane.
@@ -287,7 +302,15 @@ export class MotionViewer {
     this.scene.add(this.grid);
     // The world is in metres once one take's unit is known (a cm take next to a take of
     // unknown unit made this read "grid 5 cm" for a 5 m grid).
-    this.gridInfo = { cell, ...sceneUnits(this.actors.map((a) => a.units)) };
+    // A take of unknown unit there is scaled to the others' height: the readout names it.
+    const fitted = this.actors.filter((a) => a.fitted);
+    this.gridInfo = {
+      cell,
+      ...sceneUnits(this.actors.map((a) => a.units)),
+      fitted: fitted.length,
+      fittedNames: fitted.map((a) => a.info.name ?? 'take'),
+      reference: this.unitFit?.reference ?? null,
+    };
     this.camera.near = height * 0.01;
     this.camera.far = Math.max(height * 2000, span * 10);
     this.camera.updateProjectionMatrix();

@@ -13,14 +13,14 @@ function isFiniteVec(v) {
 }
 
 /**
- * Positions in viewer space: metres when the unit is known, y up. Copies only when a
- * conversion is needed (the parsed array is otherwise used in place).
+ * Positions in viewer space, y up: `scale` world units per file unit (by default metres per
+ * unit when the unit is known, else 1; MotionViewer passes unitFit's scale). Copies only when
+ * a conversion is needed (the parsed array is otherwise used in place).
  */
-export function toViewerSpace(frames) {
-  const scale = unitScale(frames.units);
-  const s = scale ?? 1;
+export function toViewerSpace(frames, scale = unitScale(frames.units) ?? 1) {
+  const s = scale;
   const zUp = frames.up === 'z';
-  if (s === 1 && !zUp) return { positions: frames.positions, metres: scale !== null, scale: s };
+  if (s === 1 && !zUp) return { positions: frames.positions, scale: s };
   const src = frames.positions;
   const out = new Float32Array(src.length);
   for (let i = 0; i < src.length; i += 3) {
@@ -34,7 +34,7 @@ export function toViewerSpace(frames) {
       out[i + 2] = src[i + 2] * s;
     }
   }
-  return { positions: out, metres: scale !== null, scale: s };
+  return { positions: out, scale: s };
 }
 
 export class SkeletonActor {
@@ -51,10 +51,15 @@ export class SkeletonActor {
     this.points = frames.points;
     this.fps = frames.fps;
     this.units = frames.units;
+    this._frames = frames;
     const world = toViewerSpace(frames);
     this.positions = world.positions;
+    // World units per file unit: metres per unit when the unit is known, else 1 until the
+    // viewer fits it to the scene (setUnitToWorld, see unitFit).
     this.unitToWorld = world.scale;
+    this.fitted = false;
     const samples = sampleFrames(this.frames);
+    this._samples = samples;
     // Links that are not bones (a reference root the hips walk away from) are not drawn, and
     // a reference root is neither drawn nor framed; its children are the body's roots.
     const links = skeletonLinks({ positions: this.positions, frames: this.frames, points: this.points, parents: this.parents, free: frames.free, samples });
@@ -62,18 +67,16 @@ export class SkeletonActor {
     this.bones = links.bones;
     this.roots = links.roots;
     this.bounds = computeBounds(this.positions, this.frames, this.points, samples, this.hiddenPoints);
+    // Body height in file units, kept from the first measure so refitting never drifts.
+    this.fileHeight = this.bounds.height / this.unitToWorld;
     this.offset = new THREE.Vector3();
     this.frame = -1;
     this.color = new THREE.Color(color);
 
-    const h = this.bounds.height;
-    this.jointRadius = h * 0.017;
-    this.boneRadius = h * 0.009;
-
     this.group = new THREE.Group();
     this.group.name = `take:${info.name ?? ''}`;
 
-    const jointGeometry = new THREE.SphereGeometry(this.jointRadius, 16, 10);
+    const [jointGeometry, boneGeometry, shadowGeometry] = this._geometries();
     this.jointMaterial = new THREE.MeshStandardMaterial({
       color: this.color.clone().lerp(new THREE.Color('#ffffff'), 0.35),
       roughness: 0.45,
@@ -86,16 +89,12 @@ export class SkeletonActor {
     this.joints.frustumCulled = false;
     this.joints.userData.actor = this;
 
-    const boneGeometry = new THREE.CylinderGeometry(this.boneRadius, this.boneRadius, 1, 10, 1);
     this.boneMaterial = new THREE.MeshStandardMaterial({ color: this.color, roughness: 0.55, metalness: 0.05 });
     this.boneMesh = new THREE.InstancedMesh(boneGeometry, this.boneMaterial, Math.max(this.bones.length, 1));
     this.boneMesh.count = this.bones.length;
     this.boneMesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     this.boneMesh.frustumCulled = false;
 
-    // Soft contact shadow under the root: reads as "standing on the floor" at a glance.
-    const shadowGeometry = new THREE.CircleGeometry(h * 0.13, 32);
-    shadowGeometry.rotateX(-Math.PI / 2);
     this.shadowMaterial = new THREE.MeshBasicMaterial({ color: 0x000000, transparent: true, opacity: 0.22, depthWrite: false });
     this.shadow = new THREE.Mesh(shadowGeometry, this.shadowMaterial);
     this.shadow.renderOrder = -1;
@@ -109,6 +108,46 @@ export class SkeletonActor {
     this._q = new THREE.Quaternion();
     this._s = new THREE.Vector3();
     this._floor = 0;
+  }
+
+  /** Joint, bone and shadow geometry sized by the body height (radii set here). */
+  _geometries() {
+    const h = this.bounds.height;
+    this.jointRadius = h * 0.017;
+    this.boneRadius = h * 0.009;
+    const joint = new THREE.SphereGeometry(this.jointRadius, 16, 10);
+    const bone = new THREE.CylinderGeometry(this.boneRadius, this.boneRadius, 1, 10, 1);
+    // Soft contact shadow under the root: reads as "standing on the floor" at a glance.
+    const shadow = new THREE.CircleGeometry(h * 0.13, 32);
+    shadow.rotateX(-Math.PI / 2);
+    return [joint, bone, shadow];
+  }
+
+  /**
+   * Redraw the take at `scale` world units per file unit (MotionViewer calls this with
+   * unitFit's scale whenever the set of takes changes; `fitted`: the scale is borrowed from
+   * the other takes' heights, not the take's unit). Positions, bounds and joint sizes follow;
+   * the offset is the caller's to set again (see MotionViewer._relayout).
+   * @returns {boolean} whether the scale changed
+   */
+  setUnitToWorld(scale, fitted = false) {
+    this.fitted = Boolean(fitted);
+    if (!(scale > 0) || scale === this.unitToWorld) return false;
+    this.positions = toViewerSpace(this._frames, scale).positions;
+    this.unitToWorld = scale;
+    this.bounds = computeBounds(this.positions, this.frames, this.points, this._samples, this.hiddenPoints);
+    const [joint, bone, shadow] = this._geometries();
+    for (const [mesh, geometry] of [
+      [this.joints, joint],
+      [this.boneMesh, bone],
+      [this.shadow, shadow],
+    ]) {
+      mesh.geometry.dispose();
+      mesh.geometry = geometry;
+    }
+    this._lastRoot = null;
+    this.frame = -1;
+    return true;
   }
 
   setOffset(x, y, z) {

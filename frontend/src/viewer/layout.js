@@ -312,17 +312,64 @@ export function placeLabels(items, { width, height, margin = 4, obstacles = [] }
 
 const UNIT_TO_METRES = { m: 1, metre: 1, meter: 1, metres: 1, meters: 1, cm: 0.01, mm: 0.001, dm: 0.1, in: 0.0254, inch: 0.0254, ft: 0.3048 };
 
-/** Metres per unit, or null when the unit is unknown (the take is then shown as is). */
+/** Metres per unit, or null when the unit is unknown (unitFit then decides the take's scale). */
 export function unitScale(units) {
   const key = String(units || '').trim().toLowerCase();
   return Object.hasOwn(UNIT_TO_METRES, key) ? UNIT_TO_METRES[key] : null;
 }
 
+/** Median of finite positive values (mean of the middle two for an even count), or null. */
+function median(values) {
+  const v = values.filter((x) => Number.isFinite(x) && x > 0).sort((a, b) => a - b);
+  if (v.length === 0) return null;
+  const m = Math.floor(v.length / 2);
+  return v.length % 2 ? v[m] : (v[m - 1] + v[m]) / 2;
+}
+
+/**
+ * World units per file unit for each take of a scene: the one scale every part of the viewer
+ * uses (SkeletonActor.setUnitToWorld applies it to the positions; bounds, layout, framing,
+ * picking, labels, the grid and the spine overlay follow).
+ *
+ * - A known unit: metres per unit (unitScale).
+ * - A take of unknown unit beside takes of known units: the factor that makes its body height
+ *   (`height`, computeBounds' median-frame standing height, in file units) the median body
+ *   height of the known-unit takes, in metres. It is `fitted`: its size is borrowed, not
+ *   measured, and the readout says so.
+ * - No unit known: 1 for every take, file units as is. The takes stay mutually consistent
+ *   (a child beside an adult keeps its size) and the grid reads in file units; one common
+ *   factor to "look like 1.7 m" would change nothing on screen (the camera is fitted to the
+ *   scene) but would make the readout claim metres.
+ * @param {{units: string, height: number}[]} takes each take's unit and height in file units
+ * @returns {{scales: number[], fitted: boolean[], reference: number|null}} `reference`: the
+ *   median known-unit height (m) the fitted takes were scaled to, null when none was fitted
+ */
+export function unitFit(takes) {
+  const known = takes.map((t) => unitScale(t.units));
+  const reference = median(takes.map((t, i) => (known[i] !== null ? t.height * known[i] : NaN)));
+  const fitted = takes.map((t, i) => known[i] === null && reference !== null && Number.isFinite(t.height) && t.height > 0);
+  const scales = takes.map((t, i) => (known[i] !== null ? known[i] : fitted[i] ? reference / t.height : 1));
+  return { scales, fitted, reference: fitted.some(Boolean) ? reference : null };
+}
+
+/**
+ * The legend's line for a take drawn at a borrowed size (unitFit `fitted`), else null:
+ * "units unknown · scaled ×0.0514 to the others' median height, 1.33 m (not measured)".
+ * @param {{fitted?: boolean, unitToWorld?: number, bounds?: {height: number}}} actor a SkeletonActor
+ */
+export function unitNote(actor) {
+  if (!actor?.fitted) return null;
+  const k = Number(actor.unitToWorld);
+  const h = Number(actor.bounds?.height);
+  if (!(k > 0) || !(h > 0)) return null;
+  return `units unknown · scaled ×${Number(k.toPrecision(3))} to the others' median height, ${h.toFixed(2)} m (not measured)`;
+}
+
 /**
  * The unit the viewer's world is in for takes of these units: metres as soon as one take's
  * unit is known (known units are converted to metres), else the first take's own unit. A take
- * of unknown unit is drawn as is, one file unit per world unit, so in a metric scene it is
- * not to scale: `unknown` counts those takes for the readout.
+ * of unknown unit in a metric scene is not measured (unitFit scales it to the others' height):
+ * `unknown` counts those takes for the readout.
  * @param {string[]} units each take's unit
  * @returns {{units: string, unknown: number}}
  */
@@ -334,16 +381,25 @@ export function sceneUnits(units) {
 
 /**
  * The grid readout: "grid 50 cm", "grid 2 m", "grid 10 in", or "grid 50 (file units)" when
- * the take's unit is unknown (a BVH file does not say; it is then drawn as is).
- * @param {{cell: number, units: string}} info MotionViewer.gridInfo
+ * the take's unit is unknown (a BVH file does not say; it is then drawn as is). In a metric
+ * scene, takes of unknown unit are named: scaled to the others' median height (`fitted` of
+ * them, `reference` m, see unitFit), or else drawn as 1 unit = 1 m.
+ * @param {{cell: number, units: string, unknown?: number, fitted?: number, fittedNames?: string[],
+ *   reference?: number|null}} info MotionViewer.gridInfo
  */
-export function gridLabel({ cell, units, unknown = 0 } = {}) {
+export function gridLabel({ cell, units, unknown = 0, fitted = 0, fittedNames = [], reference = null } = {}) {
   const c = Number(cell);
   if (!(c > 0)) return '';
   const n = (v) => String(Number(v.toPrecision(6)));
   const u = String(units || '').trim();
   const k = Number(unknown) > 0 ? Number(unknown) : 0;
-  const note = k ? ` · ${k} take${k === 1 ? '' : 's'} of unknown units drawn as 1 unit = 1 m, not to scale` : '';
+  const f = Number(reference) > 0 ? Math.min(Math.max(Number(fitted) || 0, 0), k) : 0;
+  const takes = (m) => `${m} take${m === 1 ? '' : 's'}`;
+  const names = f > 0 && fittedNames.length === f && f <= 2 ? ` (${fittedNames.join(', ')})` : '';
+  const notes = [];
+  if (f > 0) notes.push(`${takes(f)} of unknown units${names} scaled to the others' median height, ${Number(reference).toFixed(2)} m: size not measured`);
+  if (k - f > 0) notes.push(`${takes(k - f)} of unknown units drawn as 1 unit = 1 m, not to scale`);
+  const note = notes.map((s) => ` · ${s}`).join('');
   if (u === 'm' && c < 1) return `grid ${n(c * 100)} cm${note}`;
   if (unitScale(u) === null) return `grid ${n(c)} (file units)`;
   return `grid ${n(c)} ${u}${note}`;
