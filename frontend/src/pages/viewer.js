@@ -5,7 +5,7 @@ import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js'
 import { alphaScale, familyFromJob, nearestIndex, slotLabel, takeFacts } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
 import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
-import { gridLabel } from '../viewer/layout.js';
+import { gridLabel, unitNote } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 import { canAnnotate, pageRoles } from '../ui/roles.js';
 
@@ -76,9 +76,11 @@ function legendEntries() {
 function renderLegend() {
   const legend = $('take-legend');
   legend.replaceChildren(
-    ...legendEntries().map(({ id, take, frames, color, role }) => {
+    ...legendEntries().map(({ id, take, frames, color, role, actor }) => {
       const duration = frames.frames / frames.fps;
       const meta = takeFacts(take);
+      // A take of unknown unit beside takes of known units is drawn at their height: say so.
+      const scaled = unitNote(actor);
       return el(
         'li',
         { class: 'legend-item', dataset: { take: id } },
@@ -93,6 +95,7 @@ function renderLegend() {
             text: `${formatFps(frames.fps)} fps · ${formatCount(frames.frames)} frames · ${formatClock(duration)} · ${frames.points} points`,
           }),
           meta ? el('div', { class: 'legend-meta', text: meta }) : null,
+          scaled ? el('div', { class: 'legend-meta legend-units', text: scaled }) : null,
           el('a', { class: 'legend-spine', href: `/spine/${encodeURIComponent(id)}/`, title: 'Rigid vs deformable spine, length ratios, exaggeration knob (or how to reconstruct one)', text: 'Spine view →' }),
           canAnnotate(pageRoles() ?? []) ? [' · ', el('a', { class: 'legend-spine legend-annotate', href: `/annotate/${encodeURIComponent(id)}/`, title: 'Annotate Effort on this take', text: 'Annotate →' })] : null,
         ),
@@ -369,7 +372,7 @@ async function runFamily(viewer, jobId, params) {
       badge: sourceBadge(loaded.frames.source || loaded.take.source),
       color: FAMILY_COLORS[role],
     });
-    const slot = { ...loaded, color: actor.info.color, role: slotLabel(role, alpha) };
+    const slot = { ...loaded, color: actor.info.color, role: slotLabel(role, alpha), actor };
     ui.takes.push(slot);
     return { index: viewer.actors.length - 1, slot };
   };
@@ -515,6 +518,7 @@ async function main() {
       badge: sourceBadge(t.frames.source || t.take.source),
     });
     t.color = actor.info.color;
+    t.actor = actor;
   }
   renderLegend();
   fitLegend(viewer);
