@@ -2,6 +2,7 @@ import * as THREE from 'three';
 import { describe, expect, it } from 'vitest';
 import { arrange, framingPose, gridLabel, sceneUnits, unitFit, unitNote, VIEW_DIRECTIONS } from '../src/viewer/layout.js';
 import { SkeletonActor, toViewerSpace } from '../src/viewer/SkeletonActor.js';
+import { spinePositionsToViewer } from '../src/ui/spine.js';
 
 /**
  * A stick figure walking along z: 0 hips, 1 head, 2 left foot, 3 right foot, `height` tall
@@ -174,5 +175,14 @@ describe('saying which takes are scaled', () => {
     expect(unitNote({ fitted: true, unitToWorld: 1.7 / 27, bounds: { height: 1.7 } })).toBe("units unknown · scaled ×0.063 to the others' median height, 1.70 m (not measured)");
     expect(unitNote({ fitted: false, unitToWorld: 0.01, bounds: { height: 1.7 } })).toBeNull();
     expect(unitNote(undefined)).toBeNull();
+  });
+});
+
+describe('the spine overlay follows the actor scale', () => {
+  it('uses the scale it is given over the unit (a fitted take of unknown units)', () => {
+    const out = spinePositionsToViewer([[[0, 27, 2.7]]], { units: 'unknown', up: 'y', scale: 1.7 / 27 });
+    expect(Array.from(out).map((v) => Number(v.toFixed(5)))).toEqual([0, 1.7, 0.17]);
+    // Without a scale: as before, metres for a known unit, else as is.
+    expect(Array.from(spinePositionsToViewer([[[0, 170, 0]]], { units: 'cm' }))[1]).toBeCloseTo(1.7, 5);
   });
 });

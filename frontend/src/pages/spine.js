@@ -24,7 +24,7 @@ import {
   valueDomain,
   VARIANTS,
 } from '../ui/spine.js';
-import { gridLabel } from '../viewer/layout.js';
+import { gridLabel, unitNote } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 import { SpineOverlay } from '../viewer/SpineOverlay.js';
 
@@ -114,6 +114,7 @@ function legendItem(slot, role, extra = []) {
       el('div', { class: 'legend-role', text: role }),
       el('div', { class: 'legend-name' }, el('a', { class: 'legend-link', href: viewerUrl([String(id)]), title: 'Open in the take viewer', text: take.name || `Take ${id}` }), ' ', badge(sourceBadge(frames.source || take.source))),
       el('div', { class: 'legend-meta', text: `#${id} · ${formatFps(frames.fps)} fps · ${formatCount(frames.frames)} frames · ${formatClock(duration)} · ${frames.points} points` }),
+      unitNote(slot.actor) ? el('div', { class: 'legend-meta legend-units', text: unitNote(slot.actor) }) : null,
       ...extra,
     ),
   );
@@ -190,8 +191,10 @@ function syncSpine() {
 }
 
 function toViewer(payload) {
-  const frames = ui.deformable.frames;
-  return spinePositionsToViewer(payload.positions, { units: frames.units, up: frames.up });
+  const { frames, actor } = ui.deformable;
+  // The actor's scale, not the unit's: every take is added before the overlays are built, so
+  // it is final (a take of unknown unit beside a known one is drawn at the other's height).
+  return spinePositionsToViewer(payload.positions, { units: frames.units, up: frames.up, scale: actor?.unitToWorld });
 }
 
 function buildOverlays() {

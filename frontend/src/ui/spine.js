@@ -60,13 +60,15 @@ export function validateSpine(data) {
 }
 
 /**
- * Nested T x K x 3 world positions -> one Float32Array in viewer space (metres when the
- * unit is known, y up), the same conversion SkeletonActor applies to the take's frames.
+ * Nested T x K x 3 world positions -> one Float32Array in viewer space (y up), the same
+ * conversion SkeletonActor applies to the take's frames. Pass `scale`, the actor's
+ * `unitToWorld`, so the spine lands on the body as drawn (a take of unknown unit is scaled to
+ * the other takes' height, see unitFit); without it, metres when the unit is known, else 1.
  */
-export function spinePositionsToViewer(positions, { units, up } = {}) {
+export function spinePositionsToViewer(positions, { units, up, scale } = {}) {
   const T = positions.length;
   const K = T ? positions[0].length : 0;
-  const s = unitScale(units) ?? 1;
+  const s = scale > 0 ? scale : (unitScale(units) ?? 1);
   const zUp = up === 'z';
   const out = new Float32Array(T * K * 3);
   let i = 0;
