@@ -123,6 +123,64 @@ def test_the_take_list_links_into_the_viewer(logged_in_page, live_server):
     assert f"takes={take.pk}" in (link.get_attribute("href") or "")
 
 
+def test_a_take_of_unknown_units_is_drawn_at_the_height_of_the_known_ones(
+    logged_in_page, live_server
+):
+    """A BVH that declares no unit (CMU cgspeed) beside one in cm: it was drawn 1 unit = 1 m,
+    a giant beside a dot. It is now scaled to the known take's height, the readout and the
+    legend say so, and picking on it still reports positions in its own file units."""
+    page = logged_in_page
+    known = services.create_take_from_motion(
+        motion=synthetic.phrase("walk", seconds=2.0, intensity=1.0),
+        meta=services.TakeMeta(name="walk in cm", content="walk"),
+        source=Take.Source.SYNTHETIC,
+        provenance={"units": "cm"},
+    )
+    # No unit in the provenance: the frames say "unknown", as for an undeclared BVH import.
+    unknown = services.create_take_from_motion(
+        motion=synthetic.phrase("punch", seconds=2.0, intensity=1.5, seed=3),
+        meta=services.TakeMeta(name="punch of unknown units", content="punch"),
+        source=Take.Source.SYNTHETIC,
+    )
+    open_viewer(page, live_server, [known, unknown])
+    page.evaluate("() => { window.__viewer.pause(); window.__viewer.setFrame(0); }")
+    state = page.evaluate(
+        """() => { const v = window.__viewer.viewer;
+          return { units: v.actors.map((a) => a.units), fitted: v.actors.map((a) => a.fitted),
+                   heights: v.actors.map((a) => a.bounds.height),
+                   framing: v.framing().map((f) => f.height),
+                   hud: document.getElementById('viewer-hud').textContent,
+                   legend: document.getElementById('take-legend').innerText }; }"""
+    )
+    assert state["units"] == ["cm", "unknown"] and state["fitted"] == [False, True]
+    assert state["heights"][1] == pytest.approx(state["heights"][0], rel=1e-3)
+    ratio = state["framing"][1] / state["framing"][0]
+    assert 0.75 < ratio < 1.33, state["framing"]
+    assert "1 take of unknown units (punch of unknown units) scaled" in state["hud"]
+    assert "not to scale" not in state["hud"]
+    assert "units unknown · scaled ×" in state["legend"]
+
+    # Click the fitted take's highest joint where it is drawn: it is picked, in file units.
+    spot = page.evaluate(
+        """() => { const v = window.__viewer.viewer; const a = v.actors[1];
+          let best = -1; let y = -Infinity;
+          for (let p = 0; p < a.points; p += 1) {
+            const py = a.positions[(a.frame * a.points + p) * 3 + 1];
+            if (!a.hiddenPoints[p] && py > y) { y = py; best = p; } }
+          const w = a.worldPoint(best, a.offset.clone()).project(v.camera);
+          const r = v.renderer.domElement.getBoundingClientRect();
+          const i = (a.frame * a.points + best) * 3;
+          return { x: r.left + ((w.x + 1) / 2) * r.width, y: r.top + ((1 - w.y) / 2) * r.height,
+                   point: best, raw: Array.from(a._frames.positions.slice(i, i + 3)) }; }"""
+    )
+    picked = page.evaluate(f"() => window.__viewer.pickAt({spot['x']}, {spot['y']})")
+    assert picked is not None and picked["take"] == 1, picked
+    assert picked["point"] == spot["point"]
+    assert picked["units"] == "unknown"
+    assert picked["position"] == pytest.approx(spot["raw"], rel=1e-4, abs=1e-3)
+    assert page.js_errors == []
+
+
 def live_server_screenshot():
     import tempfile
     from pathlib import Path
