@@ -476,9 +476,12 @@ function renderTimeline() {
   const editingRegion = state.draft?.body_region ?? (state.mark.phase !== 'idle' ? state.region : null);
   const regions = visibleRegions(state.annotations, editingRegion);
 
-  const ticks = rulerTicks(state.frameCount, state.fps, 12).map((t) =>
-    el('div', { class: 'tl-tick', style: `left:${frameToPct(t.frame, state.frameCount)}%` }, el('span', { text: `${t.frame}` }), el('span', { class: 'tl-tick-s', text: `${formatClock(t.seconds, 1)}` })),
-  );
+  const ticks = rulerTicks(state.frameCount, state.fps, 12).map((t) => {
+    const pct = frameToPct(t.frame, state.frameCount);
+    // A tick near the right end puts its label to the left of its line, inside the track.
+    const place = pct > 92 ? { class: 'tl-tick tl-tick-end', style: `right:${100 - pct}%` } : { class: 'tl-tick', style: `left:${pct}%` };
+    return el('div', place, el('span', { text: `${t.frame}` }), el('span', { class: 'tl-tick-s', text: `${formatClock(t.seconds, 1)}` }));
+  });
   const rows = [trackRow('ruler', 'Frame', ticks)];
 
   const segs = [...state.segments].sort((a, b) => a.start_frame - b.start_frame).map((s) =>
