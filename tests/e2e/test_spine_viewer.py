@@ -141,7 +141,14 @@ def test_the_spine_view_draws_both_takes_charts_and_previews_the_knob(
     job = Job.objects.get(pk=job_id)
     assert job.type == "spine_exaggerate"
     assert job.params["take"] == take.pk and abs(job.params["c"] - 1.5) < 1e-9
+    assert job.params["limbs"] is False and job.params["rig"] == "standard"
     assert page.get_attribute("#created-job-link", "href") == f"/jobs/{job_id}/"
+    # "Limbs too" asks for the limbs that move with the spine as well.
+    page.check("#limbs")
+    page.click("#btn-create")
+    page.wait_for_function(f"() => __spine.job !== null && __spine.job !== {job_id}", timeout=15000)
+    limbs = Job.objects.get(pk=page.evaluate("() => __spine.job"))
+    assert limbs.params["limbs"] is True and limbs.params["rig"] == "standard"
     assert page.js_errors == []
 
 

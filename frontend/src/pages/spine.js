@@ -407,7 +407,10 @@ async function createExaggerated() {
   ui.createdJobState = null;
   ui.createdTake = null;
   try {
-    const res = await createJob('spine_exaggerate', { take: Number(ui.takeId), c: ui.c, variant: ui.variant });
+    // The live preview is the spine's; limbs and the rig apply to the created take.
+    const limbs = $('limbs').checked;
+    const rig = $('rig').value;
+    const res = await createJob('spine_exaggerate', { take: Number(ui.takeId), c: ui.c, variant: ui.variant, limbs, rig });
     ui.createdJob = res?.job ?? res?.id ?? null;
     ui.createdJobState = res && typeof res === 'object' && res.state ? res : null;
   } catch (err) {
