@@ -40,7 +40,7 @@ WRITES = {
         r"/api/segments/(1/)?",
         r"/api/panels/(1/(close/)?)?",
         r"/api/annotations/import/",  # a study's data, credited to the annotators it names
-        r"/api/surveys/",
+        r"/api/surveys/(1/close/)?",
     ),
 }
 UNSAFE = ("post", "put", "patch", "delete")
