@@ -511,10 +511,11 @@ class PersonalityTrainParams(serializers.Serializer):
                 raise serializers.ValidationError(
                     {"takes": f"takes {unlabelled} have no style (label='style' reads it)"}
                 )
-            if len({t.style.strip().lower() for t in takes}) < 2:
+            # Styles and contents are compared as stored, as the worker labels and groups them.
+            if len({t.style for t in takes}) < 2:
                 raise serializers.ValidationError({"takes": "the takes need two styles or more"})
         if attrs["group_by"] == "content":
-            groups = {(t.content or "").strip().lower() for t in takes}
+            groups = {t.content for t in takes}
         else:
             groups = {t.performer_id for t in takes}
         if len(groups) < 2:
@@ -524,12 +525,10 @@ class PersonalityTrainParams(serializers.Serializer):
             )  # fmt: skip
         if attrs["label"] == "style" and attrs["method"] == "lda":
             # LDA fits only on more takes than classes; each fold trains without one group.
-            classes = len({t.style.strip().lower() for t in takes})
+            classes = len({t.style for t in takes})
             keys = [
-                (t.content or "").strip().lower() if attrs["group_by"] == "content"
-                else t.performer_id
-                for t in takes
-            ]  # fmt: skip
+                t.content if attrs["group_by"] == "content" else t.performer_id for t in takes
+            ]
             fewest = min(sum(k != g for k in keys) for g in set(keys))
             if fewest <= classes:
                 raise serializers.ValidationError(
