@@ -526,9 +526,7 @@ class PersonalityTrainParams(serializers.Serializer):
         if attrs["label"] == "style" and attrs["method"] == "lda":
             # LDA fits only on more takes than classes; each fold trains without one group.
             classes = len({t.style for t in takes})
-            keys = [
-                t.content if attrs["group_by"] == "content" else t.performer_id for t in takes
-            ]
+            keys = [t.content if attrs["group_by"] == "content" else t.performer_id for t in takes]
             fewest = min(sum(k != g for k in keys) for g in set(keys))
             if fewest <= classes:
                 raise serializers.ValidationError(
