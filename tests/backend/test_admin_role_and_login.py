@@ -185,3 +185,50 @@ def test_the_login_form_and_the_token_endpoint_share_one_budget(three_logins_a_m
         browser.post("/login/", {"username": "v", "password": "wrong"})
     response = APIClient().post("/api/auth/token/", {"username": "v", "password": "wrong"})
     assert_error_shape(response, 429, "throttled")
+
+
+def test_a_forged_x_forwarded_for_gets_no_fresh_login_budget(three_logins_a_minute):
+    """The budget is per client address; a header the client writes itself is not one."""
+    api = APIClient()
+    codes = [
+        api.post(
+            "/api/auth/token/",
+            {"username": "v", "password": "wrong"},
+            HTTP_X_FORWARDED_FOR=f"10.0.0.{i}",
+        ).status_code
+        for i in range(4)
+    ]
+    assert codes == [400, 400, 400, 429]
+    response = Client().post(
+        "/login/", {"username": "v", "password": "wrong"}, HTTP_X_FORWARDED_FOR="10.9.9.9"
+    )
+    assert response.status_code == 429
+
+
+def test_behind_a_proxy_the_budget_is_per_forwarded_client(three_logins_a_minute, monkeypatch):
+    """EMS_NUM_PROXIES=1: the address the proxy appended counts, not what the client sent."""
+    from rest_framework.settings import api_settings
+
+    monkeypatch.setattr(api_settings, "NUM_PROXIES", 1)
+    api = APIClient()
+
+    def attempt(forwarded: str) -> int:
+        return api.post(
+            "/api/auth/token/",
+            {"username": "v", "password": "wrong"},
+            HTTP_X_FORWARDED_FOR=forwarded,
+        ).status_code
+
+    assert [attempt(f"6.6.6.{i}, 192.0.2.1") for i in range(4)] == [400, 400, 400, 429]
+    assert attempt("192.0.2.2") == 400  # another client behind the same proxy
+
+
+def test_an_unreachable_cache_lets_logins_through(three_logins_a_minute, monkeypatch):
+    def down(*args, **kwargs):
+        raise ConnectionError("cache server down")
+
+    monkeypatch.setattr(cache, "get", down)
+    make_user("viewer", "v")
+    response = APIClient().post("/api/auth/token/", {"username": "v", "password": "x-Test-pw-9"})
+    assert response.status_code == 200 and response.json()["token"]
+    assert Client().post("/login/", {"username": "v", "password": "x-Test-pw-9"}).status_code == 302

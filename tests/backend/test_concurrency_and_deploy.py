@@ -101,3 +101,28 @@ def test_login_is_throttled(monkeypatch):
     body = client.post("/api/auth/token/", {"username": "x", "password": "y"}).json()
     assert body["error"]["code"] == "throttled"
     cache.clear()
+
+
+def test_production_settings_share_the_login_throttle_cache_through_redis():
+    """Each gunicorn worker must count the same login attempts: not a per-process cache."""
+    env = {
+        **{k: v for k, v in os.environ.items() if k != "DJANGO_ALLOW_ASYNC_UNSAFE"},
+        "DJANGO_SETTINGS_MODULE": "config.settings.prod",
+        "DJANGO_SECRET_KEY": "x" * 20 + "-a-long-random-looking-secret-for-the-check-only-9f3k",
+        "DJANGO_ALLOWED_HOSTS": "motion.example.org",
+        "REDIS_URL": "redis://redis.example.invalid:6379/0",
+    }
+    code = "from django.conf import settings as s; c = s.CACHES['default']; "
+    code += "print(c['BACKEND'], c['LOCATION'])"
+    proc = subprocess.run(
+        [sys.executable, "manage.py", "shell", "-c", code],
+        cwd=REPO_ROOT / "backend",
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split()[-2:] == [
+        "django.core.cache.backends.redis.RedisCache",
+        "redis://redis.example.invalid:6379/0",
+    ]

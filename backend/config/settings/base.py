@@ -217,6 +217,10 @@ REST_FRAMEWORK = {
     "EXCEPTION_HANDLER": "common.errors.api_exception_handler",
     "DEFAULT_CONTENT_NEGOTIATION_CLASS": "common.negotiation.FallbackToJSONNegotiation",
     "DEFAULT_THROTTLE_RATES": {"login": env.str("EMS_LOGIN_THROTTLE", default="20/min")},
+    # Throttles key on the client address. Unset, DRF takes the client's own X-Forwarded-For
+    # header as that address, so a guesser who sends a new one each time is never throttled.
+    # 0 (the default) uses REMOTE_ADDR; behind N reverse proxies set EMS_NUM_PROXIES=N.
+    "NUM_PROXIES": env.int("EMS_NUM_PROXIES", default=0),
     "TEST_REQUEST_DEFAULT_FORMAT": "json",
     # `?format=` belongs to the export endpoint (bvh|csv), not to DRF's renderer override.
     "URL_FORMAT_OVERRIDE": None,

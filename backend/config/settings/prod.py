@@ -14,6 +14,19 @@ STORAGES = {
     "default": STORAGES["default"],  # noqa: F405
     "staticfiles": {"BACKEND": "whitenoise.storage.CompressedManifestStaticFilesStorage"},
 }
+# One cache for every web process: the login throttle (common/throttling.py) counts attempts in
+# it, and with Django's default per-process memory each gunicorn worker would grant the full
+# budget again. Redis when the stack has one (EMS_CACHE_URL overrides, e.g. another database).
+_CACHE_URL = env.str("EMS_CACHE_URL", default="") or REDIS_URL  # noqa: F405
+if _CACHE_URL:
+    CACHES = {
+        "default": {
+            "BACKEND": "django.core.cache.backends.redis.RedisCache",
+            "LOCATION": _CACHE_URL,
+            "KEY_PREFIX": "ems",
+            "OPTIONS": {"socket_connect_timeout": 2, "socket_timeout": 2},
+        }
+    }
 SECURE_SSL_REDIRECT = env.bool("DJANGO_SECURE_SSL_REDIRECT", default=True)
 SECURE_PROXY_SSL_HEADER = ("HTTP_X_FORWARDED_PROTO", "https")
 SESSION_COOKIE_SECURE = True
