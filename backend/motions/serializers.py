@@ -2,11 +2,13 @@ from __future__ import annotations
 
 from typing import Any
 
+from django.db import transaction
 from rest_framework import serializers
 
 from common.parsers import BoundedJSONField
 
 from .models import CaptureSession, Performer, Segment, Skeleton, Take
+from .services import link_take
 
 
 class PerformerSerializer(serializers.ModelSerializer):
@@ -107,11 +109,27 @@ def labels_object(value: Any) -> dict[str, Any]:
 
 class TakeUpdateSerializer(serializers.ModelSerializer):
     """What PATCH /api/takes/{id}/ may change. Any other field (``skeleton``, ``fps``, ...)
-    is refused by name rather than silently dropped, so a client knows nothing changed."""
+    is refused by name rather than silently dropped, so a client knows nothing changed.
+
+    ``performer`` and ``session`` are names, as on upload and in the take's representation:
+    a new name makes the performer or session, ``""`` or ``null`` unlinks the take."""
+
+    performer = serializers.CharField(
+        required=False, allow_blank=True, allow_null=True, max_length=200
+    )
+    session = serializers.CharField(
+        required=False, allow_blank=True, allow_null=True, max_length=200
+    )
 
     class Meta:
         model = Take
-        fields = ["name", "content", "style", "intensity", "labels"]
+        fields = ["name", "content", "style", "intensity", "labels", "performer", "session"]
+
+    def update(self, instance: Take, validated_data: dict[str, Any]) -> Take:
+        links = {k: validated_data.pop(k) for k in ("performer", "session") if k in validated_data}
+        with transaction.atomic():
+            link_take(instance, **links)
+            return super().update(instance, validated_data)
 
     def to_internal_value(self, data: Any) -> Any:
         if hasattr(data, "keys"):

@@ -307,6 +307,15 @@ def _session(name: str | None, performer: Performer | None) -> CaptureSession | 
     return session
 
 
+def link_take(take: Take, **names: str | None) -> None:
+    """Set a take's ``performer`` and/or ``session`` by name, as an upload names them (made if
+    new; a session belongs to the take's performer); an empty name unlinks. Not saved."""
+    if "performer" in names:
+        take.performer = _performer(names["performer"])
+    if "session" in names:
+        take.session = _session(names["session"], take.performer)
+
+
 #: The take folders written inside the innermost :func:`atomic_takes` block, if any.
 _PENDING_DIRS: contextvars.ContextVar[list[str] | None] = contextvars.ContextVar(
     "ems_pending_take_dirs", default=None

@@ -357,6 +357,29 @@ def test_metadata_can_be_corrected_after_import(researcher, synthetic_bvh):
     assert (take.skeleton_id, take.style) == (skeleton, "tired")
 
 
+def test_a_take_is_linked_to_a_performer_and_session_after_import(researcher, synthetic_bvh):
+    """Names, as on upload: a take uploaded without them (or with a typo) can be put right."""
+    from motions.models import CaptureSession, Performer
+
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    response = researcher.patch(
+        f"/api/takes/{take_id}/", {"performer": "Alice", "session": "2026-03 studio"}
+    )
+    assert response.status_code == 200, response.json()
+    assert (response.json()["performer"], response.json()["session"]) == ("Alice", "2026-03 studio")
+    session = CaptureSession.objects.get(name="2026-03 studio")
+    assert session.performer == Performer.objects.get(name="Alice")
+    listed = researcher.get("/api/takes/?performer=Alice").json()
+    assert [t["id"] for t in listed["results"]] == [take_id]
+    # Renaming links to the existing performer; an empty name or null unlinks.
+    researcher.patch(f"/api/takes/{take_id}/", {"performer": "Alice"})
+    assert Performer.objects.filter(name="Alice").count() == 1
+    response = researcher.patch(f"/api/takes/{take_id}/", {"performer": "", "session": None})
+    assert (response.json()["performer"], response.json()["session"]) == (None, None)
+    too_long = researcher.patch(f"/api/takes/{take_id}/", {"performer": "x" * 201})
+    assert "performer" in assert_error_shape(too_long, 400)["fields"]
+
+
 # ------------------------------------------------------------------ bad input: 4xx, no row, no file
 
 BAD_BVH = {
