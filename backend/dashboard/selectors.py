@@ -25,9 +25,14 @@ def counts() -> dict[str, Any]:
         data_bytes=Sum("data_bytes"),
     )
     by_source = dict(Take.objects.values_list("source").annotate(n=Count("id")))
+    # Captured motion alone: synthetic takes and what the jobs generated are not captures.
+    captured = Take.objects.filter(source=Take.Source.CAPTURED).aggregate(
+        seconds=Sum(Cast("frame_count", FloatField()) / F("fps"))
+    )
     return {
         "takes": takes["n"] or 0,
         "hours_of_motion": round((takes["seconds"] or 0.0) / 3600.0, 3),
+        "hours_captured": round((captured["seconds"] or 0.0) / 3600.0, 3),
         "takes_by_source": by_source,
         "performers": Performer.objects.count(),
         "annotations": EffortAnnotation.objects.count(),

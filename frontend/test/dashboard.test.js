@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { niceTicks, normalisePlot } from '../src/charts/plotData.js';
 import { plotSvg } from '../src/charts/svgChart.js';
-import { agreementFigure, alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
+import { agreementFigure, alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, motionTile, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
 
 describe('dashboard formatting', () => {
   it('formats bytes in binary units', () => {
@@ -18,6 +18,14 @@ describe('dashboard formatting', () => {
     expect(formatHours(10 / 3600)).toBe('10 s');
     expect(formatHours(6.372)).toBe('6.4 h');
     expect(formatHours(1234.5)).toBe('1,235 h');
+  });
+  it('counts only captured takes as motion captured', () => {
+    const t = motionTile({ hours_of_motion: 0.038, hours_captured: 0.0185, take_data_bytes: 19474132 });
+    expect(t.label).toBe('Motion captured');
+    expect(t.value).toBe('1 min');
+    expect(t.sub).toBe('2 min of motion in all · 18.6 MB of take data');
+    expect(motionTile({ hours_of_motion: 0.01 }).value).toBe('0 s'); // synthetic only
+    expect(motionTile(undefined).sub).toBe('0 s of motion in all · 0 B of take data');
   });
   it('bands alpha at 0.4 and 0.67', () => {
     expect(alphaLevel(0.39)).toBe('low');

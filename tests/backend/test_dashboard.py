@@ -27,6 +27,7 @@ def test_the_dashboard_counts_what_the_lab_has(researcher, client_for):
     counts = body["counts"]
     assert counts["takes"] == 2 and counts["performers"] == 1
     assert counts["hours_of_motion"] == pytest.approx(6.0 / 3600, abs=1e-3)
+    assert counts["hours_captured"] == 0.0  # synthetic motion is not captured
     assert counts["takes_by_source"] == {"synthetic": 2}
     assert [j["state"] for j in body["jobs"]["live"]] == ["running"]
     assert body["jobs"]["failed"][0]["error"] == "boom"  # first line only
@@ -81,3 +82,16 @@ def test_agreement_shows_r_wg_where_alpha_is_undefined_as_the_annotate_page_does
     assert (
         row["rwg"]["weight"] == pytest.approx(page["weight"]["rwg"]) == pytest.approx(1 - 0.08 * 3)
     )
+
+
+def test_motion_captured_counts_captured_takes_only(researcher):
+    """The tile says "Motion captured": synthetic and generated takes are not captures."""
+    for seconds, source in ((3.0, Take.Source.CAPTURED), (5.0, Take.Source.SYNTHETIC)):
+        motion_services.create_take_from_motion(
+            motion=synthetic.phrase("walk", seconds=seconds),
+            meta=motion_services.TakeMeta(name="walk"),
+            source=source,
+        )
+    counts = researcher.get("/api/dashboard/").json()["counts"]
+    assert counts["hours_captured"] == pytest.approx(3.0 / 3600, abs=1e-3)
+    assert counts["hours_of_motion"] == pytest.approx(8.0 / 3600, abs=1e-3)

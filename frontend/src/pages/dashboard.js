@@ -1,7 +1,7 @@
 import '../styles/dashboard.css';
 import { cancelJob, getDashboard, getMe, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
-import { agreementFigure, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
+import { agreementFigure, headlineMetrics, jobsPerDayPlot, motionTile, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
 import { el } from '../ui/dom.js';
 import { formatCount } from '../ui/format.js';
 import { JOB_STATES, canCancel, canRetry, formatDateTime, formatNumber, formatProgress, formatRelative, humanizeKey, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
@@ -169,7 +169,7 @@ function renderTiles(d) {
     : el('div', { class: `meter${st.usedFraction > 0.9 ? ' is-full' : ''}`, title: `disk ${Math.round(st.usedFraction * 100)} % used of ${st.total}` }, el('div', { class: 'meter-fill', style: `width:${(st.usedFraction * 100).toFixed(1)}%` }));
   $('tiles').replaceChildren(
     tile('Takes', formatCount(c.takes ?? 0), sources.length ? `${formatCount(sources[0][1])} ${sources[0][0]}${sources.length > 1 ? ` · ${formatCount((c.takes ?? 0) - sources[0][1])} other` : ''}` : 'none yet'),
-    tile('Motion captured', formatHours(c.hours_of_motion ?? 0), `${formatBytes(c.take_data_bytes ?? 0)} of take data`),
+    ((m) => tile(m.label, m.value, m.sub))(motionTile(c)),
     tile('Performers', formatCount(c.performers ?? 0)),
     tile('Annotations', formatCount(c.annotations ?? 0), `${formatCount(c.annotators ?? 0)} annotators`),
     tile('Survey responses', formatCount(c.survey_responses ?? 0), `${(d.surveys ?? []).length} campaigns`),

@@ -26,6 +26,20 @@ export function formatHours(h) {
   return `${v >= 100 ? Math.round(v).toLocaleString('en-US') : v.toFixed(1)} h`;
 }
 
+/**
+ * The "Motion captured" tile: captured takes only (synthetic and generated motion is not
+ * captured), with all motion and the take data beside it.
+ */
+export function motionTile(counts) {
+  const c = counts ?? {};
+  const all = c.hours_of_motion ?? 0;
+  return {
+    label: 'Motion captured',
+    value: formatHours(c.hours_captured ?? 0),
+    sub: `${formatHours(all)} of motion in all · ${formatBytes(c.take_data_bytes ?? 0)} of take data`,
+  };
+}
+
 /** Krippendorff's α band: 'low' (< 0.4), 'mid' (< 0.67), 'high', or 'none' when missing. */
 export const ALPHA_LOW = 0.4;
 export const ALPHA_HIGH = 0.67;
