@@ -42,6 +42,18 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
             return (LABAN_EXPERT, RESEARCHER, ADMIN)
         return (LABAN_EXPERT, ADMIN)
 
+    @extend_schema(
+        parameters=[
+            OpenApiParameter("take", int, description="annotations of this take"),
+            OpenApiParameter("panel", int, description="annotations made under this panel"),
+            OpenApiParameter("body_region", str, enum=BodyRegion.values),
+            OpenApiParameter("annotator", str, description="the annotator's username"),
+            OpenApiParameter("mine", bool, description="only your own annotations"),
+        ]
+    )
+    def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        return super().list(request, *args, **kwargs)
+
     def get_queryset(self) -> Any:
         if getattr(self, "swagger_fake_view", False):  # schema generation has no user
             return EffortAnnotation.objects.none()

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
-from drf_spectacular.utils import extend_schema
-from rest_framework import mixins, status, viewsets
+from drf_spectacular.utils import OpenApiParameter, extend_schema, inline_serializer
+from rest_framework import mixins, serializers, status, viewsets
 from rest_framework.decorators import action
 from rest_framework.request import Request
 from rest_framework.response import Response
@@ -23,6 +24,41 @@ from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSeriali
 # alpha order, the campaign they belong to): hidden from whoever is not a researcher or admin,
 # since Laban experts answer those surveys blind. Researchers see them unchanged.
 BLIND_JOB_TYPES = ("survey_generate",)
+
+
+def _field_doc(field: dict[str, Any]) -> str:
+    text = f"`{field['name']}` ({field['kind']}"
+    text += ", required" if field["required"] else ""
+    if "default" in field:
+        text += f", default `{json.dumps(field['default'])}`"
+    if field.get("choices"):
+        text += f", one of {', '.join(field['choices'])}"
+    return text + (f"): {field['help']}" if field["help"] else ")")
+
+
+def _job_types_doc() -> str:
+    """What each job type's ``params`` take, from the serializers that validate them (the
+    same list ``GET /api/job-types/`` answers with)."""
+    lines = [
+        "Queue a job: `type` names it, `params` are that type's parameters. A parameter the "
+        "type does not take, or a missing required one, is a 400 naming it.",
+        "",
+    ]
+    for entry in describe_job_types():
+        fields = "; ".join(_field_doc(f) for f in entry["fields"]) or "none"
+        lines.append(f"- **{entry['type']}**: {entry['description']} Params: {fields}")
+    return "\n".join(lines)
+
+
+JOB_SUBMIT_SCHEMA = inline_serializer(
+    "JobSubmit",
+    {
+        "type": serializers.ChoiceField(choices=sorted(JOB_TYPES)),
+        "params": serializers.JSONField(
+            required=False, help_text="the type's parameters (see the description)"
+        ),
+    },
+)
 
 
 class JobViewSet(
@@ -45,7 +81,18 @@ class JobViewSet(
                 qs = qs.filter(**{key: value})
         return qs
 
-    @extend_schema(request=JobSubmitSerializer, responses={202: JobSerializer})
+    @extend_schema(
+        parameters=[
+            OpenApiParameter("state", str, enum=Job.State.values, description="filter by state"),
+            OpenApiParameter("type", str, enum=sorted(JOB_TYPES), description="filter by type"),
+        ]
+    )
+    def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        return super().list(request, *args, **kwargs)
+
+    @extend_schema(
+        request=JOB_SUBMIT_SCHEMA, responses={202: JobSerializer}, description=_job_types_doc()
+    )
     def create(self, request: Request, *args: Any, **kwargs: Any) -> Response:
         form = JobSubmitSerializer(data=request.data)
         form.is_valid(raise_exception=True)

@@ -125,7 +125,10 @@ class TakeViewSet(viewsets.ModelViewSet):
             )
             for name in ("content", "style", "intensity", "performer", "source", "skeleton", "kind")
         ]
-        + [OpenApiParameter("derived_from", int, description="takes made from this take")]
+        + [
+            OpenApiParameter("derived_from", int, description="takes made from this take"),
+            OpenApiParameter("search", str, description="takes whose name contains this text"),
+        ]
     )
     def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
         return super().list(request, *args, **kwargs)
@@ -287,6 +290,10 @@ class SegmentViewSet(viewsets.ModelViewSet):
 
     serializer_class = SegmentSerializer
     write_roles = (RESEARCHER, LABAN_EXPERT, ADMIN)
+
+    @extend_schema(parameters=[OpenApiParameter("take", int, description="segments of this take")])
+    def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
+        return super().list(request, *args, **kwargs)
 
     def get_queryset(self) -> Any:
         qs = Segment.objects.select_related("take")

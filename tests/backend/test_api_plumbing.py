@@ -304,3 +304,36 @@ def test_the_schema_documents_fields_as_always_present():
     from common.schema import ERROR_SCHEMA
 
     assert "fields" in ERROR_SCHEMA["properties"]["error"]["required"]
+
+
+def test_the_schema_documents_the_list_filters_and_each_job_types_params():
+    """The filters the views read and the params each job type takes, as the code has them."""
+    from learning.job_types import JOB_TYPES, describe_job_types
+    from learning.models import Job
+
+    schema = json.loads(
+        APIClient().get("/api/schema/", HTTP_ACCEPT="application/vnd.oai.openapi+json").content
+    )
+    paths = schema["paths"]
+
+    def query(path: str) -> dict[str, dict]:
+        return {p["name"]: p for p in paths[path]["get"]["parameters"] if p["in"] == "query"}
+
+    assert "search" in query("/api/takes/")
+    assert query("/api/segments/")["take"]["schema"]["type"] == "integer"
+    jobs = query("/api/jobs/")
+    assert set(jobs["state"]["schema"]["enum"]) == set(Job.State.values)
+    assert set(jobs["type"]["schema"]["enum"]) == set(JOB_TYPES)
+    assert {"take", "panel", "body_region", "annotator", "mine"} <= set(query("/api/annotations/"))
+
+    submit = paths["/api/jobs/"]["post"]
+    ref = submit["requestBody"]["content"]["application/json"]["schema"]["$ref"]
+    body = schema["components"]["schemas"][ref.rsplit("/", 1)[1]]
+    type_ref = body["properties"]["type"]["$ref"].rsplit("/", 1)[1]
+    assert set(schema["components"]["schemas"][type_ref]["enum"]) == set(JOB_TYPES)
+    for entry in describe_job_types():
+        line = next(x for x in submit["description"].splitlines() if f"**{entry['type']}**" in x)
+        for field in entry["fields"]:
+            assert f"`{field['name']}`" in line, (entry["type"], field["name"])
+    assert "**positions**" in submit["description"]
+    assert "`take` (take, required): the take" in submit["description"]
