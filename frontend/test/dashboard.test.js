@@ -20,12 +20,12 @@ describe('dashboard formatting', () => {
     expect(formatHours(1234.5)).toBe('1,235 h');
   });
   it('counts only captured takes as motion captured', () => {
-    const t = motionTile({ hours_of_motion: 0.038, hours_captured: 0.0185, take_data_bytes: 19474132 });
+    const t = motionTile({ hours_of_motion: 0.038, hours_captured: 0.0185 });
     expect(t.label).toBe('Motion captured');
     expect(t.value).toBe('1 min');
-    expect(t.sub).toBe('2 min of motion in all · 18.6 MB of take data');
+    expect(t.sub).toBe('of 2 min in all takes');
     expect(motionTile({ hours_of_motion: 0.01 }).value).toBe('0 s'); // synthetic only
-    expect(motionTile(undefined).sub).toBe('0 s of motion in all · 0 B of take data');
+    expect(motionTile(undefined).sub).toBe('of 0 s in all takes');
   });
   it('bands alpha at 0.4 and 0.67', () => {
     expect(alphaLevel(0.39)).toBe('low');

@@ -28,7 +28,7 @@ export function formatHours(h) {
 
 /**
  * The "Motion captured" tile: captured takes only (synthetic and generated motion is not
- * captured), with all motion and the take data beside it.
+ * captured), with the length of all takes beside it (the Storage tile has the bytes).
  */
 export function motionTile(counts) {
   const c = counts ?? {};
@@ -36,7 +36,7 @@ export function motionTile(counts) {
   return {
     label: 'Motion captured',
     value: formatHours(c.hours_captured ?? 0),
-    sub: `${formatHours(all)} of motion in all · ${formatBytes(c.take_data_bytes ?? 0)} of take data`,
+    sub: `of ${formatHours(all)} in all takes`,
   };
 }
 
