@@ -267,7 +267,7 @@ def test_extrapolated_toes_stay_on_or_above_the_inputs_lowest_toe(
     low, high = (read_bvh(p[0]) for p in paths)
     legs = contact.find_legs(low.skeleton)
     assert all(g.toe is not None for g in legs)
-    floor = contact.toe_floor([low, high], legs)
+    floor = contact.toe_floor([world(low), world(high)], legs)
     assert floor is not None
 
     def lowest_toe(m: Motion) -> float:

@@ -163,15 +163,12 @@ def toe_positions(legs: list[Leg], positions: FloatArray, rotations: FloatArray)
     return out
 
 
-def toe_floor(motions: list[Motion], legs: list[Leg]) -> float | None:
-    """The lowest toe height of ``motions`` (the inputs an edit came from), or ``None``."""
+def toe_floor(worlds: list[tuple[FloatArray, FloatArray]], legs: list[Leg]) -> float | None:
+    """The lowest toe height of the inputs an edit came from, given their forward kinematics
+    (world positions, world rotations), or ``None`` when no leg has a toe."""
     if not any(g.toe is not None for g in legs):
         return None
-    lows = []
-    for m in motions:
-        pos, wrot = forward_kinematics(m.skeleton.parents, m.rotations, m.translations)
-        lows.append(float(np.nanmin(toe_positions(legs, pos, wrot)[..., UP])))
-    return min(lows)
+    return min(float(np.nanmin(toe_positions(legs, pos, wrot)[..., UP])) for pos, wrot in worlds)
 
 
 def lift_toes(
@@ -428,10 +425,10 @@ def _with_toes(
     world: tuple[FloatArray, FloatArray] | None,
 ) -> tuple[Motion, dict[str, float | int]]:
     """:func:`lock_feet`'s last step: :func:`lift_toes` on ``out`` (``motion`` after the ankle
-    pass), and the frames changed by either pass."""
+    pass, ``world`` its forward kinematics), and the frames changed by either pass."""
     if toe_floor is None:
         return out, report
-    out, lifted = lift_toes(out, legs, toe_floor, world if out is motion else None)
+    out, lifted = lift_toes(out, legs, toe_floor, world)
     report["max_toe_lift"] = lifted
     if lifted > 0:
         changed = np.any(out.rotations != motion.rotations, axis=(1, 2))
@@ -560,10 +557,11 @@ def lock_feet(
     out = Motion(sk, motion.frame_time, rotations, translations)
     # What the IK could not do (a goal out of reach even after the capped drop, or no joint
     # to lower): the largest distance left between a planted ankle and its goal.
-    reached = forward_kinematics(sk.parents, rotations, translations)[0][:, [g.ankle for g in legs]]
+    world_out = forward_kinematics(sk.parents, rotations, translations)
+    reached = world_out[0][:, [g.ankle for g in legs]]
     left = np.linalg.norm(reached - goals, axis=-1)[planted]
     report["max_residual"] = float(left.max()) if left.size else 0.0
-    return _with_toes(out, motion, legs, toe_floor, report, None)
+    return _with_toes(out, motion, legs, toe_floor, report, world_out)
 
 
 def plant_like(
@@ -599,4 +597,4 @@ def plant_like(
     blend = frames_for(BLEND_SECONDS, motion.frame_time)
     floor = float(goals[..., UP].min())
     return lock_feet(motion, legs, planted, goals, blend_frames=blend, floor=floor,
-                     toe_floor=toe_floor([reference], legs))  # fmt: skip
+                     toe_floor=toe_floor([ref], legs))  # fmt: skip

@@ -88,7 +88,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from motionlab import contact, rotations
-from motionlab.kinematics import Motion, forward_kinematics, motion_world_positions
+from motionlab.kinematics import Motion, forward_kinematics
 from motionlab.signal import dtw as sdtw
 
 __all__ = [
@@ -323,7 +323,9 @@ class _Feet:
     def of(cls, low: Motion, high: Motion) -> _Feet:
         legs = contact.find_legs(low.skeleton)
         ankles = [g.ankle for g in legs]
-        pl, ph = (motion_world_positions(m) for m in (low, high))
+        wl, wh = (forward_kinematics(m.skeleton.parents, m.rotations, m.translations)
+                  for m in (low, high))  # fmt: skip
+        pl, ph = wl[0], wh[0]
         hips = [g.hip for g in legs]
         return cls(
             legs,
@@ -333,7 +335,7 @@ class _Feet:
             ph[:, ankles],
             pl[:, hips],
             ph[:, hips],
-            contact.toe_floor([low, high], legs),
+            contact.toe_floor([wl, wh], legs),
         )
 
 
