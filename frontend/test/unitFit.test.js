@@ -1,6 +1,6 @@
-import * as THREE from 'three';
 import { describe, expect, it } from 'vitest';
-import { arrange, framingPose, gridLabel, sceneUnits, unitFit, unitNote, VIEW_DIRECTIONS } from '../src/viewer/layout.js';
+import { arrange, gridLabel, sceneUnits, unitFit, unitNote } from '../src/viewer/layout.js';
+import { framed } from './framedView.js';
 import { SkeletonActor, toViewerSpace } from '../src/viewer/SkeletonActor.js';
 import { spinePositionsToViewer } from '../src/ui/spine.js';
 
@@ -31,28 +31,8 @@ function fitScene(actors) {
 }
 
 /** Projected standing heights (px) of the actors as the viewer lays out and frames them. */
-function screenHeights(actors, layout = 'side', { width = 1248, height = 554, fov = 40 } = {}) {
-  const bounds = actors.map((a) => a.bounds);
-  const offsets = arrange(bounds, layout);
-  const box = { min: [Infinity, Infinity, Infinity], max: [-Infinity, -Infinity, -Infinity] };
-  bounds.forEach((b, i) => {
-    for (let k = 0; k < 3; k += 1) {
-      box.min[k] = Math.min(box.min[k], b.min[k] + offsets[i][k]);
-      box.max[k] = Math.max(box.max[k], b.max[k] + offsets[i][k]);
-    }
-  });
-  const pose = framingPose(box, { height: Math.max(...bounds.map((b) => b.height)), fov, aspect: width / height, direction: VIEW_DIRECTIONS['three-quarter'] });
-  const camera = new THREE.PerspectiveCamera(fov, width / height, 0.01, 1000);
-  camera.position.set(...pose.position);
-  camera.lookAt(new THREE.Vector3(...pose.target));
-  camera.updateMatrixWorld();
-  return bounds.map((b, i) => {
-    const cx = (b.min[0] + b.max[0]) / 2 + offsets[i][0];
-    const cz = (b.min[2] + b.max[2]) / 2 + offsets[i][2];
-    const foot = new THREE.Vector3(cx, b.min[1], cz).project(camera);
-    const head = new THREE.Vector3(cx, b.min[1] + b.height, cz).project(camera);
-    return ((head.y - foot.y) / 2) * height;
-  });
+function screenHeights(actors, layout = 'side') {
+  return framed(actors.map((a) => a.bounds), layout, 'three-quarter').map((r) => r.height);
 }
 
 describe('unitFit: one scale per take', () => {

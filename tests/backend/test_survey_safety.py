@@ -125,6 +125,18 @@ def _regenerate(campaign, user):  # noqa: F811
     return run(job.pk)
 
 
+def _refused_regeneration(researcher, campaign, code):  # noqa: F811
+    """POST /api/jobs/ for a survey_generate of ``campaign``: a 409 with ``code``, no job."""
+    before = Job.objects.count()
+    response = researcher.post(
+        "/api/jobs/",
+        {"type": "survey_generate", "params": {"campaign": campaign.pk}},
+        format="json",
+    )
+    assert_error_shape(response, 409, code)
+    assert Job.objects.count() == before
+
+
 def _snapshot(campaign):  # noqa: F811
     return (
         sorted(Clip.objects.filter(segment__campaign=campaign).values_list("pk", "take_id")),
@@ -213,14 +225,7 @@ def test_submitting_a_regeneration_of_an_answered_campaign_is_a_409(
     researcher,
 ):
     expert.get(f"/api/surveys/{campaign.pk}/next/")
-    before = Job.objects.count()
-    response = researcher.post(
-        "/api/jobs/",
-        {"type": "survey_generate", "params": {"campaign": campaign.pk}},
-        format="json",
-    )
-    assert_error_shape(response, 409, "conflict")
-    assert Job.objects.count() == before
+    _refused_regeneration(researcher, campaign, "conflict")
 
 
 def test_regenerating_before_anyone_answered_replaces_the_clip_takes_and_their_files(
@@ -391,14 +396,7 @@ def test_a_closed_campaign_is_not_reopened_by_generating_its_clips_again(
     assert "generat" in assert_error_shape(refused, 409, "conflict")["message"]
     Job.objects.filter(pk=queued.pk).update(state=Job.State.CANCELLED)
     assert researcher.post(f"/api/surveys/{campaign.pk}/close/").status_code == 200
-    before = Job.objects.count()
-    response = researcher.post(
-        "/api/jobs/",
-        {"type": "survey_generate", "params": {"campaign": campaign.pk}},
-        format="json",
-    )
-    assert_error_shape(response, 409, "campaign_closed")
-    assert Job.objects.count() == before
+    _refused_regeneration(researcher, campaign, "campaign_closed")
     # A job that gets past submission (queued, or retried) refuses too, and leaves it closed.
     snapshot = _snapshot(campaign)
     with django_capture_on_commit_callbacks(execute=True):
