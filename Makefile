@@ -48,7 +48,7 @@ lint: setup
 	$(VENV)/bin/ruff check backend workers tests
 	$(VENV)/bin/ruff format --check backend workers tests
 	$(VENV)/bin/mypy backend workers
-	cd backend && ../$(VENV)/bin/lint-imports --config ../pyproject.toml
+	$(VENV)/bin/lint-imports --no-logo --no-cache pyproject.toml
 
 format: setup
 	$(VENV)/bin/ruff format backend workers tests
@@ -58,7 +58,7 @@ bench: setup
 	$(PY) tests/bench/run_all.py --output BENCHMARKS.md
 
 worker: setup
-	cd workers && ../$(PY) -m celery -A jobs.celery_app worker --loglevel=INFO
+	$(PY) -m celery -A config.celery_app worker --loglevel=INFO
 
 clean:
 	rm -rf var frontend/dist

@@ -65,21 +65,21 @@ services:
 
   worker:
     <<: *app
-    working_dir: /app/workers
-    command: ["celery", "-A", "jobs.celery_app", "worker", "--loglevel=INFO",
+    working_dir: /app
+    command: ["celery", "-A", "config.celery_app", "worker", "--loglevel=INFO",
               "--concurrency=${WORKER_CONCURRENCY:-2}"]
     depends_on:
       migrate: { condition: service_completed_successfully }
     healthcheck:
-      test: ["CMD-SHELL", "celery -A jobs.celery_app inspect ping -d celery@$$HOSTNAME --timeout 5"]
+      test: ["CMD-SHELL", "celery -A config.celery_app inspect ping -d celery@$$HOSTNAME --timeout 5"]
       interval: 30s
       retries: 3
 
   flower:
     <<: *app
     profiles: ["monitoring"]
-    working_dir: /app/workers
-    command: ["celery", "-A", "jobs.celery_app", "flower", "--port=5555"]
+    working_dir: /app
+    command: ["celery", "-A", "config.celery_app", "flower", "--port=5555"]
     ports:
       - "5555:5555"
 

@@ -13,7 +13,7 @@ mkdir -p var/broker/queue var/broker/processed var/media
 "$PY" backend/manage.py demo_setup
 
 echo "Starting the Celery worker (log: var/worker.log)..."
-(cd workers && exec ../"$PY" -m celery -A jobs.celery_app worker --loglevel=INFO \
+("$PY" -m celery -A config.celery_app worker --loglevel=INFO \
     --concurrency="${WORKER_CONCURRENCY:-1}" --hostname="demo@%h") > var/worker.log 2>&1 &
 WORKER=$!
 cleanup() {

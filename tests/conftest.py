@@ -45,3 +45,37 @@ def data_files(pattern: str) -> list[Path]:
     """Files under the data folder matching a glob, sorted; empty when the folder is absent."""
     path = data_dir()
     return sorted(path.glob(pattern)) if path.is_dir() else []
+
+
+#: Backend test modules whose tests exercise database behaviour (transactions and rollbacks,
+#: races and locks, constraints, JSON-field queries, vendor-specific SQL, aggregates and date
+#: functions, query counts). ``make test`` runs them on SQLite and again on PostgreSQL; the
+#: others (schema, plumbing, file formats, object storage) run once, on SQLite.
+DATABASE_MODULES = {
+    "test_admin_invariants",
+    "test_admin_role_and_login",
+    "test_annotations",
+    "test_concurrency_and_deploy",
+    "test_dashboard",
+    "test_demo_setup",
+    "test_error_paths",
+    "test_import_command",
+    "test_jobs_api",
+    "test_laban_import",
+    "test_laban_panels",
+    "test_laban_segments",
+    "test_permissions",
+    "test_request_cost",
+    "test_survey_analysis",
+    "test_survey_safety",
+    "test_surveys",
+    "test_takes_api",
+}
+# Handler tests (tests/jobs) carry the mark one by one where they test database behaviour.
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        package, _, name = getattr(item.module, "__name__", "").rpartition(".")
+        if package == "tests.backend" and name in DATABASE_MODULES:
+            item.add_marker(pytest.mark.database)

@@ -14,6 +14,8 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
+from config import celery_app
+
 from .roles import role_names
 from .throttling import LoginRateThrottle
 
@@ -74,9 +76,7 @@ class Readyz(APIView):
         except Exception as exc:
             checks["database"] = f"down: {exc.__class__.__name__}"
         try:
-            from jobs.celery_app import app
-
-            with app.connection_for_write() as conn:
+            with celery_app.app.connection_for_write() as conn:
                 conn.ensure_connection(max_retries=1, timeout=2)
             checks["broker"] = "ok"
         except Exception as exc:

@@ -20,14 +20,13 @@ from django.db import connections
 from django.utils.translation import gettext_lazy as _
 from rest_framework import exceptions
 from rest_framework.authentication import TokenAuthentication
+from rest_framework.authtoken.models import Token
 
 from .roles import ROLES, remember_roles
 
 
 @functools.cache
 def _user_and_roles_sql(alias: str) -> str:
-    from rest_framework.authtoken.models import Token
-
     ops = connections[alias].ops
     user_model = get_user_model()
     membership = user_model.groups.through

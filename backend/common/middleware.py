@@ -12,7 +12,7 @@ from django.db import DataError, InterfaceError, OperationalError, close_old_con
 from django.http import Http404, HttpRequest, HttpResponse, JsonResponse
 from django.utils.log import log_response
 
-from .errors import _CODES, error_body, request_refusal
+from .exception_handlers import _CODES, error_body, request_refusal
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +67,7 @@ class ApiErrorsAsJsonMiddleware:
             return None
         refusal = request_refusal(exception)
         if refusal is not None:
-            body = error_body(refusal.error_code, str(refusal.detail), refusal.fields)
+            body = error_body(refusal.error_code, refusal.message, refusal.fields)
             return JsonResponse(body, status=refusal.status_code)
         if isinstance(exception, Http404):
             return JsonResponse(error_body("not_found", _GENERIC_MESSAGES[404]), status=404)

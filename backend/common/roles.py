@@ -14,6 +14,8 @@ import functools
 from collections.abc import Iterable
 from typing import Any
 
+from django.contrib.auth import get_user_model
+from django.contrib.auth.models import Group
 from django.db import connection
 
 VIEWER = "viewer"
@@ -38,8 +40,6 @@ def _groups_sql(vendor: str) -> str:
     """The user's role groups in one statement, written once per database vendor: this runs
     on every request that is not token-authenticated, and building it with the ORM each time
     costs several times what the database spends on it."""
-    from django.contrib.auth import get_user_model
-    from django.contrib.auth.models import Group
 
     def col(model: Any, field: str) -> str:
         return connection.ops.quote_name(model._meta.get_field(field).column)
@@ -80,8 +80,6 @@ def can_read(user: Any) -> bool:
 def grant_admin_staff(user_ids: Iterable[int]) -> None:
     """The admin role includes Django's admin site (``/admin/``), whose login asks for
     ``is_staff``: joining the ``admin`` group sets it (``common.signals`` calls this)."""
-    from django.contrib.auth import get_user_model
-
     get_user_model().objects.filter(
         pk__in=set(user_ids), groups__name=ADMIN, is_staff=False
     ).update(is_staff=True)
@@ -90,8 +88,6 @@ def grant_admin_staff(user_ids: Iterable[int]) -> None:
 def revoke_admin_staff(user_ids: Iterable[int]) -> None:
     """Leaving the ``admin`` group clears ``is_staff`` again, except for superusers (whose
     flags an admin sets by hand) and users still in the group."""
-    from django.contrib.auth import get_user_model
-
     get_user_model().objects.filter(
         pk__in=set(user_ids), is_staff=True, is_superuser=False
     ).exclude(groups__name=ADMIN).update(is_staff=False)

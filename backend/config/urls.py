@@ -9,8 +9,8 @@ from rest_framework.routers import DefaultRouter
 
 from common.api import Healthz, Me, ObtainToken, Readyz
 from common.throttling import throttle_login
-from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView
-from learning.api import JobTypesView, JobViewSet, TrainedModelViewSet
+from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView, TakeEffortView
+from learning.api import JobTypesView, JobViewSet, TakeEffortPreviewView, TrainedModelViewSet
 from motions.api import (
     CaptureSessionViewSet,
     PerformerViewSet,
@@ -57,6 +57,8 @@ api: list = [
     api_path("job-types", JobTypesView.as_view(), name="api-job-types"),
     api_path("dashboard", DashboardView.as_view(), name="api-dashboard"),
     api_path(f"{TAKE}/agreement", TakeAgreementView.as_view(), name="take-agreement"),
+    api_path(f"{TAKE}/effort", TakeEffortView.as_view(), name="take-effort"),
+    api_path(f"{TAKE}/effort/preview", TakeEffortPreviewView.as_view(), name="take-effort-preview"),
     api_path(f"{TAKE}/spine", TakeSpineView.as_view(), name="take-spine"),
     api_path("schema", SpectacularAPIView.as_view(), name="api-schema"),
     api_path("docs", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),

@@ -13,7 +13,10 @@ from django.db.models.functions import Cast, TruncDate
 from django.utils import timezone
 
 from laban.models import EffortAnnotation
+from laban.selectors import take_agreement
+from learning import queue
 from learning.models import Job, TrainedModel
+from motions import storage as media
 from motions.models import Performer, Take
 from surveys.models import Campaign, Response
 
@@ -82,9 +85,7 @@ def jobs(limit: int = 20) -> dict[str, Any]:
 
 def workers(timeout: float = 1.0) -> dict[str, Any]:
     try:
-        from jobs.celery_app import app
-
-        replies = app.control.ping(timeout=timeout) or []
+        replies = queue.ping(timeout=timeout)
     except Exception as exc:
         return {"reachable": False, "error": f"{exc.__class__.__name__}: {exc}", "workers": []}
     names = sorted(name for reply in replies for name in reply)
@@ -123,8 +124,6 @@ def surveys() -> list[dict[str, Any]]:
 
 def agreement_overview(limit: int = 20) -> list[dict[str, Any]]:
     """Takes with annotations from two or more experts, with their alpha per factor."""
-    from laban.selectors import take_agreement
-
     takes = (
         Take.objects.annotate(n=Count("annotations__annotator", distinct=True))
         .filter(n__gte=2)
@@ -178,8 +177,6 @@ def models(limit: int = 50) -> list[dict[str, Any]]:
 
 
 def storage() -> dict[str, Any]:
-    from motions import storage as media
-
     root = Path(settings.MEDIA_ROOT)
     try:  # the media folder, or the bucket's listing with EMS_MEDIA_STORAGE=s3
         used: int | None = media.total_bytes()

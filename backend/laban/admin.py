@@ -1,6 +1,7 @@
 from django.contrib import admin
 
 from .models import EffortAnnotation, Panel
+from .services import close_panel
 
 
 @admin.register(EffortAnnotation)
@@ -45,7 +46,5 @@ class PanelAdmin(admin.ModelAdmin):
 
     @admin.action(description="Close the selected panels (lift blinding)")
     def close_panels(self, request, queryset):
-        from .services import close_panel
-
         for panel in queryset.filter(is_open=True):
             close_panel(panel=panel)

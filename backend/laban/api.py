@@ -22,7 +22,7 @@ from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
 from motions.models import Take
 
 from . import selectors, services
-from .models import BodyRegion, EffortAnnotation, Panel
+from .models import BodyRegion, EffortAnnotation, EffortSuggestion, Panel
 from .serializers import AnnotationImportSerializer, EffortAnnotationSerializer, PanelSerializer
 
 
@@ -217,3 +217,49 @@ class TakeAgreementView(APIView):
         region = region or BodyRegion.WHOLE_BODY.value
         panel = int_param(request.query_params, "panel")
         return Response(selectors.take_agreement(take, request.user, region, panel=panel))
+
+
+class EffortSuggestionSerializer(serializers.ModelSerializer):
+    class Meta:
+        model = EffortSuggestion
+        fields = [
+            "id",
+            "model",
+            "model_name",
+            "job",
+            "body_region",
+            "created_at",
+            "values",
+            "frames",
+            "frame_step",
+            "curves",
+        ]
+        read_only_fields = fields
+
+
+class TakeEffortView(APIView):
+    """A take's machine Effort suggestions (``effort_predict``), newest first: a model's
+    reading, never an expert annotation; they enter no agreement statistic."""
+
+    @extend_schema(
+        parameters=[
+            OpenApiParameter("id", int, OpenApiParameter.PATH),
+            OpenApiParameter("body_region", str, enum=BodyRegion.values),
+        ],
+        responses={
+            200: inline_serializer(
+                "TakeEffortSuggestions",
+                {
+                    "take": serializers.IntegerField(),
+                    "suggestions": EffortSuggestionSerializer(many=True),
+                },
+            )
+        },
+    )
+    def get(self, request: Request, pk: int) -> Response:
+        take = get_object_or_404(Take, pk=pk)
+        region = choice_param(request.query_params, "body_region", BodyRegion.values)
+        rows = selectors.effort_suggestions(take, region)
+        return Response(
+            {"take": take.pk, "suggestions": EffortSuggestionSerializer(rows, many=True).data}
+        )

@@ -127,3 +127,34 @@ class EffortAnnotation(models.Model):
 
     def __str__(self) -> str:
         return f"{self.annotator} on {self.take} [{self.start_frame}, {self.end_frame})"
+
+
+class EffortSuggestion(models.Model):
+    """A model's per-frame reading of a take's Effort: a machine suggestion, never an expert
+    annotation. It enters no agreement statistic; the annotation page shows it in a lane of its
+    own, from which an expert may copy values into an annotation of their own."""
+
+    take = models.ForeignKey(
+        "motions.Take", on_delete=models.CASCADE, related_name="effort_suggestions"
+    )
+    model = models.ForeignKey(
+        "learning.TrainedModel", null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    model_name = models.CharField(max_length=200, help_text="kept if the model is deleted")
+    job = models.ForeignKey(
+        "learning.Job", null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    body_region = models.CharField(
+        max_length=16, choices=BodyRegion.choices, default=BodyRegion.WHOLE_BODY
+    )
+    values = models.JSONField(help_text="take-level value per factor")
+    frames = models.PositiveIntegerField()
+    frame_step = models.PositiveIntegerField(default=1)
+    curves = models.JSONField(help_text="per factor, the value at frames 0, step, 2 step, ...")
+    created_at = models.DateTimeField(auto_now_add=True)
+
+    class Meta:
+        ordering = ["-created_at", "-id"]
+
+    def __str__(self) -> str:
+        return f"{self.model_name} on {self.take}"

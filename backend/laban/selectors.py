@@ -29,7 +29,7 @@ from django.db.models import Q, QuerySet
 from common.roles import RESEARCHER, has_role
 from motions.models import Take
 
-from .models import FACTORS, EffortAnnotation, Panel, StateDrive
+from .models import FACTORS, EffortAnnotation, EffortSuggestion, Panel, StateDrive
 
 UNIFORM_VARIANCE = 1.0 / 3.0  # variance of ratings uniform on [-1, 1]: rwg's null
 DISAGREEMENT_VARIANCE = UNIFORM_VARIANCE / 2  # frame-level rwg below 0.5
@@ -72,7 +72,7 @@ def frame_matrix(
 def krippendorff_alpha(
     data: np.ndarray, level: Literal["nominal", "ordinal", "interval", "ratio"] = "interval"
 ) -> float | None:
-    import krippendorff
+    import krippendorff  # loaded on first use, like statsmodels below
 
     pairable = np.sum(~np.isnan(data), axis=0) >= 2
     if data.shape[0] < 2 or pairable.sum() < 2:
@@ -94,7 +94,7 @@ def rwg(values: list[float]) -> float | None:
 
 
 def fleiss_kappa(data: np.ndarray) -> float | None:
-    from statsmodels.stats.inter_rater import aggregate_raters
+    from statsmodels.stats.inter_rater import aggregate_raters  # heavy: first use only
     from statsmodels.stats.inter_rater import fleiss_kappa as fk
 
     complete = ~np.isnan(data).any(axis=0)
@@ -219,3 +219,47 @@ def consensus_state_drive(take: Take) -> str | None:
         annotations, take.frame_count, "state_drive", max(1, take.frame_count // 2000)
     )
     return _mode(data)
+
+
+# ---------------------------------------------------------------------------- Effort learning
+
+
+def effort_annotations(
+    takes: list[Take], *, panel: int | None = None, region: str = "whole_body"
+) -> QuerySet[EffortAnnotation]:
+    """The annotations an Effort model learns from: every stored one of ``region`` on the takes,
+    or only those made under ``panel`` (a closed panel's, frozen)."""
+    qs = EffortAnnotation.objects.filter(take__in=takes, body_region=region)
+    if panel is not None:
+        qs = qs.filter(panel_id=panel)
+    return qs.select_related("annotator")
+
+
+def effort_targets(
+    take: Take, *, panel: int | None = None, region: str = "whole_body"
+) -> np.ndarray:
+    """``(frames, 4)``: per frame, each factor (:data:`FACTORS` order) averaged over the
+    annotators who rated it (a panel's consensus when ``panel`` is given); NaN where nobody did.
+    Each annotator's own overlapping spans resolve as in :func:`frame_matrix` (newest wins)."""
+    annotations = list(effort_annotations([take], panel=panel, region=region))
+    out = np.full((take.frame_count, len(FACTORS)), np.nan)
+    for k, factor in enumerate(FACTORS):
+        _, data = frame_matrix(annotations, take.frame_count, factor)
+        rated = np.isfinite(data).any(axis=0)
+        if rated.any():
+            out[rated, k] = np.nanmean(data[:, rated], axis=0)
+    return out
+
+
+def annotated_frames(take: Take, annotations: list[EffortAnnotation]) -> int:
+    """How many frames of ``take`` at least one of ``annotations`` covers."""
+    covered = np.zeros(take.frame_count, dtype=bool)
+    for a in annotations:
+        covered[a.start_frame : min(a.end_frame, take.frame_count)] = True
+    return int(covered.sum())
+
+
+def effort_suggestions(take: Take, region: str | None = None) -> QuerySet[EffortSuggestion]:
+    """A take's machine suggestions, newest first."""
+    qs = EffortSuggestion.objects.filter(take=take)
+    return qs.filter(body_region=region) if region else qs

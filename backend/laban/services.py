@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+from django.contrib.auth import get_user_model
 from django.db import transaction
 from django.utils import timezone
 
@@ -15,7 +18,7 @@ from common.params import MAX_ID
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role, role_names
 from motions.models import Take
 
-from .models import FACTORS, BodyRegion, EffortAnnotation, Panel, StateDrive
+from .models import FACTORS, BodyRegion, EffortAnnotation, EffortSuggestion, Panel, StateDrive
 from .serializers import AnnotationImportRowSerializer
 
 EXPORT_FIELDS = (
@@ -326,8 +329,6 @@ def _credit(importer: Any, rows: list[dict[str, Any]]) -> list[Any]:
     else needs a researcher or admin importing a study's data, and that user must exist with
     the laban_expert role; an expert may import only their own annotations.
     """
-    from django.contrib.auth import get_user_model
-
     may_credit_others = has_role(importer, RESEARCHER)  # admin holds every role
     named = {str(r.get("annotator") or "").strip() for r in rows} - {"", importer.username}
     users = {u.username: u for u in get_user_model().objects.filter(username__in=named)}
@@ -417,9 +418,47 @@ def import_annotations(
                 )
             except ServiceError as exc:
                 raise ServiceError(
-                    f"{where}: {exc.detail}",
+                    f"{where}: {exc.message}",
                     code=exc.error_code,
                     status_code=exc.status_code,
                     fields={"row": [i], **exc.fields},
                 ) from exc
     return created
+
+
+#: Suggestion curves are stored at most this many samples long (a step of frames beyond).
+MAX_SUGGESTION_SAMPLES = 5000
+
+
+def store_effort_suggestion(
+    *,
+    take: Take,
+    curves: Any,
+    values: Mapping[str, float | None],
+    model: Any = None,
+    model_name: str,
+    job: Any = None,
+    region: str = BodyRegion.WHOLE_BODY,
+) -> EffortSuggestion:
+    """Store a model's per-frame Effort curves (``(frames, 4)``, :data:`FACTORS` order) of a
+    take as a machine suggestion, sampled every ``ceil(frames / MAX_SUGGESTION_SAMPLES)``
+    frames and rounded to 1e-3; NaN becomes null."""
+    data = np.asarray(curves, dtype=np.float64)
+    if data.ndim != 2 or data.shape[1] != len(FACTORS):
+        raise ServiceError(f"curves must have shape (frames, {len(FACTORS)}); got {data.shape}")
+    step = max(1, -(-data.shape[0] // MAX_SUGGESTION_SAMPLES))
+    sampled = data[::step]
+    return EffortSuggestion.objects.create(
+        take=take,
+        model=model,
+        model_name=model_name[:200],
+        job=job,
+        body_region=region,
+        values={f: (None if v is None else round(float(v), 4)) for f, v in values.items()},
+        frames=int(data.shape[0]),
+        frame_step=step,
+        curves={
+            f: [None if not np.isfinite(x) else round(float(x), 3) for x in sampled[:, k]]
+            for k, f in enumerate(FACTORS)
+        },
+    )

@@ -5,18 +5,24 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from django.http import HttpResponse
+from django.shortcuts import get_object_or_404
+from drf_spectacular.types import OpenApiTypes
 from drf_spectacular.utils import OpenApiParameter, extend_schema, inline_serializer
 from rest_framework import mixins, serializers, status, viewsets
 from rest_framework.decorators import action
+from rest_framework.exceptions import PermissionDenied
 from rest_framework.request import Request
 from rest_framework.response import Response
 from rest_framework.views import APIView
 
+from common.errors import ServiceError
 from common.params import choice_param
 from common.roles import RESEARCHER, has_role
+from motions.models import Take
 
-from . import services
-from .job_types import JOB_TYPES, describe_job_types
+from . import effort_preview, services
+from .job_types import JOB_TYPES, describe_job_types, validate_params
 from .models import Job, TrainedModel
 from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer
 
@@ -140,3 +146,47 @@ class TrainedModelViewSet(
 ):
     queryset = TrainedModel.objects.all()
     serializer_class = TrainedModelSerializer
+
+
+class TakeEffortPreviewView(APIView):
+    """Preview the Effort knobs on a take: the edit of the linearised solve (``effort_edit``'s
+    first step), as an EMSF v1 frame stream like ``/frames/``; its header's ``effort`` key holds
+    the model's predicted values before and after, the edit's parameters and the model.
+    Researchers and admins only; nothing is stored (``effort_edit`` makes the take)."""
+
+    @extend_schema(
+        parameters=[
+            OpenApiParameter("id", int, OpenApiParameter.PATH),
+            *[
+                OpenApiParameter(f, float, description="knob in [-2, 2] (default 0)")
+                for f in ("space", "weight", "time", "flow")
+            ],
+            OpenApiParameter("model", str, description="an effort model id or 'prior'"),
+            OpenApiParameter("region", str, description="edit this body region only"),
+            OpenApiParameter("feet", str, enum=["contact", "free"]),
+        ],
+        responses={(200, "application/octet-stream"): OpenApiTypes.BINARY},
+    )
+    def get(self, request: Request, pk: int) -> HttpResponse:
+        if not has_role(request.user, RESEARCHER):
+            raise PermissionDenied("previewing and making Effort edits is for researchers")
+        take = get_object_or_404(Take.objects.select_related("skeleton"), pk=pk)
+        query = {k: v for k, v in request.query_params.items() if k in _PREVIEW_PARAMS}
+        unknown = sorted(set(request.query_params) - set(_PREVIEW_PARAMS))
+        if unknown:
+            raise ServiceError(
+                f"unknown query parameters {unknown}; known: {', '.join(_PREVIEW_PARAMS)}",
+                fields={k: ["unknown parameter"] for k in unknown},
+            )
+        try:
+            params = validate_params("effort_edit", {"take": take.pk, **query})
+        except serializers.ValidationError as exc:  # name the query parameter, not "params"
+            detail: Any = exc.detail
+            raise serializers.ValidationError(
+                detail.get("params", detail) if isinstance(detail, dict) else detail
+            ) from exc
+        payload = effort_preview.preview(take=take, params=params, user=request.user)
+        return HttpResponse(payload, content_type="application/octet-stream")
+
+
+_PREVIEW_PARAMS = ("space", "weight", "time", "flow", "model", "region", "feet")

@@ -10,8 +10,6 @@ import functools
 import json
 import logging
 import traceback
-import uuid
-from pathlib import Path
 from typing import Any
 
 from django.db import transaction
@@ -20,10 +18,18 @@ from django.utils import timezone
 
 from common.errors import ServiceError, ServiceUnavailable
 from common.roles import ADMIN, role_names
+from motions import services as motion_services
 from motions import storage
-from motions.storage import media_path
+from motions.models import Take
+from motions.storage import STAGED_UPLOAD
 
-from .job_types import STAGED_UPLOAD, validate_params
+from . import queue
+
+# The trained-model store, re-exported for the handlers that store models through this module.
+from .artifacts import create_trained_model as create_trained_model
+from .artifacts import load_model_artifact as load_model_artifact
+from .artifacts import remove_artifact
+from .job_types import validate_params
 from .models import Job, TrainedModel
 
 log = logging.getLogger(__name__)
@@ -33,25 +39,31 @@ class JobCancelled(Exception):
     """Raised inside a running handler when its job was cancelled."""
 
 
-def _publish(job: Job) -> None:
-    from jobs.celery_app import app  # the enqueueing side of the Celery wiring
-
-    result = app.send_task("jobs.run_job", args=[job.pk], retry=True)
-    Job.objects.filter(pk=job.pk).update(celery_task_id=result.id or "")
-
-
 def submit_job(
-    *, job_type: str, params: dict[str, Any], user: Any = None, internal: bool = False
+    *,
+    job_type: str,
+    params: dict[str, Any],
+    user: Any = None,
+    internal: bool = False,
+    on_commit: bool = False,
 ) -> Job:
     """Validate, store and enqueue a job. If the broker is unreachable nothing is kept (503).
 
     ``internal``: the server's own submission (see :func:`~.job_types.validate_params`).
+    ``on_commit``: the caller's transaction stores other rows with the job (a survey campaign
+    and its generation job); the job is published once that transaction commits.
     """
     clean = validate_params(job_type, params, internal=internal)
+    if on_commit:
+        if not transaction.get_connection().in_atomic_block:
+            raise RuntimeError("submit_job(on_commit=True) belongs inside the caller's transaction")
+        job = Job.objects.create(type=job_type, params=clean, created_by=user)
+        queue.enqueue_on_commit(job)
+        return job
     with transaction.atomic():
         job = Job.objects.create(type=job_type, params=clean, created_by=user)
     try:
-        _publish(job)
+        queue.publish(job)
     except Exception as exc:  # kombu raises many connection error types
         log.warning("broker unavailable, job %s withdrawn: %s", job.pk, exc)
         job.delete()
@@ -60,11 +72,6 @@ def submit_job(
         ) from exc
     job.refresh_from_db()
     return job
-
-
-def enqueue_on_commit(job: Job) -> None:
-    """For services that create a job inside their own transaction."""
-    transaction.on_commit(lambda: _publish(job))
 
 
 def start_job(job_id: int) -> Job | None:
@@ -93,15 +100,12 @@ def discard_outputs(job_id: int) -> int:
     failed job removes them; a take that a survey already uses is kept. Returns how many
     rows went.
     """
-    from motions import services as motion_services
-    from motions.models import Take
-
     removed = 0
     for model in TrainedModel.objects.filter(job_id=job_id):
         artifact = model.artifact_path
         model.delete()
         if artifact:
-            transaction.on_commit(functools.partial(_remove_artifact, artifact))
+            transaction.on_commit(functools.partial(remove_artifact, artifact))
         removed += 1
     for take in Take.objects.filter(source_job_id=job_id, source=Take.Source.GENERATED):
         try:
@@ -112,20 +116,6 @@ def discard_outputs(job_id: int) -> int:
     if removed:
         log.warning("job %s: discarded %d outputs of an unfinished attempt", job_id, removed)
     return removed
-
-
-def _remove_artifact(relpath: str) -> None:
-    """A model's JSON artifact and the array file it names, if any (spine models)."""
-    try:
-        arrays = json.loads(storage.read_bytes(relpath)).get("arrays")
-    except (OSError, ValueError, AttributeError):
-        arrays = None
-    try:
-        if isinstance(arrays, str) and arrays.startswith("models/"):
-            storage.delete(arrays)
-        storage.delete(relpath)
-    except storage.StorageError as exc:
-        log.warning("could not remove the artifact %s: %s", relpath, exc)
 
 
 def set_progress(job_id: int, fraction: float, message: str = "") -> None:
@@ -159,11 +149,6 @@ def succeed_job(
 
 def plots_name(job_id: int) -> str:
     return f"jobs/{job_id}/plots.json"
-
-
-def plots_path(job_id: int) -> Path:
-    """Local path of a job's plots (filesystem storage only; see :func:`plots_name`)."""
-    return media_path(plots_name(job_id))
 
 
 def write_plots(job_id: int, plots: list[dict[str, Any]]) -> None:
@@ -233,12 +218,7 @@ def cancel_job(*, job: Job, user: Any = None) -> Job:
         )
     discard_staged_upload(job)
     if job.celery_task_id:
-        try:
-            from jobs.celery_app import app
-
-            app.control.revoke(job.celery_task_id)
-        except Exception as exc:  # the state change above already stops the handler
-            log.info("could not revoke task %s: %s", job.celery_task_id, exc)
+        queue.revoke(job.celery_task_id)  # the state change above already stops the handler
     job.refresh_from_db()
     return job
 
@@ -268,43 +248,3 @@ def retry_job(*, job: Job, user: Any = None) -> Job:
             status_code=409,
         )
     return submit_job(job_type=job.type, params=job.params, user=user or job.created_by)
-
-
-# ---------------------------------------------------------------------------- trained models
-
-
-def create_trained_model(
-    *,
-    algorithm: str,
-    artifact: dict[str, Any],
-    params: dict[str, Any] | None = None,
-    metrics: dict[str, Any] | None = None,
-    training_takes: list[Any] | None = None,
-    job: Job | None = None,
-    name: str = "",
-    user: Any = None,
-) -> TrainedModel:
-    """Store a model: its JSON artifact first (atomically), then the row; no pickle anywhere."""
-    relpath = f"models/{uuid.uuid4().hex}.json"
-    storage.atomic_write(storage.key(relpath), json.dumps(artifact, allow_nan=False).encode())
-    try:
-        with transaction.atomic():
-            model = TrainedModel.objects.create(
-                algorithm=algorithm,
-                name=name or algorithm,
-                params=params or {},
-                metrics=metrics or {},
-                artifact_path=relpath,
-                job=job,
-                created_by=user,
-            )
-            if training_takes:
-                model.training_takes.set(training_takes)
-    except BaseException:
-        storage.delete(relpath)
-        raise
-    return model
-
-
-def load_model_artifact(model: TrainedModel) -> dict[str, Any]:
-    return json.loads(storage.read_bytes(model.artifact_path))

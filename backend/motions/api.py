@@ -5,7 +5,6 @@ from __future__ import annotations
 import itertools
 import re
 import unicodedata
-import uuid
 from typing import Any
 from urllib.parse import quote
 
@@ -24,6 +23,7 @@ from common.errors import PayloadTooLarge, ServiceError
 from common.params import int_param
 from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
+from laban.models import Panel
 from learning import services as job_services
 from learning.serializers import JobSerializer
 
@@ -39,15 +39,6 @@ from .serializers import (
     TakeUpdateSerializer,
     TakeUploadSerializer,
 )
-
-
-def _reject(exc: services.ImportRejected) -> ServiceError:
-    return ServiceError(
-        str(exc),
-        code="invalid_file" if exc.field == "file" else "invalid",
-        fields={exc.field: [str(exc)]},
-    )
-
 
 # Generated takes are named like "walk → run" with a Greek alpha: the characters a shell or a
 # DCC tool's file dialog trips over get ASCII words before the rest becomes "_".
@@ -156,22 +147,16 @@ class TakeViewSet(viewsets.ModelViewSet):
                 status_code=415,
             )
         meta = services.TakeMeta(**{k: v for k, v in data.items() if v not in (None, "")})
-        try:
-            meta.validate()
-        except services.ImportRejected as exc:
-            raise _reject(exc) from exc
+        meta.validate()
         if upload.size > settings.SYNC_IMPORT_MAX_BYTES:
             return self._import_later(request, upload, meta)
-        try:
-            take = services.import_motion_bytes(
-                data=upload.read(), filename=upload.name, meta=meta, created_by=request.user
-            )
-        except services.ImportRejected as exc:
-            raise _reject(exc) from exc
+        take = services.import_motion_bytes(
+            data=upload.read(), filename=upload.name, meta=meta, created_by=request.user
+        )
         return Response(TakeSerializer(take).data, status=status.HTTP_201_CREATED)
 
     def _import_later(self, request: Request, upload: Any, meta: services.TakeMeta) -> Response:
-        relpath = f"uploads/{uuid.uuid4().hex}{upload.name[upload.name.rfind('.') :].lower()}"
+        relpath = storage.staged_upload_name(upload.name)
         try:
             storage.atomic_write(storage.key(relpath), chunks=upload.chunks())
         except OSError as exc:
@@ -304,8 +289,6 @@ class SegmentViewSet(viewsets.ModelViewSet):
         user = self.request.user
         if has_role(user, RESEARCHER, ADMIN):
             return
-        from laban.models import Panel  # laban builds on motions: imported where needed
-
         if Panel.objects.filter(is_open=True, takes=take_id).exists():
             raise ServiceError(
                 "this take is in an open panel: its segments are fixed for the panel; "

@@ -50,3 +50,26 @@ def takes(params: Any) -> QuerySet[Take]:
     if search:
         qs = qs.filter(name__icontains=search)
     return qs
+
+
+#: Styles that mark a take as its movement's neutral rendition (``reference="neutral"``).
+NEUTRAL_STYLES = ("normal", "neutral")
+
+
+def neutral_reference_takes(take: Take) -> list[Take]:
+    """The captured or synthetic takes of ``take``'s content in a neutral style, the same
+    performer's when there are any; ValueError naming the take when there is none."""
+    refs = list(
+        Take.objects.filter(content=take.content, style__in=NEUTRAL_STYLES)
+        .exclude(pk=take.pk)
+        .exclude(source=Take.Source.GENERATED)
+        .select_related("skeleton")
+    )
+    if take.performer_id is not None:
+        refs = [t for t in refs if t.performer_id == take.performer_id] or refs
+    if not take.content or not refs:
+        raise ValueError(
+            f"take {take.pk} ({take.name!r}) has no neutral reference: no other take of "
+            f"content {take.content!r} has style 'normal' or 'neutral'; pass neutral_takes"
+        )
+    return refs

@@ -14,9 +14,7 @@ import hashlib
 import io
 import json
 import logging
-import os
 import re
-import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -41,14 +39,6 @@ log = logging.getLogger(__name__)
 
 BVH_EXTENSIONS = (".bvh",)
 C3D_EXTENSIONS = (".c3d",)
-
-
-class ImportRejected(ValueError):
-    """A file that cannot become a take; the message says why, for the user."""
-
-    def __init__(self, message: str, *, field: str = "file") -> None:
-        super().__init__(message)
-        self.field = field
 
 
 class StorageUnavailable(ServiceError):
@@ -100,10 +90,12 @@ class TakeMeta:
         for key, most in limits.items():
             value = getattr(self, key) or ""
             if most is not None and len(str(value)) > most:
-                raise ImportRejected(f"{key} is longer than {most} characters", field=key)
+                raise ServiceError.invalid_file(
+                    f"{key} is longer than {most} characters", field=key
+                )
         if self.intensity not in Take.Intensity.values:
             allowed = ", ".join(Take.Intensity.values)
-            raise ImportRejected(
+            raise ServiceError.invalid_file(
                 f"intensity must be one of {allowed}, not {self.intensity!r}", field="intensity"
             )
 
@@ -254,40 +246,29 @@ MAX_BVH_JOINTS = 1000
 
 
 def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
-    """Parse an uploaded file by its extension; raise ImportRejected with a readable reason."""
+    """Parse an uploaded file by its extension; a ServiceError says why one cannot be read."""
     ext = Path(filename).suffix.lower()
     if not data:
-        raise ImportRejected("the file is empty")
+        raise ServiceError.invalid_file("the file is empty")
     try:
         if ext in BVH_EXTENSIONS:
             motion = mio.read_bvh(data)
             if motion.n_joints > MAX_BVH_JOINTS:
-                raise ImportRejected(
+                raise ServiceError.invalid_file(
                     f"{filename}: {motion.n_joints} joints; a skeleton may have at most "
                     f"{MAX_BVH_JOINTS} (the largest production rigs, with fingers and face, "
                     "have a few hundred)"
                 )
             return "bvh", motion
         if ext in C3D_EXTENSIONS:
-            return "c3d", _read_c3d_bytes(data)
-    except ImportRejected:
+            return "c3d", mio.read_c3d_bytes(data)
+    except ServiceError:
         raise
     except (ValueError, UnicodeDecodeError) as exc:
-        raise ImportRejected(f"{filename}: {exc}") from exc
-    raise ImportRejected(f"{filename}: unsupported file type {ext or '(none)'}; use .bvh or .c3d")
-
-
-def _read_c3d_bytes(data: bytes) -> Any:
-    reader = getattr(mio, "read_c3d_bytes", None)
-    if reader is not None:
-        return reader(data)
-    fd, name = tempfile.mkstemp(suffix=".c3d")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        return mio.read_c3d(name)
-    finally:
-        os.unlink(name)
+        raise ServiceError.invalid_file(f"{filename}: {exc}") from exc
+    raise ServiceError.invalid_file(
+        f"{filename}: unsupported file type {ext or '(none)'}; use .bvh or .c3d"
+    )
 
 
 # ---------------------------------------------------------------------------- creation
@@ -381,7 +362,7 @@ def create_take_from_motion(
 ) -> Take:
     meta.validate()
     if motion.n_frames < 1:
-        raise ImportRejected("the motion has no frames")
+        raise ServiceError.invalid_file("the motion has no frames")
     arrays = motion_arrays(motion)
 
     def create(take_dir: str, nbytes: int) -> Take:
@@ -429,7 +410,7 @@ def create_take_from_markers(
     meta.validate()
     positions = np.asarray(markers.positions, dtype=np.float64)
     if positions.ndim != 3 or positions.shape[0] < 1:
-        raise ImportRejected("the C3D file holds no marker frames")
+        raise ServiceError.invalid_file("the C3D file holds no marker frames")
     gap_fraction = float(np.isnan(positions[..., 0]).mean()) if positions.size else 0.0
 
     def create(take_dir: str, nbytes: int) -> Take:
@@ -485,7 +466,7 @@ def import_motion_bytes(
     sidecar_from: Path | None = None,
     created_by: Any = None,
 ) -> Take:
-    """Parse and store one BVH or C3D file. Raises ImportRejected for a file that is not valid."""
+    """Parse and store one BVH or C3D file. Raises ServiceError for a file that is not valid."""
     meta.validate()
     kind, parsed = parse_motion_bytes(data, filename)
     if sidecar_from is not None and kind == "bvh":
@@ -625,6 +606,22 @@ def world_points(take: Take, motion: kinematics.Motion | None = None) -> tuple[d
     return meta, positions
 
 
+def frames_bytes(take: Take, motion: kinematics.Motion, **extra: Any) -> bytes:
+    """An EMSF v1 stream of ``motion`` drawn as ``take`` (a preview of an edit of it), with
+    ``extra`` keys in the header, built in memory and never stored."""
+    meta, positions = world_points(take, motion)
+    meta.update(
+        frames=int(positions.shape[0]),
+        points=int(positions.shape[1]),
+        fps=float(motion.fps),
+        source="preview",
+        layout="positions",
+        **extra,
+    )
+    body = np.ascontiguousarray(positions, dtype="<f4").tobytes()
+    return frames.encode_header(meta) + body
+
+
 def ensure_frames(
     *, take: Take, motion: kinematics.Motion | None = None, force: bool = False
 ) -> str:
@@ -729,7 +726,7 @@ def create_segment(
     *, take: Take, name: str, start_frame: int, end_frame: int, created_by: Any = None
 ) -> Segment:
     if not 0 <= start_frame < end_frame <= take.frame_count:
-        raise ImportRejected(
+        raise ServiceError.invalid_file(
             f"segment range [{start_frame}, {end_frame}) must lie within [0, {take.frame_count})",
             field="end_frame",
         )
@@ -766,7 +763,7 @@ def import_folder(
         file_meta = TakeMeta(**{**meta.__dict__, "labels": dict(meta.labels)})
         try:
             take = import_motion_path(path=path, meta=file_meta, created_by=created_by)
-        except (ImportRejected, OSError) as exc:
+        except (ServiceError, OSError) as exc:
             failed.append({"file": str(path), "error": str(exc)})
             continue
         imported.append(take.pk)

@@ -28,13 +28,14 @@ import io
 import logging
 import os
 import posixpath
+import re
 import shutil
 import tempfile
 import uuid
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path, PurePath, PurePosixPath
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 from django.conf import settings
@@ -106,20 +107,26 @@ def new_take_dir() -> str:
     return f"takes/{uuid.uuid4().hex}"
 
 
+#: A staged upload's name as :func:`staged_upload_name` makes it: ``POST /api/takes/`` stages a
+#: large file there and its ``import`` job reads and then deletes it. Nothing else may be named
+#: as an upload, or a job could be made to read and delete any media file.
+STAGED_UPLOAD = re.compile(r"uploads/[0-9a-f]{32}\.(bvh|c3d)")
+
+
+def staged_upload_name(filename: str) -> str:
+    """A fresh staged-upload name keeping ``filename``'s (lower-cased) extension."""
+    return f"uploads/{uuid.uuid4().hex}{PurePosixPath(filename).suffix.lower()}"
+
+
 def frames_name(take_dir: str) -> str:
     return media_name(f"{take_dir}/{FRAMES_FILE}")
-
-
-def frames_path(take_dir: str) -> Path:
-    """Local path of a take's frame stream (filesystem storage only; see :func:`stream`)."""
-    return media_path(f"{take_dir}/{FRAMES_FILE}")
 
 
 # ---------------------------------------------------------------------------- object-store errors
 
 
 def _remote_error_types() -> tuple[type[BaseException], ...]:
-    try:
+    try:  # boto3 is imported only where S3 storage is in use
         from boto3.exceptions import Boto3Error
         from botocore.exceptions import BotoCoreError, ClientError
     except ImportError:  # pragma: no cover - django-storages[s3] is a main dependency
@@ -224,15 +231,6 @@ def read_arrays(take_dir: str) -> dict[str, np.ndarray]:
     source: Any = media_path(name) if is_local() else io.BytesIO(read_bytes(name))
     with np.load(source, allow_pickle=False) as data:
         return {k: data[k] for k in data.files}
-
-
-def open_file(relpath: Name) -> IO[bytes]:
-    """A binary file object to read a media file from (close it when done)."""
-    name = media_name(relpath)
-    if is_local():
-        return open(media_path(name), "rb")
-    with _remote("open", name):
-        return backend().open(name, "rb")  # type: ignore[return-value]
 
 
 class _Chunks:

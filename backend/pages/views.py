@@ -10,7 +10,7 @@ from django.contrib.auth.decorators import login_required
 from django.http import HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 
-from common import errors
+from common import exception_handlers as errors
 from common.roles import ADMIN, RESEARCHER, can_read, has_role, role_names
 
 

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from common import csvsafe
+from laban.selectors import krippendorff_alpha
 
 from .models import Campaign, Question, Response
 
@@ -45,7 +46,7 @@ def _responses(campaign: Campaign) -> list[Response]:
 
 
 def _logistic(alpha: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # heavy: loaded on first analysis, not at web start-up
     from scipy import stats
 
     if y.size < 5 or y.min() == y.max() or np.unique(alpha).size < 3:
@@ -62,6 +63,8 @@ def _logistic(alpha: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
         "intercept": float(linear.params[0]),
         "slope": float(linear.params[1]),
         "slope_p": float(linear.pvalues[1]),
+        # Wald 95% interval of the slope: whether the experts perceived the alpha (or knob).
+        "slope_ci95": [float(x) for x in np.asarray(linear.conf_int())[1]],
         "linearity_lr": lr,
         "linearity_p": float(stats.chi2.sf(max(lr, 0.0), 1)),
         "converged": bool(linear.mle_retvals.get("converged", True)),
@@ -72,7 +75,7 @@ def _logistic(alpha: np.ndarray, y: np.ndarray) -> dict[str, Any] | None:
 
 
 def _bradley_terry(comparisons: list[tuple[float, float]]) -> dict[str, float] | None:
-    import choix
+    import choix  # loaded on first analysis, like statsmodels
 
     levels = sorted({a for pair in comparisons for a in pair})
     if len(levels) < 2 or not comparisons:
@@ -186,8 +189,6 @@ def _agreement(comparisons: list[Response]) -> dict[str, Any]:
     items two or more experts answered, the only ones alpha can use. ``items`` and
     ``experts`` count those items and the experts who answered at least one of them;
     ``items_answered`` counts every item anyone answered."""
-    from laban.selectors import krippendorff_alpha
-
     by_item: dict[int, dict[str, Response]] = defaultdict(dict)
     for r in comparisons:
         by_item[r.question_id][r.expert.username] = r

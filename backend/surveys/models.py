@@ -7,8 +7,13 @@ generated motion is randomised per question and expert and is never sent to the 
 
 from __future__ import annotations
 
+from typing import Any
+
 from django.conf import settings
 from django.db import models
+
+from common.errors import ServiceError
+from learning.models import Job
 
 
 class Campaign(models.Model):
@@ -38,6 +43,10 @@ class Campaign(models.Model):
     job = models.ForeignKey(
         "learning.Job", null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
     )
+    #: An Effort-knob campaign (``effort_jobs``): its clips are the edits of ``low_take`` made
+    #: by these ``effort_edit`` jobs, at their knob values (``alphas``), each beside the
+    #: unedited take (control alpha 0); ``high_take`` is ``low_take``.
+    effort_jobs = models.ManyToManyField("learning.Job", blank=True, related_name="+")
     created_by = models.ForeignKey(
         settings.AUTH_USER_MODEL, null=True, on_delete=models.SET_NULL, related_name="+"
     )
@@ -48,6 +57,35 @@ class Campaign(models.Model):
 
     class Meta:
         ordering = ["-created_at"]
+
+    def check_regenerable(self, *, job: Any = None) -> None:
+        """Refuse (409) to generate the clips again once an expert has seen any of them.
+
+        Generating replaces the campaign's clips and questions; a question served to an expert
+        (let alone answered) would go with its serves and responses. Also refused while another
+        generation job of the campaign is queued or running (``job`` is the caller's own, if
+        any), and for a closed campaign: the job would make it ready again, taking answers.
+        """
+        if self.state == Campaign.State.CLOSED:
+            raise closed_error(self, "its clips and questions cannot be generated again")
+        if Serve.objects.filter(question__campaign=self).exists() or (
+            Response.objects.filter(question__campaign=self).exists()
+        ):
+            raise ServiceError(
+                f"campaign {self.pk} has been shown to experts; its clips and questions cannot "
+                "be generated again (that would delete their answers). Create a new campaign.",
+                code="conflict",
+                status_code=409,
+                fields={"campaign": ["already served to experts"]},
+            )
+        running = generating_job(self, exclude=job)
+        if running is not None:
+            raise ServiceError(
+                f"job {running} is already generating campaign {self.pk}",
+                code="conflict",
+                status_code=409,
+                fields={"campaign": ["being generated"]},
+            )
 
     def __str__(self) -> str:
         return self.name
@@ -146,3 +184,23 @@ class Response(models.Model):
         constraints = [
             models.UniqueConstraint(fields=["question", "expert"], name="one_response_per_expert")
         ]
+
+
+def generating_job(campaign: Campaign, *, exclude: Job | None = None) -> int | None:
+    """The id of a queued or running generation job of ``campaign`` (other than ``exclude``)."""
+    others = Job.objects.filter(
+        type="survey_generate",
+        params__campaign=campaign.pk,
+        state__in=[Job.State.QUEUED, Job.State.RUNNING],
+    )
+    if exclude is not None:
+        others = others.exclude(pk=exclude.pk)
+    return others.values_list("pk", flat=True).first()
+
+
+def closed_error(campaign: Campaign, consequence: str) -> ServiceError:
+    return ServiceError(
+        f"campaign {campaign.pk} is closed: {consequence}",
+        code="campaign_closed",
+        status_code=409,
+    )

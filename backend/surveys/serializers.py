@@ -13,13 +13,40 @@ from . import services
 from .models import Campaign, Response
 
 
+class EffortJobsField(serializers.Field):
+    """One ``effort_edit`` job id (a family of edits) or a list of them (edits of one take)."""
+
+    def to_internal_value(self, data: Any) -> list[int]:
+        ids = data if isinstance(data, list) else [data]
+        if (
+            not ids
+            or len(ids) > services.MAX_ALPHAS
+            or any(isinstance(i, bool) or not isinstance(i, int) or i < 1 for i in ids)
+        ):
+            raise serializers.ValidationError(
+                f"an effort_edit job id, or a list of 1 to {services.MAX_ALPHAS} of them"
+            )
+        return ids
+
+    def to_representation(self, value: Any) -> Any:
+        return value
+
+
 class CampaignSerializer(serializers.ModelSerializer):
     low_take = IdField(  # type: ignore[var-annotated]
-        queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
+        queryset=Take.objects.filter(kind=Take.Kind.SKELETON), required=False
     )
     high_take = IdField(  # type: ignore[var-annotated]
-        queryset=Take.objects.filter(kind=Take.Kind.SKELETON)
+        queryset=Take.objects.filter(kind=Take.Kind.SKELETON), required=False
     )
+    effort_job = EffortJobsField(
+        required=False,
+        write_only=True,
+        help_text="in place of low_take/high_take: the effort_edit job of a family of edits "
+        "(or a list of edit jobs of one take); the campaign asks about the factor turned, with "
+        "the unedited take as control",
+    )
+    effort_jobs: Any = serializers.PrimaryKeyRelatedField(many=True, read_only=True)
     # Bounds of a real study (why these numbers: surveys.services, above MAX_ALPHAS); the
     # service checks them again together with the total number of questions.
     alphas = serializers.ListField(
@@ -27,7 +54,10 @@ class CampaignSerializer(serializers.ModelSerializer):
         required=False,
         max_length=services.MAX_ALPHAS,
     )
-    factor = serializers.ChoiceField(choices=FACTORS)
+    factor = serializers.ChoiceField(choices=FACTORS, required=False)
+    pole = serializers.CharField(
+        required=False, max_length=16, help_text="the pole asked about (effort: default the + pole)"
+    )
     questions_per_segment = serializers.IntegerField(
         required=False,
         min_value=1,
@@ -50,6 +80,8 @@ class CampaignSerializer(serializers.ModelSerializer):
             "name",
             "low_take",
             "high_take",
+            "effort_job",
+            "effort_jobs",
             "alphas",
             "controls",
             "questions_per_segment",
@@ -65,6 +97,23 @@ class CampaignSerializer(serializers.ModelSerializer):
             "closed_at",
         ]
         read_only_fields = ["id", "state", "job", "created_at", "closed_at"]
+
+    def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
+        if attrs.get("effort_job") is not None:
+            given = sorted(k for k in ("low_take", "high_take", "segments", "alphas") if k in attrs)
+            if given:
+                refused: dict[str, Any] = {
+                    k: ["an effort campaign takes its takes and values from effort_job"]
+                    for k in given
+                }
+                raise serializers.ValidationError(refused)
+            return attrs
+        missing = [k for k in ("low_take", "high_take", "factor", "pole") if k not in attrs]
+        if missing:
+            raise serializers.ValidationError(
+                {k: ["This field is required (or give effort_job)."] for k in missing}
+            )
+        return attrs
 
     def get_segment_list(self, campaign: Campaign) -> list[dict]:
         return [
@@ -83,7 +132,7 @@ class CampaignSerializer(serializers.ModelSerializer):
 
     #: What an expert taking the survey does not see: which takes (and frame ranges) the
     #: clips come from, and the job that made them, so the sources cannot be studied first.
-    SOURCES = ("low_take", "high_take", "segment_list", "job")
+    SOURCES = ("low_take", "high_take", "segment_list", "job", "effort_jobs")
 
     def to_representation(self, instance: Campaign) -> dict[str, Any]:
         data: dict[str, Any] = super().to_representation(instance)

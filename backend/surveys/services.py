@@ -17,11 +17,22 @@ from django.utils import timezone
 
 from common.errors import ServiceError
 from laban.models import FACTORS, POLES
-from learning.job_types import MAX_ALPHAS, MAX_DTW_CELLS  # one bound for jobs and surveys
+from learning.limits import ALPHA_RANGE, MAX_ALPHAS, MAX_DTW_CELLS  # one bound for jobs and surveys
 from learning.models import Job
+from learning.services import submit_job
+from motions import storage
 from motions.models import Take
 
-from .models import Campaign, Clip, Question, Response, Serve, SurveySegment
+from .models import (
+    Campaign,
+    Clip,
+    Question,
+    Response,
+    Serve,
+    SurveySegment,
+    closed_error,
+    generating_job,
+)
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +41,7 @@ DEFAULT_ALPHAS = [-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0]
 # Bounds of a campaign. They are generous for a real study and keep one generation job (and
 # its one transaction, which holds SQLite's write lock) to seconds and megabytes:
 # - alphas: the dissertation's grid (7.5) is 9 values in [-2, 2]; 16, as the interpolate job
-#   allows (learning.job_types.MAX_ALPHAS).
+#   allows (learning.limits.MAX_ALPHAS).
 # - segments: a phrase splits into a handful of components (7.2); 50 is far beyond that.
 # - questions_per_segment (repetitions of each alpha/control pair): repeated items measure an
 #   expert's consistency, and 2-3 repetitions do; 20 is generous.
@@ -88,54 +99,9 @@ def question_count(
     return segments * (pairs * repetitions + (2 if attention_checks else 0))
 
 
-def generating_job(campaign: Campaign, *, exclude: Job | None = None) -> int | None:
-    """The id of a queued or running generation job of ``campaign`` (other than ``exclude``)."""
-    others = Job.objects.filter(
-        type="survey_generate",
-        params__campaign=campaign.pk,
-        state__in=[Job.State.QUEUED, Job.State.RUNNING],
-    )
-    if exclude is not None:
-        others = others.exclude(pk=exclude.pk)
-    return others.values_list("pk", flat=True).first()
-
-
-def closed_error(campaign: Campaign, consequence: str) -> ServiceError:
-    return ServiceError(
-        f"campaign {campaign.pk} is closed: {consequence}",
-        code="campaign_closed",
-        status_code=409,
-    )
-
-
 def check_regenerable(campaign: Campaign, *, job: Job | None = None) -> None:
-    """Refuse (409) to generate a campaign's clips again once an expert has seen any of it.
-
-    Generating replaces the campaign's clips and questions; a question served to an expert (let
-    alone answered) would go with its serves and responses. Also refused while another
-    generation job of the campaign is queued or running (``job`` is the caller's own, if any),
-    and for a closed campaign: the job would make it ready again, taking answers.
-    """
-    if campaign.state == Campaign.State.CLOSED:
-        raise closed_error(campaign, "its clips and questions cannot be generated again")
-    if Serve.objects.filter(question__campaign=campaign).exists() or (
-        Response.objects.filter(question__campaign=campaign).exists()
-    ):
-        raise ServiceError(
-            f"campaign {campaign.pk} has been shown to experts; its clips and questions cannot "
-            "be generated again (that would delete their answers). Create a new campaign.",
-            code="conflict",
-            status_code=409,
-            fields={"campaign": ["already served to experts"]},
-        )
-    running = generating_job(campaign, exclude=job)
-    if running is not None:
-        raise ServiceError(
-            f"job {running} is already generating campaign {campaign.pk}",
-            code="conflict",
-            status_code=409,
-            fields={"campaign": ["being generated"]},
-        )
+    """Refuse (409) to generate ``campaign``'s clips again (:meth:`Campaign.check_regenerable`)."""
+    campaign.check_regenerable(job=job)
 
 
 def discard_clips(campaign: Campaign) -> int:
@@ -145,9 +111,6 @@ def discard_clips(campaign: Campaign) -> int:
     A clip take something else protects (another campaign uses it as its low or high take) is
     kept, without its clip. Returns how many takes went.
     """
-    from motions import storage
-    from motions.models import Take
-
     take_ids = list(
         Clip.objects.filter(segment__campaign=campaign).values_list("take_id", flat=True)
     )
@@ -168,9 +131,6 @@ def discard_clips(campaign: Campaign) -> int:
 
 
 def _discard_one_by_one(campaign: Campaign, take_ids: list[int]) -> int:
-    from motions import storage
-    from motions.models import Take
-
     removed = 0
     for take in Take.objects.filter(pk__in=take_ids):
         try:
@@ -219,10 +179,126 @@ def _check_generation_cost(rows: list[dict[str, Any]], alphas: list[float]) -> N
         )
 
 
-def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
-    """Campaign, segments and its generation job in one transaction; the job runs on commit."""
-    from learning.services import enqueue_on_commit
+def _effort_edits(job_ids: list[int]) -> tuple[Take, str, dict[float, int], list[Job]]:
+    """The source take, the factor turned, ``{knob value: edited take id}`` and the jobs of an
+    Effort campaign; a 400 naming the job for anything that is not one factor of one take."""
+    jobs = {j.pk: j for j in Job.objects.filter(pk__in=job_ids)}
+    values: dict[float, int] = {}
+    factors, sources = set(), set()
+    for pk in job_ids:
+        job = jobs.get(pk)
+        if job is None or job.type != "effort_edit":
+            raise ServiceError(
+                f"job {pk} is not an effort_edit job", fields={"effort_job": [f"job {pk}"]}
+            )
+        if job.state != Job.State.SUCCEEDED:
+            raise ServiceError(
+                f"effort_edit job {pk} has not succeeded (it is {job.state})",
+                fields={"effort_job": [f"job {pk} is {job.state}"]},
+            )
+        result = job.result or {}
+        sources.add(result.get("source_take"))
+        family = result.get("family")
+        if family:
+            factors.add(family["factor"])
+            members = [(m["value"], m["take"]) for m in family["members"]]
+        else:
+            turned = [f for f in FACTORS if (result.get("knobs") or {}).get(f)]
+            if len(turned) != 1:
+                raise ServiceError(
+                    f"effort_edit job {pk} turns {len(turned)} knobs; a campaign asks about one "
+                    "factor, so each edit must turn exactly one",
+                    fields={"effort_job": [f"job {pk}"]},
+                )
+            factors.update(turned)
+            members = [(float(result["knobs"][turned[0]]), result["take"])]
+        for value, take_id in members:
+            if value in values:
+                raise ServiceError(
+                    f"knob value {value:g} appears twice", fields={"effort_job": [f"{value:g}"]}
+                )
+            values[float(value)] = int(take_id)
+    if len(sources) != 1 or len(factors) != 1:
+        raise ServiceError(
+            "the effort_edit jobs must be edits of one take turning one factor; got takes "
+            f"{sorted(map(str, sources))} and factors {sorted(factors)}",
+            fields={"effort_job": ["one take, one factor"]},
+        )
+    source_id = next(iter(sources))
+    source = (
+        Take.objects.filter(pk=int(source_id)).select_related("skeleton").first()
+        if isinstance(source_id, int)
+        else None
+    )
+    if source is None or Take.objects.filter(pk__in=values.values()).count() != len(values):
+        raise ServiceError(
+            "the edited take or one of its edits no longer exists",
+            fields={"effort_job": ["takes gone"]},
+        )
+    return source, next(iter(factors)), values, [jobs[pk] for pk in job_ids]
 
+
+def _create_effort_campaign(data: dict[str, Any], user: Any) -> Campaign:
+    source, factor, values, jobs = _effort_edits(data["effort_job"])
+    if data.get("factor") and data["factor"] != factor:
+        raise ServiceError(
+            f"the edits turn {factor}, not {data['factor']}", fields={"factor": [factor]}
+        )
+    pole = data.get("pole") or POLES[factor][1]
+    check_factor_pole(factor, pole)
+    repetitions = data.get("questions_per_segment", 1)
+    if not 1 <= repetitions <= MAX_REPETITIONS:
+        raise ServiceError(
+            f"questions_per_segment must lie in [1, {MAX_REPETITIONS}]",
+            fields={"questions_per_segment": [f"in [1, {MAX_REPETITIONS}]"]},
+        )
+    with transaction.atomic():
+        campaign = Campaign.objects.create(
+            name=data["name"],
+            low_take=source,
+            high_take=source,
+            alphas=sorted(values),
+            controls=Campaign.Controls.LOW,
+            questions_per_segment=repetitions,
+            factor=factor,
+            pole=pole,
+            attention_checks=data.get("attention_checks", True),
+            created_by=user,
+        )
+        campaign.effort_jobs.set(jobs)
+        SurveySegment.objects.create(
+            campaign=campaign,
+            name="whole take",
+            low_start=0,
+            low_end=source.frame_count,
+            high_start=0,
+            high_end=source.frame_count,
+            factor=factor,
+            pole=pole,
+            order=0,
+        )
+        job = submit_job(
+            job_type="survey_generate", params={"campaign": campaign.pk}, user=user, on_commit=True
+        )
+        campaign.job = job
+        campaign.save(update_fields=["job"])
+    return campaign
+
+
+def effort_clip_takes(campaign: Campaign) -> dict[float, int]:
+    """``{knob value: take id}`` of an Effort campaign's clips: the edits, and 0 the source."""
+    _, _, values, _ = _effort_edits(list(campaign.effort_jobs.values_list("pk", flat=True)))
+    return {0.0: campaign.low_take_id, **values}
+
+
+def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
+    """Campaign, segments and its generation job in one transaction; the job runs on commit.
+
+    With ``effort_job`` the campaign tests Effort knobs: its clips are the edits those jobs made
+    and the control is the unedited take (:func:`effort_clip_takes`).
+    """
+    if data.get("effort_job") is not None:
+        return _create_effort_campaign(data, user)
     low, high = data["low_take"], data["high_take"]
     if low.skeleton is None or not low.skeleton.same_joints(high.skeleton):
         raise ServiceError(
@@ -230,8 +306,10 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
             fields={"high_take": ["skeleton differs from low_take"]},
         )
     alphas = data.get("alphas") or DEFAULT_ALPHAS
-    if any(not -2.0 <= a <= 2.0 for a in alphas):
-        raise ServiceError("alphas must lie in [-2, 2]", fields={"alphas": ["in [-2, 2]"]})
+    lo, hi = ALPHA_RANGE
+    if any(not lo <= a <= hi for a in alphas):
+        within = f"in [{lo:g}, {hi:g}]"
+        raise ServiceError(f"alphas must lie {within}", fields={"alphas": [within]})
     if len(set(alphas)) > MAX_ALPHAS:
         raise ServiceError(
             f"at most {MAX_ALPHAS} alphas", fields={"alphas": [f"at most {MAX_ALPHAS} values"]}
@@ -310,12 +388,14 @@ def create_campaign(*, data: dict[str, Any], user: Any) -> Campaign:
         )
         for row in rows:
             SurveySegment.objects.create(campaign=campaign, **row)
-        job = Job.objects.create(
-            type="survey_generate", params={"campaign": campaign.pk}, created_by=user
+        job = submit_job(
+            job_type="survey_generate",
+            params={"campaign": campaign.pk},
+            user=user,
+            on_commit=True,
         )
         campaign.job = job
         campaign.save(update_fields=["job"])
-        enqueue_on_commit(job)
     return campaign
 
 

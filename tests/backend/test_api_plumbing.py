@@ -292,7 +292,7 @@ def test_errors_outside_drf_carry_fields_too(users, settings, broken_takes, debu
 
 
 def test_the_error_body_helpers_always_include_fields():
-    from common.errors import error_body, json_not_found, json_server_error
+    from common.exception_handlers import error_body, json_not_found, json_server_error
 
     assert error_body("conflict", "no")["error"]["fields"] == {}
     assert error_body("invalid", "no", {"a": ["b"]})["error"]["fields"] == {"a": ["b"]}

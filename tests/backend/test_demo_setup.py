@@ -48,3 +48,29 @@ def test_demo_setup_builds_synthetic_takes_and_a_deformable_take_once(monkeypatc
     assert deformable.provenance["units"] == "cm"
     meta, _ = frames.decode(storage.read_bytes(storage.frames_name(deformable.data_path)))
     assert meta["units"] == "cm"
+
+
+def test_the_demo_has_annotated_effort_takes_a_model_a_suggestion_and_an_edited_family(
+    monkeypatch,
+):
+    """A newcomer sees the knobs working after `make demo`: the demo's worker runs the queued
+    Effort jobs (here in turn, as its single worker does)."""
+    from jobs.tasks import run_job
+    from laban.models import EffortAnnotation, EffortSuggestion
+
+    monkeypatch.setenv("DJANGO_SUPERUSER_PASSWORD", "a-Demo-pw-chosen-by-the-user-4")
+    monkeypatch.delenv("MOTION_DATA_DIR", raising=False)
+    call_command("demo_setup", stdout=io.StringIO())
+    annotations = EffortAnnotation.objects.filter(annotator__username="synthetic-annotator")
+    assert annotations.count() == 9 and all("SYNTHETIC" in a.comment for a in annotations)
+    assert not annotations.first().annotator.has_usable_password()
+    for job_type in ("effort_train", "effort_predict", "effort_edit"):
+        job = Job.objects.get(type=job_type)
+        run_job(job.pk)
+        job.refresh_from_db()
+        assert job.state == "succeeded", (job_type, job.error)
+    trained = Job.objects.get(type="effort_train")
+    assert all(trained.result["cv"][f]["spearman"] > 0.5 for f in ("space", "weight", "time"))
+    assert EffortSuggestion.objects.count() == 1
+    edit = Job.objects.get(type="effort_edit")
+    assert edit.result["model"]["kind"] == "learned" and len(edit.result["takes"]) == 2

@@ -9,6 +9,7 @@ from django.core.files.uploadedfile import SimpleUploadedFile
 from django.test import Client
 from rest_framework.authtoken.models import Token
 
+from common.errors import ServiceError
 from laban.models import EffortAnnotation
 from motionlab import synthetic
 from motions import services as motion_services
@@ -265,7 +266,7 @@ def test_a_file_name_longer_than_the_name_columns_is_shortened_keeping_its_exten
 def test_take_fields_longer_than_their_columns_are_refused_naming_the_field(synthetic_bvh):
     for key, most in (("content", 100), ("style", 100), ("performer", 200), ("session", 200)):
         meta = motion_services.TakeMeta(**{key: "x" * (most + 1)})
-        with pytest.raises(motion_services.ImportRejected, match=key):
+        with pytest.raises(ServiceError, match=key):
             motion_services.import_motion_bytes(data=synthetic_bvh, filename="a.bvh", meta=meta)
 
 

@@ -162,7 +162,7 @@ def test_job_submission_answers_503_and_writes_nothing_when_the_broker_is_down(
 ):
     from celery import Celery
 
-    import jobs.celery_app
+    import config.celery_app
 
     # A real Celery client against a real closed port: the connection genuinely fails.
     dead = Celery("dead-broker", broker="redis://127.0.0.1:1/0")
@@ -170,7 +170,7 @@ def test_job_submission_answers_503_and_writes_nothing_when_the_broker_is_down(
     dead.conf.broker_write_url = dead.conf.broker_read_url = "redis://127.0.0.1:1/0"
     dead.conf.broker_connection_timeout = 1
     dead.conf.task_publish_retry_policy = {"max_retries": 1, "interval_start": 0}
-    monkeypatch.setattr(jobs.celery_app, "app", dead)
+    monkeypatch.setattr(config.celery_app, "app", dead)
     response = researcher.post("/api/jobs/", {"type": "positions", "params": {"take": take.pk}})
     assert_error_shape(response, 503, "service_unavailable")
     assert not Job.objects.exists()

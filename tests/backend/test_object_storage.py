@@ -38,9 +38,9 @@ from motions import services as motion_services
 from motions import storage
 from motions.models import Skeleton, Take
 from tests.conftest import skip_or_fail
+from tests.jobs.spine_fixtures import make_deformable_take, run_job_now
 
 from .conftest import assert_error_shape, media_files
-from .spine_fixtures import make_deformable_take, run_job_now
 
 pytestmark = pytest.mark.django_db
 

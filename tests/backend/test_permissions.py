@@ -24,6 +24,8 @@ RESTRICTED_READS = {
     "/api/surveys/1/analysis/": {"researcher", "admin"},
     "/api/surveys/1/export/": {"researcher", "admin"},
     "/api/dashboard/": {"researcher", "admin"},
+    # the knobs' live preview computes an edit: for whoever may run the job that makes it
+    "/api/takes/1/effort/preview/": {"researcher", "admin"},
 }
 # Writes by role (admin may write everything): full-path patterns.
 WRITES = {

@@ -1,7 +1,7 @@
 """The spine view (/spine/<take>/) in a real headless Chromium, against the live test server.
 
 A researcher opens a deformable take made by the real ``spine_exaggerate`` job path (helper
-fixture in tests/backend/spine_fixtures.py, SYNTHETIC data): the rigid and deformable takes
+fixture in tests.jobs.spine_fixtures.py, SYNTHETIC data): the rigid and deformable takes
 are drawn, the length-ratio chart has one line per spine segment, moving the exaggeration
 knob fetches ``?c=`` and redraws the charts while the takes keep playing, and "Create
 exaggerated take" queues a ``spine_exaggerate`` job.
@@ -60,7 +60,7 @@ def researcher_page(browser, live_server, researcher):
 def deformable_take(researcher):
     if not _spine_endpoint_exists():
         pytest.skip("GET /api/takes/{id}/spine/ is not routed yet (helper A's spine read API)")
-    from tests.backend.spine_fixtures import make_deformable_take
+    from tests.jobs.spine_fixtures import make_deformable_take
 
     return make_deformable_take(researcher)
 
@@ -157,7 +157,7 @@ def test_a_take_without_spine_data_explains_how_to_get_one(
 ):
     if not _spine_endpoint_exists():
         pytest.skip("GET /api/takes/{id}/spine/ is not routed yet (helper A's spine read API)")
-    from tests.backend.spine_fixtures import make_rigid_cmu_take
+    from tests.jobs.spine_fixtures import make_rigid_cmu_take
 
     take = make_rigid_cmu_take(researcher)
     page = researcher_page
@@ -179,7 +179,7 @@ def test_a_take_without_spine_data_explains_how_to_get_one(
 def test_the_job_pages_of_the_spine_jobs(researcher_page, live_server, researcher):
     if not _spine_endpoint_exists():
         pytest.skip("GET /api/takes/{id}/spine/ is not routed yet (helper A's spine read API)")
-    from tests.backend.spine_fixtures import make_rigid_cmu_take, run_job_now
+    from tests.jobs.spine_fixtures import make_rigid_cmu_take, run_job_now
 
     takes = [
         make_rigid_cmu_take(researcher, seconds=5.0, seed=s, style=0.7 + 0.2 * s) for s in range(3)
@@ -236,7 +236,7 @@ def test_an_exaggerated_take_opens_at_its_own_c_against_the_neutral_spine(
 ):
     if not _spine_endpoint_exists():
         pytest.skip("GET /api/takes/{id}/spine/ is not routed yet (helper A's spine read API)")
-    from tests.backend.spine_fixtures import make_deformable_take
+    from tests.jobs.spine_fixtures import make_deformable_take
 
     take = make_deformable_take(researcher, c=1.5)
     page = researcher_page

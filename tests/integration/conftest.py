@@ -70,7 +70,7 @@ def start_worker(
             "-m",
             "celery",
             "-A",
-            "jobs.celery_app",
+            "config.celery_app",
             "worker",
             "--pool=prefork",
             "--concurrency=1",
@@ -79,7 +79,7 @@ def start_worker(
             "--without-gossip",
             "--without-mingle",
         ],
-        cwd=REPO_ROOT / "workers",
+        cwd=REPO_ROOT,
         env=env,
         stdout=log,
         stderr=subprocess.STDOUT,
@@ -96,7 +96,7 @@ def worker_database_url() -> str:
 
 def wait_for_ping(proc: subprocess.Popen, log_path: Path, timeout: float = 60.0) -> None:
     """Until a worker on the app's (current) broker answers a ping; fail with its log if not."""
-    from jobs.celery_app import app
+    from config.celery_app import app
 
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -211,7 +211,7 @@ def private_redis(tmp_path, monkeypatch):
         skip_or_fail("redis-server is not installed")
     redis = PrivateRedis(tmp_path)
     redis.start()
-    from jobs.celery_app import app
+    from config.celery_app import app
 
     monkeypatch.setattr(app.conf, "broker_write_url", redis.url)
     monkeypatch.setattr(app.conf, "broker_read_url", redis.url)

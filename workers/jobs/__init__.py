@@ -1,1 +1,2 @@
-"""Celery side: the app (``jobs.celery_app``), thin tasks and one handler per job type."""
+"""Celery side: thin tasks (``jobs.tasks``) and one handler module per job family; the app
+itself is ``config.celery_app``."""

@@ -1,66 +1,31 @@
-"""One handler per job type: load by id, call the engine through services, return a summary.
+"""The registry of job handlers: one module per job family, named like its params module.
 
-A handler receives the job and a :class:`JobContext` (``ctx.progress(fraction, message)``
-raises ``JobCancelled`` once the job was cancelled; ``ctx.plots`` collects plot data for the
-job's result page) and returns the JSON result. Anything it writes goes
-through services that are atomic, so a failure leaves earlier results intact.
+A handler receives the job and a :class:`~jobs.context.JobContext` (``ctx.progress(fraction,
+message)`` raises ``JobCancelled`` once the job was cancelled; ``ctx.plots`` collects plot data
+for the job's result page) and returns the JSON result. It reads ``job.params`` as
+``learning.job_types`` validated them, defaults filled in. Anything it writes goes through
+services that are atomic, so a failure leaves earlier results intact.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path, PurePosixPath
 from typing import Any
 
-from learning.job_types import STAGED_UPLOAD
 from learning.models import Job
-from motions import services as motion_services
-from motions import storage
-from motions.models import Take
 
-from . import laban, spine, surveys
+from . import effort, intensity, interpolation, motions, personality, spine, style, surveys
 from .context import JobContext
 
+Handler = Callable[[Job, JobContext], dict[str, Any]]
 
-def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
-    params = job.params
-    meta_fields = params.get("meta") or {}
-    if params.get("upload"):
-        if not STAGED_UPLOAD.fullmatch(params["upload"]):  # validated at submit; never delete
-            raise ValueError(f"{params['upload']!r} is not a staged upload")  # another file
-        staged = storage.media_name(params["upload"])
-        try:
-            ctx.progress(0.1, "parsing")
-            take = motion_services.import_motion_bytes(
-                data=storage.read_bytes(staged),
-                filename=params.get("filename") or PurePosixPath(staged).name,
-                meta=motion_services.TakeMeta(**meta_fields),
-                created_by=job.created_by,
-            )
-        finally:
-            storage.delete(staged)
-        Take.objects.filter(pk=take.pk).update(source_job=job)
-        return {"takes": [take.pk], "imported": 1, "failed": []}
-    report = motion_services.import_folder(
-        root=Path(params["path"]),
-        meta=motion_services.TakeMeta(**meta_fields),
-        created_by=job.created_by,
-        progress=ctx.progress,
-    )
-    return report
-
-
-def handle_positions(job: Job, ctx: JobContext) -> dict[str, Any]:
-    take = Take.objects.get(pk=job.params["take"])
-    ctx.progress(0.2, "forward kinematics")
-    name = motion_services.ensure_frames(take=take, force=bool(job.params.get("force")))
-    return {"take": take.pk, "frames": take.frame_count, "bytes": storage.size(name)}
-
-
-HANDLERS: dict[str, Callable[[Job, JobContext], dict[str, Any]]] = {
-    "import": handle_import,
-    "positions": handle_positions,
-    **laban.HANDLERS,
+HANDLERS: dict[str, Handler] = {
+    **motions.HANDLERS,
+    **intensity.HANDLERS,
+    **style.HANDLERS,
+    **interpolation.HANDLERS,
+    **personality.HANDLERS,
     **surveys.HANDLERS,
     **spine.HANDLERS,
+    **effort.HANDLERS,
 }

@@ -3,7 +3,7 @@
 ``spine_train`` learns a spine from takes with a deformable spine (C3D trunk markers, CMU /
 Character Creator BVH spines); ``spine_reconstruct`` puts a learned spine into any take that maps
 to the 17 standard joints; ``spine_exaggerate`` turns the squash-and-stretch knob. Generated takes
-are stored like every generated take (``laban.save_generated``) plus their spine data
+are stored like every generated take (``takes.save_generated``) plus their spine data
 (``spine.npz`` beside the take's arrays), in one transaction, so a failure leaves nothing.
 """
 
@@ -20,6 +20,7 @@ from learning.models import Job, TrainedModel
 from motionlab.io.c3d import MarkerData
 from motionlab.kinematics import Motion
 from motionlab.spine import pipeline
+from motionlab.spine.markersets import fit_rigid_skeleton
 from motionlab.spine.representation import SpineRepresentation
 from motionlab.spine.ukf import filter_spine
 from motions import services as motion_services
@@ -28,7 +29,7 @@ from motions.models import Take
 
 from . import plots
 from .context import JobContext
-from .laban import save_generated
+from .takes import save_generated
 
 SPINE_FILE = "spine.npz"
 #: Series colours, each at least 3:1 against the page's white.
@@ -88,8 +89,6 @@ def rigid_input(take: Take) -> Motion:
     """The rigid body the learner reads: a BVH take's motion, or the 17-joint fit of a C3D."""
     source = take_source(take)
     if isinstance(source, MarkerData):
-        from motionlab.spine.markersets import fit_rigid_skeleton
-
         return fit_rigid_skeleton(source)
     return source
 
@@ -227,7 +226,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
     trunks: list[float] = []
     for k, i in enumerate(ids + test_ids):
         ctx.progress(0.02 + 0.1 * k / len(ids + test_ids), f"spine data of {rows[i].name}")
-        st, trunk, _ = _train_item(rows[i], mirror=bool(p.get("mirror")) and i in ids)
+        st, trunk, _ = _train_item(rows[i], mirror=bool(p["mirror"]) and i in ids)
         (train if i in ids else test).extend(st)
         if i in ids:
             trunks.append(trunk)
@@ -237,7 +236,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
 
     model, metrics = pipeline.train_spine(
         train, test, algorithm=p.get("algorithm"), params=p.get("params") or {}, progress=say,
-        step=int(p.get("step", 4)), tables=bool(p.get("tables", True)), trunks=trunks,
+        step=int(p["step"]), tables=bool(p["tables"]), trunks=trunks,
     )  # fmt: skip
     ctx.progress(0.85, "plots")
     metrics["error_units"] = error_units([rows[i] for i in ids + test_ids])
@@ -290,7 +289,7 @@ def handle_spine_train(job: Job, ctx: JobContext) -> dict[str, Any]:
                 "selected": metrics["selected"],
                 "params": model.params,
                 "test_takes": test_ids,
-                "mirror": bool(p.get("mirror")),
+                "mirror": bool(p["mirror"]),
                 "chain": list(model.template.names),
             },
             metrics=metrics,
@@ -308,11 +307,11 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
     p = job.params
     row = TrainedModel.objects.get(pk=p["model"])
     take = Take.objects.select_related("markers", "skeleton", "performer").get(pk=p["take"])
-    filt = p.get("filter", "ukf")
+    filt = p["filter"]
     ctx.progress(0.1, "loading the model and the take")
     model = load_spine_model(row)
     motion = rigid_input(take)
-    rig = p.get("rig", "standard")
+    rig = p["rig"]
     on_rig = source_rig(take) if rig == "source" else None  # fails before the work, if it must
     ctx.progress(0.3, f"reconstructing the spine ({filt})")
     data, jit = pipeline.reconstruct_with_jitter(model, motion, filt)
@@ -345,7 +344,7 @@ def handle_spine_reconstruct(job: Job, ctx: JobContext) -> dict[str, Any]:
 def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
     p = job.params
     take = Take.objects.select_related("markers", "skeleton", "performer").get(pk=p["take"])
-    c, variant, limbs = float(p["c"]), p.get("variant", "stable"), bool(p.get("limbs", False))
+    c, variant, limbs = float(p["c"]), p["variant"], bool(p["limbs"])
     ctx.progress(0.1, "loading the spine")
     data = own_spine(take)
     before = data.ranges()
@@ -353,7 +352,7 @@ def handle_spine_exaggerate(job: Job, ctx: JobContext) -> dict[str, Any]:
     out = data.with_knob(c, variant, limbs)
     out.meta = {**data.meta, "source_take": take.pk}
     after = out.ranges()
-    rig = p.get("rig", "standard")
+    rig = p["rig"]
     on_rig = None
     if rig == "source":
         rigid = data.meta.get("rigid_take")

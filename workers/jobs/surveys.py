@@ -8,6 +8,7 @@ from django.db import transaction
 
 from learning.models import Job
 from motionlab.kinematics import Motion
+from motionlab.laban import interpolation
 from motions import services as motion_services
 from motions.models import Take
 from surveys import services as survey_services
@@ -35,8 +36,6 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
     write lock is held for that alone. If the job fails or is cancelled before the swap, the
     job runner discards the takes it stored (``learning.services.discard_outputs``).
     """
-    from motionlab.laban import interpolation
-
     campaign = Campaign.objects.select_related("low_take", "high_take").get(
         pk=job.params["campaign"]
     )
@@ -50,12 +49,16 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
     ):
         raise survey_services.closed_error(campaign, "its clips cannot be generated again")
     try:
-        low = motion_services.load_motion(campaign.low_take)
-        high = motion_services.load_motion(campaign.high_take)
-        alphas = sorted(set(campaign.alphas) | {0.0, 1.0})
         units = motion_services.inherited_units([campaign.low_take, campaign.high_take])
         segments = list(campaign.segments.all())
         clips: list[Clip] = []
+        if campaign.effort_jobs.exists():
+            clips = _effort_clips(job, campaign, segments[0], units, ctx)
+            segments = []  # an Effort campaign's one segment is the whole take, done above
+        else:
+            low = motion_services.load_motion(campaign.low_take)
+            high = motion_services.load_motion(campaign.high_take)
+            alphas = sorted(set(campaign.alphas) | {0.0, 1.0})
         for i, seg in enumerate(segments):
             ctx.progress(0.05 + 0.8 * i / len(segments), f"segment {seg.name}: aligning")
             lo = _slice(low, seg.low_start, seg.low_end)
@@ -96,6 +99,21 @@ def handle_survey_generate(job: Job, ctx: JobContext) -> dict[str, Any]:
     }
 
 
+def _effort_clips(
+    job: Job, campaign: Campaign, seg: SurveySegment, units: dict[str, str], ctx: JobContext
+) -> list[Clip]:
+    """An Effort campaign's clips: a blind copy of each edit at its knob value, and of the
+    unedited take at 0 (the control), stored in a shuffled order like every campaign's."""
+    takes = survey_services.effort_clip_takes(campaign)
+    clips = []
+    for i, value in enumerate(survey_services.clip_order(campaign, seg, sorted(takes))):
+        ctx.progress(0.05 + 0.8 * i / len(takes), f"storing the clip at {value:+g}")
+        motion = motion_services.load_motion(Take.objects.get(pk=takes[value]))
+        clip = _store_clip(job, campaign, seg, value, motion, units, effort_take=takes[value])
+        clips.append(Clip(segment=seg, alpha=value, take=clip))
+    return clips
+
+
 def _store_clip(
     job: Job,
     campaign: Campaign,
@@ -103,6 +121,7 @@ def _store_clip(
     alpha: float,
     motion: Motion,
     units: dict[str, str],
+    effort_take: int | None = None,
 ) -> Take:
     return motion_services.create_take_from_motion(
         motion=motion,
@@ -118,10 +137,16 @@ def _store_clip(
             "campaign": campaign.pk,
             "segment": seg.name,
             "alpha": alpha,
-            "timing": "aligned",
-            "feet": "contact",
-            "low_range": [seg.low_start, seg.low_end],
-            "high_range": [seg.high_start, seg.high_end],
+            **(
+                {"effort_take": effort_take, "factor": campaign.factor}
+                if effort_take is not None
+                else {
+                    "timing": "aligned",
+                    "feet": "contact",
+                    "low_range": [seg.low_start, seg.low_end],
+                    "high_range": [seg.high_start, seg.high_end],
+                }
+            ),
             **units,
         },
         source_takes=[campaign.low_take, campaign.high_take],

@@ -1,21 +1,22 @@
-"""Thin Celery tasks: take an id, run the job's handler, record the outcome."""
+"""Thin Celery tasks: take an id, run the job's handler, record the outcome.
+
+A worker (``celery -A config.celery_app worker``) imports this module once Celery's Django
+fix-up has set Django up (``config.celery_app`` discovers it).
+"""
 
 from __future__ import annotations
 
-import django
+from celery.exceptions import SoftTimeLimitExceeded
 
-django.setup()
+from config.celery_app import app
+from learning import services
+from learning.queue import RUN_JOB
 
-from celery.exceptions import SoftTimeLimitExceeded  # noqa: E402
-
-from learning import services  # noqa: E402
-
-from .celery_app import app  # noqa: E402
-from .context import JobContext  # noqa: E402
-from .handlers import HANDLERS  # noqa: E402
+from .context import JobContext
+from .handlers import HANDLERS
 
 
-@app.task(name="jobs.run_job", acks_late=True, reject_on_worker_lost=True)
+@app.task(name=RUN_JOB, acks_late=True, reject_on_worker_lost=True)
 def run_job(job_id: int) -> None:
     job = services.start_job(job_id)
     if job is None:

@@ -150,7 +150,7 @@ def media_storage(read: environ.Env) -> dict[str, Any]:
         return {"BACKEND": "django.core.files.storage.FileSystemStorage"}
     if kind != "s3":
         raise ImproperlyConfigured(f"EMS_MEDIA_STORAGE must be filesystem or s3, not {kind!r}")
-    from botocore.config import Config
+    from botocore.config import Config  # only S3 storage needs botocore
 
     bucket = read.str("AWS_STORAGE_BUCKET_NAME", default="").strip()
     if not bucket:
@@ -214,7 +214,7 @@ REST_FRAMEWORK = {
     "PAGE_SIZE": 50,
     "DEFAULT_FILTER_BACKENDS": ["common.filters.StrictOrderingFilter"],
     "DEFAULT_SCHEMA_CLASS": "drf_spectacular.openapi.AutoSchema",
-    "EXCEPTION_HANDLER": "common.errors.api_exception_handler",
+    "EXCEPTION_HANDLER": "common.exception_handlers.api_exception_handler",
     "DEFAULT_CONTENT_NEGOTIATION_CLASS": "common.negotiation.FallbackToJSONNegotiation",
     "DEFAULT_THROTTLE_RATES": {"login": env.str("EMS_LOGIN_THROTTLE", default="20/min")},
     # Throttles key on the client address. Unset, DRF takes the client's own X-Forwarded-For

@@ -7,4 +7,5 @@ Submodules, imported explicitly by their users (nothing is imported eagerly here
 * ``style`` - frequency-band decomposition, mixing, equaliser gains, time normalisation and
   band regression of takes (7.3).
 * ``personality`` - segmentation, style classification and Pullen-style transfer (7.6, 4.5).
+* ``effort`` - Effort descriptors, the descriptor prior, a learned model and the knobs (7.1-7.5).
 """

@@ -94,6 +94,8 @@ from motionlab.signal import dtw as sdtw
 __all__ = [
     "ALPHA_RANGE",
     "BLEND_SMOOTH_STEPS",
+    "FEET_MODES",
+    "TIMINGS",
     "Alignment",
     "align_takes",
     "blend_durations",
@@ -110,9 +112,15 @@ Timing = Literal["low", "high", "blend", "aligned"]
 Feet = Literal["contact", "free"]
 
 
+#: What a generated take's feet do: planted where the inputs plant them, or left as computed.
+FEET_MODES = ("contact", "free")
+#: The output clocks of :func:`interpolate` (``"aligned"``: the common DTW axis, for surveys).
+TIMINGS = ("low", "high", "blend", "aligned")
+
+
 def check_feet(feet: str) -> None:
     """A ``feet`` argument is ``"contact"`` or ``"free"`` (ValueError otherwise)."""
-    if feet not in ("contact", "free"):
+    if feet not in FEET_MODES:
         raise ValueError(f"feet must be 'contact' or 'free'; got {feet!r}")
 
 
@@ -599,7 +607,7 @@ def interpolate(
     a = _check_alphas(alphas)
     if not 0.0 < min_duration_fraction <= 1.0:
         raise ValueError(f"min_duration_fraction must be in (0, 1]; got {min_duration_fraction}")
-    if timing not in ("low", "high", "blend", "aligned"):
+    if timing not in TIMINGS:
         raise ValueError(f"timing must be 'low', 'high', 'blend' or 'aligned'; got {timing!r}")
     check_feet(feet)
     if alignment is None:

@@ -15,7 +15,10 @@ from django.contrib.auth import get_user_model
 from django.contrib.auth.models import Group
 from django.core.management.base import BaseCommand
 
+from laban import services as laban_services
+from learning import services as job_services
 from motionlab import synthetic
+from motionlab.laban import effort as le
 from motions import services
 from motions.models import Take
 
@@ -96,6 +99,7 @@ class Command(BaseCommand):
                 n += 1
         self.stdout.write(f"Created {n} synthetic demo takes (labelled synthetic).")
         self._spine()
+        self._effort()
 
     def _spine(self) -> None:
         """A rig with a deforming five-joint spine, and a job that makes its deformable take.
@@ -103,8 +107,6 @@ class Command(BaseCommand):
         The job runs on the demo's worker once it starts, so the spine view (/spine/<take>/)
         has a take with stored spine data to show right away.
         """
-        from learning import services as job_services
-
         take = services.create_take_from_motion(
             motion=synthetic.spine_rig(seconds=6.0, fps=60.0, seed=0, style=1.2),
             meta=services.TakeMeta(
@@ -127,4 +129,78 @@ class Command(BaseCommand):
         self.stdout.write(
             f"Queued job {job.pk} (spine_exaggerate on take {take.pk}); its deformable take "
             "appears in /takes/ and opens in /spine/<take>/."
+        )
+
+    #: The demo's Effort takes: SYNTHETIC phrases whose Space, Weight, Time and Flow the
+    #: generator sets (``motionlab.laban.effort.synthetic_effort_takes``).
+    EFFORT_TAKES = 9
+
+    def _effort(self) -> None:
+        """SYNTHETIC Effort takes, annotated by a documented rule, and the jobs that make an
+        Effort model, a machine suggestion and one edited family from them.
+
+        The rule: each take gets one whole-body annotation over the frames the generator
+        defines, holding the generator's own four factor values, by the user
+        ``synthetic-annotator`` (who cannot log in) and marked synthetic in its comment. These
+        are not expert data; they show the knobs working after ``make demo``.
+        """
+        motions, targets, _, params = le.synthetic_effort_takes(
+            self.EFFORT_TAKES, seconds=4.0, seed=11
+        )
+        User = get_user_model()
+        annotator, made = User.objects.get_or_create(username="synthetic-annotator")
+        if made:
+            annotator.set_unusable_password()
+            annotator.save()
+        annotator.groups.add(Group.objects.get(name="laban_expert"))
+        takes = []
+        for i, (motion, target, p) in enumerate(zip(motions, targets, params, strict=True)):
+            take = services.create_take_from_motion(
+                motion=motion,
+                meta=services.TakeMeta(
+                    name=f"synthetic effort {p['phrase']} {i + 1}",
+                    performer="Synthetic figure",
+                    content=p["phrase"],
+                    style="synthetic effort",
+                    labels={"synthetic": "true", "effort": "generator"},
+                ),
+                source=Take.Source.SYNTHETIC,
+                provenance={
+                    "units": "cm",
+                    "generator": "motionlab.laban.effort.synthetic_effort_takes",
+                    "effort": {k: v for k, v in p.items() if k in le.FACTORS},
+                },
+            )
+            rated = [t for t in range(len(target)) if all(x == x for x in target[t])]
+            laban_services.create_annotation(
+                annotator=annotator,
+                take=take,
+                data={
+                    "start_frame": rated[0],
+                    "end_frame": rated[-1] + 1,
+                    **{f: max(-1.0, min(1.0, float(target[rated[0]][k])))
+                       for k, f in enumerate(le.FACTORS)},
+                    "comment": "SYNTHETIC: the generator's own factor values (demo rule)",
+                },
+            )  # fmt: skip
+            takes.append(take)
+        owner = get_user_model().objects.filter(is_superuser=True).order_by("pk").first()
+        jobs = [
+            ("effort_train", {"takes": [t.pk for t in takes]}),
+            ("effort_predict", {"take": takes[0].pk}),
+            ("effort_edit", {"take": takes[0].pk, "family": {"factor": "time", "values": [-1, 1]}}),
+        ]
+        queued = []
+        for job_type, job_params in jobs:
+            try:
+                queued.append(
+                    job_services.submit_job(job_type=job_type, params=job_params, user=owner)
+                )
+            except Exception as exc:  # the demo still works without them; say why
+                self.stdout.write(f"Could not queue the {job_type} demo job: {exc}")
+                return
+        self.stdout.write(
+            f"Created {len(takes)} synthetic Effort takes with synthetic annotations; queued "
+            + ", ".join(f"{j.type} (job {j.pk})" for j in queued)
+            + f". The knobs are on /viewer/?takes={takes[0].pk}."
         )

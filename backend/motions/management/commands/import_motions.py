@@ -13,6 +13,7 @@ from typing import Any
 from django.core.management.base import BaseCommand, CommandError
 from tqdm import tqdm
 
+from common.errors import ServiceError
 from motions import services
 from motions.models import Take
 
@@ -58,7 +59,7 @@ class Command(BaseCommand):
             )
             try:
                 services.import_motion_path(path=path, meta=meta)
-            except (services.ImportRejected, OSError) as exc:
+            except (ServiceError, OSError) as exc:
                 failed.append((path, str(exc)))
                 continue
             imported += 1

@@ -1,7 +1,7 @@
 """Deformable-spine jobs (spine_train, spine_reconstruct, spine_exaggerate) and the spine API.
 
 The job bodies run for real in this process (the broker path is covered by tests/integration),
-on SYNTHETIC CMU-named rigs from :mod:`tests.backend.spine_fixtures` and, when the shared data
+on SYNTHETIC CMU-named rigs from :mod:`tests.jobs.spine_fixtures` and, when the shared data
 is there, on a real CMU C3D capture.
 """
 
@@ -21,9 +21,9 @@ from motions import frames as emsf
 from motions import services as motion_services
 from motions import storage
 from motions.models import Take
+from tests.backend.conftest import assert_error_shape, make_user
 from tests.conftest import data_files, skip_or_fail
 
-from .conftest import assert_error_shape, make_user
 from .spine_fixtures import make_deformable_take, make_rigid_cmu_take, run_job_now
 
 pytestmark = pytest.mark.django_db
@@ -505,7 +505,7 @@ def test_reconstruct_works_on_a_bandai_bvh_take(researcher, spine_model):
 
 
 def test_a_failed_job_keeps_its_error_and_earlier_results(researcher, monkeypatch):
-    from .conftest import media_files
+    from tests.backend.conftest import media_files
 
     earlier = make_deformable_take()
     takes_before = set(Take.objects.values_list("pk", flat=True))
