@@ -1,7 +1,10 @@
 import { describe, expect, it } from 'vitest';
-import { FACTORS, describeValue, effortSummary, nudgeValue, poleSign, polesFor, snapValue, stateDriveKind, valueToPct } from '../src/ui/effort.js';
+import { FACTORS, describeValue, effortSummary, nudgeValue, polesFor, snapValue, valueToPct } from '../src/ui/effort.js';
 import { IDLE, liveSpan, markReducer, spanOf } from '../src/ui/marking.js';
-import { annotatorColors, OWN_COLOR, frameToPct, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../src/ui/timeline.js';
+import { annotatorColor, annotatorColors, OWN_COLOR, frameToPct, hashName, nextSegmentName, packLanes, rulerTicks, splitPlan, visibleRegions, xToFrame } from '../src/ui/timeline.js';
+import { exportFileName, importSummary } from '../src/ui/annotate/io.js';
+import { isDeleteShortcut } from '../src/ui/annotate/keyboard.js';
+import { canEditSegment, splitNames, splitTarget } from '../src/ui/annotate/segments.js';
 
 const N = 240;
 const run = (actions) => actions.reduce((s, a) => markReducer(s, a, N), IDLE);
@@ -50,9 +53,6 @@ describe('Effort sliders and poles', () => {
       ['Free', 'Bound'],
     ]);
     expect(polesFor('time')).toEqual(['sustained', 'sudden']);
-    expect(poleSign('weight', 'strong')).toBe(1);
-    expect(poleSign('flow', 'Free')).toBe(-1);
-    expect(poleSign('flow', 'direct')).toBe(0);
   });
   it('snaps to 0.05 steps inside [-1, 1] without float noise', () => {
     expect(snapValue(0.1 + 0.2)).toBe(0.3);
@@ -74,8 +74,6 @@ describe('Effort sliders and poles', () => {
     expect(valueToPct(0.5)).toBe(75);
     expect(effortSummary({ space: 0.5, weight: -0.3, time: 0, flow: 0, state_drive: 'action' })).toBe('S+0.5 W−0.3 Action');
     expect(effortSummary({ space: 0, weight: 0, time: 0, flow: 0 })).toBe('no Effort marked');
-    expect(stateDriveKind('dream')).toBe('state');
-    expect(stateDriveKind('spell')).toBe('drive');
   });
 });
 
@@ -116,10 +114,9 @@ describe('timeline layout', () => {
   });
 });
 
-describe('annotate page helpers', async () => {
-  const page = await import('../src/pages/annotate.js');
+describe('annotate helpers', () => {
   it('Backspace/Delete never delete from inside a form control', () => {
-    const key = (k, target, extra = {}) => page.isDeleteShortcut({ key: k, target, ...extra });
+    const key = (k, target, extra = {}) => isDeleteShortcut({ key: k, target, ...extra });
     for (const target of [{ tagName: 'INPUT', type: 'range' }, { tagName: 'INPUT', type: 'number' }, { tagName: 'SELECT' }, { tagName: 'TEXTAREA' }, { tagName: 'DIV', isContentEditable: true }]) {
       expect(key('Backspace', target)).toBe(false);
       expect(key('Delete', target)).toBe(false);
@@ -131,64 +128,45 @@ describe('annotate page helpers', async () => {
   });
   it('lets experts edit only the segments they made; researchers and admins any', () => {
     const seg = { created_by: 'ann' };
-    expect(page.canEditSegment(seg, { username: 'ann', roles: ['laban_expert'] })).toBe(true);
-    expect(page.canEditSegment(seg, { username: 'bob', roles: ['laban_expert'] })).toBe(false);
-    expect(page.canEditSegment({ created_by: null }, { username: 'bob', roles: ['laban_expert'] })).toBe(false);
-    expect(page.canEditSegment(seg, { username: 'rex', roles: ['researcher'] })).toBe(true);
-    expect(page.canEditSegment(seg, { username: 'vic', roles: ['viewer'] })).toBe(false);
+    expect(canEditSegment(seg, { username: 'ann', roles: ['laban_expert'] })).toBe(true);
+    expect(canEditSegment(seg, { username: 'bob', roles: ['laban_expert'] })).toBe(false);
+    expect(canEditSegment({ created_by: null }, { username: 'bob', roles: ['laban_expert'] })).toBe(false);
+    expect(canEditSegment(seg, { username: 'rex', roles: ['researcher'] })).toBe(true);
+    expect(canEditSegment(seg, { username: 'vic', roles: ['viewer'] })).toBe(false);
   });
   it('says how many rows an import stored and skipped', () => {
-    expect(page.importSummary({ imported: 2, duplicates: [] }, 'a.csv')).toBe('Imported 2 annotations from a.csv.');
-    expect(page.importSummary({ imported: 0, duplicates: [1] }, 'a.csv')).toBe('Imported 0 annotations from a.csv. 1 row was already stored and skipped.');
-    expect(page.importSummary({ imported: 1, duplicates: [1, 2] }, 'b.json')).toMatch(/^Imported 1 annotation from b\.json\. 2 rows were/);
-  });
-  it('shows alpha where defined and r_wg, marked, where alpha is undefined', () => {
-    expect(page.agreementCell({ alpha: 0.85, rwg: 0.2 }, 3)).toMatchObject({ text: '0.85', cls: 'ag-good' });
-    const r = page.agreementCell({ alpha: null, rwg: 0.99 }, 3);
-    expect(r).toMatchObject({ text: 'r 0.99', cls: 'ag-good' });
-    expect(r.title).toMatch(/undefined/);
-    expect(page.agreementCell({ alpha: null, rwg: 0.43 }).cls).toBe('ag-poor');
-    expect(page.agreementCell({ alpha: null, rwg: null })).toMatchObject({ text: '—', cls: 'ag-na' });
-  });
-  it('formats statistics without a negative zero', () => {
-    expect(page.formatStat(-0.001)).toBe('0.00');
-    expect(page.formatStat(-0.004)).toBe('0.00');
-    expect(page.formatStat(-0)).toBe('0.00');
-    expect(page.formatStat(-0.005)).toBe('-0.01');
-    expect(page.formatStat(0.2)).toBe('0.20');
-    expect(page.formatStat(-0.49)).toBe('-0.49');
-    expect(page.formatStat(-0.04, 1)).toBe('0.0');
-    expect(page.formatStat(null)).toBe('—');
-    expect(page.formatStat('x')).toBe('—');
+    expect(importSummary({ imported: 2, duplicates: [] }, 'a.csv')).toBe('Imported 2 annotations from a.csv.');
+    expect(importSummary({ imported: 0, duplicates: [1] }, 'a.csv')).toBe('Imported 0 annotations from a.csv. 1 row was already stored and skipped.');
+    expect(importSummary({ imported: 1, duplicates: [1, 2] }, 'b.json')).toMatch(/^Imported 1 annotation from b\.json\. 2 rows were/);
   });
   it('gives each annotator the same colour for every viewer', () => {
-    const a = page.stableAnnotatorColors(['expert1', 'expert2', 'expert3'], 'expert3');
-    const b = page.stableAnnotatorColors(['expert2', 'expert1'], 'researcher');
-    const c = page.stableAnnotatorColors(['expert1'], 'expert2');
+    const a = annotatorColors(['expert1', 'expert2', 'expert3'], 'expert3');
+    const b = annotatorColors(['expert2', 'expert1'], 'researcher');
+    const c = annotatorColors(['expert1'], 'expert2');
     expect(a.get('expert3')).toBe(OWN_COLOR);
     expect(b.get('researcher')).toBe(OWN_COLOR);
     expect(a.get('expert1')).toBe(b.get('expert1'));
     expect(a.get('expert1')).toBe(c.get('expert1'));
     expect(a.get('expert2')).toBe(b.get('expert2'));
-    expect(page.annotatorColor('expert1')).toBe(a.get('expert1'));
-    expect(page.hashName('expert1')).toBe(page.hashName('expert1'));
-    expect(page.hashName('expert1')).not.toBe(page.hashName('expert2'));
+    expect(annotatorColor('expert1')).toBe(a.get('expert1'));
+    expect(hashName('expert1')).toBe(hashName('expert1'));
+    expect(hashName('expert1')).not.toBe(hashName('expert2'));
   });
   it('a typed segment name goes to the first piece a split creates', () => {
     const N = 92;
     const first = splitPlan([], 30, N);
-    expect(page.splitNames(first, [], 'Preparation')).toEqual(['Preparation', 'Phrase 1']);
-    expect(page.splitNames(first, [], '  ')).toEqual(['Phrase 1', 'Phrase 2']);
-    expect(page.splitTarget([], 30, N)).toEqual({ start_frame: 0, end_frame: 30 });
+    expect(splitNames(first, [], 'Preparation')).toEqual(['Preparation', 'Phrase 1']);
+    expect(splitNames(first, [], '  ')).toEqual(['Phrase 1', 'Phrase 2']);
+    expect(splitTarget([], 30, N)).toEqual({ start_frame: 0, end_frame: 30 });
     const segs = [{ id: 1, name: 'Phrase 1', start_frame: 0, end_frame: 30 }, { id: 2, name: 'Phrase 2', start_frame: 30, end_frame: 92 }];
     const inside = splitPlan(segs, 60, N);
-    expect(page.splitNames(inside, segs, 'Recovery')).toEqual(['Recovery']);
-    expect(page.splitNames(inside, segs)).toEqual(['Phrase 3']);
-    expect(page.splitTarget(segs, 60, N)).toEqual({ start_frame: 60, end_frame: 92 });
-    expect(page.splitTarget(segs, 0, N)).toBeNull();
+    expect(splitNames(inside, segs, 'Recovery')).toEqual(['Recovery']);
+    expect(splitNames(inside, segs)).toEqual(['Phrase 3']);
+    expect(splitTarget(segs, 60, N)).toEqual({ start_frame: 60, end_frame: 92 });
+    expect(splitTarget(segs, 0, N)).toBeNull();
   });
   it('names exports after the take', () => {
-    expect(page.exportFileName(7, 'json')).toBe('annotations-take-7.json');
-    expect(page.exportFileName('7', 'csv')).toBe('annotations-take-7.csv');
+    expect(exportFileName(7, 'json')).toBe('annotations-take-7.json');
+    expect(exportFileName('7', 'csv')).toBe('annotations-take-7.csv');
   });
 });

@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import { niceTicks, normalisePlot } from '../src/charts/plotData.js';
 import { plotSvg } from '../src/charts/svgChart.js';
-import { agreementFigure, alphaLevel, dayRange, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, motionTile, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
+import { dayRange, roleNotice, formatBytes, formatHours, headlineMetrics, jobsPerDayPlot, motionTile, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../src/ui/dashboard.js';
 
 describe('dashboard formatting', () => {
   it('formats bytes in binary units', () => {
@@ -26,15 +26,6 @@ describe('dashboard formatting', () => {
     expect(t.sub).toBe('of 2 min in all takes');
     expect(motionTile({ hours_of_motion: 0.01 }).value).toBe('0 s'); // synthetic only
     expect(motionTile(undefined).sub).toBe('of 0 s in all takes');
-  });
-  it('bands alpha at 0.4 and 0.67', () => {
-    expect(alphaLevel(0.39)).toBe('low');
-    expect(alphaLevel(0.4)).toBe('mid');
-    expect(alphaLevel(0.669)).toBe('mid');
-    expect(alphaLevel(0.67)).toBe('high');
-    expect(alphaLevel(-0.2)).toBe('low');
-    expect(alphaLevel(null)).toBe('none');
-    expect(alphaLevel(undefined)).toBe('none');
   });
 });
 
@@ -109,8 +100,7 @@ describe('dashboard summaries', () => {
   });
 });
 
-describe('dashboard role notice', async () => {
-  const { roleNotice } = await import('../src/pages/dashboard.js');
+describe('dashboard role notice', () => {
   it('names the role a Laban expert has and links the pages they can use', () => {
     const n = roleNotice(['laban_expert']);
     expect(n.text).toBe('The dashboard is for researchers and admins; you are signed in as a Laban expert.');
@@ -122,13 +112,5 @@ describe('dashboard role notice', async () => {
     expect(roleNotice([]).title).toBe('No role assigned');
     expect(roleNotice(undefined).kind).toBe('none');
     expect(roleNotice(['researcher']).kind).toBe('error');
-  });
-});
-
-describe('agreementFigure', () => {
-  it('shows alpha where it is defined, r_wg where it is not, and a dash otherwise', () => {
-    expect(agreementFigure(0.812, 0.5)).toMatchObject({ text: '0.81', level: 'high' });
-    expect(agreementFigure(null, 0.76)).toMatchObject({ text: 'r 0.76', level: alphaLevel(0.76) });
-    expect(agreementFigure(undefined, undefined)).toMatchObject({ text: '—', level: 'none' });
   });
 });

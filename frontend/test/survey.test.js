@@ -113,7 +113,7 @@ describe('analysis shaping', () => {
 });
 
 describe('campaign form (surveys page)', async () => {
-  const { campaignPayload, errorSummary } = await import('../src/pages/surveys.js');
+  const { campaignPayload, errorSummary } = await import('../src/ui/surveyForm.js');
   const raw = { name: 'Pilot', low_take: '1', high_take: '2', alphas: '0, 0.5, 1', controls: 'both', questions_per_segment: '2', factor: 'weight', pole: 'strong', segments: [] };
   it('sends attention_checks as a boolean', () => {
     expect(campaignPayload({ ...raw, attention_checks: true }).payload.attention_checks).toBe(true);

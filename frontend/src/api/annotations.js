@@ -18,7 +18,7 @@ export function getMe({ signal } = {}) {
 }
 
 /** Every page of a paginated list (the annotation lists are small; page_size keeps it to one or two requests). */
-export async function listAll(base, params = {}, { signal } = {}) {
+async function listAll(base, params = {}, { signal } = {}) {
   const out = [];
   let url = `${base}${toQuery({ page_size: 500, ...params })}`;
   for (let guard = 0; url && guard < 50; guard += 1) {

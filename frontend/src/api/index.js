@@ -11,7 +11,6 @@ export {
   getAgreement,
   getMe,
   importAnnotations,
-  listAll,
   listAnnotations,
   listPanels,
   listSegments,
@@ -32,3 +31,4 @@ export {
 } from './surveys.js';
 export { getDashboard } from './dashboard.js';
 export { getSpine } from './spine.js';
+export { getEffortPreview, getEffortSuggestions } from './effort.js';

@@ -137,7 +137,7 @@ export function viridis(t) {
 }
 
 /** '#rgb' / '#rrggbb' -> [r, g, b] (0..255), or null for anything else (named colours...). */
-export function parseHex(color) {
+function parseHex(color) {
   const m = /^#([0-9a-f]{3}|[0-9a-f]{6})$/i.exec(String(color ?? '').trim());
   if (!m) return null;
   const h = m[1].length === 3 ? [...m[1]].map((c) => c + c).join('') : m[1];

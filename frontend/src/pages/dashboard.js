@@ -1,8 +1,10 @@
 import '../styles/dashboard.css';
 import { cancelJob, getDashboard, getMe, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
-import { agreementFigure, headlineMetrics, jobsPerDayPlot, motionTile, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
+import { agreementFigure, agreementLegend } from '../ui/agreement.js';
+import { headlineMetrics, jobsPerDayPlot, motionTile, roleNotice, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
 import { el } from '../ui/dom.js';
+import { describeError } from '../ui/errors.js';
 import { formatCount } from '../ui/format.js';
 import { JOB_STATES, canCancel, canRetry, formatDateTime, formatNumber, formatProgress, formatRelative, humanizeKey, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
@@ -14,32 +16,6 @@ import { progressBar, stateBadge } from '../ui/jobWidgets.js';
  */
 
 const REFRESH_MS = 5000;
-
-const ROLE_LABELS = { admin: 'an admin', researcher: 'a researcher', laban_expert: 'a Laban expert', viewer: 'a viewer' };
-const ROLE_ORDER = ['admin', 'researcher', 'laban_expert', 'viewer'];
-
-/**
- * What to tell someone the dashboard API refuses (403), from their roles (GET /api/me/):
- * a role they do have is named, with links to the pages that role can use; only an account
- * without any role is sent to a lab admin.
- */
-export function roleNotice(roles) {
-  const have = ROLE_ORDER.filter((r) => (roles ?? []).includes(r));
-  if (have.includes('admin') || have.includes('researcher')) {
-    return { kind: 'error', title: 'The dashboard could not be loaded', text: 'Your account has the researcher or admin role, but the server refused the dashboard. Reload the page or sign in again.', links: [{ href: '/takes/', text: 'Takes' }] };
-  }
-  if (have.length === 0) {
-    return { kind: 'none', title: 'No role assigned', text: 'Your account has no role yet (viewer, Laban expert, researcher or admin). Ask a lab admin to add you to one.', links: [] };
-  }
-  const links = [{ href: '/takes/', text: have.includes('laban_expert') ? 'Takes — view and annotate' : 'Takes' }];
-  if (have.includes('laban_expert')) links.push({ href: '/surveys/', text: 'Surveys — answer campaigns' });
-  return {
-    kind: 'role',
-    title: 'The dashboard is for researchers and admins',
-    text: `The dashboard is for researchers and admins; you are signed in as ${ROLE_LABELS[have[0]]}.`,
-    links,
-  };
-}
 
 const ui = {
   ready: false,
@@ -107,7 +83,7 @@ async function act(job, kind) {
       ui.actionNote = res?.job ? `Job #${job.id} retried as #${res.job}.` : `Job #${job.id} retried.`;
     }
   } catch (err) {
-    ui.actionError = `Could not ${kind} job #${job.id}: ${err.message}`;
+    ui.actionError = `Could not ${kind} job #${job.id}: ${describeError(err)}`;
   } finally {
     ui.busy.delete(job.id);
     await load();
@@ -338,7 +314,7 @@ function renderModels(d) {
 }
 
 function renderStatus() {
-  const note = [ui.actionError, ui.error ? (ui.data ? `Refresh failed: ${ui.error.message}` : `Could not load the dashboard: ${ui.error.message}`) : null].filter(Boolean);
+  const note = [ui.actionError, ui.error ? (ui.data ? `Refresh failed: ${describeError(ui.error)}` : `Could not load the dashboard: ${describeError(ui.error)}`) : null].filter(Boolean);
   $('dash-error').hidden = note.length === 0;
   $('dash-error').textContent = note.join(' · ');
   const info = $('dash-updated');
@@ -375,6 +351,9 @@ if (typeof document !== 'undefined' && document.getElementById('tiles')) {
   });
 
   window.__dashboard = ui;
+  // The legend states the one agreement scale (src/ui/agreement.js), whatever the template says.
+  const legend = document.querySelector('.alpha-legend');
+  if (legend) legend.replaceChildren(...agreementLegend('alpha', { ascending: true }).map((l) => el('span', { class: `alpha alpha-${l.level}`, text: l.text })));
   render();
   load();
 }

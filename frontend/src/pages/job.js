@@ -2,6 +2,7 @@ import '../styles/job.css';
 import { cancelJob, getJob, getJobPlots, getTake, listJobTypes, listModels, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
 import { badge, el } from '../ui/dom.js';
+import { describeError } from '../ui/errors.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
 import {
   canCancel,
@@ -543,7 +544,7 @@ async function loadTakes() {
     todo.map((id) =>
       getTake(id).then(
         (t) => ui.takes.set(id, t),
-        (err) => ui.takes.set(id, { error: err.message }),
+        (err) => ui.takes.set(id, { error: describeError(err) }),
       ),
     ),
   );
@@ -573,7 +574,7 @@ async function poll() {
       showLoadError(err);
       if (err.status === 404) return; // no such job: stop
     } else {
-      ui.pollError = err.message;
+      ui.pollError = describeError(err);
     }
   }
   if (ui.job) {
@@ -588,7 +589,7 @@ async function poll() {
 
 function showLoadError(err) {
   const box = $('job-load-error');
-  box.textContent = err.status === 404 ? `Job #${ui.id} does not exist.` : `Could not load job #${ui.id}: ${err.message}`;
+  box.textContent = err.status === 404 ? `Job #${ui.id} does not exist.` : `Could not load job #${ui.id}: ${describeError(err)}`;
   box.hidden = false;
   if (!ui.job) $('job-title').textContent = err.status === 404 ? 'Job not found' : 'Job unavailable';
 }
@@ -610,7 +611,7 @@ async function act(kind) {
       }
     }
   } catch (err) {
-    ui.actionError = `Could not ${kind}: ${err.message}`;
+    ui.actionError = `Could not ${kind}: ${describeError(err)}`;
   }
   ui.busy = false;
   renderHeader();

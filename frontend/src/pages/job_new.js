@@ -1,6 +1,7 @@
 import '../styles/job_new.css';
 import { createJob, listJobTypes, listModels } from '../api/index.js';
 import { el, setChildren } from '../ui/dom.js';
+import { describeError } from '../ui/errors.js';
 import { humanizeKey, jobPageUrl } from '../ui/jobs.js';
 import { apiFieldErrors, collectParams, initialJobType, initialRaw, menuJobTypes, parseField } from '../ui/params.js';
 import { canRunJobs, pageRoles } from '../ui/roles.js';
@@ -163,7 +164,7 @@ function renderFields() {
 function renderTypes() {
   const list = $('type-list');
   if (ui.loadError) {
-    list.replaceChildren(el('div', { class: 'notice notice-error', text: `Could not load job types: ${ui.loadError.message}` }));
+    list.replaceChildren(el('div', { class: 'notice notice-error', text: `Could not load job types: ${describeError(ui.loadError)}` }));
     return;
   }
   list.replaceChildren(

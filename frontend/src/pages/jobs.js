@@ -1,7 +1,8 @@
 import '../styles/jobs.css';
 import { cancelJob, listJobs, listJobTypes, retryJob } from '../api/index.js';
 import { el } from '../ui/dom.js';
-import { formatCount } from '../ui/format.js';
+import { describeError } from '../ui/errors.js';
+import { applyPage, mountPager, pageParam, pushQuery, readPage, writePage } from '../ui/pager.js';
 import { canCancel, canRetry, formatDateTime, formatProgress, formatRelative, isActive, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { canRunJobs, pageRoles } from '../ui/roles.js';
@@ -32,22 +33,20 @@ const ui = {
 };
 
 const $ = (id) => document.getElementById(id);
+let renderPager = () => {};
 let serial = 0;
 let timer = null;
 
 function readUrl() {
   const q = new URLSearchParams(window.location.search);
   for (const f of FILTERS) ui.filters[f] = q.get(f) ?? '';
-  ui.page = Math.max(1, Number.parseInt(q.get('page') ?? '1', 10) || 1);
+  ui.page = readPage(q);
 }
 
 function writeUrl() {
   const q = new URLSearchParams();
   for (const f of FILTERS) if (ui.filters[f]) q.set(f, ui.filters[f]);
-  if (ui.page > 1) q.set('page', String(ui.page));
-  const s = q.toString();
-  const url = `${window.location.pathname}${s ? `?${s}` : ''}`;
-  if (url !== `${window.location.pathname}${window.location.search}`) window.history.pushState(null, '', url);
+  pushQuery(writePage(q, ui.page));
 }
 
 function schedule() {
@@ -64,13 +63,9 @@ async function load({ quiet = false } = {}) {
     render();
   }
   try {
-    const data = await listJobs({ page: ui.page > 1 ? ui.page : undefined, ...ui.filters });
+    const data = await listJobs({ page: pageParam(ui.page), ...ui.filters });
     if (mine !== serial) return;
-    ui.count = data.count ?? 0;
-    ui.next = data.next;
-    ui.previous = data.previous;
-    ui.results = Array.isArray(data.results) ? data.results : [];
-    if (ui.next && ui.results.length) ui.pageSize = ui.results.length;
+    applyPage(ui, data);
     ui.error = null;
     ui.lastLoaded = Date.now();
   } catch (err) {
@@ -98,7 +93,7 @@ async function act(job, kind) {
       ui.actionNote = res?.job ? `Job #${job.id} retried as #${res.job}.` : null;
     }
   } catch (err) {
-    ui.actionError = `Could not ${kind} job #${job.id}: ${err.message}`;
+    ui.actionError = `Could not ${kind} job #${job.id}: ${describeError(err)}`;
   } finally {
     ui.busy.delete(job.id);
     await load({ quiet: true });
@@ -145,7 +140,7 @@ function render() {
   const body = $('jobs-body');
   const cols = 8;
   if (ui.error && ui.results.length === 0) {
-    body.replaceChildren(el('tr', {}, el('td', { colspan: cols, class: 'table-message is-error', text: `Could not load jobs: ${ui.error.message}` })));
+    body.replaceChildren(el('tr', {}, el('td', { colspan: cols, class: 'table-message is-error', text: `Could not load jobs: ${describeError(ui.error)}` })));
   } else if (!ui.loading && ui.results.length === 0) {
     const filtered = ui.filters.state || ui.filters.type;
     body.replaceChildren(
@@ -156,7 +151,7 @@ function render() {
   }
   $('jobs-table').setAttribute('aria-busy', String(ui.loading));
 
-  const note = [ui.actionError, ui.error && ui.results.length ? `Refresh failed: ${ui.error.message}` : null].filter(Boolean);
+  const note = [ui.actionError, ui.error && ui.results.length ? `Refresh failed: ${describeError(ui.error)}` : null].filter(Boolean);
   $('jobs-error').hidden = note.length === 0;
   $('jobs-error').textContent = note.join(' · ');
 
@@ -171,12 +166,7 @@ function render() {
     ui.actionNote ? ` · ${ui.actionNote}` : '',
   );
 
-  const size = ui.pageSize || ui.results.length || 1;
-  const pages = Math.max(1, Math.ceil(ui.count / size));
-  const first = ui.results.length ? (ui.page - 1) * size + 1 : 0;
-  $('pager-info').textContent = ui.count ? `${formatCount(first)}–${formatCount(first + ui.results.length - 1)} of ${formatCount(ui.count)} jobs · page ${ui.page} of ${pages}` : '';
-  $('page-prev').disabled = ui.loading || !ui.previous;
-  $('page-next').disabled = ui.loading || !ui.next;
+  renderPager();
 
   const form = $('job-filters');
   for (const f of FILTERS) {
@@ -208,15 +198,12 @@ function bind() {
     writeUrl();
     load();
   });
-  $('page-prev').addEventListener('click', () => {
-    ui.page = Math.max(1, ui.page - 1);
-    writeUrl();
-    load();
-  });
-  $('page-next').addEventListener('click', () => {
-    ui.page += 1;
-    writeUrl();
-    load();
+  renderPager = mountPager(ui, {
+    noun: 'jobs',
+    onPage: () => {
+      writeUrl();
+      load();
+    },
   });
   window.addEventListener('popstate', () => {
     readUrl();

@@ -2,10 +2,10 @@ import '../styles/spine.css';
 import { createJob, getFrames, getJob, getMe, getSpine, getTake, listTakes } from '../api/index.js';
 import { TimeChart } from '../charts/TimeChart.js';
 import { badge, el } from '../ui/dom.js';
-import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js';
+import { describeError } from '../ui/errors.js';
+import { bindTransport, guardSpaceKeyup, handleTransportKey, isTyping } from '../ui/transport.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
 import { jobPageUrl, jobResultTake, splitError, takeExportUrl, waitForJob } from '../ui/jobs.js';
-import { errorMessages } from '../ui/params.js';
 import {
   chartSeries,
   clampKnob,
@@ -72,10 +72,6 @@ let charts = { ratios: null, angles: null };
 const guard = latestOnly();
 let inflight = null;
 
-function describeError(err) {
-  const code = err?.code && err.code !== 'error' ? ` (${err.code})` : '';
-  return `${err?.message || String(err)}${code}`;
-}
 
 function setState(state) {
   ui.state = state;
@@ -414,8 +410,7 @@ async function createExaggerated() {
     ui.createdJob = res?.job ?? res?.id ?? null;
     ui.createdJobState = res && typeof res === 'object' && res.state ? res : null;
   } catch (err) {
-    const detail = errorMessages(err?.fields?.params ?? err?.fields ?? {}).join('; ');
-    ui.createError = `Could not create the job: ${err.message}${detail ? ` (${detail})` : ''}`;
+    ui.createError = `Could not create the job: ${describeError(err)}`;
   }
   ui.creating = false;
   renderKnob();
@@ -443,7 +438,7 @@ async function followCreatedJob(id) {
     });
   } catch (err) {
     if (ui.createdJob === id) {
-      ui.createError = `Could not follow job #${id}: ${err.message}`;
+      ui.createError = `Could not follow job #${id}: ${describeError(err)}`;
       renderKnob();
     }
     return null;
@@ -475,9 +470,7 @@ function bindControls() {
     if (typing || viewer.actors.length === 0 || (t instanceof HTMLInputElement && t.id === 'knob-slider' && e.key.startsWith('Arrow'))) return;
     handleTransportKey(viewer, e);
   });
-  window.addEventListener('keyup', (e) => {
-    if (e.code === 'Space' && e.target instanceof HTMLButtonElement) e.preventDefault();
-  });
+  guardSpaceKeyup();
 }
 
 function exposeHooks() {
@@ -697,7 +690,7 @@ async function main() {
   try {
     ui.spine = validateSpine(spine.value);
   } catch (err) {
-    ui.error = `The spine data is malformed: ${err.message}`;
+    ui.error = `The spine data is malformed: ${describeError(err)}`;
     setState('error');
     showMessage('error', 'The spine could not be shown', [ui.error]);
     return;

@@ -1,6 +1,7 @@
 import '../styles/survey.css';
 import { getFrames, getSurvey, nextQuestion, postResponse } from '../api/index.js';
 import { el } from '../ui/dom.js';
+import { describeError } from '../ui/errors.js';
 import { CLOSED_CODES, answerOutcome, choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../ui/survey.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 
@@ -37,9 +38,6 @@ const frameCache = createLru(6);
 const timer = createResponseTimer(() => performance.now());
 let viewer = null;
 
-function describeError(err) {
-  return `${err?.message || String(err)}${err?.code && err.code !== 'error' ? ` (${err.code})` : ''}`;
-}
 
 /** Frames of a take, fetched once (the promise is cached, so prefetch and show share it). */
 function framesOf(takeId) {

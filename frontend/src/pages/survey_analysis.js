@@ -2,7 +2,9 @@ import '../styles/survey_analysis.css';
 import { closeSurvey, getMe, getSurvey, getSurveyAnalysis, surveyExportUrl, surveyPlayUrl } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
 import { bradleyTerryPlot, formatMaybe, formatP, psychometricRows, ratePlot } from '../ui/analysis.js';
+import { AGREEMENT_SCALES, agreementLevel } from '../ui/agreement.js';
 import { el } from '../ui/dom.js';
+import { describeError } from '../ui/errors.js';
 import { capitalize } from '../ui/effort.js';
 import { stateBadge } from '../ui/jobWidgets.js';
 import { formatNumber } from '../ui/jobs.js';
@@ -73,8 +75,8 @@ function render() {
   );
 
   $('agreement').replaceChildren(
-    el('div', { class: 'ag-big' }, el('span', { class: 'ag-value', text: formatMaybe(ag.krippendorff_alpha, 3) }), el('span', { class: 'muted', text: ' Krippendorff’s α (nominal)' })),
-    el('p', { class: 'muted small', text: `${ag.experts ?? 0} experts over ${ag.items ?? 0} items answered by more than one expert. α ≥ 0.8 is reliable, 0.667–0.8 tentative.` }),
+    el('div', { class: 'ag-big' }, el('span', { class: 'ag-value', dataset: { level: agreementLevel(ag.krippendorff_alpha) }, text: formatMaybe(ag.krippendorff_alpha, 3) }), el('span', { class: 'muted', text: ' Krippendorff’s α (nominal)' })),
+    el('p', { class: 'muted small', text: `${ag.experts ?? 0} experts over ${ag.items ?? 0} items answered by more than one expert. α ≥ ${AGREEMENT_SCALES.alpha.high} is reliable, ${AGREEMENT_SCALES.alpha.mid}–${AGREEMENT_SCALES.alpha.high} tentative.` }),
   );
 
   const experts = a.experts ?? [];
@@ -135,7 +137,7 @@ function offerClose(roles) {
       renderInfo(state.survey);
     } catch (err) {
       const box = $('analysis-error');
-      box.textContent = `The campaign could not be closed: ${err?.message || String(err)}`;
+      box.textContent = `The campaign could not be closed: ${describeError(err)}`;
       box.hidden = false;
       button.disabled = false;
     }
@@ -170,7 +172,7 @@ async function main() {
   }
   offerClose(roles);
   if (analysis.status === 'rejected') {
-    state.error = analysis.reason?.message || String(analysis.reason);
+    state.error = describeError(analysis.reason);
     const box = $('analysis-error');
     box.textContent = `The analysis could not be loaded: ${state.error}${analysis.reason?.status === 403 ? ' (the analysis is for researchers)' : ''}`;
     box.hidden = false;
@@ -189,6 +191,6 @@ async function main() {
 
 main().catch((err) => {
   console.error(err);
-  $('analysis-error').textContent = err?.message || String(err);
+  $('analysis-error').textContent = describeError(err);
   $('analysis-error').hidden = false;
 });

@@ -1,11 +1,12 @@
 import '../styles/surveys.css';
 import { createSurvey, getJob, getMe, getSurvey, listSurveys, surveyAnalysisUrl, surveyPlayUrl } from '../api/index.js';
 import { el, setChildren } from '../ui/dom.js';
+import { describeError, errorMessages } from '../ui/errors.js';
 import { FACTORS, capitalize, polesFor } from '../ui/effort.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { formatDateTime, formatRelative, jobPageUrl } from '../ui/jobs.js';
-import { errorMessages, parseNumbers } from '../ui/params.js';
-import { surveyPayload } from '../ui/surveyForm.js';
+import { parseNumbers } from '../ui/params.js';
+import { campaignPayload, errorSummary } from '../ui/surveyForm.js';
 import { createTakePicker } from '../ui/takePicker.js';
 
 /**
@@ -23,47 +24,12 @@ const CONTROLS = [
   { value: 'low', label: 'Low take' },
 ];
 
-/**
- * The POST body from the raw form values. `attention_checks` is a boolean in the API (true
- * adds an identical-pair and an obvious-pair check per segment), so it is sent as true/false
- * whatever the shared form helper does with it.
- */
-export function campaignPayload(raw) {
-  const { payload, errors } = surveyPayload({ ...raw, attention_checks: '0' });
-  if (errors) {
-    delete errors.attention_checks;
-    return Object.keys(errors).length ? { errors } : { payload: withChecks(payload, raw) };
-  }
-  return { payload: withChecks(payload, raw) };
-}
-
-function withChecks(payload, raw) {
-  const v = raw.attention_checks;
-  return { ...payload, attention_checks: v === true || v === 'true' || v === 'on' || v === 1 || v === '1' };
-}
-
-/** Field errors as "Label: message" lines, in form order, for the summary by the submit button. */
-export function errorSummary(map, labels = {}, order = []) {
-  const keys = Object.keys(map ?? {});
-  const rank = (k) => (order.includes(k) ? order.indexOf(k) : order.length);
-  return keys
-    .sort((a, b) => rank(a) - rank(b))
-    .flatMap((k) => {
-      const label = k === 'non_field_errors' ? '' : labels[k] || k.replace(/_/g, ' ');
-      // Nested API errors ({"2": ["..."]} for the third alpha) read as "item 3: ...".
-      return errorMessages(map[k]).map((text) => ({ key: k, text: label ? `${label}: ${text}` : text }));
-    });
-}
-
 const state = { me: null, roles: new Set(), surveys: [], loading: true, error: null, created: null, segments: [] };
 const $ = (id) => document.getElementById(id);
 const fields = {};
 const labels = {};
 const fieldOrder = [];
 
-function describeError(err) {
-  return err?.message || String(err);
-}
 
 function isExpert() {
   return state.roles.has('laban_expert');

@@ -1,8 +1,10 @@
 import '../styles/takes.css';
 import { getJob, getMe, listTakes, uploadTake } from '../api/index.js';
 import { badge, el, setChildren } from '../ui/dom.js';
+import { describeError } from '../ui/errors.js';
+import { applyPage, clearPage, mountPager, pageParam, pushQuery, readPage, writePage } from '../ui/pager.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
-import { canAnnotate, canUpload, pageRoles } from '../ui/roles.js';
+import { canAnnotate, pageRoles } from '../ui/roles.js';
 import { spineViewUseful } from '../ui/spine.js';
 import { checkUploadFile, describeLimits, formatBytes, nameFromFile, readLimits, uploadErrors, uploadOutcome } from '../ui/upload.js';
 import { jobPageUrl, takeExportUrl, waitForJob } from '../ui/jobs.js';
@@ -56,7 +58,7 @@ function readUrl() {
   const q = new URLSearchParams(window.location.search);
   for (const f of FILTERS) ui.filters[f] = q.get(f) ?? '';
   ui.ordering = q.get('ordering') ?? '';
-  ui.page = Math.max(1, Number.parseInt(q.get('page') ?? '1', 10) || 1);
+  ui.page = readPage(q);
   ui.forAnnotate = q.get('for') === 'annotate';
 }
 
@@ -64,11 +66,9 @@ function writeUrl() {
   const q = new URLSearchParams();
   for (const f of FILTERS) if (ui.filters[f]) q.set(f, ui.filters[f]);
   if (ui.ordering) q.set('ordering', ui.ordering);
-  if (ui.page > 1) q.set('page', String(ui.page));
+  writePage(q, ui.page);
   if (ui.forAnnotate) q.set('for', 'annotate');
-  const search = q.toString();
-  const url = `${window.location.pathname}${search ? `?${search}` : ''}`;
-  if (url !== `${window.location.pathname}${window.location.search}`) window.history.pushState(null, '', url);
+  pushQuery(q);
 }
 
 function performerName(p) {
@@ -98,25 +98,18 @@ async function load() {
   ui.loading = true;
   ui.error = null;
   render();
-  const params = { page: ui.page > 1 ? ui.page : undefined, ordering: ui.ordering, ...ui.filters };
+  const params = { page: pageParam(ui.page), ordering: ui.ordering, ...ui.filters };
   try {
     const data = await listTakes(params);
     if (serial !== requestSerial) return; // a newer request superseded this one
-    ui.count = data.count ?? data.results?.length ?? 0;
-    ui.next = data.next;
-    ui.previous = data.previous;
-    ui.results = Array.isArray(data.results) ? data.results : [];
-    if (ui.next && ui.results.length) ui.pageSize = ui.results.length;
+    applyPage(ui, data);
     for (const t of ui.results) {
       for (const k of ['content', 'style']) if (t[k] !== null && t[k] !== undefined && t[k] !== '') ui.seen[k].add(String(t[k]));
     }
   } catch (err) {
     if (serial !== requestSerial) return;
     ui.error = err;
-    ui.results = [];
-    ui.count = 0;
-    ui.next = null;
-    ui.previous = null;
+    clearPage(ui);
   } finally {
     if (serial === requestSerial) {
       ui.loading = false;
@@ -174,7 +167,7 @@ function renderHead() {
 function renderBody() {
   const body = $('takes-body');
   if (ui.error) {
-    body.replaceChildren(el('tr', {}, el('td', { colspan: COLUMNS.length + 1, class: 'table-message is-error', text: `Could not load takes: ${ui.error.message}` })));
+    body.replaceChildren(el('tr', {}, el('td', { colspan: COLUMNS.length + 1, class: 'table-message is-error', text: `Could not load takes: ${describeError(ui.error)}` })));
     return;
   }
   if (!ui.loading && ui.results.length === 0) {
@@ -294,7 +287,7 @@ async function followImportJob(job) {
     data = await waitForJob(job, { getJob, onUpdate: update });
   } catch (err) {
     if (ui.upload.result?.job === job) {
-      ui.upload.result = { ...ui.upload.result, state: `unknown (${err.message}); see the job page` };
+      ui.upload.result = { ...ui.upload.result, state: `unknown (${describeError(err)}); see the job page` };
       renderUpload();
     }
     return;
@@ -381,19 +374,7 @@ function bindUpload() {
   form.addEventListener('submit', submitUpload);
 }
 
-function renderPager() {
-  const size = ui.pageSize || ui.results.length || 1;
-  const pages = Math.max(1, Math.ceil(ui.count / size));
-  const first = ui.results.length ? (ui.page - 1) * size + 1 : 0;
-  const last = ui.results.length ? first + ui.results.length - 1 : 0;
-  $('pager-info').textContent = ui.loading
-    ? 'Loading…'
-    : ui.count
-      ? `${formatCount(first)}–${formatCount(last)} of ${formatCount(ui.count)} takes · page ${ui.page} of ${pages}`
-      : '';
-  $('page-prev').disabled = ui.loading || !ui.previous;
-  $('page-next').disabled = ui.loading || !ui.next;
-}
+let renderPager = () => {};
 
 function renderSelection() {
   const n = ui.selected.size;
@@ -453,15 +434,13 @@ function bind() {
     }
     apply();
   });
-  $('page-prev').addEventListener('click', () => {
-    ui.page = Math.max(1, ui.page - 1);
-    writeUrl();
-    load();
-  });
-  $('page-next').addEventListener('click', () => {
-    ui.page += 1;
-    writeUrl();
-    load();
+  renderPager = mountPager(ui, {
+    noun: 'takes',
+    loadingText: 'Loading…',
+    onPage: () => {
+      writeUrl();
+      load();
+    },
   });
   $('open-viewer').addEventListener('click', () => {
     if (ui.selected.size) window.location.assign(viewerUrl([...ui.selected.keys()]));
@@ -481,7 +460,7 @@ bind();
 bindUpload();
 load();
 if (ui.roles === null) {
-  // No roles in the page (the mock server's template): ask the API, as the other pages do.
+  // No roles in the page (a page cached from an old template): ask the API, as the other pages do.
   getMe().then(
     (me) => {
       ui.roles = Array.isArray(me?.roles) ? me.roles : [];

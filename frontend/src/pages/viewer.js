@@ -1,13 +1,28 @@
 import '../styles/viewer.css';
-import { getFrames, getJob, getTake } from '../api/index.js';
+import { createJob, getEffortPreview, getFrames, getJob, getTake } from '../api/index.js';
 import { badge, el } from '../ui/dom.js';
-import { bindTransport, handleTransportKey, isTyping } from '../ui/transport.js';
+import { describeError } from '../ui/errors.js';
+import { bindTransport, guardSpaceKeyup, handleTransportKey, isTyping } from '../ui/transport.js';
 import { alphaScale, familyFromJob, nearestIndex, slotLabel, takeFacts } from '../ui/family.js';
 import { formatClock, formatCount, formatFps, parseIdList, sourceBadge } from '../ui/format.js';
-import { alphaLabel, formatAlpha, jobPageUrl } from '../ui/jobs.js';
+import { alphaLabel, formatAlpha, jobPageUrl, jobResultTake, waitForJob } from '../ui/jobs.js';
+import { buildEffortPanel, renderEffortPanel } from '../ui/effortPanel.js';
+import {
+  clampKnobValue,
+  editJobParams,
+  effortJobView,
+  effortPanelView,
+  initialEffortState,
+  knobsFromParam,
+  knobsToParam,
+  isNeutralKnobs,
+  previewLoop,
+  previewQuery,
+  previewTag,
+} from '../ui/effortKnobs.js';
 import { gridLabel, unitNote } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
-import { canAnnotate, pageRoles } from '../ui/roles.js';
+import { canAnnotate, canRunJobs, pageRoles } from '../ui/roles.js';
 
 /**
  * Viewer page controller: reads ?takes=1,2 (and optional &layout=overlay), loads each
@@ -38,14 +53,14 @@ const ui = {
   picked: null,
   // family mode: {jobId, low, high, members: [{id, alpha, actor}], lowActor, highActor, index}
   family: null,
+  // Effort knobs on the first take (researchers and admins): initialEffortState(), or null.
+  effort: null,
 };
 
-const $ = (id) => document.getElementById(id);
+// The knobs' preview loop and panel elements (not state: the state is ui.effort).
+const knobs = { loop: null, refs: null, slot: null, original: null, following: null };
 
-function describeError(err) {
-  const code = err?.code && err.code !== 'error' ? ` (${err.code})` : '';
-  return `${err?.message || String(err)}${code}`;
-}
+const $ = (id) => document.getElementById(id);
 
 async function loadTake(id) {
   const [take, frames] = await Promise.all([getTake(id), getFrames(id)]);
@@ -76,8 +91,9 @@ function legendEntries() {
 function renderLegend() {
   const legend = $('take-legend');
   legend.replaceChildren(
-    ...legendEntries().map(({ id, take, frames, color, role, actor }) => {
-      const duration = frames.frames / frames.fps;
+    ...legendEntries().map(({ id, take, frames, color, role, actor, preview }) => {
+      const drawn = preview ?? frames;
+      const duration = drawn.frames / drawn.fps;
       const meta = takeFacts(take);
       // A take of unknown unit beside takes of known units is drawn at their height: say so.
       const scaled = unitNote(actor);
@@ -89,10 +105,17 @@ function renderLegend() {
           'div',
           { class: 'legend-body' },
           role ? el('div', { class: 'legend-role', text: role }) : null,
-          el('div', { class: 'legend-name' }, el('span', { text: take.name || `Take ${id}` }), ' ', badge(sourceBadge(frames.source || take.source))),
+          el(
+            'div',
+            { class: 'legend-name' },
+            el('span', { text: take.name || `Take ${id}` }),
+            ' ',
+            badge(sourceBadge(frames.source || take.source)),
+            knobs.slot && knobs.slot.id === id && ui.effort?.shown ? [' ', el('span', { class: 'badge badge-preview', title: 'Drawn with the Effort knobs’ edit (not saved)', text: 'preview' })] : null,
+          ),
           el('div', {
             class: 'legend-meta',
-            text: `${formatFps(frames.fps)} fps · ${formatCount(frames.frames)} frames · ${formatClock(duration)} · ${frames.points} points`,
+            text: `${formatFps(drawn.fps)} fps · ${formatCount(drawn.frames)} frames · ${formatClock(duration)} · ${drawn.points} points`,
           }),
           meta ? el('div', { class: 'legend-meta', text: meta }) : null,
           scaled ? el('div', { class: 'legend-meta legend-units', text: scaled }) : null,
@@ -224,6 +247,15 @@ function exposeTestHooks(viewer) {
     },
     /** Switch the middle slot to the generated take nearest to α; returns the α shown. */
     setAlpha: (a) => setAlpha(viewer, a),
+    /** Effort knobs: the state (copy), or null when the panel is not shown. */
+    get effort() {
+      return ui.effort ? { ...ui.effort, values: { ...ui.effort.values } } : null;
+    },
+    /** Turn one knob (as the slider would); `now` skips the debounce. Returns the value set. */
+    setKnob: (factor, v, { now = false } = {}) => setKnob(viewer, factor, v, { commit: now }),
+    resetKnobs: () => resetKnobs(viewer),
+    /** Submit effort_edit with the knobs' values; resolves the job id (null when refused). */
+    createEffortTake: () => createEffortTake(viewer),
     get family() {
       if (!ui.family) return null;
       const f = ui.family;
@@ -417,6 +449,212 @@ async function runFamily(viewer, jobId, params) {
   document.body.dataset.viewerReady = String(ui.ready);
 }
 
+// ---- Effort knobs ---------------------------------------------------------------------
+
+/**
+ * The "Effort knobs" panel for the first take: moving a knob previews the edit in the same
+ * slot (debounced, the stale request aborted, playback time kept); Create take runs
+ * effort_edit and adds the take it makes beside the others. URL: &knobs=space:0.5,time:-1
+ * keeps the values, &model=<id> picks the Effort model (else the server's default).
+ */
+function mountEffortKnobs(viewer, params) {
+  const first = ui.takes[0];
+  knobs.slot = first;
+  knobs.original = first.frames;
+  ui.effort = initialEffortState({
+    takeId: first.id,
+    values: knobsFromParam(params.get('knobs')),
+    model: (params.get('model') ?? '').trim() || null,
+    region: params.get('region') ?? 'whole_body',
+  });
+  const s = ui.effort;
+  knobs.loop = previewLoop({
+    load: (values, { signal }) => getEffortPreview(s.takeId, previewQuery(values, { model: s.model, region: s.region }), { signal }),
+    apply: (result, values) => swapPreview(viewer, result, values),
+    onChange: (ls) => {
+      s.phase = ls.phase;
+      s.shown = ls.shown;
+      s.requests = ls.requests;
+      s.aborted = ls.aborted;
+      s.previewError = ls.error ? describeError(ls.error) : null;
+      renderEffort();
+    },
+  });
+  const name = first.take.name || `Take ${first.id}`;
+  knobs.refs = buildEffortPanel(
+    $('effort-panel'),
+    {
+      knob: (factor, value, { commit }) => setKnob(viewer, factor, value, { commit }),
+      reset: () => resetKnobs(viewer),
+      create: () => createEffortTake(viewer),
+      region: (key) => {
+        s.region = key;
+        updateKnobUrl();
+        if (!isNeutralKnobs(s.values)) {
+          knobs.loop.request(s.values, { force: true });
+          knobs.loop.flush();
+        }
+      },
+      feet: (mode) => {
+        s.feet = mode;
+      },
+    },
+    { takeLabel: `Edits “${name}” (#${first.id}), the first take, in place.` },
+  );
+  renderEffort();
+  // The stage narrowed: frame the takes again in what is left of it.
+  fitLegend(viewer);
+  viewer.frameCamera();
+  if (!isNeutralKnobs(s.values)) {
+    knobs.loop.request(s.values);
+    knobs.loop.flush();
+  }
+}
+
+function renderEffort() {
+  if (!ui.effort || !knobs.refs) return;
+  renderEffortPanel(knobs.refs, effortPanelView(ui.effort), effortJobView(ui.effort), { region: ui.effort.region, feet: ui.effort.feet });
+}
+
+function updateKnobUrl() {
+  const s = ui.effort;
+  const q = new URLSearchParams(window.location.search);
+  const text = knobsToParam(s.values);
+  if (text) q.set('knobs', text);
+  else q.delete('knobs');
+  if (s.region && s.region !== 'whole_body') q.set('region', s.region);
+  else q.delete('region');
+  window.history.replaceState(null, '', `${window.location.pathname}?${q.toString().replace(/%2C/g, ',').replace(/%3A/g, ':')}`);
+}
+
+function setKnob(viewer, factor, value, { commit = false } = {}) {
+  const s = ui.effort;
+  if (!s || !(factor in s.values)) return null;
+  s.values[factor] = clampKnobValue(value);
+  updateKnobUrl();
+  knobs.loop.request(s.values);
+  if (commit) knobs.loop.flush();
+  renderEffort();
+  return s.values[factor];
+}
+
+function resetKnobs(viewer) {
+  const s = ui.effort;
+  if (!s) return;
+  for (const k of Object.keys(s.values)) s.values[k] = 0;
+  updateKnobUrl();
+  knobs.loop.request(s.values);
+  renderEffort();
+}
+
+/** Draw the preview's frames (or the take itself when `result` is null) in the first slot. */
+function swapPreview(viewer, result, values) {
+  const slot = knobs.slot;
+  const index = viewer.actors.indexOf(slot.actor);
+  if (index < 0) return;
+  const frames = result ? result.frames : knobs.original;
+  const actor = viewer.replaceTake(index, frames, { subtitle: result ? previewTag(values) : undefined });
+  if (!actor) return;
+  slot.actor = actor;
+  // The legend's counts describe what is drawn (a time warp changes the frame count).
+  slot.preview = result ? frames : null;
+  ui.effort.effort = result ? result.effort : null;
+  ui.effort.shown = result ? { ...values } : null;
+  renderLegend();
+}
+
+async function createEffortTake(viewer) {
+  const s = ui.effort;
+  if (!s || !effortPanelView(s).canCreate) return null;
+  s.createError = null;
+  s.job = null;
+  s.jobId = null;
+  s.createdTake = null;
+  let params;
+  try {
+    params = editJobParams(s.takeId, s.values, { model: s.model, region: s.region, feet: s.feet });
+  } catch (err) {
+    s.createError = describeError(err);
+    renderEffort();
+    return null;
+  }
+  s.creating = true;
+  renderEffort();
+  try {
+    const res = await createJob('effort_edit', params);
+    s.jobId = res?.job ?? res?.id ?? null;
+    if (s.jobId === null) s.createError = 'The server accepted the job but named no job id.';
+  } catch (err) {
+    s.createError = `Could not create the take: ${describeError(err)}`;
+  }
+  s.creating = false;
+  renderEffort();
+  if (s.jobId !== null) followEffortJob(viewer, s.jobId);
+  return s.jobId;
+}
+
+async function followEffortJob(viewer, id) {
+  const s = ui.effort;
+  knobs.following?.abort(); // a newer job replaces the one followed so far
+  const controller = new AbortController();
+  knobs.following = controller;
+  let job;
+  try {
+    job = await waitForJob(id, {
+      getJob,
+      signal: controller.signal,
+      onUpdate: (j) => {
+        if (s.jobId !== id) return;
+        s.job = j;
+        renderEffort();
+      },
+    });
+  } catch (err) {
+    if (s.jobId === id) {
+      s.createError = `Could not follow job #${id}: ${describeError(err)}`;
+      renderEffort();
+    }
+    return;
+  }
+  if (s.jobId !== id || job?.state !== 'succeeded') return;
+  const takeId = jobResultTake(job.result);
+  if (takeId === null) {
+    renderEffort();
+    return;
+  }
+  try {
+    await addCreatedTake(viewer, String(takeId));
+    s.createdTake = String(takeId);
+  } catch (err) {
+    s.createError = `Take #${takeId} was created but could not be loaded: ${describeError(err)}`;
+  }
+  renderEffort();
+}
+
+/** The created take joins the view beside the others (and the URL's ?takes=), and plays. */
+async function addCreatedTake(viewer, id) {
+  if (!ui.takes.some((t) => String(t.id) === id)) {
+    const loaded = await loadTake(id);
+    const actor = viewer.addTake(loaded.frames, {
+      name: loaded.take.name || `Take ${id}`,
+      badge: sourceBadge(loaded.frames.source || loaded.take.source),
+    });
+    loaded.color = actor.info.color;
+    loaded.actor = actor;
+    ui.takes.push(loaded);
+    ui.ids.push(id);
+    const q = new URLSearchParams(window.location.search);
+    q.set('takes', ui.ids.join(','));
+    window.history.replaceState(null, '', `${window.location.pathname}?${q.toString().replace(/%2C/g, ',').replace(/%3A/g, ':')}`);
+  }
+  renderLegend();
+  fitLegend(viewer);
+  viewer.frameCamera();
+  syncFromViewer(viewer);
+  updateHud(viewer);
+  if (!viewer.playing) viewer.play();
+}
+
 function bindControls(viewer) {
   bindTransport(viewer);
   $('overlay').addEventListener('change', (e) => viewer.setLayout(e.target.checked ? 'overlay' : 'side'));
@@ -425,13 +663,12 @@ function bindControls(viewer) {
   window.addEventListener('keydown', (e) => {
     if (e.defaultPrevented || e.altKey || e.ctrlKey || e.metaKey) return;
     if (isTyping(e.target) || ui.takes.length === 0) return;
+    // Arrow keys (and Home/End) on a focused Effort knob move the knob, not the clock.
+    if (e.target instanceof HTMLInputElement && e.target.classList.contains('effort-knob') && /^(Arrow|Home|End|Page)/.test(e.key)) return;
     if (handleTransportKey(viewer, e)) return;
     if (e.key === 'Escape') viewer.setPicked(null);
   });
-  // A focused button would otherwise also "click" on the space keyup.
-  window.addEventListener('keyup', (e) => {
-    if (e.code === 'Space' && e.target instanceof HTMLButtonElement) e.preventDefault();
-  });
+  guardSpaceKeyup();
 }
 
 function syncFromViewer(viewer) {
@@ -541,6 +778,8 @@ async function main() {
   // Ready means every requested take is loaded and drawn; a failure leaves it false.
   ui.ready = ui.errors.length === 0 && ui.takes.length > 0;
   document.body.dataset.viewerReady = String(ui.ready);
+  // The knobs act on the first take; the API refuses them to other roles, so they stay hidden.
+  if (ui.takes.length > 0 && ui.takes[0].id === ui.ids[0] && canRunJobs(pageRoles() ?? [])) mountEffortKnobs(viewer, params);
 }
 
 main().catch((err) => {

@@ -40,37 +40,6 @@ export function motionTile(counts) {
   };
 }
 
-/** Krippendorff's α band: 'low' (< 0.4), 'mid' (< 0.67), 'high', or 'none' when missing. */
-export const ALPHA_LOW = 0.4;
-export const ALPHA_HIGH = 0.67;
-export function alphaLevel(a) {
-  if (a === null || a === undefined || a === '' || !Number.isFinite(Number(a))) return 'none';
-  const v = Number(a);
-  if (v < ALPHA_LOW) return 'low';
-  if (v < ALPHA_HIGH) return 'mid';
-  return 'high';
-}
-
-/**
- * One factor's agreement on the dashboard, as the annotate page shows it: Krippendorff's α,
- * or, where α is undefined (every frame holds the same values, e.g. one span per expert),
- * r_wg marked "r". Returns {text, level, title}; level is alphaLevel's of the shown value.
- */
-export function agreementFigure(alpha, rwg) {
-  const finite = (v) => v !== null && v !== undefined && v !== '' && Number.isFinite(Number(v));
-  if (finite(alpha)) {
-    return { text: Number(alpha).toFixed(2), level: alphaLevel(alpha), title: 'Krippendorff’s α (interval)' };
-  }
-  if (finite(rwg)) {
-    return {
-      text: `r ${Number(rwg).toFixed(2)}`,
-      level: alphaLevel(rwg),
-      title: 'r_wg: α is undefined here (every frame holds the same values), so this is the single-target agreement of the annotators’ values',
-    };
-  }
-  return { text: '—', level: 'none', title: 'fewer than two annotators rate this factor' };
-}
-
 /** Colours of the job states in charts (the badges' hues). */
 export const STATE_COLORS = { queued: '#98a2b3', running: '#2563eb', succeeded: '#17b26a', failed: '#f04438', cancelled: '#f79009' };
 
@@ -194,3 +163,30 @@ export function surveyCompletion(survey) {
   const answered = experts.reduce((a, e) => a + Math.min(Number(e.answered) || 0, q), 0);
   return answered / (q * experts.length);
 }
+
+const ROLE_LABELS = { admin: 'an admin', researcher: 'a researcher', laban_expert: 'a Laban expert', viewer: 'a viewer' };
+const ROLE_ORDER = ['admin', 'researcher', 'laban_expert', 'viewer'];
+
+/**
+ * What to tell someone the dashboard API refuses (403), from their roles (GET /api/me/):
+ * a role they do have is named, with links to the pages that role can use; only an account
+ * without any role is sent to a lab admin.
+ */
+export function roleNotice(roles) {
+  const have = ROLE_ORDER.filter((r) => (roles ?? []).includes(r));
+  if (have.includes('admin') || have.includes('researcher')) {
+    return { kind: 'error', title: 'The dashboard could not be loaded', text: 'Your account has the researcher or admin role, but the server refused the dashboard. Reload the page or sign in again.', links: [{ href: '/takes/', text: 'Takes' }] };
+  }
+  if (have.length === 0) {
+    return { kind: 'none', title: 'No role assigned', text: 'Your account has no role yet (viewer, Laban expert, researcher or admin). Ask a lab admin to add you to one.', links: [] };
+  }
+  const links = [{ href: '/takes/', text: have.includes('laban_expert') ? 'Takes — view and annotate' : 'Takes' }];
+  if (have.includes('laban_expert')) links.push({ href: '/surveys/', text: 'Surveys — answer campaigns' });
+  return {
+    kind: 'role',
+    title: 'The dashboard is for researchers and admins',
+    text: `The dashboard is for researchers and admins; you are signed in as ${ROLE_LABELS[have[0]]}.`,
+    links,
+  };
+}
+

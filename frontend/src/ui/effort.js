@@ -28,7 +28,7 @@ export const DRIVES = ['action', 'passion', 'vision', 'spell'];
 
 export const SLIDER_STEP = 0.05;
 
-export function factorInfo(key) {
+function factorInfo(key) {
   return FACTORS.find((f) => f.key === key) ?? null;
 }
 
@@ -45,15 +45,6 @@ export function capitalize(s) {
 export function polesFor(factor) {
   const f = factorInfo(factor);
   return f ? [f.negative.toLowerCase(), f.positive.toLowerCase()] : [];
-}
-
-/** +1 for the positive (condensing) pole, -1 for the negative one, 0 if unknown. */
-export function poleSign(factor, pole) {
-  const [neg, pos] = polesFor(factor);
-  const p = String(pole || '').toLowerCase();
-  if (p === pos) return 1;
-  if (p === neg) return -1;
-  return 0;
 }
 
 /** Clamp to [-1, 1] and snap to the slider step (float noise removed: 0.1 + 0.2 -> 0.3). */
@@ -96,10 +87,4 @@ export function effortSummary(a) {
   }
   if (a?.state_drive) parts.push(capitalize(a.state_drive));
   return parts.join(' ') || 'no Effort marked';
-}
-
-export function stateDriveKind(v) {
-  if (STATES.includes(v)) return 'state';
-  if (DRIVES.includes(v)) return 'drive';
-  return '';
 }

@@ -1,4 +1,5 @@
 import { parseIdList } from './format.js';
+import { errorMessages } from './errors.js';
 
 /**
  * Job parameter forms without the DOM: raw form values <-> typed params, query-string
@@ -52,7 +53,7 @@ export function toRaw(field, value) {
 }
 
 /** A raw value from the query string (?low_take=3&takes=1,2&alphas=-1,0.5&standardize=true). */
-export function rawFromQuery(field, text) {
+function rawFromQuery(field, text) {
   if (text === null || text === undefined) return undefined;
   switch (field.kind) {
     case 'boolean':
@@ -158,24 +159,6 @@ export function paramsToQuery(type, params = {}) {
 }
 
 /**
- * Readable lines from any API error value: strings, lists, and nested objects such as a
- * list field's per-item errors ({"2": ["..."]} -> "item 3: ..."); never raw JSON.
- */
-export function errorMessages(value, prefix = '') {
-  return messages(value, prefix);
-}
-
-function messages(value, prefix = '') {
-  if (value === null || value === undefined) return [];
-  if (typeof value === 'string') return [prefix + value];
-  if (Array.isArray(value)) return value.flatMap((v) => messages(v, prefix));
-  if (typeof value === 'object') {
-    return Object.entries(value).flatMap(([k, v]) => messages(v, /^\d+$/.test(k) ? `${prefix}item ${Number(k) + 1}: ` : `${prefix}${k}: `));
-  }
-  return [prefix + String(value)];
-}
-
-/**
  * The API's error fields ({"params": {"alphas": ["..."]}, "type": ["..."]}) split into
  * messages per parameter and general ones (non-field errors, unknown type, bad params shape).
  */
@@ -186,13 +169,13 @@ export function apiFieldErrors(fields, known = []) {
   for (const [key, value] of Object.entries(fields || {})) {
     if (key === 'params' && value && typeof value === 'object' && !Array.isArray(value)) {
       for (const [name, v] of Object.entries(value)) {
-        if (names.has(name)) byField[name] = messages(v);
-        else general.push(...messages(v, name === 'non_field_errors' ? '' : `${name}: `));
+        if (names.has(name)) byField[name] = errorMessages(v);
+        else general.push(...errorMessages(v, name === 'non_field_errors' ? '' : `${name}: `));
       }
     } else if (names.has(key)) {
-      byField[key] = messages(value);
+      byField[key] = errorMessages(value);
     } else {
-      general.push(...messages(value, key === 'non_field_errors' || key === 'params' ? '' : `${key}: `));
+      general.push(...errorMessages(value, key === 'non_field_errors' || key === 'params' ? '' : `${key}: `));
     }
   }
   return { byField, general };

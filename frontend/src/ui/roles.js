@@ -14,14 +14,14 @@ export function parseRoles(value) {
   return [...new Set(list.map((r) => String(r).trim()).filter(Boolean))];
 }
 
-/** Roles from the page, or null when the template did not say (a mock page, an old template). */
+/** Roles from the page, or null when the template did not say (a page cached from an old template). */
 export function pageRoles(doc = globalThis.document) {
   const raw = doc?.body?.dataset?.roles;
   return raw === undefined ? null : parseRoles(raw);
 }
 
 /** True when `roles` holds one of `wanted`; admin holds every role. */
-export function hasRole(roles, wanted) {
+function hasRole(roles, wanted) {
   const held = parseRoles(roles);
   return held.includes('admin') || held.some((r) => wanted.includes(r));
 }

@@ -369,7 +369,7 @@ export function hasCapturedSpine(take) {
 export const SPINE_JOB_TYPES = ['spine_reconstruct', 'spine_exaggerate'];
 
 /** A take a spine job made (it carries spine data), from its provenance. */
-export function isDeformableTake(take) {
+function isDeformableTake(take) {
   return SPINE_JOB_TYPES.includes(take?.provenance?.type);
 }
 

@@ -4,8 +4,6 @@
  * not when the question arrived, so the response time excludes loading.
  */
 
-export const CHOICES = ['left', 'right', 'cannot_tell'];
-
 /** Key -> choice ("1"/← left, "2"/→ right, "0"/↓/c cannot tell), or null. */
 export function choiceForKey(key) {
   switch (key) {

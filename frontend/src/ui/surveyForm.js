@@ -1,4 +1,5 @@
 import { FACTOR_KEYS, polesFor } from './effort.js';
+import { errorMessages } from './errors.js';
 import { parseNumbers } from './params.js';
 
 export const ALPHA_MIN = -2;
@@ -61,4 +62,36 @@ export function surveyPayload(raw) {
   if (segErrors.length) errors.segments = segErrors;
   if (segments.length) payload.segments = segments;
   return Object.keys(errors).length ? { errors } : { payload };
+}
+
+/**
+ * The POST body from the raw form values. `attention_checks` is a boolean in the API (true
+ * adds an identical-pair and an obvious-pair check per segment), so it is sent as true/false
+ * whatever the shared form helper does with it.
+ */
+export function campaignPayload(raw) {
+  const { payload, errors } = surveyPayload({ ...raw, attention_checks: '0' });
+  if (errors) {
+    delete errors.attention_checks;
+    return Object.keys(errors).length ? { errors } : { payload: withChecks(payload, raw) };
+  }
+  return { payload: withChecks(payload, raw) };
+}
+
+function withChecks(payload, raw) {
+  const v = raw.attention_checks;
+  return { ...payload, attention_checks: v === true || v === 'true' || v === 'on' || v === 1 || v === '1' };
+}
+
+/** Field errors as "Label: message" lines, in form order, for the summary by the submit button. */
+export function errorSummary(map, labels = {}, order = []) {
+  const keys = Object.keys(map ?? {});
+  const rank = (k) => (order.includes(k) ? order.indexOf(k) : order.length);
+  return keys
+    .sort((a, b) => rank(a) - rank(b))
+    .flatMap((k) => {
+      const label = k === 'non_field_errors' ? '' : labels[k] || k.replace(/_/g, ' ');
+      // Nested API errors ({"2": ["..."]} for the third alpha) read as "item 3: ...".
+      return errorMessages(map[k]).map((text) => ({ key: k, text: label ? `${label}: ${text}` : text }));
+    });
 }

@@ -5,20 +5,31 @@ import { REGION_KEYS } from './effort.js';
  * annotations inside a tier, annotator colours, and frame <-> position mapping.
  */
 
-/** Own annotations in the accent colour; others muted, one hue per annotator. */
+/** Own annotations in the accent colour; others muted, a hue per annotator. */
 export const OWN_COLOR = '#2563eb';
 export const OTHER_COLORS = ['#8f7fb8', '#6f9c8f', '#b08a68', '#8d97ab', '#a87890', '#7a9bb5', '#9c9a6a'];
 
-export function annotatorColors(annotators, me) {
-  const map = new Map();
-  let k = 0;
-  for (const name of [...new Set(annotators)].sort()) {
-    if (name === me) map.set(name, OWN_COLOR);
-    else {
-      map.set(name, OTHER_COLORS[k % OTHER_COLORS.length]);
-      k += 1;
-    }
+/** FNV-1a 32-bit hash of a string: stable across browsers and sessions. */
+export function hashName(name) {
+  let h = 0x811c9dc5;
+  for (const ch of String(name)) {
+    h ^= ch.codePointAt(0);
+    h = Math.imul(h, 0x01000193) >>> 0;
   }
+  return h >>> 0;
+}
+
+/** Own annotations in the accent colour; everyone else by a hash of their username, so a
+ * given annotator has the same colour for every viewer whatever else is visible. */
+export function annotatorColor(name, me = null) {
+  if (me && name === me) return OWN_COLOR;
+  return OTHER_COLORS[hashName(name) % OTHER_COLORS.length];
+}
+
+/** Map(annotator -> colour) in name order; the signed-in user is always in it. */
+export function annotatorColors(annotators, me = null) {
+  const map = new Map();
+  for (const name of [...new Set(annotators)].sort()) map.set(name, annotatorColor(name, me));
   if (me && !map.has(me)) map.set(me, OWN_COLOR);
   return map;
 }

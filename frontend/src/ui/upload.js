@@ -39,7 +39,7 @@ export function readLimits(dataset = {}) {
   };
 }
 
-export function extensionOf(name) {
+function extensionOf(name) {
   const s = String(name ?? '');
   const dot = s.lastIndexOf('.');
   return dot > 0 || (dot === 0 && s.length > 1) ? s.slice(dot).toLowerCase() : '';

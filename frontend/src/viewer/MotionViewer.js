@@ -184,6 +184,34 @@ export class MotionViewer {
     this._emit('state', this.state());
   }
 
+  /**
+   * Swap the frames drawn in one slot (a live preview of an edit of that take, or the take
+   * itself again): same index, colour and visibility, `info` merged over the old one (e.g. a
+   * new subtitle). The clock keeps its time and the camera stays where the user left it; the
+   * picked joint stays picked when the skeleton has the same points.
+   * @returns {SkeletonActor|null}
+   */
+  replaceTake(index, frames, info = {}) {
+    const old = this.actors[index];
+    if (!old) return null;
+    const merged = { ...old.info, ...info, color: old.info.color };
+    const actor = new SkeletonActor(frames, { color: merged.color, info: merged });
+    actor.hidden = Boolean(old.hidden);
+    actor.group.visible = !actor.hidden;
+    if (this.picked?.take === index && actor.points !== old.points) this.setPicked(null);
+    old.label?.remove();
+    old.dispose();
+    actor.label = this._makeLabel(actor);
+    if (actor.label && actor.hidden) actor.label.style.display = 'none';
+    this.actors[index] = actor;
+    this.scene.add(actor.group);
+    this._relayout();
+    this._applyTime(true);
+    this.render();
+    this._emit('state', this.state());
+    return actor;
+  }
+
   /** Unload every take (e.g. before showing the next pair); the clock goes back to 0. */
   clearTakes() {
     if (this.picked) this.setPicked(null);
