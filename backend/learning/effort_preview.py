@@ -12,6 +12,7 @@ import threading
 from collections import OrderedDict
 from typing import Any
 
+from common.errors import ServiceError
 from motionlab.laban import effort as le
 from motions import services as motion_services
 from motions.models import Take
@@ -28,13 +29,21 @@ _lock = threading.Lock()
 
 def _model_row(params: dict[str, Any], region: str, user: Any) -> TrainedModel:
     chosen = params.get("model")
-    if chosen == "prior":
-        return effort.newest(region, "prior") or effort.store_prior(
-            takes=effort.reference_takes(), region=region, user=user
-        )
-    if chosen is not None:
-        return TrainedModel.objects.get(pk=chosen)
-    return effort.ensure_model(region, user=user)
+    try:
+        if chosen == "prior":
+            return effort.newest(region, "prior") or effort.store_prior(
+                takes=effort.reference_takes(), region=region, user=user
+            )
+        if chosen is not None:
+            return TrainedModel.objects.get(pk=chosen)
+        return effort.ensure_model(region, user=user)
+    except ValueError as exc:  # too few takes in the database to scale the prior on
+        raise ServiceError(
+            f"there is no Effort model yet, and {exc}: import more takes, or train one with "
+            "effort_train",
+            code="no_effort_model",
+            status_code=409,
+        ) from exc
 
 
 def editor(take: Take, row: TrainedModel, region: str | None, feet: str) -> le.EffortEditor:

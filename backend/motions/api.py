@@ -23,7 +23,6 @@ from common.errors import PayloadTooLarge, ServiceError
 from common.params import int_param
 from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
-from laban.models import Panel
 from learning import services as job_services
 from learning.serializers import JobSerializer
 
@@ -285,36 +284,23 @@ class SegmentViewSet(viewsets.ModelViewSet):
         take = int_param(self.request.query_params, "take")
         return qs if take is None else qs.filter(take_id=take)
 
-    def _check_expert_write(self, take_id: int, owner_id: int | None = None) -> None:
-        user = self.request.user
-        if has_role(user, RESEARCHER, ADMIN):
-            return
-        if Panel.objects.filter(is_open=True, takes=take_id).exists():
-            raise ServiceError(
-                "this take is in an open panel: its segments are fixed for the panel; "
-                "ask the researcher running it",
-                code="permission_denied",
-                status_code=403,
-            )
-        if owner_id is not None and owner_id != user.pk:
-            raise ServiceError(
-                "only the researcher or the expert who made a segment may change it",
-                code="permission_denied",
-                status_code=403,
-            )
-
     def perform_create(self, serializer: Any) -> None:
-        self._check_expert_write(serializer.validated_data["take"].pk)
-        serializer.save(created_by=self.request.user)
+        data = serializer.validated_data
+        serializer.instance = services.create_segment(
+            take=data["take"],
+            name=data["name"],
+            start_frame=data["start_frame"],
+            end_frame=data["end_frame"],
+            notes=data.get("notes", ""),
+            created_by=self.request.user,
+        )
 
     def perform_update(self, serializer: Any) -> None:
-        segment = serializer.instance
-        self._check_expert_write(segment.take_id, segment.created_by_id or -1)
-        take = serializer.validated_data.get("take")
-        if take is not None and take.pk != segment.take_id:
-            self._check_expert_write(take.pk)
-        serializer.save()
+        serializer.instance = services.update_segment(
+            segment=serializer.instance,
+            data=dict(serializer.validated_data),
+            user=self.request.user,
+        )
 
     def perform_destroy(self, instance: Segment) -> None:
-        self._check_expert_write(instance.take_id, instance.created_by_id or -1)
-        instance.delete()
+        services.delete_segment(segment=instance, user=self.request.user)

@@ -27,7 +27,7 @@ from django.db.models import ProtectedError
 
 from common import parsers as client_json
 from common.errors import ServiceError
-from common.roles import ADMIN, role_names
+from common.roles import ADMIN, RESEARCHER, has_role, role_names
 from motionlab import io as mio
 from motionlab import kinematics
 from motionlab.spine.markersets import vertical_axis
@@ -722,17 +722,74 @@ def _describe_protectors(objects: Any) -> str:
     return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
 
 
-def create_segment(
-    *, take: Take, name: str, start_frame: int, end_frame: int, created_by: Any = None
-) -> Segment:
-    if not 0 <= start_frame < end_frame <= take.frame_count:
-        raise ServiceError.invalid_file(
-            f"segment range [{start_frame}, {end_frame}) must lie within [0, {take.frame_count})",
-            field="end_frame",
+def _check_segment_write(take_id: int, user: Any, owner_id: int | None = None) -> None:
+    """Researchers and admins design segments. A Laban expert may split a take for their own
+    work and change the segments they made, but never another's, and nothing while the take is
+    in an open (blind) panel, whose units every member must share."""
+    if user is None or has_role(user, RESEARCHER, ADMIN):
+        return
+    # The panels are the annotation app's; the take's reverse relation reads them.
+    if Take.objects.filter(pk=take_id, panels__is_open=True).exists():
+        raise ServiceError(
+            "this take is in an open panel: its segments are fixed for the panel; "
+            "ask the researcher running it",
+            code="permission_denied",
+            status_code=403,
         )
+    if owner_id is not None and owner_id != user.pk:
+        raise ServiceError(
+            "only the researcher or the expert who made a segment may change it",
+            code="permission_denied",
+            status_code=403,
+        )
+
+
+def _check_segment_range(take: Take, start_frame: int, end_frame: int) -> None:
+    if not 0 <= start_frame < end_frame <= take.frame_count:
+        message = (
+            f"segment range [{start_frame}, {end_frame}) must lie within [0, {take.frame_count})"
+        )
+        raise ServiceError(message, fields={"end_frame": [message]})
+
+
+def create_segment(
+    *,
+    take: Take,
+    name: str,
+    start_frame: int,
+    end_frame: int,
+    notes: str = "",
+    created_by: Any = None,
+) -> Segment:
+    """A named frame range of ``take`` (``created_by`` acts; rules of ``_check_segment_write``)."""
+    _check_segment_write(take.pk, created_by)
+    _check_segment_range(take, start_frame, end_frame)
     return Segment.objects.create(
-        take=take, name=name, start_frame=start_frame, end_frame=end_frame, created_by=created_by
+        take=take,
+        name=name,
+        start_frame=start_frame,
+        end_frame=end_frame,
+        notes=notes,
+        created_by=created_by,
     )
+
+
+def update_segment(*, segment: Segment, data: dict[str, Any], user: Any) -> Segment:
+    _check_segment_write(segment.take_id, user, segment.created_by_id or -1)
+    take = data.get("take")
+    if take is not None and take.pk != segment.take_id:
+        _check_segment_write(take.pk, user)
+    for key in ("take", "name", "start_frame", "end_frame", "notes"):
+        if key in data:
+            setattr(segment, key, data[key])
+    _check_segment_range(segment.take, segment.start_frame, segment.end_frame)
+    segment.save()
+    return segment
+
+
+def delete_segment(*, segment: Segment, user: Any) -> None:
+    _check_segment_write(segment.take_id, user, segment.created_by_id or -1)
+    segment.delete()
 
 
 def motion_files(root: Path) -> list[Path]:

@@ -2,6 +2,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from drf_spectacular.utils import extend_schema_field
 from rest_framework import serializers
 
 from common.fields import IdField
@@ -13,6 +14,9 @@ from . import services
 from .models import Campaign, Response
 
 
+@extend_schema_field(
+    {"oneOf": [{"type": "integer"}, {"type": "array", "items": {"type": "integer"}}]}
+)
 class EffortJobsField(serializers.Field):
     """One ``effort_edit`` job id (a family of edits) or a list of them (edits of one take)."""
 

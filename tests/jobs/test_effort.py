@@ -278,3 +278,73 @@ def test_an_effort_campaign_refuses_edits_that_turn_several_factors(researcher, 
         "/api/surveys/", {"name": "both", "effort_job": job.pk, "low_take": annotated[0].pk}
     )
     assert_error_shape(response, 400)
+
+
+# ------------------------------------------------ real data: Bandai Namco takes, fixture labels
+
+#: TEST FIXTURE, not expert data: the Effort this test annotates on each Bandai Namco style
+#: (space, weight, time, flow), a plausible Laban reading of the style's name written once for
+#: the test. Written through the API as one whole-take annotation per take.
+STYLE_EFFORT = {
+    "active": (0.3, 0.3, 0.6, -0.3),
+    "angry": (0.6, 0.8, 0.7, 0.6),
+    "childish": (-0.4, -0.4, 0.4, -0.6),
+    "chimpira": (-0.3, 0.5, 0.2, -0.2),
+    "feminine": (-0.3, -0.6, -0.2, -0.2),
+    "giant": (0.2, 0.9, -0.6, 0.3),
+    "happy": (-0.2, -0.5, 0.4, -0.7),
+    "masculinity": (0.5, 0.7, 0.0, 0.3),
+    "musical": (-0.5, -0.3, 0.1, -0.6),
+    "normal": (0.0, 0.0, 0.0, 0.0),
+    "not-confident": (-0.7, -0.5, -0.3, 0.5),
+    "old": (-0.3, -0.4, -0.8, 0.6),
+    "proud": (0.7, 0.4, -0.2, 0.4),
+    "sad": (-0.5, -0.7, -0.7, 0.3),
+    "tired": (-0.4, -0.6, -0.7, -0.1),
+}
+BANDAI_1 = "bandai-namco-motiondataset-1/data/dataset-1_{}_*.bvh"
+
+
+@pytest.mark.data
+def test_on_real_takes_the_learned_model_beats_the_descriptor_prior(researcher, motion_data_dir):
+    from rest_framework.test import APIClient
+
+    from tests.conftest import data_files
+
+    paths = [p for c in ("walk", "bow", "byebye") for p in data_files(BANDAI_1.format(c))]
+    if len(paths) < 40:
+        pytest.fail(f"expected the Bandai Namco dataset-1 takes under {motion_data_dir}")
+    expert = APIClient()
+    expert.force_authenticate(make_user("laban_expert", "fixture-annotator"))
+    takes = []
+    for path in paths:
+        _, content, style, _ = path.stem.split("_")
+        take = motion_services.import_motion_path(
+            path=path, meta=motion_services.TakeMeta(content=content, style=style)
+        )
+        values = dict(zip(FACTORS, STYLE_EFFORT[style], strict=True))
+        response = expert.post(
+            "/api/annotations/",
+            {"take": take.pk, "start_frame": 0, "end_frame": take.frame_count, **values,
+             "comment": "test fixture (style rule), not expert data"},
+        )  # fmt: skip
+        assert response.status_code == 201, response.json()
+        takes.append(take)
+    job = submit(researcher, "effort_train", takes=[t.pk for t in takes])
+    assert job.state == "succeeded", job.error
+    cv, prior = job.result["cv"], job.result["baseline"]
+    print({f: (round(cv[f]["spearman"], 3), round(prior[f]["spearman"], 3)) for f in FACTORS})
+    # Measured: learned 0.35 / 0.54 / 0.44 (weight, time, flow) against the prior's 0.23 / 0.38 /
+    # 0.19; Space, read here from the wrists' path directness, is not learnt from these labels
+    # (-0.11 against 0.02): the style names say little about the paths of a walk or a bow.
+    better = [f for f in FACTORS if cv[f]["spearman"] > prior[f]["spearman"]]
+    assert {"weight", "time", "flow"} <= set(better), better
+    mean = sum(cv[f]["spearman"] for f in FACTORS) / 4
+    assert mean > sum(prior[f]["spearman"] for f in FACTORS) / 4 + 0.05
+
+
+def test_a_preview_with_no_model_and_too_few_takes_is_a_409(researcher):
+    (take,) = store_synthetic_effort(1, annotate=False)
+    response = researcher.get(f"/api/takes/{take.pk}/effort/preview/", {"time": 1})
+    error = assert_error_shape(response, 409, "no_effort_model")
+    assert "two takes" in error["message"] and not TrainedModel.objects.exists()

@@ -109,7 +109,7 @@ def describe_job_types() -> list[dict[str, Any]]:
                 entry["choices"] = [str(c) for c in field.choices]
             fields.append(entry)
         # The first paragraph of the docstring, without reST literal markup (shown to users).
-        doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ").replace("``", "")
+        doc = " ".join((cls.__doc__ or "").strip().split("\n\n")[0].split()).replace("``", "")
         out.append(
             {
                 "type": name,

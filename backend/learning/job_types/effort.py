@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from drf_spectacular.utils import extend_schema_field
 from rest_framework import serializers
 
 from common.fields import IdField
@@ -38,6 +39,7 @@ def _check_readable(take: Take) -> Take:
     return take
 
 
+@extend_schema_field({"oneOf": [{"type": "integer"}, {"type": "string", "enum": ["prior"]}]})
 class EffortModelRef(serializers.Field):
     """An Effort model: a ``TrainedModel`` id of algorithm ``effort``, or ``"prior"``."""
 

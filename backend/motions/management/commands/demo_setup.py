@@ -185,7 +185,7 @@ class Command(BaseCommand):
             )  # fmt: skip
             takes.append(take)
         owner = get_user_model().objects.filter(is_superuser=True).order_by("pk").first()
-        jobs = [
+        jobs: list[tuple[str, dict[str, Any]]] = [
             ("effort_train", {"takes": [t.pk for t in takes]}),
             ("effort_predict", {"take": takes[0].pk}),
             ("effort_edit", {"take": takes[0].pk, "family": {"factor": "time", "values": [-1, 1]}}),
