@@ -12,8 +12,28 @@ Steps, each a documented choice:
    joints' *local* rotations (``motionlab.signal.dtw``, ``metric="geodesic"``). The path runs
    ``(low frame, high frame)`` and defines the common warped time axis: one frame per path step.
 2. **Rotations.** Per warped frame and joint, ``slerp(q_low, q_high, alpha)`` (6.1.2):
-   ``alpha = 0`` is the low take, ``alpha = 1`` the high take, values outside ``[0, 1]``
-   continue along the same geodesic at constant angular rate.
+   ``alpha = 0`` is the low take, ``alpha = 1`` the high take, values above ``1`` continue
+   along the same geodesic at constant angular rate. Below ``0`` the extrapolation continues
+   from the low take with the *smoothed* difference, ``q_low exp(alpha S(ln(q_low* q_high)))``
+   (:func:`extrapolate_below_low`), ``S`` a centred moving average over
+   ``EXTRAPOLATION_SMOOTH_SECONDS`` either side (of the low take's frame time, in path steps),
+   just as the ``"blend"`` clock (step 4) extrapolates a smoothed rate difference. Why: the
+   difference of two aligned poses changes fast where one take moves and the other does not
+   (the high take's extra arm swing, an elbow it bends and the low take does not, its DTW
+   dwells and catch-ups), and subtracting that part does not remove motion, it adds its
+   mirror image: the arms swing the other way, twice as far, at ``alpha = -2``. Measured on
+   the ten Bandai Namco raise-up-both-hands pairs (exhausted vs active) on the ``"blend"``
+   clock, the plain slerp made ``alpha = -2`` *faster* than the low take (mean arm speed 1.08
+   against 0.76 rad/s on pair 1, on a clock 2.2 times as long) and the neutral-reference
+   intensity model of :mod:`motionlab.laban.intensity` (trained on the other nine pairs)
+   called up to 45% of its moving frames high (49% at ``alpha = -1``), where the low take
+   itself gets at most 9%. "Less" of a motion is bounded by stillness; what carries on below
+   the low take is the slow part of the difference: posture (the slump) and the reach of the
+   movement, with the tempo from the clock. Now pair 1 at ``alpha = -2`` moves its arms at
+   0.49 rad/s and no pair has a frame called high at ``alpha = -2`` or ``-1``. Above ``1``
+   adding more of the high take's extra motion is the exaggeration 7.5 sought, so that side
+   keeps the geodesic. ``alpha = 0`` is still the low take exactly, and the rule is
+   continuous in ``alpha`` (not smooth: its slope changes at 0).
 3. **Translations** (the root's travel, and any other position channels). Interpolating root
    *positions* and root *velocities* on the warped axis is the same thing (the per-step
    displacements telescope), so the only real choice is where the result starts. Extrapolating
@@ -94,6 +114,7 @@ from motionlab.signal import dtw as sdtw
 __all__ = [
     "ALPHA_RANGE",
     "BLEND_SMOOTH_STEPS",
+    "EXTRAPOLATION_SMOOTH_SECONDS",
     "FEET_MODES",
     "TIMINGS",
     "Alignment",
@@ -102,6 +123,7 @@ __all__ = [
     "check_compatible",
     "check_feet",
     "collapse",
+    "extrapolate_below_low",
     "interpolate",
     "interpolate_aligned",
 ]
@@ -128,6 +150,10 @@ def check_feet(feet: str) -> None:
 ALPHA_RANGE = (-2.0, 2.0)
 #: Half width, in path steps, of the moving average of the rate difference in ``"blend"``.
 BLEND_SMOOTH_STEPS = 7
+#: Half width (seconds of the low take's frames) of the moving average of the pose difference
+#: that the extrapolation below the low take continues (module docstring, step 2): 15 path
+#: steps at 30 fps, a one-second window.
+EXTRAPOLATION_SMOOTH_SECONDS = 0.5
 
 
 def check_compatible(a: Motion, b: Motion, names: tuple[str, str] = ("low", "high")) -> None:
@@ -220,14 +246,18 @@ def _check_alphas(alphas: ArrayLike) -> FloatArray:
 def interpolate_aligned(alignment: Alignment, alpha: float) -> tuple[FloatArray, FloatArray]:
     """Rotations ``(p, J, 4)`` and translations ``(p, J, 3)`` at ``alpha`` on the warped axis.
 
-    Rotations are slerped per joint; translations follow the start-anchored rule of the module
-    docstring (step 3).
+    Rotations are slerped per joint (below ``alpha = 0``: :func:`extrapolate_below_low`);
+    translations follow the start-anchored rule of the module docstring (step 3).
     """
     a = float(_check_alphas(alpha)[0])
     p = alignment.path
     ql = alignment.low.rotations[p[:, 0]]
     qh = alignment.high.rotations[p[:, 1]]
-    q = rotations.normalize(rotations.slerp(ql, qh, a))
+    if a < 0.0:
+        half = max(1, round(EXTRAPOLATION_SMOOTH_SECONDS / alignment.low.frame_time))
+        q = extrapolate_below_low(ql, qh, a, half)
+    else:
+        q = rotations.normalize(rotations.slerp(ql, qh, a))
     tl = alignment.low.translations[p[:, 0]]
     th = alignment.high.translations[p[:, 1]]
     start = tl[0] + min(max(a, 0.0), 1.0) * (th[0] - tl[0])
@@ -253,6 +283,38 @@ def collapse(quats: FloatArray, trans: FloatArray, keys: IntArray) -> tuple[Floa
     t_mean = sdtw.warp_to_reference(trans, walk, side=0)
     q = rotations.normalize(rotations.multiply(ref, rotations.exp(v_mean)))
     return q, t_mean
+
+
+def extrapolate_below_low(
+    q_low: FloatArray, q_high: FloatArray, alpha: float, half: int
+) -> FloatArray:
+    """``q_low exp(alpha S(ln(q_low* q_high)))`` for ``alpha <= 0`` (module docstring, step 2).
+
+    ``q_low`` and ``q_high`` are ``(p, J, 4)``, the two takes on the warped axis; the
+    difference of each pair (a tangent vector at ``q_low``, the high pose seen from the low
+    one, as slerp uses it) is averaged over ``2 * half + 1`` path steps, fewer at the ends
+    (the in-range mean). ``alpha = 0`` returns ``q_low``; with ``half = 0`` this is
+    ``slerp(q_low, q_high, alpha)``.
+    """
+    if alpha > 0.0:
+        raise ValueError(f"extrapolate_below_low needs alpha <= 0; got {alpha}")
+    if half < 0:
+        raise ValueError(f"half must be >= 0 path steps; got {half}")
+    d = rotations.log_at(q_low, q_high)
+    if half > 0 and d.shape[0] > 1:
+        d = _moving_average_rows(d, half)
+    return rotations.normalize(rotations.multiply(q_low, rotations.exp(alpha * d)))
+
+
+def _moving_average_rows(x: FloatArray, half: int) -> FloatArray:
+    """Centred moving average along axis 0 over ``2 * half + 1`` rows, divided by the rows in
+    range (as :func:`_moving_average`, for arrays of any trailing shape)."""
+    n = x.shape[0]
+    c = np.concatenate([np.zeros((1, *x.shape[1:])), np.cumsum(x, axis=0)])
+    rows = np.arange(n)
+    lo, hi = np.maximum(rows - half, 0), np.minimum(rows + half + 1, n)
+    count = (hi - lo).astype(np.float64).reshape(-1, *([1] * (x.ndim - 1)))
+    return np.asarray((c[hi] - c[lo]) / count, dtype=np.float64)
 
 
 def _moving_average(x: FloatArray, half: int) -> FloatArray:
