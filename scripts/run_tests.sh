@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# The README's test command (`make test`) runs this. Three stages:
-#  1. sqlite:   engine, backend, API and browser tests on the embedded default (SQLite);
+# The README's test command (`make test`) runs this. Four stages:
+#  1. sqlite:   backend, API, handler and browser tests on the embedded default (SQLite);
 #  2. postgres: the backend tests of database behaviour (marker `database`: transactions,
 #               races, constraints, JSON queries, vendor SQL, aggregates) and the integration
 #               tests, on PostgreSQL with a real Redis broker and a real Celery worker process;
-#  3. frontend: the vitest unit suite of frontend/test.
-# Stages 1 and 2 run side by side (each pytest process keeps about one core busy, and this
-# machine has two), stage 3 beside them; each stage's output is printed whole when it ends,
-# with its wall time. TEST_SERIAL=1 runs them one after the other instead.
+#  3. engine:   the pure engine's tests (no database), after stage 2 in the same lane;
+#  4. frontend: the vitest unit suite of frontend/test.
+# Two lanes run side by side, 1 and 2+3 (each pytest process keeps about one core busy, and
+# this machine has two), with 4 beside them; each stage's output is printed whole when it
+# ends, with its wall time. TEST_SERIAL=1 runs them one after the other instead.
 # On a user's machine a missing server or browser skips its tests with the reason; with CI=true
 # the same absence fails the run. Arguments are passed to both pytest stages.
 set -uo pipefail
@@ -35,7 +36,12 @@ stage() {
 
 sqlite_stage() {
   env -u DATABASE_URL -u REDIS_URL -u CELERY_BROKER_URL \
-    "$PY" -m pytest tests/engine tests/backend tests/jobs tests/e2e -q -p no:cacheprovider "$@"
+    "$PY" -m pytest tests/backend tests/jobs tests/e2e -q -p no:cacheprovider "$@"
+}
+
+engine_stage() {
+  env -u DATABASE_URL -u REDIS_URL -u CELERY_BROKER_URL \
+    "$PY" -m pytest tests/engine -q -p no:cacheprovider "$@"
 }
 
 postgres_stage() {
@@ -58,19 +64,21 @@ frontend_stage() {
 if [ "${TEST_SERIAL:-}" = "1" ]; then
   stage sqlite sqlite_stage "$@"
   stage postgres postgres_stage "$@"
+  stage engine engine_stage "$@"
   stage frontend frontend_stage
 else
   stage sqlite sqlite_stage "$@" &
-  stage postgres postgres_stage "$@" &
+  (stage postgres postgres_stage "$@"; stage engine engine_stage "$@") &
   stage frontend frontend_stage
   wait
 fi
 
 status=0
-for name in frontend postgres sqlite; do
+for name in frontend postgres engine sqlite; do
   case $name in
-    sqlite) title="tests on SQLite (engine, backend, API, browser)" ;;
+    sqlite) title="tests on SQLite (backend, API, handlers, browser)" ;;
     postgres) title="tests on PostgreSQL + Redis + a real worker (database behaviour, integration)" ;;
+    engine) title="engine tests (motionlab, no database)" ;;
     frontend) title="frontend unit tests (vitest)" ;;
   esac
   read -r rc seconds <"$logs/$name.rc"
