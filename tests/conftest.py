@@ -55,6 +55,7 @@ DATABASE_MODULES = {
     "test_admin_invariants",
     "test_admin_role_and_login",
     "test_annotations",
+    "test_close_races",
     "test_concurrency_and_deploy",
     "test_dashboard",
     "test_demo_setup",

@@ -6,6 +6,7 @@ from typing import Any
 
 from django.db import connection
 from drf_spectacular.utils import extend_schema, inline_serializer
+from drf_spectacular.views import SpectacularRedocView
 from rest_framework import serializers
 from rest_framework.authtoken.models import Token
 from rest_framework.authtoken.serializers import AuthTokenSerializer
@@ -85,3 +86,10 @@ class Readyz(APIView):
         return Response(
             {"status": "ok" if ok else "unavailable", **checks}, status=200 if ok else 503
         )
+
+
+class OfflineRedoc(SpectacularRedocView):
+    """ReDoc from drf-spectacular-sidecar's bundle, without the Google Fonts links of
+    drf-spectacular's template: the page loads nothing from the internet."""
+
+    template_name = "api/redoc.html"

@@ -4,10 +4,10 @@ from dashboard.api import DashboardView
 from django.contrib import admin
 from django.contrib.auth import views as auth_views
 from django.urls import include, path, re_path
-from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerView
+from drf_spectacular.views import SpectacularAPIView, SpectacularSwaggerSplitView
 from rest_framework.routers import DefaultRouter
 
-from common.api import Healthz, Me, ObtainToken, Readyz
+from common.api import Healthz, Me, ObtainToken, OfflineRedoc, Readyz
 from common.throttling import throttle_login
 from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView, TakeEffortView
 from learning.api import JobTypesView, JobViewSet, TakeEffortPreviewView, TrainedModelViewSet
@@ -61,7 +61,9 @@ api: list = [
     api_path(f"{TAKE}/effort/preview", TakeEffortPreviewView.as_view(), name="take-effort-preview"),
     api_path(f"{TAKE}/spine", TakeSpineView.as_view(), name="take-spine"),
     api_path("schema", SpectacularAPIView.as_view(), name="api-schema"),
-    api_path("docs", SpectacularSwaggerView.as_view(url_name="api-schema"), name="api-docs"),
+    # The split view's initialiser is a script file of its own, not an inline script.
+    api_path("docs", SpectacularSwaggerSplitView.as_view(url_name="api-schema"), name="api-docs"),
+    api_path("redoc", OfflineRedoc.as_view(url_name="api-schema"), name="api-redoc"),
     path("", include(router.urls)),
 ]
 

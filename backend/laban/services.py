@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 from django.contrib.auth import get_user_model
-from django.db import transaction
+from django.db import connection, transaction
 from django.utils import timezone
 
 from common import csvsafe, parsers
@@ -93,31 +93,67 @@ def _refuse_frozen(panel: Panel, consequence: str) -> ServiceError:
     )
 
 
+def _share_lock_panels(*, take_id: int, expert_id: int, panel_id: int | None = None) -> None:
+    """Share-lock (PostgreSQL) the panels that hold ``take_id`` and ``expert_id``, and
+    ``panel_id``, until the caller's transaction ends.
+
+    :func:`close_panel` locks its panel for update, so an annotation write that holds this
+    lock commits before a close or waits for it and then reads the panel closed: no write
+    of a panel's expert on its take lands after the close. Writes share the lock and never
+    wait for one another. SQLite needs none: its IMMEDIATE transactions run one at a time.
+    """
+    if connection.vendor != "postgresql":
+        return
+    q = connection.ops.quote_name
+    on_take, on_expert = Panel.takes.through, Panel.experts.through
+
+    def col(model: Any, field: str) -> str:
+        return q(model._meta.get_field(field).column)
+
+    sql = (
+        f"SELECT p.{col(Panel, 'id')} FROM {q(Panel._meta.db_table)} p "
+        f"WHERE p.{col(Panel, 'id')} = %s OR p.{col(Panel, 'id')} IN ("
+        f"SELECT t.{col(on_take, 'panel')} FROM {q(on_take._meta.db_table)} t "
+        f"INNER JOIN {q(on_expert._meta.db_table)} e "
+        f"ON e.{col(on_expert, 'panel')} = t.{col(on_take, 'panel')} "
+        f"WHERE t.{col(on_take, 'take')} = %s AND e.{col(on_expert, 'user')} = %s) "
+        "FOR SHARE"
+    )
+    with connection.cursor() as cursor:
+        cursor.execute(sql, [panel_id or 0, take_id, expert_id])
+
+
 def create_annotation(
     *, annotator: Any, take: Take, data: dict[str, Any], user: Any = None
 ) -> EffortAnnotation:
-    """``user`` is who acts (the annotator unless an admin or researcher imports for them)."""
+    """``user`` is who acts (the annotator unless an admin or researcher imports for them).
+
+    An annotation racing its panel's close is stored under the open panel before the close,
+    or refused (409 ``panel_closed``), never stored after it (:func:`_share_lock_panels`).
+    """
     acting = annotator if user is None else user
-    # The annotator's panels on this take, in one query: an open one takes the annotation; a
-    # closed one without an open one refuses it (its members' work on the take is frozen).
-    panels = list(Panel.objects.filter(takes=take, experts=annotator).order_by("-created_at"))
-    panel = next((p for p in panels if p.is_open), None)
-    if panel is None and ADMIN not in role_names(acting):
-        closed = next((p for p in panels if not p.is_open), None)
-        if closed is not None:
-            raise _refuse_frozen(
-                closed,
-                f"its experts cannot add annotations to its take {take.pk} any more "
-                "(a researcher may open a new panel)",
-            )
-    validate_annotation(take, data)
-    # One INSERT, atomic on its own: no transaction round trips around it.
-    return EffortAnnotation.objects.create(
-        annotator=annotator,
-        take=take,
-        panel=panel,
-        **{k: v for k, v in data.items() if k in _WRITABLE},
-    )
+    with transaction.atomic():
+        _share_lock_panels(take_id=take.pk, expert_id=annotator.pk)
+        # The annotator's panels on this take, read after the lock: an open one takes the
+        # annotation; a closed one without an open one refuses it (its members' work on the
+        # take is frozen).
+        panels = list(Panel.objects.filter(takes=take, experts=annotator).order_by("-created_at"))
+        panel = next((p for p in panels if p.is_open), None)
+        if panel is None and ADMIN not in role_names(acting):
+            closed = next((p for p in panels if not p.is_open), None)
+            if closed is not None:
+                raise _refuse_frozen(
+                    closed,
+                    f"its experts cannot add annotations to its take {take.pk} any more "
+                    "(a researcher may open a new panel)",
+                )
+        validate_annotation(take, data)
+        return EffortAnnotation.objects.create(
+            annotator=annotator,
+            take=take,
+            panel=panel,
+            **{k: v for k, v in data.items() if k in _WRITABLE},
+        )
 
 
 _WRITABLE = {
@@ -138,6 +174,8 @@ def may_change(annotation: EffortAnnotation, user: Any) -> bool:
 
 
 def _check_not_frozen(annotation: EffortAnnotation, user: Any) -> None:
+    """Refuse (409) a change to a frozen annotation. Inside a transaction, after
+    :func:`_lock_annotation_panels`, the answer holds until that transaction ends."""
     if ADMIN in role_names(user):
         return
     panel = frozen_by(annotation)
@@ -154,15 +192,29 @@ def update_annotation(
         raise ServiceError(
             "you can only edit your own annotations", code="permission_denied", status_code=403
         )
-    _check_not_frozen(annotation, user)
+    _check_not_frozen(annotation, user)  # as the request read it: refuse early
     merged = {k: getattr(annotation, k) for k in _WRITABLE if k != "segment"} | data
     validate_annotation(annotation.take, merged)
     with transaction.atomic():
+        _lock_annotation_panels(annotation)
+        _check_not_frozen(annotation, user)  # again, as of the lock: no edit after a close
         for key, value in data.items():
             if key in _WRITABLE:
                 setattr(annotation, key, value)
         annotation.save()
     return annotation
+
+
+def _lock_annotation_panels(annotation: EffortAnnotation) -> None:
+    """Share-lock the panels that may freeze ``annotation`` and forget the cached one, so
+    that :func:`frozen_by` reads them as of the lock."""
+    _share_lock_panels(
+        take_id=annotation.take_id,
+        expert_id=annotation.annotator_id,
+        panel_id=annotation.panel_id,
+    )
+    if annotation.panel_id is not None:
+        annotation.panel = Panel.objects.get(pk=annotation.panel_id)
 
 
 def delete_annotation(*, annotation: EffortAnnotation, user: Any) -> None:
@@ -171,7 +223,10 @@ def delete_annotation(*, annotation: EffortAnnotation, user: Any) -> None:
             "you can only delete your own annotations", code="permission_denied", status_code=403
         )
     _check_not_frozen(annotation, user)
-    annotation.delete()
+    with transaction.atomic():
+        _lock_annotation_panels(annotation)
+        _check_not_frozen(annotation, user)
+        annotation.delete()
 
 
 def create_panel(*, name: str, takes: list[Take], experts: list[Any], user: Any) -> Panel:
@@ -212,8 +267,18 @@ def delete_panel(*, panel: Panel, user: Any) -> None:
 
 
 def close_panel(*, panel: Panel) -> Panel:
-    """Closing twice keeps the first close time (it bounds the frozen annotations)."""
-    Panel.objects.filter(pk=panel.pk, is_open=True).update(is_open=False, closed_at=timezone.now())
+    """Closing twice keeps the first close time (it bounds the frozen annotations).
+
+    The row lock waits for the annotation writes under way on the panel (they share-lock
+    it), and the close time is taken once it is held: every annotation stored under the
+    panel was created before ``closed_at``.
+    """
+    with transaction.atomic():
+        locked = Panel.objects.select_for_update().get(pk=panel.pk)
+        if locked.is_open:
+            locked.is_open = False
+            locked.closed_at = timezone.now()
+            locked.save(update_fields=["is_open", "closed_at"])
     panel.refresh_from_db()
     return panel
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import re
 import unicodedata
@@ -57,9 +58,19 @@ def ascii_filename(name: str) -> str:
     return f"{stem}.{ext}" if ext else stem
 
 
+#: Bidirectional controls (embeddings, overrides, isolates, marks): a take named
+#: "evil\u202egpj.bvh" would be shown by a file dialog as "evilhvb.jpg". Dropped from
+#: download names, both ``filename`` and ``filename*``.
+BIDI_CONTROLS = dict.fromkeys(
+    [*range(0x202A, 0x202F), *range(0x2066, 0x206A), 0x200E, 0x200F, 0x061C]
+)
+
+
 def attachment(filename: str) -> str:
     """Content-Disposition with an ASCII-safe ``filename`` and, when the take's own name
-    differs from it, the exact name as RFC 5987 ``filename*`` (UTF-8) too."""
+    differs from it, the exact name as RFC 5987 ``filename*`` (UTF-8) too, both without
+    bidirectional control characters."""
+    filename = filename.translate(BIDI_CONTROLS)
     safe = ascii_filename(filename)
     header = f'attachment; filename="{safe}"'
     if safe != filename:
@@ -133,6 +144,7 @@ class TakeViewSet(viewsets.ModelViewSet):
         form.is_valid(raise_exception=True)
         data = dict(form.validated_data)
         upload = data.pop("file")
+        allow_duplicate = bool(data.pop("allow_duplicate", False))
         if upload.size > settings.MAX_UPLOAD_BYTES:
             raise PayloadTooLarge(
                 f"the file is {upload.size} bytes; the limit is {settings.MAX_UPLOAD_BYTES} bytes"
@@ -148,13 +160,24 @@ class TakeViewSet(viewsets.ModelViewSet):
         meta = services.TakeMeta(**{k: v for k, v in data.items() if v not in (None, "")})
         meta.validate()
         if upload.size > settings.SYNC_IMPORT_MAX_BYTES:
-            return self._import_later(request, upload, meta)
+            if not allow_duplicate:  # say so now, not in a job that fails later
+                digest = hashlib.sha256()
+                for chunk in upload.chunks():
+                    digest.update(chunk)
+                services.check_duplicate(digest.hexdigest(), upload.name)
+            return self._import_later(request, upload, meta, allow_duplicate)
         take = services.import_motion_bytes(
-            data=upload.read(), filename=upload.name, meta=meta, created_by=request.user
+            data=upload.read(),
+            filename=upload.name,
+            meta=meta,
+            created_by=request.user,
+            allow_duplicate=allow_duplicate,
         )
         return Response(TakeSerializer(take).data, status=status.HTTP_201_CREATED)
 
-    def _import_later(self, request: Request, upload: Any, meta: services.TakeMeta) -> Response:
+    def _import_later(
+        self, request: Request, upload: Any, meta: services.TakeMeta, allow_duplicate: bool
+    ) -> Response:
         relpath = storage.staged_upload_name(upload.name)
         try:
             storage.atomic_write(storage.key(relpath), chunks=upload.chunks())
@@ -163,7 +186,12 @@ class TakeViewSet(viewsets.ModelViewSet):
         try:
             job = job_services.submit_job(
                 job_type="import",
-                params={"upload": relpath, "filename": upload.name, "meta": meta.__dict__},
+                params={
+                    "upload": relpath,
+                    "filename": upload.name,
+                    "meta": meta.__dict__,
+                    "allow_duplicate": allow_duplicate,
+                },
                 user=request.user,
                 internal=True,
             )
@@ -226,7 +254,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             raise services.StorageUnavailable.for_read(exc) from exc
 
     def _export(self, take: Take, fmt: str) -> Any:
-        stem = take.name.replace('"', "").replace("/", "_")
+        stem = take.name.translate(BIDI_CONTROLS).replace('"', "").replace("/", "_")
         # A take named after its file ("walk.bvh") downloads as walk.bvh, not walk.bvh.bvh.
         stem = re.sub(r"\.(bvh|c3d|csv)$", "", stem, flags=re.IGNORECASE) or f"take-{take.pk}"
         if fmt == "bvh":

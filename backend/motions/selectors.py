@@ -6,9 +6,10 @@ from typing import Any
 
 from django.db.models import QuerySet
 
+from common.errors import ServiceError
 from common.params import choice_param, int_param, is_integer, parse_int
 
-from .models import Take
+from .models import Performer, Take
 
 TAKE_FILTERS = ("content", "style")  # free text
 # Filters with a fixed set of values: any other value is a 400 naming the values.
@@ -17,6 +18,23 @@ TAKE_CHOICE_FILTERS = {
     "source": Take.Source.values,
     "kind": Take.Kind.values,
 }
+
+
+def find_performer(value: str | int | None, *, field: str = "performer") -> Performer | None:
+    """The performer that ``value`` names, as an upload, an edit and the take filter read it:
+    a value written as a whole number is an id and must exist (else a 400 naming ``field``);
+    any other text is a name. None for no value. Does not create a performer."""
+    text = "" if value is None else str(value).strip()
+    if not text:
+        return None
+    if is_integer(text):
+        pk = parse_int(field, text)
+        performer = Performer.objects.filter(pk=pk).first()
+        if performer is None:
+            message = f"no performer has id {pk} (a number names a performer by id)"
+            raise ServiceError(message, fields={field: [message]})
+        return performer
+    return Performer.objects.filter(name=text).first()
 
 
 def takes(params: Any) -> QuerySet[Take]:
@@ -33,11 +51,11 @@ def takes(params: Any) -> QuerySet[Take]:
             qs = qs.filter(**{key: choice})
     performer = params.get("performer")
     if performer:
-        # A performer is named by id or by name: whatever is written as a number is an id.
+        # By id or by name, as an upload names it: a number is an id, and must exist (400).
         qs = (
-            qs.filter(performer__id=parse_int("performer", performer))
-            if is_integer(performer)
-            else qs.filter(performer__name=performer)
+            qs.filter(performer=find_performer(performer))
+            if is_integer(performer.strip())
+            else qs.filter(performer__name=performer.strip())
         )
     skeleton = int_param(params, "skeleton")
     if skeleton is not None:

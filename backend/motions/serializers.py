@@ -100,6 +100,12 @@ class TakeSerializer(serializers.ModelSerializer):
         }
 
 
+PERFORMER_HELP = (
+    "a performer id (a whole number, which must exist) or a name (made if new), as the "
+    "takes list's performer filter reads it"
+)
+
+
 def labels_object(value: Any) -> dict[str, Any]:
     """Free labels are a JSON object on upload and on edit alike (filters read its keys)."""
     if not isinstance(value, dict):
@@ -111,11 +117,11 @@ class TakeUpdateSerializer(serializers.ModelSerializer):
     """What PATCH /api/takes/{id}/ may change. Any other field (``skeleton``, ``fps``, ...)
     is refused by name rather than silently dropped, so a client knows nothing changed.
 
-    ``performer`` and ``session`` are names, as on upload and in the take's representation:
-    a new name makes the performer or session, ``""`` or ``null`` unlinks the take."""
+    ``performer`` is an id or a name and ``session`` a name, as on upload: a new name makes
+    the performer or session, ``""`` or ``null`` unlinks the take."""
 
     performer = serializers.CharField(
-        required=False, allow_blank=True, allow_null=True, max_length=200
+        required=False, allow_blank=True, allow_null=True, max_length=200, help_text=PERFORMER_HELP
     )
     session = serializers.CharField(
         required=False, allow_blank=True, allow_null=True, max_length=200
@@ -148,12 +154,20 @@ class TakeUpdateSerializer(serializers.ModelSerializer):
 class TakeUploadSerializer(serializers.Serializer):
     file = serializers.FileField()
     name = serializers.CharField(required=False, allow_blank=True, max_length=255)
-    performer = serializers.CharField(required=False, allow_blank=True, max_length=200)
+    performer = serializers.CharField(
+        required=False, allow_blank=True, max_length=200, help_text=PERFORMER_HELP
+    )
     session = serializers.CharField(required=False, allow_blank=True, max_length=200)
     content = serializers.CharField(required=False, allow_blank=True, max_length=100)
     style = serializers.CharField(required=False, allow_blank=True, max_length=100)  # type: ignore[assignment]
     intensity = serializers.ChoiceField(choices=Take.Intensity.choices, required=False)
     labels = BoundedJSONField(required=False)
+    allow_duplicate = serializers.BooleanField(
+        required=False,
+        default=False,
+        help_text="store the file even when a take already holds the same bytes (else a 409 "
+        "duplicate_take naming that take)",
+    )
 
     def validate_labels(self, value: Any) -> dict[str, Any]:
         return labels_object(value)

@@ -34,6 +34,7 @@ from motionlab.spine.markersets import vertical_axis
 
 from . import frames, storage
 from .models import CaptureSession, MarkerData, Performer, Segment, Skeleton, Take
+from .selectors import find_performer
 
 log = logging.getLogger(__name__)
 
@@ -98,6 +99,8 @@ class TakeMeta:
             raise ServiceError.invalid_file(
                 f"intensity must be one of {allowed}, not {self.intensity!r}", field="intensity"
             )
+        # An id must name a performer now, before any file is parsed or written.
+        find_performer(self.performer)
 
 
 # ---------------------------------------------------------------------------- skeletons
@@ -274,10 +277,12 @@ def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
 # ---------------------------------------------------------------------------- creation
 
 
-def _performer(name: str | None) -> Performer | None:
-    if not name:
-        return None
-    performer, _ = Performer.objects.get_or_create(name=name.strip())
+def _performer(value: str | int | None) -> Performer | None:
+    """The performer ``value`` names (:func:`find_performer`); a new name makes one."""
+    performer = find_performer(value)
+    text = "" if value is None else str(value).strip()
+    if performer is None and text:
+        performer, _ = Performer.objects.get_or_create(name=text)
     return performer
 
 
@@ -289,8 +294,9 @@ def _session(name: str | None, performer: Performer | None) -> CaptureSession | 
 
 
 def link_take(take: Take, **names: str | None) -> None:
-    """Set a take's ``performer`` and/or ``session`` by name, as an upload names them (made if
-    new; a session belongs to the take's performer); an empty name unlinks. Not saved."""
+    """Set a take's ``performer`` (an id, or a name: :func:`find_performer`) and/or
+    ``session`` (a name), as an upload names them (a new name makes one; a session belongs to
+    the take's performer); an empty value unlinks. Not saved."""
     if "performer" in names:
         take.performer = _performer(names["performer"])
     if "session" in names:
@@ -465,9 +471,15 @@ def import_motion_bytes(
     meta: TakeMeta,
     sidecar_from: Path | None = None,
     created_by: Any = None,
+    allow_duplicate: bool = False,
 ) -> Take:
-    """Parse and store one BVH or C3D file. Raises ServiceError for a file that is not valid."""
+    """Parse and store one BVH or C3D file. Raises ServiceError for a file that is not valid,
+    and 409 ``duplicate_take`` for bytes already stored as a take (:func:`check_duplicate`)
+    unless ``allow_duplicate``."""
     meta.validate()
+    digest = hashlib.sha256(data).hexdigest()
+    if not allow_duplicate:
+        check_duplicate(digest, filename)
     kind, parsed = parse_motion_bytes(data, filename)
     if sidecar_from is not None and kind == "bvh":
         for key, value in _read_sidecar(sidecar_from).items():
@@ -477,7 +489,6 @@ def import_motion_bytes(
     # a longer file name is shortened, keeping its extension, rather than failing the import.
     original_filename = _fit_filename(Path(filename).name)
     meta.name = (meta.name or Path(original_filename).stem)[:_NAME_MAX]
-    digest = hashlib.sha256(data).hexdigest()
     if kind == "bvh":
         # BVH carries no unit; a body's size tells cm from m from mm (else the viewer says
         # "file units" and cannot scale the take beside a C3D capture in mm).
@@ -500,6 +511,32 @@ def import_motion_bytes(
     )
 
 
+class DuplicateTake(ServiceError):
+    """The bytes of an upload are those of a stored take (409, naming it)."""
+
+    status_code = 409
+    default_code = "duplicate_take"
+
+    def __init__(self, take: Take, filename: str) -> None:
+        self.take_id = take.pk
+        super().__init__(
+            f"{Path(filename).name}: the same bytes are already stored as take {take.pk} "
+            f"({take.name!r}); pass allow_duplicate=true to import them again",
+            fields={"file": [f"identical to take {take.pk}"], "take": [take.pk]},
+        )
+
+
+def check_duplicate(digest: str, filename: str) -> None:
+    """Raise :class:`DuplicateTake` when a take was imported from bytes of this sha256.
+
+    Takes stored before the hash was kept (and generated takes) have none and match nothing.
+    Two uploads of one file at the same instant may both pass: this is a check, not a
+    constraint, since ``allow_duplicate`` stores the same bytes twice on purpose."""
+    first = Take.objects.filter(file_sha256=digest).order_by("pk").first()
+    if first is not None:
+        raise DuplicateTake(first, filename)
+
+
 _NAME_MAX = Take._meta.get_field("name").max_length or 255
 _FILENAME_MAX = Take._meta.get_field("original_filename").max_length or 255
 
@@ -511,13 +548,16 @@ def _fit_filename(name: str) -> str:
     return name[: _FILENAME_MAX - len(suffix)] + suffix
 
 
-def import_motion_path(*, path: Path, meta: TakeMeta, created_by: Any = None) -> Take:
+def import_motion_path(
+    *, path: Path, meta: TakeMeta, created_by: Any = None, allow_duplicate: bool = False
+) -> Take:
     return import_motion_bytes(
         data=path.read_bytes(),
         filename=path.name,
         meta=meta,
         sidecar_from=path,
         created_by=created_by,
+        allow_duplicate=allow_duplicate,
     )
 
 
@@ -806,22 +846,37 @@ def import_folder(
     meta: TakeMeta,
     created_by: Any = None,
     progress: Any = None,
+    allow_duplicate: bool = False,
 ) -> dict[str, Any]:
-    """Import every motion file under ``root``; a bad file is reported and skipped.
+    """Import every motion file under ``root``; a bad file is reported and skipped, and so
+    is a file whose bytes a take already holds (``duplicates``: file and take id), unless
+    ``allow_duplicate``.
 
     Each file is its own transaction, so one failure never undoes the others.
     """
     files = motion_files(root)
     imported: list[int] = []
     failed: list[dict[str, str]] = []
+    duplicates: list[dict[str, Any]] = []
     for i, path in enumerate(files):
         if progress is not None:
             progress(i / max(len(files), 1), f"importing {path.name} ({i + 1}/{len(files)})")
         file_meta = TakeMeta(**{**meta.__dict__, "labels": dict(meta.labels)})
         try:
-            take = import_motion_path(path=path, meta=file_meta, created_by=created_by)
+            take = import_motion_path(
+                path=path, meta=file_meta, created_by=created_by, allow_duplicate=allow_duplicate
+            )
+        except DuplicateTake as exc:
+            duplicates.append({"file": str(path), "take": exc.take_id, "error": str(exc)})
+            continue
         except (ServiceError, OSError) as exc:
             failed.append({"file": str(path), "error": str(exc)})
             continue
         imported.append(take.pk)
-    return {"takes": imported, "imported": len(imported), "failed": failed, "files": len(files)}
+    return {
+        "takes": imported,
+        "imported": len(imported),
+        "failed": failed,
+        "duplicates": duplicates,
+        "files": len(files),
+    }

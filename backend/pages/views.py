@@ -11,7 +11,7 @@ from django.http import HttpRequest, HttpResponse
 from django.shortcuts import redirect, render
 
 from common import exception_handlers as errors
-from common.roles import ADMIN, RESEARCHER, can_read, has_role, role_names
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, can_read, has_role, role_names
 
 
 def _page(
@@ -55,8 +55,10 @@ job = _page("pages/job.html")
 job_new = _page("pages/job_new.html")
 annotate = _page("pages/annotate.html")
 surveys = _page("pages/surveys.html")
-survey_analysis = _page("pages/survey_analysis.html")
-survey = _page("pages/survey.html")
+# Each page is given to the roles whose API calls it makes (a viewer on the analysis page
+# met a 403 from /analysis/ under a page that looked broken): the others get the role page.
+survey_analysis = _page("pages/survey_analysis.html", roles=(RESEARCHER, ADMIN))
+survey = _page("pages/survey.html", roles=(LABAN_EXPERT, ADMIN))
 dashboard = _page("pages/dashboard.html", roles=(RESEARCHER, ADMIN))
 
 

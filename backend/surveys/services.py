@@ -515,9 +515,14 @@ def _sql(vendor: str) -> dict[str, str]:
     def col(model: Any, field: str) -> str:
         return q(model._meta.get_field(field).column)
 
-    question, response, serve, clip = (
-        q(m._meta.db_table) for m in (Question, Response, Serve, Clip)
+    question, response, serve, clip, campaign = (
+        q(m._meta.db_table) for m in (Question, Response, Serve, Clip, Campaign)
     )
+    # The answer path reads the campaign's state under a share lock (PostgreSQL) until its
+    # insert commits: close_campaign's FOR UPDATE waits for it, or it waits for the close and
+    # then reads "closed". Answers share the lock, so they never wait for one another. SQLite
+    # needs none: its IMMEDIATE transactions already run one writer at a time.
+    share = " FOR SHARE OF cp" if vendor == "postgresql" else ""
     return {
         # every question of the campaign, in id order, and whether this expert answered it
         "order": (
@@ -536,6 +541,20 @@ def _sql(vendor: str) -> dict[str, str]:
             f"LEFT JOIN {serve} s ON s.{col(Serve, 'question')} = qn.{col(Question, 'id')} "
             f"AND s.{col(Serve, 'expert')} = %s "
             f"WHERE qn.{col(Question, 'id')} = %s AND qn.{col(Question, 'campaign')} = %s"
+        ),
+        # the same, with the campaign's state read (and share-locked) in the same statement
+        "answer": (
+            f"SELECT qn.{col(Question, 'factor')}, qn.{col(Question, 'pole')}, "
+            f"g.{col(Clip, 'take')}, c.{col(Clip, 'take')}, s.{col(Serve, 'generated_on_left')}, "
+            f"cp.{col(Campaign, 'state')} "
+            f"FROM {question} qn "
+            f"INNER JOIN {campaign} cp "
+            f"ON cp.{col(Campaign, 'id')} = qn.{col(Question, 'campaign')} "
+            f"INNER JOIN {clip} g ON g.{col(Clip, 'id')} = qn.{col(Question, 'generated')} "
+            f"INNER JOIN {clip} c ON c.{col(Clip, 'id')} = qn.{col(Question, 'control')} "
+            f"LEFT JOIN {serve} s ON s.{col(Serve, 'question')} = qn.{col(Question, 'id')} "
+            f"AND s.{col(Serve, 'expert')} = %s "
+            f"WHERE qn.{col(Question, 'id')} = %s AND qn.{col(Question, 'campaign')} = %s{share}"
         ),
     }
 
@@ -634,28 +653,37 @@ def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[st
 def record_response(*, campaign: Campaign, expert: Any, data: dict[str, Any]) -> Response:
     """Store the expert's answer to a question served to them; exactly one per question.
 
-    One read (the question in this campaign with the side it was served on) and one insert;
-    the database's unique constraint refuses a second answer, also between concurrent posts.
+    One read (the question in this campaign with the side it was served on and the
+    campaign's state, share-locked) and one insert, in one transaction: an answer racing
+    :func:`close_campaign` is stored before the close (its ``created_at`` precedes
+    ``closed_at``) or refused with 409 ``campaign_closed``, never stored after it. The
+    database's unique constraint refuses a second answer, also between concurrent posts.
     """
-    _check_answerable(campaign)
+    _check_answerable(campaign)  # the state the request read: refuse early, no transaction
     # Beyond the id column's range no question can match (and SQLite refuses such a number).
-    in_range = 0 < data["question"] < 2**63
-    found = _fetch("question", [expert.pk, data["question"], campaign.pk]) if in_range else []
-    if not found:
+    if not 0 < data["question"] < 2**63:
         raise ServiceError("no such question in this campaign", fields={"question": ["unknown"]})
-    stored_side = found[0][4]
-    if stored_side is None:
-        raise ServiceError(
-            "this question was not served to you",
-            code="not_served",
-            fields={"question": ["not served to this expert"]},
-        )
-    choice = data["choice"]
-    chose_generated = None
-    if choice != Response.Choice.CANNOT_TELL:
-        chose_generated = (choice == Response.Choice.LEFT) == bool(stored_side)
     try:
-        with _single_statement():
+        with transaction.atomic():
+            found = _fetch("answer", [expert.pk, data["question"], campaign.pk])
+            if not found:
+                raise ServiceError(
+                    "no such question in this campaign", fields={"question": ["unknown"]}
+                )
+            *_, stored_side, state = found[0]
+            if state != campaign.state:  # closed (or reopened) since the request read it
+                campaign.state = state
+                _check_answerable(campaign)
+            if stored_side is None:
+                raise ServiceError(
+                    "this question was not served to you",
+                    code="not_served",
+                    fields={"question": ["not served to this expert"]},
+                )
+            choice = data["choice"]
+            chose_generated = None
+            if choice != Response.Choice.CANNOT_TELL:
+                chose_generated = (choice == Response.Choice.LEFT) == bool(stored_side)
             return Response.objects.create(
                 question_id=data["question"],
                 expert=expert,

@@ -35,7 +35,7 @@ def test_two_concurrent_uploads_of_one_file_make_two_intact_takes(synthetic_bvh)
         barrier.wait()
         r = client.post(
             "/api/takes/",
-            {"file": SimpleUploadedFile("same.bvh", synthetic_bvh)},
+            {"file": SimpleUploadedFile("same.bvh", synthetic_bvh), "allow_duplicate": "true"},
             format="multipart",
         )
         results.append(r.status_code)

@@ -20,7 +20,7 @@ def write_folder(tmp_path):
     (tmp_path / "a").mkdir()
     (tmp_path / "a" / "walk.bvh").write_text(good)
     (tmp_path / "a" / "walk.json").write_text(json.dumps({"content": "walk", "style": "proud"}))
-    (tmp_path / "b.BVH").write_text(good)
+    (tmp_path / "b.BVH").write_text(mio.write_bvh(synthetic.phrase("walk", seconds=1.2)))
     (tmp_path / "empty.bvh").write_bytes(b"")
     (tmp_path / "nomotion.bvh").write_text(good.split("MOTION")[0])
     (tmp_path / "broken.c3d").write_bytes(b"\x00" * 100)

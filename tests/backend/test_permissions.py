@@ -17,7 +17,14 @@ from .conftest import make_user
 
 pytestmark = pytest.mark.django_db
 
-PUBLIC = {"/api/auth/token/", "/api/schema/", "/api/docs/", "/healthz", "/readyz"}
+PUBLIC = {
+    "/api/auth/token/",
+    "/api/schema/",
+    "/api/docs/",
+    "/api/redoc/",
+    "/healthz",
+    "/readyz",
+}
 # Reads that only some roles may make (every other read is open to every role).
 RESTRICTED_READS = {
     "/api/surveys/1/next/": {"laban_expert", "admin"},

@@ -113,17 +113,23 @@ def test_survey_requests_cost_a_fixed_number_of_statements(
     campaign,  # noqa: F811
     django_assert_num_queries,
 ):
-    """In autocommit, as under gunicorn: no BEGIN/COMMIT around single inserts."""
+    """In autocommit, as under gunicorn: no BEGIN/COMMIT around single inserts. An answer
+    is the exception: its read of the campaign's state and its insert share a transaction,
+    so that it never lands after a close (test_close_races): two statements more, its
+    BEGIN (SQLite: BEGIN IMMEDIATE) and its COMMIT (or ROLLBACK)."""
+    transaction_statements = 2
     client, _ = token_client(make_user("laban_expert", "counted"))
     url = f"/api/surveys/{campaign.pk}"
     with django_assert_num_queries(5):  # auth, campaign, order, question, insert of the side
         first = client.get(f"{url}/next/").json()
     with django_assert_num_queries(4):  # shown before: its stored side, no insert
         assert client.get(f"{url}/next/").json() == first
-    with django_assert_num_queries(4):  # auth, campaign, question with side, insert
+    # auth, campaign, question with side and the campaign's state (share-locked), insert
+    with django_assert_num_queries(4 + transaction_statements):
         r = client.post(f"{url}/responses/", {"question": first["id"], "choice": "left"})
         assert r.status_code == 201
-    with django_assert_num_queries(4):  # the duplicate: refused by the unique constraint
+    # the duplicate: refused by the unique constraint, then rolled back
+    with django_assert_num_queries(4 + transaction_statements):
         assert_error_shape(
             client.post(f"{url}/responses/", {"question": first["id"], "choice": "left"}), 409
         )

@@ -92,7 +92,7 @@ def test_it_creates_a_take_from_an_uploaded_bvh(researcher, synthetic_bvh):
 
 def test_identical_hierarchies_share_one_skeleton(researcher, synthetic_bvh):
     upload(researcher, synthetic_bvh, "a.bvh")
-    upload(researcher, synthetic_bvh, "b.bvh")
+    upload(researcher, synthetic_bvh, "b.bvh", allow_duplicate="true")
     assert Take.objects.count() == 2
     assert Skeleton.objects.count() == 1
 
@@ -163,6 +163,7 @@ def test_the_take_list_is_paginated_and_filtered(researcher, synthetic_bvh):
             intensity=intensity,
             content="walk",
             performer=f"P{i}",
+            allow_duplicate="true",
         )
     page = researcher.get("/api/takes/", {"page_size": 2}).json()
     assert set(page) == {"count", "next", "previous", "results"}
@@ -283,10 +284,37 @@ def test_export_names_the_file_after_the_take_also_when_the_name_is_not_ascii(
     assert response["Content-Disposition"] == 'attachment; filename="walking_136_743.bvh"'
 
 
+BIDI = "\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069\u200e\u200f\u061c"
+
+
+@pytest.mark.parametrize("control", list(BIDI))
+def test_download_names_drop_bidirectional_controls(researcher, synthetic_bvh, control):
+    """A take named "report\u202egpj.bvh" would show in a file dialog as "reportbvh.jpg"; no
+    bidi control reaches ``filename`` or ``filename*`` (percent-encoded or not)."""
+    from urllib.parse import unquote
+
+    take_id = upload(researcher, synthetic_bvh).json()["id"]
+    Take.objects.filter(pk=take_id).update(name=f"walk α{control}gpj.exe")
+    for fmt in ("bvh", "csv"):
+        header = researcher.get(f"/api/takes/{take_id}/export/", {"format": fmt})[
+            "Content-Disposition"
+        ]
+        assert not set(unquote(header)) & set(BIDI), header
+        assert header == (
+            f'attachment; filename="walk_alphagpj.exe.{fmt}"; '
+            f"filename*=utf-8''walk%20%CE%B1gpj.exe.{fmt}"
+        )
+    # A name that is a control and an extension only still downloads under a name.
+    Take.objects.filter(pk=take_id).update(name=f"{control}.bvh")
+    header = researcher.get(f"/api/takes/{take_id}/export/")["Content-Disposition"]
+    assert header == f'attachment; filename="take-{take_id}.bvh"'
+
+
 def test_takes_filter_by_the_take_they_were_made_from(researcher, synthetic_bvh):
     """The spine page of a rigid take finds its deformable versions through this filter."""
     rigid = Take.objects.get(pk=upload(researcher, synthetic_bvh).json()["id"])
-    other = Take.objects.get(pk=upload(researcher, synthetic_bvh, name="b.bvh").json()["id"])
+    again = upload(researcher, synthetic_bvh, name="b.bvh", allow_duplicate="true")
+    other = Take.objects.get(pk=again.json()["id"])
     made = services.create_take_from_motion(
         motion=services.load_motion(rigid),
         meta=services.TakeMeta(name="rigid (deformable spine)"),

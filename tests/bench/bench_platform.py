@@ -50,7 +50,7 @@ def main() -> None:
         data = real.read_bytes()
         t = best_of(
             lambda: services.import_motion_bytes(
-                data=data, filename=real.name, meta=services.TakeMeta()
+                data=data, filename=real.name, meta=services.TakeMeta(), allow_duplicate=True
             ),
             5,
         )
@@ -68,7 +68,10 @@ def main() -> None:
 
     def import_big() -> None:
         holder["take"] = services.import_motion_bytes(
-            data=data, filename=big.name, meta=services.TakeMeta(name="synthetic 100k")
+            data=data,
+            filename=big.name,
+            meta=services.TakeMeta(name="synthetic 100k"),
+            allow_duplicate=True,  # best of two imports of one file
         )
 
     t = best_of(import_big, 2)

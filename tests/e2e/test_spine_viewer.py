@@ -9,6 +9,10 @@ exaggerated take" queues a ``spine_exaggerate`` job.
 
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import pytest
 from django.urls import Resolver404, resolve
 
@@ -18,7 +22,13 @@ from .test_viewer import CANVAS_PROBE
 
 pytestmark = [pytest.mark.e2e, pytest.mark.django_db(transaction=True)]
 
-SCREENSHOT = REPO_ROOT / "docs" / "spine.png"
+# The README's picture is refreshed only when asked (EMS_UPDATE_SCREENSHOTS=1): a test run
+# leaves the work tree as it found it.
+SCREENSHOT = (
+    REPO_ROOT / "docs" / "spine.png"
+    if os.environ.get("EMS_UPDATE_SCREENSHOTS") == "1"
+    else Path(tempfile.gettempdir()) / "ems-spine.png"
+)
 
 
 def _spine_endpoint_exists() -> bool:

@@ -50,9 +50,11 @@ def test_a_researcher_closes_the_campaign_from_its_analysis_page(
     low, high = make_take("punch low", 0.5, 3), make_take("punch high", 1.5, 4)
     campaign = ready_campaign(owner, low, high)
     _, expert_page, _ = login(browser, live_server, django_user_model, "close-exp", "laban_expert")
-    expert_page.goto(f"{live_server.url}/surveys/{campaign.pk}/")
-    expert_page.wait_for_selector("#analysis-error:not([hidden])", timeout=30_000)
-    assert expert_page.locator("#close-campaign").is_hidden()
+    # The analysis page is the researchers' (its API is): an expert gets the role page.
+    shown = expert_page.goto(f"{live_server.url}/surveys/{campaign.pk}/")
+    assert shown is not None and shown.status == 403
+    assert "This page is for researchers or admins" in expert_page.inner_text("main")
+    assert expert_page.locator("#close-campaign").count() == 0
 
     _, page, errors = login(browser, live_server, django_user_model, "close-res", "researcher")
     page.goto(f"{live_server.url}/surveys/{campaign.pk}/")

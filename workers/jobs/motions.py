@@ -32,6 +32,7 @@ def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
                 filename=params.get("filename") or PurePosixPath(staged).name,
                 meta=motion_services.TakeMeta(**meta_fields),
                 created_by=job.created_by,
+                allow_duplicate=bool(params.get("allow_duplicate")),
             )
         finally:
             storage.delete(staged)
@@ -42,6 +43,7 @@ def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
         meta=motion_services.TakeMeta(**meta_fields),
         created_by=job.created_by,
         progress=ctx.progress,
+        allow_duplicate=bool(params.get("allow_duplicate")),
     )
     return report
 

@@ -31,6 +31,11 @@ class ImportParams(serializers.Serializer):
     path = serializers.CharField(required=False, help_text="File or folder under an import root")
     filename = serializers.CharField(required=False, max_length=255)
     meta = serializers.DictField(required=False)
+    allow_duplicate = serializers.BooleanField(
+        default=False,
+        help_text="import files whose bytes a take already holds (else a staged upload fails "
+        "with duplicate_take and a folder import lists them under duplicates)",
+    )
 
     def validate_upload(self, value: str) -> str:
         # Only the upload endpoint stages files and names them; a client naming any media file

@@ -2,7 +2,9 @@
 
 Imports every BVH and C3D file under DIR (recursively) with a progress bar, skips the files
 that cannot be read and ends with a summary of what failed and why. Exit status 1 when any file
-failed, so scripts notice.
+failed, so scripts notice. A file whose bytes a take already holds is skipped and listed with
+that take's id (``duplicate_take``; not a failure, so a folder imports again safely), unless
+``--allow-duplicate``. ``--performer`` is an id (which must exist) or a name (made if new).
 """
 
 from __future__ import annotations
@@ -23,13 +25,20 @@ class Command(BaseCommand):
 
     def add_arguments(self, parser: Any) -> None:
         parser.add_argument("folder", help="folder (or single file) to import")
-        parser.add_argument("--performer", help="performer name for every imported take")
+        parser.add_argument(
+            "--performer", help="performer id or name for every imported take (a name is made)"
+        )
         parser.add_argument("--session", help="capture session name for every imported take")
         parser.add_argument(
             "--intensity", choices=Take.Intensity.values, default=Take.Intensity.NEUTRAL
         )
         parser.add_argument(
             "--label", action="append", default=[], metavar="K=V", help="free label, repeatable"
+        )
+        parser.add_argument(
+            "--allow-duplicate",
+            action="store_true",
+            help="import files whose bytes a take already holds (else they are skipped)",
         )
         parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -46,7 +55,12 @@ class Command(BaseCommand):
         files = services.motion_files(root)
         if not files:
             raise CommandError(f"no .bvh or .c3d files under {root}")
+        try:
+            services.find_performer(opts.get("performer"))
+        except ServiceError as exc:
+            raise CommandError(str(exc)) from exc
         failed: list[tuple[Path, str]] = []
+        duplicates: list[tuple[Path, services.DuplicateTake]] = []
         imported = 0
         bar = tqdm(files, unit="file", disable=opts["no_progress"], file=self.stderr)
         for path in bar:
@@ -58,13 +72,25 @@ class Command(BaseCommand):
                 labels=dict(labels),
             )
             try:
-                services.import_motion_path(path=path, meta=meta)
+                services.import_motion_path(
+                    path=path, meta=meta, allow_duplicate=opts["allow_duplicate"]
+                )
+            except services.DuplicateTake as exc:
+                duplicates.append((path, exc))
+                continue
             except (ServiceError, OSError) as exc:
                 failed.append((path, str(exc)))
                 continue
             imported += 1
         bar.close()
         self.stdout.write(f"Imported {imported} of {len(files)} file(s) from {root}.")
+        if duplicates:
+            self.stdout.write(
+                f"Skipped {len(duplicates)} duplicate(s) (duplicate_take; --allow-duplicate "
+                "imports them):"
+            )
+            for path, dup in duplicates:
+                self.stdout.write(f"  {path}: same bytes as take {dup.take_id}")
         if failed:
             self.stdout.write(self.style.WARNING(f"{len(failed)} file(s) failed:"))
             for path, reason in failed:
