@@ -10,8 +10,7 @@ from numpy.testing import assert_allclose
 
 from motionlab import contact, synthetic
 from motionlab.kinematics import forward_kinematics
-from motionlab.laban.effort import DescriptorPrior, edit_effort, prepare
-from motionlab.laban.effort._warp import resample
+from motionlab.laban.effort import DescriptorPrior, edit_effort, prepare, synthetic_effort_takes
 
 
 @pytest.fixture(scope="module")
@@ -50,18 +49,35 @@ def test_a_sudden_knob_reads_more_sudden_keeps_bones_and_rotations_continuous(pr
 
 
 def test_contact_mode_keeps_planted_feet_on_the_take_s_footprints(prior):
-    m = synthetic.phrase("walk", seed=7)
-    out, _ = edit_effort(m, prior, weight=1.0, feet="contact")
+    """On the frames the source plants (mapped through the edit's time warp), each edited
+    ankle stays within 1 cm of the source's ankle there, for edits with and without a warp."""
+    m = synthetic.phrase("reach", seed=7)  # standing: both feet planted (the walk glides)
     legs = contact.find_legs(m.skeleton)
-    frames = np.linspace(0, m.n_frames - 1, out.n_frames) if out.n_frames != m.n_frames else None
-    ref = m if frames is None else resample(m, frames)
-    planted = contact.detect_contacts(ref, legs)
-    a = forward_kinematics(ref.skeleton.parents, ref.rotations, ref.translations)[0]
-    b = forward_kinematics(out.skeleton.parents, out.rotations, out.translations)[0]
-    if frames is None:
+    src = forward_kinematics(m.skeleton.parents, m.rotations, m.translations)[0]
+    planted = contact.detect_contacts(m, legs, positions=src)
+    assert planted.any(axis=0).all()
+    editor = prepare(m, prior, feet="contact")
+    for params in ({"amp_legs": 1.0}, {"amp_legs": -1.0, "tempo": 0.4, "contrast": 0.2}):
+        out = editor.apply_physical(params)
+        frames = editor.clock(params)
+        frames = np.arange(m.n_frames, dtype=float) if frames is None else frames
+        assert frames.shape == (out.n_frames,)
+        near = np.clip(np.rint(frames).astype(int), 0, m.n_frames - 1)
+        b = forward_kinematics(out.skeleton.parents, out.rotations, out.translations)[0]
         for k, g in enumerate(legs):
-            gap = np.linalg.norm(a[:, g.ankle] - b[:, g.ankle], axis=-1)[planted[:, k]]
-            assert gap.max() <= 1.0  # cm
+            foot = np.stack([np.interp(frames, np.arange(m.n_frames), src[:, g.ankle, c])
+                             for c in range(3)], axis=-1)  # fmt: skip
+            on = planted[near, k]
+            gap = np.linalg.norm(b[on, g.ankle] - foot[on], axis=-1)
+            assert gap.max() <= 1.0, (params, g.side, gap.max())  # cm
+    # Without the lock the same leg edit does move the planted feet (the test can fail).
+    free = prepare(m, prior, feet="free").apply_physical({"amp_legs": 1.0})
+    c = forward_kinematics(free.skeleton.parents, free.rotations, free.translations)[0]
+    g = legs[0]
+    assert (
+        np.linalg.norm(c[planted[:, 0], g.ankle] - src[planted[:, 0], g.ankle], axis=-1).max()
+        > 1e-3
+    )
 
 
 def test_a_region_edit_leaves_the_other_joints_alone(prior):
@@ -94,3 +110,51 @@ def test_the_preview_of_a_1000_frame_take_takes_well_under_150_ms(prior):
         assert result.positions.shape[1:] == (m.n_joints, 3)
     print("preview median ms", 1000 * float(np.median(times)))
     assert np.median(times) < 0.150
+
+
+@pytest.fixture(scope="module")
+def synthetic_editor():
+    motions, _, _, _ = synthetic_effort_takes(8, seconds=3.0, seed=3)
+    model = DescriptorPrior().fit(motions)
+    return motions[0], model, prepare(motions[0], model)
+
+
+def test_the_solve_moves_a_turned_factor_on_a_synthetic_take_and_holds_the_others(
+    synthetic_editor,
+):
+    """The first Levenberg-Marquardt step used to be huge and every trial was rejected: the
+    solve returned the take unchanged (parameters all 0)."""
+    _, _, editor = synthetic_editor
+    for factor in ("space", "weight"):
+        _, report = editor.solve({factor: 1.0})
+        p = report["predicted"]
+        unit = report["knob_unit"]
+        moved = {f: (p["after"][f] - p["before"][f]) / unit[f] for f in p["after"]}
+        # In knob units (1 asked). Measured 0.22 (space) and 0.29 (weight): on the jittery
+        # synthetic humanoid every edit that moves a factor also moves Time and Flow, which
+        # the solve holds, so it undershoots; it used to return the take unchanged.
+        assert moved[factor] >= 0.15, moved
+        assert all(abs(moved[f]) <= moved[factor] / 3 for f in moved if f != factor), moved
+        assert any(abs(v) > 1e-3 for v in report["edit"]["parameters"].values())
+
+
+def test_the_solve_is_deterministic(synthetic_editor):
+    motion, model, editor = synthetic_editor
+    a, ra = editor.solve({"space": 0.5, "flow": -1.0})
+    b, rb = prepare(motion, model).solve({"space": 0.5, "flow": -1.0})
+    assert ra["edit"]["parameters"] == rb["edit"]["parameters"]
+    assert ra["predicted"] == rb["predicted"]
+    assert np.array_equal(a.rotations, b.rotations)
+
+
+def test_the_time_warp_keeps_the_take_s_last_frame(prior):
+    """A faster clock used to drop the source's last frame as soon as the rate rose above 1:
+    a step in every take-level descriptor for an edit of 1e-7."""
+    m = synthetic.phrase("punch", seed=4)
+    editor = prepare(m, prior, feet="free")
+    for tempo in (1e-7, 0.3, -0.3):
+        frames = editor.clock({"tempo": tempo})
+        assert frames[0] == 0.0 and frames[-1] == m.n_frames - 1
+    tiny = editor.apply_physical({"tempo": 1e-7}, feet=False)
+    assert tiny.n_frames == m.n_frames
+    assert_allclose(editor.factor_values(tiny), editor.before, atol=1e-4)

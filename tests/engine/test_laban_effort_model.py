@@ -105,7 +105,7 @@ def punches():
 
 
 def test_grouped_cv_on_synthetic_takes_with_known_effort_ranks_weight_time_flow(punches):
-    """Measured: Spearman space 0.67, weight 0.95, time 0.97, flow 0.97 (40 takes, 5 folds)."""
+    """Measured: Spearman space 0.52, weight 0.96, time 0.97, flow 0.96 (40 takes, 5 folds)."""
     motions, targets, ids, _ = punches
     result = train_effort_model(motions, targets, ids)
     print({f: round(result.cv[f]["spearman"], 3) for f in FACTORS})
@@ -118,12 +118,25 @@ def test_grouped_cv_on_synthetic_takes_with_known_effort_ranks_weight_time_flow(
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured Space CV Spearman ~0.67: the wrist-path edit "
-    "barely changes windowed directness of the jittery synthetic phrases",
+    reason="measured Space CV Spearman 0.52 on 40 punches (weight 0.96, time 0.97, flow 0.96): "
+    "the prior's space_path (directness over 0.5 s windows) follows the take's tempo "
+    "(Spearman -0.99 with the known Time) and the turning points of each movement, not the "
+    "straightness within a movement that the Space rule sets",
 )
 def test_grouped_cv_ranks_space_on_synthetic_takes(punches):
     motions, targets, ids, _ = punches
     assert cross_validate_effort(motions, targets, ids)["cv"]["space"]["spearman"] >= 0.9
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured on 40 mixed takes (reach, punch, wave): space 0.11, weight 0.90, "
+    "time 0.85, flow 0.84",
+)
+def test_grouped_cv_ranks_every_factor_on_mixed_synthetic_phrases():
+    motions, targets, ids, _ = synthetic_effort_takes(40, seed=0)
+    cv = cross_validate_effort(motions, targets, ids)["cv"]
+    assert all(cv[f]["spearman"] >= 0.9 for f in FACTORS), cv
 
 
 def test_training_refuses_too_little_or_constant_annotation(punches):

@@ -133,7 +133,7 @@ class Command(BaseCommand):
 
     #: The demo's Effort takes: SYNTHETIC phrases whose Space, Weight, Time and Flow the
     #: generator sets (``motionlab.laban.effort.synthetic_effort_takes``).
-    EFFORT_TAKES = 9
+    EFFORT_TAKES = 12
 
     def _effort(self) -> None:
         """SYNTHETIC Effort takes, annotated by a documented rule, and the jobs that make an

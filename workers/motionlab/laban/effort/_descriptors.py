@@ -224,20 +224,23 @@ def _check_window(window: float) -> float:
 
 
 def body_points(
-    motion: Motion, bmap: BodyMap | None = None, world: FloatArray | None = None
+    motion: Motion,
+    bmap: BodyMap | None = None,
+    world: FloatArray | None = None,
+    world_rotations: FloatArray | None = None,
 ) -> FloatArray:
     """World positions ``(T, 22, 3)`` of :data:`~._regions.POINTS`, in body heights.
 
-    ``world`` are the take's joint positions (T, J, 3) if already computed (End Sites are added
-    here from the rotations).
+    ``world`` are the take's joint positions (T, J, 3) if already computed, ``world_rotations``
+    (T, J, 4) its world rotations (End Sites are added from them; from forward kinematics when
+    they are not given).
     """
     m = _check_motion(motion)
     bm = body_map(m.skeleton) if bmap is None else bmap
     sk = m.skeleton
+    wrot: FloatArray | None = world_rotations
     if world is None:
         world, wrot = forward_kinematics(sk.parents, m.rotations, m.translations)
-    else:
-        wrot = None
     src = bm.point_source
     J = sk.n_joints
     out = np.empty((m.n_frames, len(POINTS), 3))

@@ -7,8 +7,8 @@ while every factor whose knob is 0 holds still.
 The edit space (its parameters, :data:`PARAMETERS`)
     * ``amp_arms``, ``amp_legs``, ``amp_trunk`` - amplitude about the mean posture: a common log
       gain on every log-map band (7.3 pyramid, :func:`motionlab.laban.style.band_decompose`) of
-      each group's joints; the rig's root joints keep their slow band, so the body keeps its
-      heading and path.
+      each group's joints; the rig's root joints are not scaled (their slow band is the body's
+      heading and path, and any band of the pelvis swings both legs off their footprints).
     * ``tilt`` - the high bands: log gain ``tilt`` on ``L0`` and ``tilt / 2`` on ``L1``, every
       joint (jerk and detail, with little change of amplitude).
     * ``tempo``, ``contrast`` - a smooth time warp (:mod:`._warp`): an even speed-up and a
@@ -20,23 +20,37 @@ The edit space (its parameters, :data:`PARAMETERS`)
     changes local rotations and the root translation only (the time warp resamples it); bone
     offsets are never touched, so bone lengths are exact. Rotations are made continuous frame
     to frame (no hemisphere flips). With ``feet="contact"`` the feet the take plants are put back
-    on its own footprints after the edit (:func:`motionlab.contact.plant_like`, the reference
-    resampled on the edit's clock).
+    on its own footprints after the edit, last (:mod:`._feet`, the algorithm of
+    :func:`motionlab.contact.lock_feet`): the frames the source plants (gaps under
+    :data:`LOCK_GAP_SECONDS` closed) mapped through the time warp to the output frame nearest
+    each, and the source's ankle positions resampled on the edit's clock.
 
     With a ``region`` other than the whole body only that region's joints are edited (amplitude,
     high bands and, for an arm, its path); a time warp cannot be local, so it is not used.
 
 The solve
-    Regularised, iterated least squares (Levenberg-Marquardt): residuals ``(F(θ) - target) /
-    reference_sd`` of all four factors plus ``λ |θ|²`` on the scaled parameters; the Jacobian is
-    by finite differences at ``θ = 0`` (cached by :func:`prepare`), updated by Broyden's rank-one
-    rule after each accepted step and recomputed when a step fails. It stops when every factor
-    is within :data:`TOLERANCE` reference SDs of its target.
+    Regularised, iterated least squares (Levenberg-Marquardt, :meth:`EffortEditor.solve`):
+    residuals ``w_f (F_f(θ) - target_f) / reference_sd_f`` of all four factors, a held factor
+    (knob 0) weighing :data:`HOLD_WEIGHT` times a turned one, plus ``λ |θ|²`` on the scaled
+    parameters (:data:`REGULARISATION`: of the many edits that reach the targets, the
+    smallest). Steps are damped by Marquardt's ``μ diag(JᵀJ)`` (floored, so that a parameter
+    the factors barely feel cannot take a huge step on finite-difference noise), capped at
+    :data:`MAX_STEP` scaled units, and taken only when the cost falls by a positive fraction
+    of what the linear model promised (gain ratio; Nielsen's update of ``μ``). The first step
+    takes each column of the Jacobian from the side of zero it steps to (forward and backward
+    differences at ``θ = 0``, cached by :func:`prepare`); later ones use Broyden's rank-one
+    update, recomputed by finite differences when a step gains poorly or fails
+    (:data:`MAX_JACOBIANS`). It stops when every factor is within :data:`TOLERANCE` reference
+    SDs of its target, or after ``max_iterations`` evaluated steps. Nothing depends on the
+    order of earlier calls: the same take, model and knobs give the same edit, bit for bit.
 
 The fast preview
     :meth:`EffortEditor.preview` solves the linearised problem at ``θ = 0`` with the cached
     Jacobian (one 4 x P solve), applies it and returns the motion and its world positions; no
-    descriptor is evaluated.
+    descriptor is evaluated. What does not depend on the knobs is computed once by
+    :func:`prepare` (bands, speed profile, the source's footprints, the legs' rest length);
+    an edit runs one forward-kinematics pass over the joints the arm IK and the foot lock read
+    and one over the whole rig, whose positions the preview returns.
 """
 
 from __future__ import annotations
@@ -54,7 +68,8 @@ from motionlab.kinematics import Motion, forward_kinematics
 from motionlab.laban.interpolation import check_feet
 from motionlab.laban.style import band_decompose
 
-from ._descriptors import SPACE_WINDOW, EffortDescriptors, effort_descriptors
+from ._descriptors import EffortDescriptors, body_points, effort_descriptors, segment_centres
+from ._feet import FootLock
 from ._ik import arm_ik, chord_offset
 from ._model import DescriptorPrior, EffortRegressor
 from ._regions import FACTORS, BodyMap, body_map, check_region
@@ -82,8 +97,26 @@ KNOB_RANGE = (-2.0, 2.0)
 GAIN_MIN, GAIN_MAX = 1.0 / 3.0, 3.0
 #: A solve has converged when every factor is this many reference SDs from its target.
 TOLERANCE = 0.05
-#: Tikhonov weight on the scaled edit parameters.
-REGULARISATION = 1e-3
+#: Tikhonov weight on the scaled edit parameters: of the many edits that move the factors as
+#: asked (seven parameters, four factors), the solve prefers the smallest.
+REGULARISATION = 1e-2
+#: Weight of a held factor's residual relative to a turned one's: undershooting a turned
+#: factor is better than moving another.
+HOLD_WEIGHT = 4.0
+#: Levenberg-Marquardt iterations (one evaluation of an edit each) a solve may take.
+MAX_ITERATIONS = 12
+#: Finite-difference Jacobians (one evaluation per parameter) a solve may recompute.
+MAX_JACOBIANS = 1
+#: Initial Marquardt damping (relative to diag(JᵀJ)).
+MU_START = 0.1
+#: Gaps shorter than this between two planted runs of a foot are locked too (seconds).
+LOCK_GAP_SECONDS = 0.3
+#: Floor of Marquardt's diagonal scaling, relative to its largest entry.
+DAMPING_FLOOR = 0.02
+#: Largest step of one parameter in one iteration, in its scaled unit.
+MAX_STEP = 2.5
+#: A step is taken when it gains at least this fraction of the promised cost decrease.
+ACCEPT_GAIN = 1e-3
 _LN3 = float(np.log(3.0))
 _LN2 = float(np.log(2.0))
 #: ``name -> (unit, lower, upper)`` in physical units; the solver works in units of ``unit``.
@@ -140,26 +173,29 @@ class PreviewResult:
 
 @dataclass(frozen=True, eq=False)
 class _Footprints:
+    """Where the source take plants its feet, on one output clock."""
+
     planted: NDArray[np.bool_]
     goals: FloatArray
-    floor: float
-    toe_floor: float | None
-    blend: int
 
 
 @dataclass(eq=False)
 class _Applied:
     motion: Motion
+    positions: FloatArray
+    world_rotations: FloatArray
     gains: dict[str, list[float]]
     rate_range: tuple[float, float]
+    frames: FloatArray | None
     feet: dict[str, float | int] = field(default_factory=dict)
 
 
 class EffortEditor:
     """A take prepared for Effort editing with one model (:func:`prepare` builds it).
 
-    Holds the band decomposition, the speed profile of the time warp, the planted feet, the
-    model's reading of the unedited take and the Jacobian at ``θ = 0``.
+    Holds the band decomposition, the speed profile of the time warp, where the take plants
+    its feet, the model's reading of the unedited take and the Jacobian at ``θ = 0``:
+    everything that does not depend on the knobs.
     """
 
     def __init__(
@@ -216,7 +252,6 @@ class EffortEditor:
         mb = band_decompose(motion)
         self._bands = np.stack(mb.pyramid.bands)  # (n + 1, T, J, 3)
         self._mean = mb.pyramid.mean
-        self._v0 = self._bands.sum(axis=0)
         n = self._bands.shape[0] - 1
         self._tilt_profile = np.zeros(n + 1)
         self._tilt_profile[: min(2, n)] = [1.0, 0.5][: min(2, n)]
@@ -228,21 +263,47 @@ class EffortEditor:
                 idx = self.bmap.joint_index
                 arms.append((idx[f"{side}_HUMERUS"], idx[f"{side}_RADIUS"], idx[f"{side}_HAND"]))
         self._arms = arms
-        self._half = max(round(SPACE_WINDOW / motion.frame_time / 2), 1)
         self._pelvis = self.bmap.joint_index["PELVIS"]
-        pos0 = forward_kinematics(sk.parents, motion.rotations, motion.translations)[0]
-        from ._descriptors import body_points, segment_centres
-
-        x, mass = segment_centres(body_points(motion, self.bmap, pos0), "whole_body")
+        pos0, wrot0 = forward_kinematics(sk.parents, motion.rotations, motion.translations)
+        x, mass = segment_centres(body_points(motion, self.bmap, pos0, wrot0), "whole_body")
         v = np.gradient(x - x[:, :1], motion.frame_time, axis=0)
         self._z = speed_profile(np.einsum("s,tsk,tsk->t", mass, v, v), motion.frame_time)
+        # The source's footprints (computed once): where it plants each foot and its ankles
+        # there; an edit's clock maps them through its time warp (:meth:`_footprints`).
         self.legs = contact.find_legs(sk) if feet == "contact" else []
-        self._ref_cache: dict[tuple[float, float], _Footprints] = {}
+        self._lock = FootLock(sk, self.legs)
+        self._planted = _close_gaps(
+            contact.detect_contacts(motion, self.legs, positions=pos0),
+            contact.frames_for(LOCK_GAP_SECONDS, motion.frame_time),
+        )
+        self._ankles = pos0[:, [g.ankle for g in self.legs]]
+        self._floor = float(self._ankles[..., 1].min()) if self.legs else 0.0
+        self._toe_floor = contact.toe_floor([(pos0, wrot0)], self.legs) if self.legs else None
+        self._blend = contact.frames_for(contact.BLEND_SECONDS, motion.frame_time)
+        self._fp_cache: dict[bytes, _Footprints] = {}
+        # The joints the arm IK and the foot lock read (the chains, the pelvis, and every
+        # ancestor of them): one forward-kinematics pass over these alone serves both (on a
+        # 100-joint rig, fingers and face are most of the joints).
+        needed = {self._pelvis, *(j for chain in arms for j in chain)}
+        needed |= {j for g in self.legs for j in (g.hip, g.knee, g.ankle)}
+        closure: set[int] = set()
+        for j in needed:
+            while j >= 0 and j not in closure:
+                closure.add(j)
+                j = int(sk.parents[j])
+        self._sub = np.array(sorted(closure), dtype=np.intp)
+        remap = {int(j): k for k, j in enumerate(self._sub)}
+        self._sub_parents = np.array(
+            [remap.get(int(sk.parents[j]), -1) for j in self._sub], dtype=np.int64
+        )
+        self._last: tuple[bytes, bool, _Applied] | None = None
         if model is None:  # an edit space only (synthetic_effort_takes uses it so)
             return
         self.sd = np.asarray(model.reference_sd_, dtype=np.float64)
-        self.before = self.factor_values(motion)
-        self.jacobian0 = self.jacobian(np.zeros(len(self.names)), self.before)
+        self._before_desc = self.descriptors(motion, pos0, wrot0)
+        self.before = model.factor_values(self._before_desc)
+        self._one_sided = self._one_sided_jacobians()
+        self.jacobian0 = 0.5 * (self._one_sided[0] + self._one_sided[1])
 
     # ----------------------------------------------------------------------- the edit
 
@@ -257,83 +318,111 @@ class EffortEditor:
         amps = np.array([p[self.names[i]] for i in self._amp_index])
         edited = self._group_of >= 0
         G[:, edited] = amps[self._group_of[edited]][None, :]
-        G[-1, self._is_root] = 0.0  # roots keep their slow band: heading and path
         G[:, edited] += p["tilt"] * self._tilt_profile[:, None]
+        # Roots are not scaled at all: their slow band is the body's heading and path, and
+        # any band of the pelvis swings both legs, so planted feet leave their footprints
+        # and locking them back (bending straight knees, lowering the body) adds bursts of
+        # acceleration in either direction of the edit.
+        G[:, self._is_root] = 0.0
         return np.clip(G, np.log(GAIN_MIN), np.log(GAIN_MAX))
 
-    def _reference(self, tempo: float, contrast: float, frames: FloatArray | None) -> _Footprints:
-        """The unedited take on the edit's clock, and where it plants its feet (cached)."""
-        key = (round(tempo, 12), round(contrast, 12))
-        ref = self._ref_cache.get(key)
-        if ref is None:
-            m = self.motion if frames is None else self._warped(self._v0, frames)
-            sk = m.skeleton
-            world = forward_kinematics(sk.parents, m.rotations, m.translations)
-            legs = self.legs
-            planted = contact.detect_contacts(m, legs, positions=world[0])
-            goals = world[0][:, [g.ankle for g in legs]]
-            ref = _Footprints(
-                planted=planted,
-                goals=goals,
-                floor=float(goals[..., 1].min()),
-                toe_floor=contact.toe_floor([world], legs),
-                blend=contact.frames_for(contact.BLEND_SECONDS, m.frame_time),
-            )
-            if len(self._ref_cache) > 64:
-                self._ref_cache.clear()
-            self._ref_cache[key] = ref
-        return ref
+    def clock(self, parameters: Mapping[str, float]) -> FloatArray | None:
+        """The source frame (fractional) of every output frame of the edit with physical
+        ``parameters``, or ``None`` when the edit keeps the take's clock."""
+        tempo, contrast = (
+            float(parameters.get("tempo", 0.0)),
+            float(parameters.get("contrast", 0.0)),
+        )
+        if abs(tempo) <= 1e-12 and abs(contrast) <= 1e-12:
+            return None
+        return sample_times(rate_profile(self._z, tempo, contrast), self.motion.frame_time)
 
-    def _warped(self, v: FloatArray, frames: FloatArray) -> Motion:
-        """The take whose log-map signals (T, J, 3) about the joint means are ``v``, on the
-        clock ``frames`` (cubic spline, :mod:`._warp`); travelling translations likewise."""
-        m = self.motion
-        vw = spline_resample(v, frames)
-        q = rot.normalize(rot.multiply(self._mean[None], rot.exp(vw)))
-        t = np.broadcast_to(m.translations[0], (frames.shape[0], *m.translations.shape[1:])).copy()
-        if self._varying.any():
-            t[:, self._varying] = spline_resample(m.translations[:, self._varying], frames)
-        return Motion(m.skeleton, m.frame_time, q, t)
+    def _footprints(self, frames: FloatArray | None) -> _Footprints:
+        """The source's planted feet and ankle positions on the output clock ``frames``: a
+        source frame's plant holds at the output frame nearest to it (cached per clock)."""
+        if frames is None:
+            return _Footprints(self._planted, self._ankles)
+        key = frames.tobytes()
+        fp = self._fp_cache.get(key)
+        if fp is None:
+            T = self.motion.n_frames
+            nearest = np.clip(np.rint(frames).astype(np.intp), 0, T - 1)
+            fp = _Footprints(self._planted[nearest], spline_resample(self._ankles, frames))
+            if len(self._fp_cache) >= 32:
+                self._fp_cache.clear()
+            self._fp_cache[key] = fp
+        return fp
 
     def apply(self, theta: FloatArray, *, feet: bool = True) -> _Applied:
-        """The edited take for scaled parameters ``theta`` (and what the edit did)."""
+        """The edited take for scaled parameters ``theta`` (and what the edit did).
+
+        One forward-kinematics pass serves the arm IK and the foot lock (an arm edit moves no
+        leg) and one more gives the result's world positions; the last result is cached.
+        """
+        theta = np.clip(np.asarray(theta, dtype=np.float64), self.lower, self.upper)
+        key = theta.tobytes()
+        last = self._last  # one read: a prepared editor may serve previews on several threads
+        if last is not None and last[0] == key and last[1] == feet:
+            return last[2]
         m = self.motion
         sk = m.skeleton
-        p = self._physical(np.clip(theta, self.lower, self.upper))
+        p = self._physical(theta)
         G = self._log_gains(p)
-        v = np.einsum("kj,ktjc->tjc", np.exp(G), self._bands)
-        tempo, contrast = p.get("tempo", 0.0), p.get("contrast", 0.0)
-        rates = (1.0, 1.0)
-        frames = None
         e = self._edited
-        if abs(tempo) > 1e-12 or abs(contrast) > 1e-12:
-            rate = rate_profile(self._z, tempo, contrast)
-            frames = sample_times(rate, m.frame_time)
+        frames = self.clock(p)
+        rates = (1.0, 1.0)
+        if frames is not None:
+            # A warp is whole-body: every joint is edited; one spline for angles and travel.
+            rate = rate_profile(self._z, p.get("tempo", 0.0), p.get("contrast", 0.0))
             rates = (float(rate.min()), float(rate.max()))
-            edited = self._warped(v, frames)  # a warp is whole-body: every joint is edited
+            v = np.einsum("kj,ktjc->tjc", np.exp(G), self._bands)
+            varying = np.flatnonzero(self._varying)
+            T, J = v.shape[:2]
+            both = np.concatenate(
+                [v.reshape(T, -1), m.translations[:, varying].reshape(T, -1)], axis=1
+            )
+            w = spline_resample(both, frames)
+            M = frames.shape[0]
+            q = rot.normalize(
+                rot.multiply(self._mean[None], rot.exp(w[:, : J * 3].reshape(M, J, 3)))
+            )
+            t = np.broadcast_to(m.translations[0], (M, J, 3)).copy()
+            if varying.size:
+                t[:, varying] = w[:, J * 3 :].reshape(M, varying.size, 3)
         else:
+            v = np.einsum("kj,ktjc->tjc", np.exp(G[:, e]), self._bands[:, :, e])
             q = m.rotations.copy()
-            q[:, e] = rot.normalize(rot.multiply(self._mean[e][None], rot.exp(v[:, e])))
-            edited = Motion(sk, m.frame_time, q, m.translations)
+            q[:, e] = rot.normalize(rot.multiply(self._mean[e][None], rot.exp(v)))
+            t = m.translations
         beta = p.get("straighten", 0.0)
-        if self._arms and abs(beta) > 1e-12:
-            pos, wrot = forward_kinematics(sk.parents, edited.rotations, edited.translations)
-            q = edited.rotations
-            # The arms are separate chains off the torso: one forward kinematics serves both.
-            for chain in self._arms:
-                wrist = pos[:, chain[2]]
-                offset = chord_offset(wrist - pos[:, self._pelvis], m.frame_time, beta)
-                q = arm_ik(q, sk.parents, pos, wrot, chain, wrist + offset)
-            edited = Motion(sk, m.frame_time, rot.normalize(q), edited.translations)
+        bend_arms = bool(self._arms) and abs(beta) > 1e-12
+        lock = feet and bool(self.legs)
         report: dict[str, float | int] = contact.no_correction()
-        if feet and self.legs:
-            # What contact.plant_like does, with the reference's footprints cached per clock.
-            fp = self._reference(tempo, contrast, frames)
-            edited, report = contact.lock_feet(
-                edited, self.legs, fp.planted, fp.goals, blend_frames=fp.blend,
-                floor=fp.floor, toe_floor=fp.toe_floor,
-            )  # fmt: skip
-        edited = Motion(sk, m.frame_time, make_continuous(edited.rotations), edited.translations)
+        if bend_arms or lock:
+            sub = self._sub
+            pos_s, wrot_s = forward_kinematics(self._sub_parents, q[:, sub], t[:, sub])
+            pos = np.zeros((q.shape[0], sk.n_joints, 3))
+            wrot = np.zeros((q.shape[0], sk.n_joints, 4))
+            pos[:, sub], wrot[:, sub] = pos_s, wrot_s
+            if bend_arms:
+                # The arms are separate chains off the torso: one forward kinematics serves both.
+                for chain in self._arms:
+                    wrist = pos[:, chain[2]]
+                    offset = chord_offset(wrist - pos[:, self._pelvis], m.frame_time, beta)
+                    q = arm_ik(q, sk.parents, pos, wrot, chain, wrist + offset)
+            if lock:
+                fp = self._footprints(frames)
+                q, t, report = self._lock.lock(
+                    q, t, pos, wrot, fp.planted, fp.goals, blend=self._blend,
+                    floor=self._floor, toe_floor=self._toe_floor,
+                )  # fmt: skip
+        q = make_continuous(rot.normalize(q))
+        pos, wrot = forward_kinematics(sk.parents, q, t)
+        if lock:
+            fp = self._footprints(frames)
+            left = np.linalg.norm(pos[:, self._lock.ankles] - fp.goals, axis=-1)[fp.planted]
+            report["max_residual"] = float(left.max()) if left.size else 0.0
+        edited = Motion(sk, m.frame_time, q, t)
         groups = (
             {g: G[:, np.flatnonzero(self._group_of == k)[0]].tolist() for k, g in enumerate(_GROUPS)
              if (self._group_of == k).any()}
@@ -341,7 +430,9 @@ class EffortEditor:
             else {self.region: G[:, e[0]].tolist()}
         )  # fmt: skip
         gains = {g: [float(np.exp(x)) for x in lg] for g, lg in groups.items()}
-        return _Applied(edited, gains, rates, report)
+        out = _Applied(edited, pos, wrot, gains, rates, frames, report)
+        self._last = (key, feet, out)
+        return out
 
     # -------------------------------------------------------------------- evaluation
 
@@ -353,13 +444,25 @@ class EffortEditor:
         theta = np.array([float(parameters.get(n, 0.0)) for n in self.names]) / self.units
         return self.apply(theta, feet=feet).motion
 
-    def descriptors(self, motion: Motion) -> EffortDescriptors:
-        """The model's descriptors of ``motion`` (take-level; per-frame too if it needs them)."""
+    def descriptors(
+        self,
+        motion: Motion,
+        positions: FloatArray | None = None,
+        world_rotations: FloatArray | None = None,
+        *,
+        bands: bool | None = None,
+    ) -> EffortDescriptors:
+        """The model's descriptors of ``motion`` (take-level; per-frame too if it needs them);
+        ``positions``/``world_rotations`` its forward kinematics if already computed."""
         model = self.model
         assert model is not None
+        pts = None
+        if positions is not None:
+            pts = body_points(motion, self.bmap, positions, world_rotations)
+        b = model.needs_bands if bands is None else bands
         return effort_descriptors(
-            motion, model.region, model.window, bands=model.needs_bands,
-            frames=model.needs_bands, bmap=self.bmap,
+            motion, model.region, model.window, bands=b, frames=model.needs_bands,
+            bmap=self.bmap, points=pts,
         )  # fmt: skip
 
     def factor_values(self, motion: Motion) -> FloatArray:
@@ -370,18 +473,51 @@ class EffortEditor:
 
     def evaluate(self, theta: FloatArray) -> FloatArray:
         """Factor values (4,) of the edit ``theta``."""
-        return self.factor_values(self.apply(theta, feet=self.feet == "contact").motion)
+        model = self.model
+        assert model is not None
+        a = self.apply(theta, feet=self.feet == "contact")
+        return model.factor_values(self.descriptors(a.motion, a.positions, a.world_rotations))
 
-    def jacobian(self, theta: FloatArray, F: FloatArray | None = None) -> FloatArray:
-        """Finite-difference Jacobian (4, P) of the factor values at ``theta`` (scaled units)."""
+    def jacobian(
+        self, theta: FloatArray, F: FloatArray | None = None, *, central: bool = False
+    ) -> FloatArray:
+        """Finite-difference Jacobian (4, P) of the factor values at ``theta`` (scaled units).
+
+        Forward differences step away from zero (into the side of the edit the solve is on)
+        and back from a bound; ``central`` differences (the Jacobian at 0 that
+        :func:`prepare` caches) average both sides, since some edits act differently either
+        way (straightening a path and bowing it out)."""
         F0 = self.evaluate(theta) if F is None else F
         Jm = np.empty((len(FACTORS), theta.shape[0]))
         for i in range(theta.shape[0]):
             t = theta.copy()
-            step = _FD_STEP if t[i] + _FD_STEP <= self.upper[i] else -_FD_STEP
+            if central:
+                t[i] = theta[i] + _FD_STEP
+                hi = self.evaluate(t)
+                t[i] = theta[i] - _FD_STEP
+                Jm[:, i] = (hi - self.evaluate(t)) / (2 * _FD_STEP)
+                continue
+            step = _FD_STEP if theta[i] >= 0 else -_FD_STEP
+            if not self.lower[i] <= theta[i] + step <= self.upper[i]:
+                step = -step
             t[i] += step
             Jm[:, i] = (self.evaluate(t) - F0) / step
         return Jm
+
+    def _one_sided_jacobians(self) -> tuple[FloatArray, FloatArray]:
+        """Forward and backward finite-difference Jacobians at ``θ = 0``. Several edits act
+        differently either way from the take as it is (a warp or a foot lock of either sign
+        adds acceleration; straightening a path and bowing it out are different edits), so
+        the solve's first step takes each column from the side it steps to."""
+        P = len(self.names)
+        plus, minus = np.empty((len(FACTORS), P)), np.empty((len(FACTORS), P))
+        for i in range(P):
+            t = np.zeros(P)
+            t[i] = _FD_STEP
+            plus[:, i] = (self.evaluate(t) - self.before) / _FD_STEP
+            t[i] = -_FD_STEP
+            minus[:, i] = (self.before - self.evaluate(t)) / _FD_STEP
+        return plus, minus
 
     def targets(self, knobs: Mapping[str, float] | None) -> FloatArray:
         """Target factor values (4,): ``before + knob * 0.5 * reference_sd_``."""
@@ -389,23 +525,28 @@ class EffortEditor:
 
     # ----------------------------------------------------------------------- preview
 
+    def _weights(self, kv: FloatArray) -> FloatArray:
+        """Residual weights: a held factor (knob 0) weighs :data:`HOLD_WEIGHT`."""
+        return np.where(kv != 0, 1.0, HOLD_WEIGHT) / self.sd
+
     def linear_parameters(self, knobs: Mapping[str, float] | None) -> FloatArray:
-        """The linearised solve at ``θ = 0`` (scaled parameters, clipped to the limits)."""
-        delta = (self.targets(knobs) - self.before) / self.sd
-        Js = self.jacobian0 / self.sd[:, None]
+        """The linearised solve at ``θ = 0`` (scaled parameters, clipped to the limits): the
+        smallest edit (Tikhonov) that the Jacobian at 0 says moves each factor as asked."""
+        kv = _check_knobs(knobs)
+        w = self._weights(kv)
+        delta = w * (self.targets(knobs) - self.before)
+        Js = self.jacobian0 * w[:, None]
         A = Js.T @ Js + REGULARISATION * np.eye(Js.shape[1])
         return np.clip(np.linalg.solve(A, Js.T @ delta), self.lower, self.upper)
 
     def preview(self, knobs: Mapping[str, float] | None) -> PreviewResult:
         """The edit of the linearised solve, applied, with world positions (no evaluation)."""
         theta = self.linear_parameters(knobs)
-        out = self.apply(theta, feet=self.feet == "contact").motion
-        sk = out.skeleton
-        pos = forward_kinematics(sk.parents, out.rotations, out.translations)[0]
+        applied = self.apply(theta, feet=self.feet == "contact")
         predicted = self.before + self.jacobian0 @ theta
         return PreviewResult(
-            out,
-            pos,
+            applied.motion,
+            applied.positions,
             self._physical(theta),
             {f: float(x) for f, x in zip(FACTORS, predicted, strict=True)},
         )
@@ -416,53 +557,101 @@ class EffortEditor:
         self,
         knobs: Mapping[str, float] | None,
         *,
-        max_iterations: int = 12,
+        max_iterations: int = MAX_ITERATIONS,
         tolerance: float = TOLERANCE,
     ) -> tuple[Motion, dict[str, Any]]:
-        """The edit that moves each factor to its target (module docstring) and its report."""
+        """The edit that moves each factor to its target (module docstring) and its report.
+
+        Levenberg-Marquardt with Marquardt's scaling and Nielsen's damping update on the
+        weighted residuals plus the Tikhonov term; a step is taken only if the cost falls
+        by a positive fraction of what the linear model promised (gain ratio); the Jacobian
+        is Broyden-updated after each accepted step and recomputed by finite differences when
+        a step with a Broyden Jacobian fails or gains poorly (at most
+        :data:`MAX_JACOBIANS` times). Deterministic: the same take, model and knobs give the
+        same edit, bit for bit.
+        """
         kv = _check_knobs(knobs)
         target = self.targets(knobs)
         P = len(self.names)
         theta = np.zeros(P)
         if not kv.any():
             return self._result(theta, kv, target, 0, True)
-        F = self.before.copy()
-        Js = self.jacobian0 * (np.where(kv != 0, 1.0, 2.0) / self.sd)[:, None]
+        w = self._weights(kv)
+        lam = REGULARISATION
+        eye = np.eye(P)
+
+        def residual(F: FloatArray) -> FloatArray:
+            return np.asarray(w * (F - target), dtype=np.float64)
 
         def cost(r: FloatArray, t: FloatArray) -> float:
-            return float(r @ r + REGULARISATION * t @ t)
+            return float(r @ r + lam * t @ t)
 
-        # Held factors weigh double: undershooting a turned factor is better than moving another.
-        weights = np.where(kv != 0, 1.0, 2.0)
-        r = weights * (F - target) / self.sd
+        def done(F: FloatArray) -> bool:
+            return bool(np.max(np.abs(F - target) / self.sd) <= tolerance)
+
+        F = self.before.copy()
+        r = residual(F)
         c = cost(r, theta)
-        mu = 1e-3
+        Js = self.jacobian0 * w[:, None]
+        fresh, refreshes = True, 0
+        mu, nu = MU_START, 2.0
         iterations = 0
-        fresh = True
-        while iterations < max_iterations and np.max(np.abs(r / weights)) > tolerance:
-            iterations += 1
-            A = Js.T @ Js + (REGULARISATION + mu) * np.eye(P)
-            step = -np.linalg.solve(A, Js.T @ r + REGULARISATION * theta)
+        plus, minus = self._one_sided
+        at_zero = True
+
+        def lm_step(Jw: FloatArray) -> FloatArray:
+            H = Jw.T @ Jw + lam * eye
+            g = Jw.T @ r + lam * theta
+            # Marquardt's scaling, floored: a parameter the factors barely feel would
+            # otherwise be damped by almost nothing and take a huge step on a sensitivity
+            # that is mostly finite-difference noise.
+            h = np.diag(H)
+            D = np.diag(np.maximum(h, DAMPING_FLOOR * float(h.max())))
+            return np.asarray(-np.linalg.solve(H + mu * D, g), dtype=np.float64)
+
+        while iterations < max_iterations and not done(F):
+            if at_zero:
+                # Each column from the side of zero the step goes to, until they agree.
+                step = lm_step(Js)
+                for _ in range(4):
+                    Js = np.where(step >= 0, plus, minus) * w[:, None]
+                    new_step = lm_step(Js)
+                    if np.array_equal(np.sign(new_step), np.sign(step)):
+                        step = new_step
+                        break
+                    step = new_step
+            else:
+                step = lm_step(Js)
+            big = np.max(np.abs(step))
+            if big > MAX_STEP:  # a trust region in parameter units on top of the damping
+                step *= MAX_STEP / big
             new = np.clip(theta + step, self.lower, self.upper)
             dt = new - theta
             if not np.any(np.abs(dt) > 1e-9):
                 break
+            promised = c - cost(r + Js @ dt, new)
+            iterations += 1
             F_new = self.evaluate(new)
-            r_new = weights * (F_new - target) / self.sd
+            r_new = residual(F_new)
             c_new = cost(r_new, new)
-            if c_new < c:
+            rho = (c - c_new) / promised if promised > 0 else -1.0
+            if rho > ACCEPT_GAIN:
                 # Broyden's rank-one update with the step just taken.
                 Js = Js + np.outer(r_new - r - Js @ dt, dt) / float(dt @ dt)
                 theta, r, c, F = new, r_new, c_new, F_new
-                mu = max(mu / 3.0, 1e-6)
+                mu *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                nu = 2.0
                 fresh = False
+                at_zero = False
+                stale = rho < 0.25
             else:
-                mu *= 4.0
-                if not fresh:
-                    Js = self.jacobian(theta, F) * (weights / self.sd)[:, None]
-                    fresh = True
-        converged = bool(np.max(np.abs(r / weights)) <= tolerance)
-        return self._result(theta, kv, target, iterations, converged)
+                mu *= nu
+                nu *= 2.0
+                stale = True
+            if stale and not fresh and refreshes < MAX_JACOBIANS and not done(F):
+                Js = self.jacobian(theta, F) * w[:, None]
+                fresh, refreshes = True, refreshes + 1
+        return self._result(theta, kv, target, iterations, done(F))
 
     def _result(
         self,
@@ -474,11 +663,12 @@ class EffortEditor:
     ) -> tuple[Motion, dict[str, Any]]:
         applied = self.apply(theta, feet=self.feet == "contact")
         out = applied.motion
-        after = self.factor_values(out) if knobs.any() else self.before
         model = self.model
         assert model is not None
-        before_d = effort_descriptors(self.motion, model.region, model.window, frames=False)
-        after_d = effort_descriptors(out, model.region, model.window, frames=False)
+        after_d = self.descriptors(out, applied.positions, applied.world_rotations, bands=True)
+        after = model.factor_values(after_d) if knobs.any() else self.before
+        if not hasattr(self, "_before_report"):
+            self._before_report = self.descriptors(self.motion, bands=True).take_dict()
         gains = [g for row in applied.gains.values() for g in row]
         report = {
             "predicted": {
@@ -486,7 +676,7 @@ class EffortEditor:
                 "after": _named(after),
                 "target": _named(target),
             },
-            "descriptors": {"before": before_d.take_dict(), "after": after_d.take_dict()},
+            "descriptors": {"before": dict(self._before_report), "after": after_d.take_dict()},
             "edit": {
                 "parameters": self._physical(theta),
                 "band_gains": applied.gains,
@@ -507,6 +697,20 @@ class EffortEditor:
             "model": model.kind,
         }
         return out, report
+
+
+def _close_gaps(planted: NDArray[np.bool_], frames: int) -> NDArray[np.bool_]:
+    """Each leg's planted mask (T, L) with gaps shorter than ``frames`` between two planted
+    runs filled: a standing foot whose detected contact flickers (its speed crossing the
+    threshold on capture noise) is locked throughout, instead of being pulled onto its
+    footprint and let go again every few frames, which an edit of any sign would turn into
+    bursts of acceleration (Time) and jerk (Flow) in the legs."""
+    out = planted.copy()
+    for k in range(out.shape[1]):
+        for s, e in contact.runs(~out[:, k]):
+            if s > 0 and e < out.shape[0] and e - s < frames:
+                out[s:e, k] = True
+    return out
 
 
 def _named(values: FloatArray) -> dict[str, float]:
@@ -531,7 +735,7 @@ def edit_effort(
     flow: float = 0.0,
     region: str | None = None,
     feet: str = "contact",
-    max_iterations: int = 12,
+    max_iterations: int = MAX_ITERATIONS,
 ) -> tuple[Motion, dict[str, Any]]:
     """Turn the Effort knobs of a take (module docstring).
 

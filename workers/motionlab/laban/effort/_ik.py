@@ -15,7 +15,10 @@ joins between movements do not kink.
 :func:`arm_ik` then moves each arm's wrist onto its goal with analytic two-bone IK on the
 humerus and radius joints of the take's own rig (as :func:`motionlab.contact.lock_feet` does
 for legs): the elbow bends about its current hinge until the shoulder-wrist distance is right,
-then the shoulder swings the arm onto the goal. Only local rotations change, so bone lengths
+then the shoulder swings the arm onto the goal. Near full extension the elbow's turn is capped
+(:data:`ELBOW_GAIN`; goals stop at 98% of a straight arm), so that the edit changes smoothly
+with ``β`` where exact IK would snap a straight elbow; the wrist then lands a little short of
+its goal. Only local rotations change, so bone lengths
 stay exactly those of the rig; the hand keeps its rotation relative to the forearm.
 """
 
@@ -50,6 +53,10 @@ def movement_bounds(path: FloatArray, frame_time: float) -> NDArray[np.intp]:
         )
         cuts = [int(c) for c in minima if 0 < c < T - 1]
     return np.array([0, *cuts, T - 1], dtype=np.intp)
+
+
+#: Largest elbow turn (radians) per forearm length of change of the shoulder-wrist distance.
+ELBOW_GAIN = 4.0
 
 
 def chord_offset(path: FloatArray, frame_time: float, beta: float) -> FloatArray:
@@ -116,13 +123,22 @@ def arm_ik(
         )
         hinge = np.where(ok[:, None], hinge, fallback)
     cos_now = np.clip(np.sum(u * v, axis=-1) / (l1 * l2), -1.0, 1.0)
-    # Out of reach goals stop just short of a straight arm; an arm already straighter than
-    # that may stay as straight as it is.
+    # Goals stop at 98% of a straight arm; an arm already straighter than that may stay as
+    # straight as it is, but no straighter. Near full extension the elbow angle goes as the
+    # square root of the distance it lacks, so a goal a millimetre further out would snap a
+    # nearly straight elbow open: a burst of angular acceleration that reads as Sudden.
     now = np.linalg.norm(c - a, axis=-1)
-    reach = np.maximum((l1 + l2) * 0.999, np.minimum(now, (l1 + l2) * (1 - 1e-9)))
+    reach = np.maximum((l1 + l2) * 0.98, np.minimum(now, (l1 + l2) * (1 - 1e-9)))
     dist = np.clip(np.linalg.norm(goals - a, axis=-1), np.abs(l1 - l2) * 1.001 + 1e-12, reach)
     cos_goal = np.clip((l1**2 + l2**2 - dist**2) / (2 * l1 * l2), -1.0, 1.0)
-    bend = rot.from_axis_angle(hinge, np.arccos(cos_goal) - np.arccos(cos_now))
+    # The elbow turns by at most ELBOW_GAIN radians per forearm length of change in the
+    # shoulder-wrist distance: exact IK turns a straight elbow by the square root of that
+    # change, an infinite rate at zero that makes the edit (and the model's reading of it)
+    # jump for the smallest straightening of a straight arm. The shoulder's swing still
+    # points the arm at the goal.
+    turn = np.arccos(cos_goal) - np.arccos(cos_now)
+    limit = ELBOW_GAIN * np.abs(dist - now) / np.minimum(l1, l2)
+    bend = rot.from_axis_angle(hinge, np.clip(turn, -limit, limit))
     c_bent = b + rot.rotate(bend, v)
     swing = _arc(c_bent - a, goals - a)
     out = rotations.copy()

@@ -5,7 +5,8 @@ is ``exp(tempo + contrast * z(t))``, clipped to ``[RATE_MIN, RATE_MAX]``; ``z`` 
 standardised, smoothed log speed of the body (:func:`speed_profile`), so ``contrast > 0``
 quickens the quick parts and slows the slow ones (a more Sudden rhythm at the same overall
 tempo) and ``tempo`` changes the tempo evenly. The output clock ``u(t) = ∫ dt / r`` is sampled
-every source frame time. The knob editor resamples the log-map signals of its band
+every source frame time and ends exactly on the source's last frame (the last interval lasts
+0.5 to 1.5 frames, :func:`sample_times`). The knob editor resamples the log-map signals of its band
 decomposition and the travelling translations with a cubic spline (:func:`spline_resample`):
 linear interpolation is a low-pass filter that would smooth away part of the detail the Time
 and Flow descriptors read, so that a faster take could read *less* Sudden. :func:`resample`
@@ -65,9 +66,23 @@ def sample_times(rate: FloatArray, frame_time: float) -> FloatArray:
     # Output frames elapsed at each source frame: a rate r plays a source frame in 1/r frames.
     inv = 1.0 / rate
     u = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]))])
-    n_out = max(int(np.floor(u[-1] + 1e-9)) + 1, 2)
-    k = np.minimum(np.arange(n_out, dtype=np.float64), u[-1])
-    return np.interp(k, u, np.arange(T, dtype=np.float64))
+    # The output is sampled every output frame on the warped clock (so that the samples move
+    # continuously with the rate) and ends exactly on the source's last frame: the last
+    # interval is stretched or the last sample added so that it lasts 0.5 to 1.5 frames.
+    # Cutting at the last whole frame instead drops the take's last frame the moment the rate
+    # rises above 1, and a take's end can carry its largest jerk: a step of 0.4 reference SDs
+    # of Flow for an edit of 1e-7 in tempo, which no solve can step over. (Stretching the
+    # whole clock to end there is no better: its samples then jump off the source frames when
+    # the frame count changes, and a spline between frames smooths frame-to-frame detail.)
+    whole = int(np.floor(u[-1] + 1e-9))
+    k = np.arange(whole + 1, dtype=np.float64)
+    if u[-1] - whole >= 0.5:
+        k = np.append(k, u[-1])
+    else:
+        k[-1] = u[-1]
+    if k.shape[0] < 2:
+        k = np.array([0.0, u[-1]])
+    return np.clip(np.interp(k, u, np.arange(T, dtype=np.float64)), 0.0, T - 1.0)
 
 
 def resample(
