@@ -147,6 +147,9 @@ def s3(s3_endpoint, monkeypatch, settings) -> Iterator[Bucket]:
 
 
 def upload(client, data: bytes, name: str, **fields):
+    # These tests store the same bytes on purpose (in the bucket and on disk, two takes to
+    # delete one of), so the duplicate check is waived.
+    fields.setdefault("allow_duplicate", "true")
     return client.post(
         "/api/takes/", {"file": SimpleUploadedFile(name, data), **fields}, format="multipart"
     )

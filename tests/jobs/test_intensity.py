@@ -192,7 +192,8 @@ def test_neutral_takes_need_the_neutral_reference_and_cannot_be_training_takes(
     ids = {"high_takes": [t.pk for t in high], "low_takes": [t.pk for t in low]}
     for params in (
         {**ids, "neutral_takes": [high[0].pk], "reference": "neutral"},
-        {**ids, "neutral_takes": [styled_take("wave", "neutral", 30).pk]},
+        # Given neutral takes, a missing reference means neutral; an explicit none refuses them.
+        {**ids, "neutral_takes": [styled_take("wave", "neutral", 30).pk], "reference": "none"},
     ):
         error = assert_error_shape(
             researcher.post("/api/jobs/", {"type": "intensity_train", "params": params}), 400
