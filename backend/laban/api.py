@@ -259,7 +259,7 @@ class TakeEffortView(APIView):
     def get(self, request: Request, pk: int) -> Response:
         take = get_object_or_404(Take, pk=pk)
         region = choice_param(request.query_params, "body_region", BodyRegion.values)
-        rows = selectors.effort_suggestions(take, region)
+        rows = selectors.effort_suggestions(take, request.user, region)
         return Response(
             {"take": take.pk, "suggestions": EffortSuggestionSerializer(rows, many=True).data}
         )

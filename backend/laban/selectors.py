@@ -259,7 +259,18 @@ def annotated_frames(take: Take, annotations: list[EffortAnnotation]) -> int:
     return int(covered.sum())
 
 
-def effort_suggestions(take: Take, region: str | None = None) -> QuerySet[EffortSuggestion]:
-    """A take's machine suggestions, newest first."""
+def effort_suggestions(
+    take: Take, user: Any, region: str | None = None
+) -> QuerySet[EffortSuggestion]:
+    """A take's machine suggestions, newest first. While the take is in an open (blind)
+    panel, an expert sees none from a model trained on that take: its reading would carry the
+    other experts' annotations of it."""
     qs = EffortSuggestion.objects.filter(take=take)
-    return qs.filter(body_region=region) if region else qs
+    if region:
+        qs = qs.filter(body_region=region)
+    if not has_role(user, RESEARCHER) and take.pk in set(blind_take_ids()):
+        learned_here = EffortSuggestion.objects.filter(
+            take=take, model__params__kind="learned", model__training_takes=take
+        )
+        qs = qs.exclude(pk__in=learned_here.values("pk"))
+    return qs

@@ -348,3 +348,27 @@ def test_a_preview_with_no_model_and_too_few_takes_is_a_409(researcher):
     response = researcher.get(f"/api/takes/{take.pk}/effort/preview/", {"time": 1})
     error = assert_error_shape(response, 409, "no_effort_model")
     assert "two takes" in error["message"] and not TrainedModel.objects.exists()
+
+
+@pytest.mark.database  # a JSON-field lookup through a many-to-many, on each database
+def test_an_expert_in_an_open_panel_sees_no_suggestion_learnt_from_that_take(researcher, annotated):
+    """Blinding: a learned model's reading of a take it was trained on carries the other
+    experts' annotations of it, so while the take is in an open panel its experts do not see it
+    (the prior's reading, trained on no annotation, stays visible)."""
+    from rest_framework.test import APIClient
+
+    trained = submit(researcher, "effort_train", takes=[t.pk for t in annotated])
+    submit(researcher, "effort_predict", take=annotated[0].pk, model=trained.result["model"])
+    submit(researcher, "effort_predict", take=annotated[0].pk, model="prior")
+    expert_user = make_user("laban_expert", "panel-member")
+    panel = Panel.objects.create(name="blind")
+    panel.takes.add(annotated[0])
+    panel.experts.add(expert_user)
+    expert = APIClient()
+    expert.force_authenticate(expert_user)
+    url = f"/api/takes/{annotated[0].pk}/effort/"
+    shown = [s["model_name"] for s in expert.get(url).json()["suggestions"]]
+    assert shown == ["effort prior"]
+    assert len(researcher.get(url).json()["suggestions"]) == 2
+    Panel.objects.filter(pk=panel.pk).update(is_open=False)
+    assert len(expert.get(url).json()["suggestions"]) == 2
