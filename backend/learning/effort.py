@@ -137,6 +137,19 @@ def ensure_model(region: str = "whole_body", *, job: Any = None, user: Any = Non
     return row
 
 
+def resolve(chosen: Any, region: str, *, job: Any = None, user: Any = None) -> TrainedModel:
+    """The model a job or preview names (a row, or ``"prior"``: the region's newest prior,
+    made if there is none), else the region's default (:func:`ensure_model`). ValueError when
+    a prior must be made and too few takes can be read."""
+    if chosen == "prior":
+        return newest(region, "prior") or store_prior(
+            takes=reference_takes(), region=region, job=job, user=user
+        )
+    if chosen is not None:
+        return chosen if isinstance(chosen, TrainedModel) else TrainedModel.objects.get(pk=chosen)
+    return ensure_model(region, job=job, user=user)
+
+
 def load(row: TrainedModel) -> EffortModel:
     """The engine model of a stored row (cached: rows are never changed once stored)."""
     return _load(row.pk, row.artifact_path)

@@ -28,15 +28,8 @@ _lock = threading.Lock()
 
 
 def _model_row(params: dict[str, Any], region: str, user: Any) -> TrainedModel:
-    chosen = params.get("model")
     try:
-        if chosen == "prior":
-            return effort.newest(region, "prior") or effort.store_prior(
-                takes=effort.reference_takes(), region=region, user=user
-            )
-        if chosen is not None:
-            return TrainedModel.objects.get(pk=chosen)
-        return effort.ensure_model(region, user=user)
+        return effort.resolve(params.get("model"), region, user=user)
     except ValueError as exc:  # too few takes in the database to scale the prior on
         raise ServiceError(
             f"there is no Effort model yet, and {exc}: import more takes, or train one with "

@@ -26,14 +26,7 @@ FACTOR_COLORS = {"space": "#1b4965", "weight": "#e4572e", "time": "#4f8a1f", "fl
 
 def model_row(params: dict[str, Any], region: str, job: Job) -> TrainedModel:
     """The model a job names (an id or ``"prior"``), else the region's default."""
-    chosen = params.get("model")
-    if chosen == "prior":
-        return effort.newest(region, "prior") or effort.store_prior(
-            takes=effort.reference_takes(), region=region, job=job, user=job.created_by
-        )
-    if chosen is not None:
-        return TrainedModel.objects.get(pk=chosen)
-    return effort.ensure_model(region, job=job, user=job.created_by)
+    return effort.resolve(params.get("model"), region, job=job, user=job.created_by)
 
 
 def _describe(row: TrainedModel) -> dict[str, Any]:
