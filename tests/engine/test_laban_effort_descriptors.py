@@ -11,6 +11,7 @@ from motionlab import synthetic
 from motionlab.kinematics import Motion, Skeleton
 from motionlab.laban.effort import (
     DESCRIPTORS,
+    DETAIL_SIGMA,
     SPACE_WINDOW,
     body_map,
     descriptor_table,
@@ -111,6 +112,77 @@ def test_a_faster_swing_has_a_larger_time_descriptor_by_the_log_of_the_speed_up(
     )
 
 
+def rocking(omega: float, amplitude: float, movements: int = 4) -> Motion:
+    """The right arm swinging about its local Z as ``amplitude cos(omega t)``: ``movements``
+    strokes from one turning point to the other, starting and ending at one."""
+    T = round(movements * np.pi / omega * FPS) + 1
+    m = still(T)
+    t = np.arange(T) / FPS
+    j = m.skeleton.index("RightArm")
+    q = m.rotations.copy()
+    wobble = rot.from_axis_angle(np.array([0.0, 0.0, 1.0]), amplitude * np.cos(omega * t))
+    q[:, j] = rot.multiply(q[:, j], wobble)
+    return Motion(m.skeleton, m.frame_time, q, m.translations)
+
+
+def test_space_movement_of_a_swinging_arm_is_its_strokes_chord_over_arc_at_any_tempo():
+    """Each stroke through 2a of a circle is one movement: chord 2 sin(a), arc 2a (per unit
+    radius; the arc as the sampled path's steps)."""
+    for omega, a in ((np.pi, 0.6), (np.pi, 1.2), (2 * np.pi, 1.2)):
+        m = rocking(omega, a)
+        theta = a * np.cos(omega * np.arange(m.n_frames) / FPS)
+        arc = np.sum(2 * np.sin(np.abs(np.diff(theta)) / 2))
+        expected = 4 * 2 * np.sin(a) / arc
+        d = effort_descriptors(m, "right_arm", bands=False)
+        assert_allclose(d.take_value("space_movement"), expected, rtol=0.01), (omega, a)
+        # Per frame, every window sees whole strokes of the same arc.
+        inner = d.column("space_movement")[15:-15]
+        assert_allclose(inner, expected, rtol=0.03)
+    slow, fast = (effort_descriptors(rocking(w, 1.2), "right_arm", bands=False)
+                  for w in (np.pi, 2 * np.pi))  # fmt: skip
+    # The same strokes twice as fast: space_movement holds, the 0.5 s window's does not.
+    assert abs(fast.take_value("space_movement") - slow.take_value("space_movement")) < 0.01
+    assert abs(fast.take_value("space_path") - slow.take_value("space_path")) > 0.1
+    narrow = effort_descriptors(rocking(np.pi, 0.6), "right_arm", bands=False)
+    assert narrow.take_value("space_movement") > slow.take_value("space_movement") + 0.1
+
+
+def test_time_tempo_grows_by_the_log_of_a_speed_up_and_ignores_amplitude():
+    slow, fast = (effort_descriptors(swing(w), "right_arm", bands=False) for w in (2.0, 4.0))
+    assert_allclose(
+        fast.take_value("time_tempo") - slow.take_value("time_tempo"), np.log(2), atol=0.06
+    )
+    small, large = (
+        effort_descriptors(swing(3.0, a), "right_arm", bands=False) for a in (0.3, 0.45)
+    )
+    assert abs(large.take_value("time_tempo") - small.take_value("time_tempo")) < 0.02
+
+
+def test_a_faster_rendition_of_a_jittery_phrase_reads_more_sudden_in_time_tempo():
+    """The synthetic phrase's per-frame jitter grows with its intensity; the raw acceleration
+    is mostly jitter, so time_rate reads the faster rendition as slower, time_tempo does not."""
+    low, high = (effort_descriptors(synthetic.phrase("punch", intensity=i, seed=9), bands=False)
+                 for i in (0.6, 1.4))  # fmt: skip
+    assert high.take_value("time_tempo") > low.take_value("time_tempo") + 0.1
+    assert high.take_value("time_rate") < low.take_value("time_rate")
+
+
+def test_flow_detail_of_a_sinusoid_is_the_log_of_what_the_smoothing_removes_over_what_it_keeps():
+    for omega in (3.0, 6.0):
+        d = effort_descriptors(swing(omega, 0.6, T=300), "right_arm", bands=False)
+        g = np.exp(-((omega * DETAIL_SIGMA) ** 2) / 2)
+        assert_allclose(d.take_value("flow_detail"), np.log((1 - g) / g), atol=0.15), omega
+    clean = swing(3.0, 0.6)
+    t = np.arange(clean.n_frames) / FPS
+    j = clean.skeleton.index("RightArm")
+    q = clean.rotations.copy()
+    tremble = rot.from_axis_angle(np.array([1.0, 0.0, 0.0]), 0.03 * np.sin(2 * np.pi * 6.0 * t))
+    q[:, j] = rot.multiply(q[:, j], tremble)
+    tremor = Motion(clean.skeleton, clean.frame_time, q, clean.translations)
+    dc, dt = (effort_descriptors(m, "right_arm", bands=False) for m in (clean, tremor))
+    assert dt.take_value("flow_detail") > dc.take_value("flow_detail") + 1.0
+
+
 def test_a_pure_sinusoid_has_a_flow_ratio_of_zero_at_any_amplitude_and_tempo():
     for omega, amp in ((2.0, 0.3), (5.0, 0.9)):
         d = effort_descriptors(swing(omega, amp), "right_arm", bands=False)
@@ -189,7 +261,7 @@ def test_per_frame_columns_follow_the_documented_names_and_shapes():
     assert np.isfinite(d.frames).all() and np.isfinite(d.take).all()
     assert set(d.take_dict()) == set(DESCRIPTORS)
     light = effort_descriptors(m, bands=False, frames=False)
-    assert light.frames.shape == (0, 9)
+    assert light.frames.shape == (0, 12)
 
 
 def test_bad_inputs_are_refused_with_a_clear_message():

@@ -9,6 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from motionlab import contact, synthetic
+from motionlab import rotations as rot
 from motionlab.kinematics import forward_kinematics
 from motionlab.laban.effort import DescriptorPrior, edit_effort, prepare, synthetic_effort_takes
 
@@ -158,3 +159,55 @@ def test_the_time_warp_keeps_the_take_s_last_frame(prior):
     tiny = editor.apply_physical({"tempo": 1e-7}, feet=False)
     assert tiny.n_frames == m.n_frames
     assert_allclose(editor.factor_values(tiny), editor.before, atol=1e-4)
+
+
+def test_the_editors_foot_lock_is_lock_feet_except_that_a_straight_leg_stays_straight():
+    """SYNTHETIC walk: contact.FootLock (what the editor locks every candidate with) gives
+    lock_feet's result where the legs are bent; where a leg is straight and its goal a
+    micrometre further out, lock_feet lowers the body and bends the knee, FootLock leaves
+    both as they are."""
+    walk = synthetic.phrase("walk", seconds=2.0, seed=3)
+    sk = walk.skeleton
+    legs = contact.find_legs(sk)
+    ankles = [g.ankle for g in legs]
+    # Knees held bent by 45 degrees: every goal below is well within reach.
+    bent_q = walk.rotations.copy()
+    bend = rot.from_axis_angle(np.array([1.0, 0.0, 0.0]), np.radians(45.0))
+    for g in legs:
+        bent_q[:, g.knee] = bend
+    from motionlab.kinematics import Motion
+
+    bent = Motion(sk, walk.frame_time, bent_q, walk.translations)
+    pos, wrot = forward_kinematics(sk.parents, bent.rotations, bent.translations)
+    planted = np.zeros((walk.n_frames, len(legs)), dtype=bool)
+    planted[10:25, 0] = planted[35:50, 1] = True
+    goals = pos[:, ankles] + np.array([1.0, 0.0, 0.5])  # each planted foot put 1.1 cm away
+    lock = contact.FootLock(sk, legs)
+    q, t, report = lock.lock(bent.rotations, bent.translations, pos, wrot, planted, goals,
+                             blend=3, floor=None, toe_floor=None)  # fmt: skip
+    ref, ref_report = contact.lock_feet(bent, legs, planted, goals, blend_frames=3)
+    assert ref_report["max_drop"] == 0.0 and report["frames"] == ref_report["frames"] > 0
+    assert_allclose(q, ref.rotations, atol=1e-12)
+    assert_allclose(t, ref.translations, atol=1e-12)
+    reached = forward_kinematics(sk.parents, q, t)[0][:, ankles]
+    assert np.linalg.norm(reached - goals, axis=-1)[planted].max() < 1e-6
+    # Straight legs (hips and knees at identity), planted, goals 1 micrometre to the side.
+    r = walk.rotations.copy()
+    r[:, [g.hip for g in legs] + [g.knee for g in legs]] = np.array([1.0, 0.0, 0.0, 0.0])
+    straight_pos, straight_wrot = forward_kinematics(sk.parents, r, walk.translations)
+    down = straight_pos[:, ankles] + np.array([1e-4, 0.0, 0.0])
+    always = np.ones((walk.n_frames, len(legs)), dtype=bool)
+    q2, _, rep2 = lock.lock(r, walk.translations, straight_pos, straight_wrot, always, down,
+                             blend=3, floor=None, toe_floor=None)  # fmt: skip
+    knees = [g.knee for g in legs]
+    straight = Motion(sk, walk.frame_time, r, walk.translations)
+    ref2, rep3 = contact.lock_feet(straight, legs, always, down, blend_frames=3)
+
+    def knee_bend(q):
+        return 2 * np.arccos(np.clip(np.abs(q[:, knees, 0]), 0.0, 1.0)).max()
+
+    # For a micrometre's correction lock_feet lowers the straight-legged stance by 0.85 mm and
+    # bends its knees by 5 degrees; FootLock moves neither by a hundredth of that.
+    assert rep3["max_drop"] > 0.05 and knee_bend(ref2.rotations) > 0.01
+    assert rep2["max_drop"] < 0.01 * rep3["max_drop"]
+    assert knee_bend(q2) < 0.01 * knee_bend(ref2.rotations)

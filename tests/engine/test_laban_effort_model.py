@@ -12,6 +12,8 @@ from sklearn.exceptions import NotFittedError
 
 from motionlab import synthetic
 from motionlab.laban.effort import (
+    DESCRIPTORS,
+    FACTOR_DESCRIPTORS,
     FACTORS,
     DescriptorPrior,
     EffortRegressor,
@@ -62,11 +64,34 @@ def test_a_more_intense_rendition_reads_stronger(prior):
 @pytest.mark.xfail(
     strict=True,
     reason="measured: the phrase's per-frame jitter grows with "
-    "intensity and the prior's Time reads the high rendition as more Sustained",
+    "intensity and the prior's Time (time_rate) reads the high rendition as more Sustained "
+    "(-0.26 against -0.13); time_tempo, which smooths the jitter away, reads it right (see "
+    "test_laban_effort_descriptors) but as the prior's Time cost the real-take knob figures",
 )
 def test_a_more_intense_rendition_reads_more_sudden(prior):
     low, high = (synthetic.phrase("punch", intensity=i, seed=9) for i in (0.6, 1.4))
     assert prior.predict_take(high)["time"] > prior.predict_take(low)["time"]
+
+
+def test_the_prior_reads_the_descriptors_it_was_scaled_on_and_stores_them(prior, reference):
+    assert prior.descriptors_ == tuple(FACTOR_DESCRIPTORS[f] for f in FACTORS)
+    assert prior.report()["descriptors"] == list(prior.descriptors_)
+    stored = json.loads(json.dumps(prior.to_dict()))
+    assert stored["fitted"]["descriptors"] == list(prior.descriptors_)
+    # A prior stored before it recorded its descriptors read the first decorrelated set, and
+    # keeps reading it: its centre and scale are of those descriptors.
+    legacy = json.loads(json.dumps(stored))
+    del legacy["fitted"]["descriptors"]
+    old = model_from_dict(legacy)
+    assert old.descriptors_ == ("space_path", "weight_energy", "time_rate", "flow_jerk_ratio")
+    d = effort_descriptors(reference[0], bands=False)
+    expected = np.tanh((d.take[[d.names.index(n) for n in old.descriptors_]] - old.center_)
+                       / old.scale_ / old.squash)  # fmt: skip
+    assert_allclose(old.factor_values(d), expected)
+    bad = json.loads(json.dumps(stored))
+    bad["fitted"]["descriptors"] = ["time_rate", "weight_energy", "space_path", "flow_detail"]
+    with pytest.raises(ValueError, match="one descriptor of each factor"):
+        model_from_dict(bad)
 
 
 def test_models_round_trip_through_json(prior, reference):
@@ -105,7 +130,7 @@ def punches():
 
 
 def test_grouped_cv_on_synthetic_takes_with_known_effort_ranks_weight_time_flow(punches):
-    """Measured: Spearman space 0.52, weight 0.96, time 0.97, flow 0.96 (40 takes, 5 folds)."""
+    """Measured: Spearman space 0.67, weight 0.95, time 0.97, flow 0.97 (40 takes, 5 folds)."""
     motions, targets, ids, _ = punches
     result = train_effort_model(motions, targets, ids)
     print({f: round(result.cv[f]["spearman"], 3) for f in FACTORS})
@@ -118,10 +143,14 @@ def test_grouped_cv_on_synthetic_takes_with_known_effort_ranks_weight_time_flow(
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured Space CV Spearman 0.52 on 40 punches (weight 0.96, time 0.97, flow 0.96): "
-    "the prior's space_path (directness over 0.5 s windows) follows the take's tempo "
-    "(Spearman -0.99 with the known Time) and the turning points of each movement, not the "
-    "straightness within a movement that the Space rule sets",
+    reason="measured Space CV Spearman 0.67 on 40 punches (was 0.52 before the space_movement, "
+    "time_tempo and flow_detail features; weight 0.95, time 0.97, flow 0.97). The generator's "
+    "Space rule does not move what a descriptor of straightness sees the way it sets: on one "
+    "punch, straighten -1, 0, 1 alone gives space_movement 0.58, 0.61, 0.38 and space_path "
+    "0.42, 0.41, 0.39; on a "
+    "reach, whose hand loops with no clear stop, it collapses each loop onto its chord, a "
+    "back-and-forth that every directness reads as less Direct (space_path 0.48 -> 0.15), "
+    "while the Flow rule's high bands and the tempo move both by as much or more",
 )
 def test_grouped_cv_ranks_space_on_synthetic_takes(punches):
     motions, targets, ids, _ = punches
@@ -130,8 +159,9 @@ def test_grouped_cv_ranks_space_on_synthetic_takes(punches):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured on 40 mixed takes (reach, punch, wave): space 0.11, weight 0.90, "
-    "time 0.85, flow 0.84",
+    reason="measured on 40 mixed takes (reach, punch, wave): space 0.06, weight 0.88, "
+    "time 0.83, flow 0.81 (before the three new features: 0.11, 0.90, 0.85, 0.84); Space as "
+    "on punches, and the phrases' own directness (a wave 0.1, a punch 0.6) dwarfs the rule's",
 )
 def test_grouped_cv_ranks_every_factor_on_mixed_synthetic_phrases():
     motions, targets, ids, _ = synthetic_effort_takes(40, seed=0)
@@ -164,8 +194,26 @@ def test_takes_sharing_an_id_stay_on_one_side_of_every_fold(punches):
     assert out["n_takes"] == 6
 
 
+def test_a_learned_model_stored_with_fewer_descriptors_reads_the_ones_it_knew(punches):
+    motions, targets, _, _ = punches
+    old = DESCRIPTORS[:9] + DESCRIPTORS[-5:]  # the descriptors before space_movement & co.
+    descs = [effort_descriptors(m) for m in motions[:6]]
+    X = np.concatenate([effort_features(d, old) for d in descs])
+    assert X.shape[1] == 2 * len(old)
+    fitted = EffortRegressor().fit(X, np.concatenate(targets[:6]))
+    stored = json.loads(json.dumps(fitted.to_dict()))
+    stored["fitted"]["features"] = list(old)
+    back = model_from_dict(stored)
+    assert back.features_ == old
+    assert_allclose(back.factor_frames(descs[0]), fitted.predict(effort_features(descs[0], old)))
+    stored["fitted"]["features"] = ["grace", *old[1:]]
+    with pytest.raises(ValueError, match="other descriptors"):
+        model_from_dict(stored)
+
+
 def test_features_have_frame_and_take_halves():
     m = synthetic.phrase("reach", seconds=2.0)
     X = effort_features(effort_descriptors(m))
-    assert X.shape == (m.n_frames, 28)
-    assert_allclose(X[:, 14:], np.tile(X[0, 14:], (m.n_frames, 1)))
+    D = len(DESCRIPTORS)
+    assert X.shape == (m.n_frames, 2 * D)
+    assert_allclose(X[:, D:], np.tile(X[0, D:], (m.n_frames, 1)))

@@ -38,9 +38,10 @@ REFERENCE_STYLES = (
 )
 TEST_CONTENTS = ("bow", "byebye", "guide", "walk", "run")
 KNOBS = (-1.0, -0.5, 0.5, 1.0)
-#: Measured fractions of takes below the 0.9 target (filled from the last full run).
+#: Measured fractions of takes below the 0.9 target (filled from the last full run; before
+#: the solve's 16 iterations and 2 Jacobian refreshes, 12 and 1: held space 0.55, flow 0.75).
 MONOTONIC_MEASURED: dict[str, float] = {"flow": 0.84}
-HELD_MEASURED: dict[str, float] = {"space": 0.55, "weight": 0.84, "flow": 0.75}
+HELD_MEASURED: dict[str, float] = {"space": 0.59, "weight": 0.84, "flow": 0.84}
 
 
 def _style(path: Path) -> str:

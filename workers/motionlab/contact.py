@@ -52,6 +52,7 @@ __all__ = [
     "CONTACT_MIN_SECONDS",
     "CONTACT_SPEED",
     "MAX_DROP",
+    "FootLock",
     "Leg",
     "clean_legs",
     "detect_contacts",
@@ -195,6 +196,24 @@ def lift_toes(
     if not (low > 1e-9 * scale).any():
         return motion, 0.0
     rotations = motion.rotations.copy()
+    lifted = _turn_toes(rotations, pos, wrot, toes, low, legs, sk, floor, scale)
+    return Motion(sk, motion.frame_time, rotations, motion.translations), lifted
+
+
+def _turn_toes(
+    rotations: FloatArray,
+    pos: FloatArray,
+    wrot: FloatArray,
+    toes: FloatArray,
+    low: FloatArray,
+    legs: list[Leg],
+    sk: Skeleton,
+    floor: float,
+    scale: float,
+) -> float:
+    """:func:`lift_toes`'s turn, on local ``rotations`` in place, from the forward kinematics
+    ``pos``/``wrot``, the toes (:func:`toe_positions`) and how far each is under ``floor``
+    (``low``); returns the largest lift."""
     lifted = 0.0
     for k, g in enumerate(legs):
         f = low[:, k] > 1e-9 * scale
@@ -212,7 +231,7 @@ def lift_toes(
         new = rot.multiply(_arc(v, target), wrot[f, g.ankle])
         rotations[f, g.ankle] = rot.normalize(rot.multiply(rot.conjugate(parent), new))
         lifted = max(lifted, float((rise - v[:, UP]).max()))
-    return Motion(sk, motion.frame_time, rotations, motion.translations), lifted
+    return lifted
 
 
 def _ahead(v: FloatArray, parent: FloatArray, toe: FloatArray, eps: float) -> FloatArray:
@@ -467,11 +486,57 @@ def lock_feet(
     if not legs or T == 0:
         return motion, report
     pos, wrot = world or forward_kinematics(sk.parents, motion.rotations, motion.translations)
-    ankle = pos[:, [g.ankle for g in legs]]
-    scale = leg_length(sk, legs)
+    rotations, translations, _, _, active = _ankle_pass(
+        motion.rotations, motion.translations, pos, wrot, sk, legs, planted, goals,
+        blend=blend_frames, floor=floor, scale=leg_length(sk, legs),
+        root=_position_root(sk, legs), keep_straight=False, report=report,
+    )  # fmt: skip
+    if not active:
+        return _with_toes(motion, motion, legs, toe_floor, report, (pos, wrot))
+    out = Motion(sk, motion.frame_time, rotations, translations)
+    # What the IK could not do (a goal out of reach even after the capped drop, or no joint
+    # to lower): the largest distance left between a planted ankle and its goal.
+    world_out = forward_kinematics(sk.parents, rotations, translations)
+    reached = world_out[0][:, [g.ankle for g in legs]]
+    left = np.linalg.norm(reached - goals, axis=-1)[planted]
+    report["max_residual"] = float(left.max()) if left.size else 0.0
+    return _with_toes(out, motion, legs, toe_floor, report, world_out)
+
+
+def _ankle_pass(
+    rotations: FloatArray,
+    translations: FloatArray,
+    pos: FloatArray,
+    wrot: FloatArray,
+    sk: Skeleton,
+    legs: list[Leg],
+    planted: BoolArray,
+    goals: FloatArray,
+    *,
+    blend: int,
+    floor: float | None,
+    scale: float,
+    root: int | None,
+    keep_straight: bool,
+    report: dict[str, float | int],
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, bool]:
+    """:func:`lock_feet`'s ankle pass (module docstring, step 3) on arrays: local rotations
+    and translations (T, J, ...) with their forward kinematics ``pos``/``wrot``. Returns new
+    rotations, translations, the legs' world positions and rotations after the pass (the
+    other joints' as given, lowered with the body), and whether anything was corrected; fills
+    ``report`` (all but ``max_residual``). The inputs are not modified.
+
+    With ``keep_straight`` a leg straighter than the IK's reach (0.999 of a straight leg for
+    the body's drop, 0.9999 for the knee) counts as reaching as far as it is: a correction of
+    a micrometre then neither lowers a straight-legged stance nor bends its straight knee by
+    1.6 degrees on the first frame it touches (a jump that an edit's model reads as a burst
+    of acceleration and jerk). :class:`FootLock` locks so; :func:`lock_feet` does not.
+    """
+    T = rotations.shape[0]
     tol = 1e-9 * max(scale, 1e-9)
+    ankle = pos[:, [g.ankle for g in legs]]
     delta = np.stack(
-        [_spread(ankle[:, k], goals[:, k], planted[:, k], blend_frames) for k in range(len(legs))],
+        [_spread(ankle[:, k], goals[:, k], planted[:, k], blend) for k in range(len(legs))],
         axis=1,
     )
     if floor is not None:
@@ -480,7 +545,7 @@ def lock_feet(
         report["max_lift"] = float(lift.max())
     active = np.linalg.norm(delta, axis=-1) > tol
     if not active.any():
-        return _with_toes(motion, motion, legs, toe_floor, report, (pos, wrot))
+        return rotations, translations, pos, wrot, False
     goal = ankle + delta
 
     # Lower the body where a goal is out of the leg's reach.
@@ -488,10 +553,13 @@ def lock_feet(
     up[UP] = 1.0
     need = np.zeros((T, len(legs)))
     for k, g in enumerate(legs):
-        reach = 0.999 * (
-            np.linalg.norm(pos[:, g.knee] - pos[:, g.hip], axis=-1)
-            + np.linalg.norm(pos[:, g.ankle] - pos[:, g.knee], axis=-1)
+        full = np.linalg.norm(pos[:, g.knee] - pos[:, g.hip], axis=-1) + np.linalg.norm(
+            pos[:, g.ankle] - pos[:, g.knee], axis=-1
         )
+        reach = 0.999 * full
+        if keep_straight:
+            now = np.linalg.norm(pos[:, g.ankle] - pos[:, g.hip], axis=-1)
+            reach = np.maximum(reach, np.minimum(now, full * (1 - 1e-9)))
         d = goal[:, k] - pos[:, g.hip]
         horizontal2 = np.sum(d * d, axis=-1) - d[:, UP] ** 2
         s = np.sqrt(np.maximum(reach**2 - horizontal2, 0.0))
@@ -500,11 +568,11 @@ def lock_feet(
         need[:, k] = np.where(below, np.maximum(-s - d[:, UP], 0.0), 0.0)
     # Never more than a quarter leg: a goal further out is a bad goal, not a reason to squat.
     drop = np.minimum(need.max(axis=1), MAX_DROP * scale)
-    root = _position_root(sk, legs)
-    rotations = motion.rotations.copy()
-    translations = motion.translations.copy()
+    rotations = rotations.copy()
+    translations = translations.copy()
+    wrot = wrot.copy()
     if root is not None and drop.max() > tol:
-        sigma = max(blend_frames / 2.0, 0.5)
+        sigma = max(blend / 2.0, 0.5)
         drop = gaussian_filter1d(maximum_filter1d(drop, 2 * int(3 * sigma) + 1), sigma)
         move = -drop[:, None] * up
         p = int(sk.parents[root])
@@ -517,21 +585,26 @@ def lock_feet(
         # the frames around a planted run): their ankles go back to where they were.
         active |= (drop > tol)[:, None]
     else:
-        drop = np.zeros(T)
+        pos = pos.copy()
 
     parents = sk.parents
     for k, g in enumerate(legs):
         f = active[:, k]
+        if not f.any():
+            continue
         a, b, c, t = pos[f, g.hip], pos[f, g.knee], pos[f, g.ankle], goal[f, k]
         u, v = a - b, c - b
         l1, l2 = np.linalg.norm(u, axis=-1), np.linalg.norm(v, axis=-1)
         hinge = np.cross(u, v)
         ok = np.linalg.norm(hinge, axis=-1) > 1e-6 * l1 * l2
-        hip_w = wrot[f, g.hip]
         if not ok.all():
             hinge = np.where(ok[:, None], hinge, _straight_hinge(pos, wrot, legs, k, f))
         cos_now = np.sum(u * v, axis=-1) / (l1 * l2)
-        dist = np.clip(np.linalg.norm(t - a, axis=-1), np.abs(l1 - l2) * 1.0001, (l1 + l2) * 0.9999)
+        reach = (l1 + l2) * 0.9999
+        if keep_straight:
+            reach = np.maximum(reach, np.minimum(np.linalg.norm(c - a, axis=-1),
+                                                 (l1 + l2) * (1 - 1e-9)))  # fmt: skip
+        dist = np.clip(np.linalg.norm(t - a, axis=-1), np.abs(l1 - l2) * 1.0001, reach)
         cos_goal = (l1**2 + l2**2 - dist**2) / (2 * l1 * l2)
         bend = rot.from_axis_angle(
             hinge, np.arccos(np.clip(cos_goal, -1, 1)) - np.arccos(np.clip(cos_now, -1, 1))
@@ -539,7 +612,7 @@ def lock_feet(
         c_bent = b + rot.rotate(bend, v)
         swing = _arc(c_bent - a, t - a)
         both = rot.multiply(swing, bend)
-        hip_new = rot.multiply(swing, hip_w)
+        hip_new = rot.multiply(swing, wrot[f, g.hip])
         knee_new = rot.multiply(both, wrot[f, g.knee])
         ph = int(parents[g.hip])
         pk, pa = int(parents[g.knee]), int(parents[g.ankle])
@@ -552,16 +625,76 @@ def lock_feet(
             (g.ankle, ankle_parent, wrot[f, g.ankle]),
         ):
             rotations[f, j] = rot.normalize(rot.multiply(rot.conjugate(parent_new), new))
+        # The leg's new world transforms (the foot keeps its world orientation; the knee and
+        # the ankle move with the swing and the bend), for a toe pass without kinematics.
+        wrot[f, g.hip], wrot[f, g.knee] = hip_new, knee_new
+        if pa != g.knee:
+            wrot[f, pa] = ankle_parent
+        pos[f, g.knee] = a + rot.rotate(swing, b - a)
+        pos[f, g.ankle] = a + rot.rotate(swing, c_bent - a)
     report["frames"] = int(active.any(axis=1).sum())
     report["max_correction"] = float(np.linalg.norm(delta, axis=-1).max())
-    out = Motion(sk, motion.frame_time, rotations, translations)
-    # What the IK could not do (a goal out of reach even after the capped drop, or no joint
-    # to lower): the largest distance left between a planted ankle and its goal.
-    world_out = forward_kinematics(sk.parents, rotations, translations)
-    reached = world_out[0][:, [g.ankle for g in legs]]
-    left = np.linalg.norm(reached - goals, axis=-1)[planted]
-    report["max_residual"] = float(left.max()) if left.size else 0.0
-    return _with_toes(out, motion, legs, toe_floor, report, world_out)
+    return rotations, translations, pos, wrot, True
+
+
+class FootLock:
+    """:func:`lock_feet` prepared once per rig, for callers that lock many edits of one take.
+
+    The Effort knob editor (``motionlab.laban.effort``) locks the feet of every candidate edit
+    it evaluates (thousands per solve), so what :func:`lock_feet` recomputes on every call is
+    computed here once: the rest length of the legs (a forward-kinematics pass of the rest
+    pose) and the joint that lowers the body. The caller passes the edit's forward kinematics
+    (of the legs at least), and the toe pass reads the legs' world transforms that the ankle
+    pass updates, so :meth:`lock` runs no forward kinematics of its own. The algorithm is
+    :func:`lock_feet`'s, with straight legs kept straight (:func:`_ankle_pass`,
+    ``keep_straight``).
+    """
+
+    def __init__(self, skeleton: Skeleton, legs: list[Leg]) -> None:
+        self.skeleton = skeleton
+        self.legs = legs
+        self.scale = leg_length(skeleton, legs) if legs else 0.0
+        self.root = _position_root(skeleton, legs) if legs else None
+        self.ankles = [g.ankle for g in legs]
+
+    def lock(
+        self,
+        rotations: FloatArray,
+        translations: FloatArray,
+        pos: FloatArray,
+        wrot: FloatArray,
+        planted: BoolArray,
+        goals: FloatArray,
+        *,
+        blend: int,
+        floor: float | None,
+        toe_floor: float | None,
+    ) -> tuple[FloatArray, FloatArray, dict[str, float | int]]:
+        """Local rotations and translations with the planted feet on ``goals`` (T, L, 3).
+
+        ``pos``/``wrot`` are the forward kinematics of the legs of ``rotations`` (the inputs
+        are not modified). The report is :func:`lock_feet`'s without ``max_residual`` (the
+        caller measures it on its own final forward kinematics).
+        """
+        report = no_correction()
+        legs = self.legs
+        if not legs or rotations.shape[0] == 0:
+            return rotations, translations, report
+        sk = self.skeleton
+        rotations, translations, pos, wrot, active = _ankle_pass(
+            rotations, translations, pos, wrot, sk, legs, planted, goals, blend=blend,
+            floor=floor, scale=self.scale, root=self.root, keep_straight=True, report=report,
+        )  # fmt: skip
+        if not active:
+            rotations = rotations.copy()
+        if toe_floor is not None and any(g.toe is not None for g in legs):
+            toes = toe_positions(legs, pos, wrot)
+            low = np.nan_to_num(toe_floor - toes[..., UP], nan=0.0)
+            scale = max(self.scale, 1e-9)
+            report["max_toe_lift"] = _turn_toes(
+                rotations, pos, wrot, toes, low, legs, sk, toe_floor, scale
+            )
+        return rotations, translations, report
 
 
 def plant_like(

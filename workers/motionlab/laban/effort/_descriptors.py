@@ -49,10 +49,33 @@ Decorrelated forms (body-centred: positions relative to the PELVIS, world axes)
     larger when the motion carries more high-frequency detail than its tempo explains. Bound is
     high;
     ``space_path``: ``space_directness`` of the body-centred end-effector paths (the body's
-    travel is not a choice of path). Direct is high.
+    travel is not a choice of path). Direct is high. Over a fixed 0.5 s window it reads the
+    take's tempo as much as its paths (a faster take puts more turning points in a window).
+    ``space_movement``: the directness of the same body-centred paths *movement by movement*:
+    each path is cut where its speed has a clear minimum (the hand stopping or turning back;
+    :func:`._ik.movement_bounds`, the same cuts the Space edit straightens between), and
+    ``Σ |p(b) - p(a)| / Σ path length`` runs over every movement ``[a, b]`` of every end
+    effector (each movement weighted by its path length; per frame, over the movements the
+    window overlaps). 1 when every movement is a straight line, ``sin(θ)/θ`` for a limb that
+    swings back and forth through ``2θ``, at any tempo and any amplitude of the same arc.
+    Direct is high.
+    ``time_tempo = 1/2 ln((<As2> + εA) / (<Vs2> + εV))``: ``time_rate`` of the joints'
+    *movement*, their angular velocity smoothed by a Gaussian of :data:`DETAIL_SIGMA` seconds
+    (``Vs2``, ``As2`` as ``V2``, ``A2``). A sinusoid keeps its frequency under the smoothing,
+    so a uniform speed-up by ``r`` still adds ``ln r``; frame-to-frame detail (capture noise, a
+    tremor, the high bands), which dominates the raw acceleration of real and synthetic takes
+    alike, no longer does: the raw ``time_rate`` reads a jittery rendition that is faster as
+    *slower* (its speed grows with the tempo, its jitter's acceleration does not). Sudden is
+    high.
+    ``flow_detail = 1/2 ln((<Vd2> + εD) / (<Vs2> + εV))``, ``Vd2`` the energy of the detail
+    (angular velocity minus its smoothed movement): the share of the motion that is
+    frame-to-frame detail rather than movement, ``ln((1 - g) / g)`` for a sinusoid of angular
+    frequency ``ω`` (``g = exp(-(ω s)² / 2)`` the smoothing's gain, ``s`` =
+    :data:`DETAIL_SIGMA`). More detail reads Bound (the jerk of Samadani et al., relative to
+    the movement it rides on).
 
     The floors ``εV, εA = εV ω0², εJ = εV ω0⁴`` (``ω0`` one cycle per second) make a still body
-    read as a neutral 1 Hz sinusoid instead of dividing zero by zero.
+    read as a neutral 1 Hz sinusoid instead of dividing zero by zero; ``εD = εV / 100``.
 
 Band energies (dissertation 7.3)
     ``band_L0 .. band_L4``: ``log10`` of the windowed mean, over the region's joints, of the
@@ -64,16 +87,18 @@ Band energies (dissertation 7.3)
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import maximum_filter1d, uniform_filter1d
+from scipy.ndimage import gaussian_filter1d, maximum_filter1d, uniform_filter1d
 
 from motionlab import rotations as rot
 from motionlab.kinematics import Motion, forward_kinematics
 from motionlab.laban.style import band_decompose
 
+from ._ik import movement_bounds
 from ._regions import (
     END_EFFECTORS,
     FACTORS,
@@ -91,6 +116,7 @@ __all__ = [
     "DEFAULT_WINDOW",
     "DESCRIPTORS",
     "DESCRIPTOR_SIGNS",
+    "DETAIL_SIGMA",
     "FACTOR_DESCRIPTORS",
     "LITERATURE_DESCRIPTORS",
     "SPACE_WINDOW",
@@ -107,6 +133,9 @@ FloatArray = NDArray[np.float64]
 DEFAULT_WINDOW = 1.0
 #: Seconds of the window of the directness descriptors (module docstring).
 SPACE_WINDOW = 0.5
+#: Seconds (Gaussian SD) of the smoothing that splits joint motion into its movement and its
+#: detail (``time_tempo``, ``flow_detail``; module docstring).
+DETAIL_SIGMA = 0.083
 #: Number of band-pass bands whose energies are descriptors.
 N_BANDS = 5
 
@@ -122,6 +151,9 @@ DECORRELATED_DESCRIPTORS: tuple[str, ...] = (
     "weight_energy",
     "time_rate",
     "flow_jerk_ratio",
+    "space_movement",
+    "time_tempo",
+    "flow_detail",
 )
 BAND_DESCRIPTORS: tuple[str, ...] = tuple(f"band_L{k}" for k in range(N_BANDS))
 #: Every descriptor, in the column order of :attr:`EffortDescriptors.frames`.
@@ -137,8 +169,19 @@ DESCRIPTOR_SIGNS: dict[str, tuple[str, int]] = {
     "weight_energy": ("weight", 1),
     "time_rate": ("time", 1),
     "flow_jerk_ratio": ("flow", 1),
+    "space_movement": ("space", 1),
+    "time_tempo": ("time", 1),
+    "flow_detail": ("flow", 1),
 }
 #: The descriptor of each factor that the descriptor prior uses (the decorrelated forms).
+#: Measured as the prior's Space on the 51 unseen Bandai Namco takes of
+#: ``tests/engine/test_laban_effort_real.py``, ``space_movement`` (nearly uncorrelated with the
+#: other three over the reference takes, |r| <= 0.26 against 0.68-0.75 for ``space_path``) held
+#: the other factors far better when Space is turned (0.55 -> 0.82 of takes) but Weight's and
+#: Time's worse (0.84 -> 0.69, 0.92 -> 0.86): a take whose hands barely move (a bow) has one to
+#: three movements, and an edit that adds or removes a cut swings it. ``time_tempo`` and
+#: ``flow_detail`` as the prior's Time and Flow cost Time's figures more (a subset of 17 takes:
+#: monotonic 1.0 -> 0.76, held 0.88 -> 0.53). All three are features of the learned model.
 FACTOR_DESCRIPTORS: dict[str, str] = {
     "space": "space_path",
     "weight": "weight_energy",
@@ -158,6 +201,10 @@ _EPS_V = 1e-4  # (body heights / s)²: a speed of 1 cm/s on a 1 m stature proxy
 _EPS_A = _EPS_V * _OMEGA0**2
 _EPS_J = _EPS_V * _OMEGA0**4
 _EPS_E = 0.5 * _EPS_V
+_EPS_D = 0.01 * _EPS_V
+#: Body heights of path under which ``space_movement`` is shrunk towards 1 (a take whose
+#: hands barely move has few, tiny movements, and one cut more or less would swing it).
+MOVEMENT_FLOOR = 0.005
 _EPS_L = 0.005  # body heights: the path length under which a window's directness is shrunk
 _EPS_BAND = 1e-10
 
@@ -316,6 +363,41 @@ def _directness(paths: FloatArray, dt: float, frames: bool) -> tuple[FloatArray 
     return (chord + _EPS_L * take) / (path + _EPS_L), take
 
 
+def _movement_directness(
+    paths: FloatArray, dt: float, n: int, frames: bool
+) -> tuple[FloatArray | None, float]:
+    """``space_movement`` of end-effector paths ``(T, E, 3)``: per frame and per take.
+
+    Each path is cut into movements at the clear minima of its speed
+    (:func:`._ik.movement_bounds`, the cuts the Space edit straightens between). A movement
+    from ``a`` to ``b`` has chord ``|p(b) - p(a)|`` and path length ``arc``; each spreads evenly
+    over the movement's frames, so that a window's value is the arc-weighted directness of the
+    movements it overlaps, and the take's is ``Σ chord / Σ arc`` over every movement of every
+    effector."""
+    T, E = paths.shape[:2]
+    chord = np.zeros(T)
+    arc = np.zeros(T)
+    for e in range(E):
+        p = paths[:, e]
+        bounds = movement_bounds(p, dt)
+        steps = np.linalg.norm(np.diff(p, axis=0), axis=-1)
+        S = np.concatenate([[0.0], np.cumsum(steps)])
+        for k, (a, b) in enumerate(itertools.pairwise(bounds)):
+            stop = b + 1 if k == len(bounds) - 2 else b  # frames a .. b - 1 (the last: .. b)
+            width = max(stop - a, 1)
+            chord[a:stop] += np.linalg.norm(p[b] - p[a]) / width
+            arc[a:stop] += (S[b] - S[a]) / width
+    eps = MOVEMENT_FLOOR
+    take = float((chord.sum() + eps) / (arc.sum() + eps))
+    if not frames:
+        return None, take
+    scale = float(n)  # window sums, not means: the floor is a path length, as the take's
+    return (
+        (_window_mean(chord, n) * scale + eps * take) / (_window_mean(arc, n) * scale + eps),
+        take,
+    )
+
+
 def _inner(T: int) -> slice:
     """Frames whose third derivative is a central difference (take-level means skip the two
     frames at each end, where ``np.gradient`` falls back to one-sided differences)."""
@@ -325,7 +407,8 @@ def _inner(T: int) -> slice:
 def _literature(
     points: FloatArray, dt: float, region: str, n: int, frames: bool
 ) -> tuple[FloatArray | None, FloatArray]:
-    """The literature descriptors and ``space_path`` (module docstring), frames and take."""
+    """The literature descriptors, ``space_path`` and ``space_movement`` (module docstring),
+    frames and take."""
     x, mass = segment_centres(points, region)
     v, a, j = _derivatives(x, dt)
     speed = np.linalg.norm(v, axis=-1)
@@ -338,6 +421,7 @@ def _literature(
     effectors = [point_index(p) for p in END_EFFECTORS[region]]
     dir_f, dir_t = _directness(points[:, effectors], dt, frames)
     body_f, body_t = _directness(points[:, effectors] - pelvis, dt, frames)
+    move_f, move_t = _movement_directness(points[:, effectors] - pelvis, dt, n, frames)
     inner = _inner(points.shape[0])
     take = np.array(
         [
@@ -347,11 +431,12 @@ def _literature(
             acc[inner].mean(),
             jerk[inner].mean(),
             body_t,
+            move_t,
         ]
     )
     if not frames:
         return None, take
-    assert dir_f is not None and body_f is not None
+    assert dir_f is not None and body_f is not None and move_f is not None
     per_frame = np.column_stack(
         [
             dir_f,
@@ -360,6 +445,7 @@ def _literature(
             _window_mean(acc, n),
             _window_mean(jerk, n),
             body_f,
+            move_f,
         ]
     )
     return per_frame, take
@@ -368,12 +454,13 @@ def _literature(
 def _joint_space(
     motion: Motion, bmap: BodyMap, region: str, n: int, frames: bool
 ) -> tuple[FloatArray | None, FloatArray]:
-    """``weight_energy``, ``time_rate``, ``flow_jerk_ratio`` from the joints' rotations."""
+    """``weight_energy``, ``time_rate``, ``flow_jerk_ratio``, ``time_tempo`` and
+    ``flow_detail`` from the joints' rotations."""
     joints = bmap.region_rotors(region)
     dt = motion.frame_time
     if joints.size == 0:
         zero = np.zeros(motion.n_frames)
-        V2 = A2 = J2 = zero
+        V2 = A2 = J2 = Vs2 = As2 = Vd2 = zero
     else:
         inertia = bmap.inertia[joints]
         inertia = inertia / inertia.sum()
@@ -381,19 +468,35 @@ def _joint_space(
         omega = np.concatenate([w[:1], 0.5 * (w[1:] + w[:-1]), w[-1:]])
         dw = np.gradient(omega, dt, axis=0)
         ddw = np.gradient(dw, dt, axis=0)
-        V2 = np.einsum("j,tjk,tjk->t", inertia, omega, omega)
-        A2 = np.einsum("j,tjk,tjk->t", inertia, dw, dw)
-        J2 = np.einsum("j,tjk,tjk->t", inertia, ddw, ddw)
+        smooth = gaussian_filter1d(omega, DETAIL_SIGMA / dt, axis=0, mode="nearest")
+        dws = np.gradient(smooth, dt, axis=0)
+        detail = omega - smooth
 
-    def forms(V: FloatArray, A: FloatArray, Jk: FloatArray) -> list[FloatArray]:
+        def energy(x: FloatArray) -> FloatArray:
+            return np.asarray(np.einsum("j,tjk,tjk->t", inertia, x, x), dtype=np.float64)
+
+        V2, A2, J2 = energy(omega), energy(dw), energy(ddw)
+        Vs2, As2, Vd2 = energy(smooth), energy(dws), energy(detail)
+
+    def forms(
+        V: FloatArray, A: FloatArray, Jk: FloatArray, Vs: FloatArray, As: FloatArray, Vd: FloatArray
+    ) -> list[FloatArray]:
         Vf, Af, Jf = V + _EPS_V, A + _EPS_A, Jk + _EPS_J
-        return [np.log(0.5 * V + _EPS_E), 0.5 * np.log(Af / Vf), 0.5 * np.log(Jf * Vf / Af**2)]
+        Vsf = Vs + _EPS_V
+        return [
+            np.log(0.5 * V + _EPS_E),
+            0.5 * np.log(Af / Vf),
+            0.5 * np.log(Jf * Vf / Af**2),
+            0.5 * np.log((As + _EPS_A) / Vsf),
+            0.5 * np.log((Vd + _EPS_D) / Vsf),
+        ]
 
+    qs = (V2, A2, J2, Vs2, As2, Vd2)
     inner = _inner(motion.n_frames)
-    take = np.array([float(x) for x in forms(*(np.asarray(q[inner].mean()) for q in (V2, A2, J2)))])
+    take = np.array([float(x) for x in forms(*(np.asarray(q[inner].mean()) for q in qs))])
     if not frames:
         return None, take
-    return np.column_stack(forms(*(_window_mean(q, n) for q in (V2, A2, J2)))), take
+    return np.column_stack(forms(*(_window_mean(q, n) for q in qs))), take
 
 
 def _bands(
@@ -458,8 +561,14 @@ def effort_descriptors(
     n = _frames(w, m.frame_time, m.n_frames)
     lit_f, lit_t = _literature(pts, m.frame_time, region, n, frames)
     js_f, js_t = _joint_space(m, bm, region, n, frames)
-    take = np.concatenate([lit_t, js_t])
-    per_frame = None if lit_f is None or js_f is None else np.concatenate([lit_f, js_f], axis=1)
+    # Columns in DESCRIPTORS order: the literature forms and space_path, the first three
+    # joint-space forms, space_movement, then time_tempo and flow_detail.
+    take = np.concatenate([lit_t[:6], js_t[:3], lit_t[6:], js_t[3:]])
+    per_frame = (
+        None
+        if lit_f is None or js_f is None
+        else np.concatenate([lit_f[:, :6], js_f[:, :3], lit_f[:, 6:], js_f[:, 3:]], axis=1)
+    )
     names = LITERATURE_DESCRIPTORS + DECORRELATED_DESCRIPTORS
     if bands:
         bf, bt = _bands(m, bm, region, n, frames)

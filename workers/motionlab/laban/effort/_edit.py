@@ -20,10 +20,11 @@ The edit space (its parameters, :data:`PARAMETERS`)
     changes local rotations and the root translation only (the time warp resamples it); bone
     offsets are never touched, so bone lengths are exact. Rotations are made continuous frame
     to frame (no hemisphere flips). With ``feet="contact"`` the feet the take plants are put back
-    on its own footprints after the edit, last (:mod:`._feet`, the algorithm of
-    :func:`motionlab.contact.lock_feet`): the frames the source plants (gaps under
-    :data:`LOCK_GAP_SECONDS` closed) mapped through the time warp to the output frame nearest
-    each, and the source's ankle positions resampled on the edit's clock.
+    on its own footprints after the edit, last (:class:`motionlab.contact.FootLock`, the
+    algorithm of :func:`motionlab.contact.lock_feet` prepared once per take): the frames the
+    source plants (gaps under :data:`LOCK_GAP_SECONDS` closed) mapped through the time warp
+    to the output frame nearest each, and the source's ankle positions resampled on the
+    edit's clock.
 
     With a ``region`` other than the whole body only that region's joints are edited (amplitude,
     high bands and, for an arm, its path); a time warp cannot be local, so it is not used.
@@ -69,7 +70,6 @@ from motionlab.laban.interpolation import check_feet
 from motionlab.laban.style import band_decompose
 
 from ._descriptors import EffortDescriptors, body_points, effort_descriptors, segment_centres
-from ._feet import FootLock
 from ._ik import arm_ik, chord_offset
 from ._model import DescriptorPrior, EffortRegressor
 from ._regions import FACTORS, BodyMap, body_map, check_region
@@ -104,9 +104,12 @@ REGULARISATION = 1e-2
 #: factor is better than moving another.
 HOLD_WEIGHT = 4.0
 #: Levenberg-Marquardt iterations (one evaluation of an edit each) a solve may take.
-MAX_ITERATIONS = 12
+#: Measured on the 51 unseen Bandai takes (``tests/engine/test_laban_effort_real.py``), 16
+#: iterations and 2 refreshed Jacobians instead of 12 and 1 hold the other factors when Space
+#: is turned in 0.59 of takes (0.55) and when Flow is turned in 0.84 (0.75), for 1.4x the time.
+MAX_ITERATIONS = 16
 #: Finite-difference Jacobians (one evaluation per parameter) a solve may recompute.
-MAX_JACOBIANS = 1
+MAX_JACOBIANS = 2
 #: Initial Marquardt damping (relative to diag(JᵀJ)).
 MU_START = 0.1
 #: Gaps shorter than this between two planted runs of a foot are locked too (seconds).
@@ -271,7 +274,7 @@ class EffortEditor:
         # The source's footprints (computed once): where it plants each foot and its ankles
         # there; an edit's clock maps them through its time warp (:meth:`_footprints`).
         self.legs = contact.find_legs(sk) if feet == "contact" else []
-        self._lock = FootLock(sk, self.legs)
+        self._lock = contact.FootLock(sk, self.legs)
         self._planted = _close_gaps(
             contact.detect_contacts(motion, self.legs, positions=pos0),
             contact.frames_for(LOCK_GAP_SECONDS, motion.frame_time),

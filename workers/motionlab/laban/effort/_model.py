@@ -51,6 +51,7 @@ from motionlab.kinematics import Motion
 
 from ._descriptors import (
     DEFAULT_WINDOW,
+    DESCRIPTOR_SIGNS,
     DESCRIPTORS,
     FACTOR_DESCRIPTORS,
     RAW_FACTOR_DESCRIPTORS,
@@ -81,6 +82,14 @@ MIN_ANNOTATED_FRAMES = 30
 _LOG_FEATURES = ("weight_kinetic", "time_acceleration", "flow_jerk")
 _LINK_CLIP = 0.95
 _MAD_TO_SD = 1.4826
+#: The factor descriptors of priors stored before the prior recorded its own (they read
+#: these, and keep reading them when loaded).
+LEGACY_PRIOR_DESCRIPTORS: tuple[str, ...] = (
+    "space_path",
+    "weight_energy",
+    "time_rate",
+    "flow_jerk_ratio",
+)
 
 
 def _check_squash(squash: float) -> float:
@@ -122,6 +131,10 @@ class DescriptorPrior(BaseEstimator):
         The same for the literature forms (:data:`~._descriptors.RAW_FACTOR_DESCRIPTORS`).
     n_reference_ : int
         Number of reference takes.
+    descriptors_ : tuple of str
+        The descriptor of each factor (:data:`FACTORS` order) the prior was scaled on: those of
+        :data:`~._descriptors.FACTOR_DESCRIPTORS` when it was fitted (a stored prior keeps
+        reading the descriptors it was scaled on).
     """
 
     kind = "descriptor_prior"
@@ -147,7 +160,8 @@ class DescriptorPrior(BaseEstimator):
         ]
         if len(descs) < 2:
             raise ValueError(f"the prior needs at least 2 reference takes; got {len(descs)}")
-        cols = [descs[0].names.index(FACTOR_DESCRIPTORS[f]) for f in FACTORS]
+        self.descriptors_ = tuple(FACTOR_DESCRIPTORS[f] for f in FACTORS)
+        cols = [descs[0].names.index(n) for n in self.descriptors_]
         raw = [descs[0].names.index(RAW_FACTOR_DESCRIPTORS[f]) for f in FACTORS]
         D = np.array([d.take[cols] for d in descs])
         R = np.array([d.take[raw] for d in descs])
@@ -171,7 +185,7 @@ class DescriptorPrior(BaseEstimator):
             raise ValueError(
                 f"descriptors are of region {desc.region!r}; the model reads {self.region!r}"
             )
-        return [desc.names.index(FACTOR_DESCRIPTORS[f]) for f in FACTORS]
+        return [desc.names.index(n) for n in self.descriptors_]
 
     def factor_values(self, desc: EffortDescriptors) -> FloatArray:
         """Take-level factor values ``(4,)`` from descriptors."""
@@ -198,7 +212,7 @@ class DescriptorPrior(BaseEstimator):
         return {
             "model": self.kind,
             "factors": list(FACTORS),
-            "descriptors": [FACTOR_DESCRIPTORS[f] for f in FACTORS],
+            "descriptors": list(self.descriptors_),
             "n_reference": int(self.n_reference_),
             "reference_sd": _floats(self.reference_sd_),
             "descriptor_correlation": self.descriptor_correlation_.tolist(),
@@ -223,6 +237,7 @@ class DescriptorPrior(BaseEstimator):
                 "descriptor_correlation": self.descriptor_correlation_.tolist(),
                 "literature_correlation": self.literature_correlation_.tolist(),
                 "n_reference": int(self.n_reference_),
+                "descriptors": list(self.descriptors_),
             },
         }
 
@@ -239,27 +254,46 @@ class DescriptorPrior(BaseEstimator):
             model.descriptor_correlation_ = np.asarray(f["descriptor_correlation"], dtype=float)
             model.literature_correlation_ = np.asarray(f["literature_correlation"], dtype=float)
             model.n_reference_ = int(f["n_reference"])
+            model.descriptors_ = _prior_descriptors(f.get("descriptors", LEGACY_PRIOR_DESCRIPTORS))
         except (KeyError, TypeError) as exc:
             raise ValueError(f"not a complete {cls.kind} dictionary: {exc}") from exc
         check_region(model.region)
         return model
 
 
+def _prior_descriptors(names: object) -> tuple[str, ...]:
+    """A stored prior's factor descriptors, checked: one per factor, each of that factor."""
+    out = tuple(str(n) for n in names) if isinstance(names, list | tuple) else ()
+    if len(out) != len(FACTORS) or any(
+        DESCRIPTOR_SIGNS.get(n, ("", 0))[0] != f for n, f in zip(out, FACTORS, strict=True)
+    ):
+        raise ValueError(
+            f"descriptors must name one descriptor of each factor ({', '.join(FACTORS)}); "
+            f"got {names!r}"
+        )
+    return out
+
+
 # ------------------------------------------------------------------------ learned model
 
 
-def effort_features(desc: EffortDescriptors) -> FloatArray:
+def effort_features(desc: EffortDescriptors, names: Sequence[str] = DESCRIPTORS) -> FloatArray:
     """The learned model's per-frame features ``(T, 2 D)`` from descriptors with band
-    energies: every descriptor of :data:`~._descriptors.DESCRIPTORS` over the frame's window,
-    then the same over the whole take (the context an annotator sees); the positive literature
-    magnitudes as logarithms."""
+    energies: each descriptor of ``names`` (default every one of
+    :data:`~._descriptors.DESCRIPTORS`, ``D`` of them) over the frame's window, then the same
+    over the whole take (the context an annotator sees); the positive literature magnitudes as
+    logarithms. A model stored with fewer descriptors than this engine computes names its own."""
     if desc.names != DESCRIPTORS:
         raise ValueError("the learned model's features need descriptors with band energies")
     X = desc.frames.copy()
     for name in _LOG_FEATURES:
         k = DESCRIPTORS.index(name)
         X[:, k] = np.log(np.maximum(X[:, k], 1e-12))
-    return np.hstack([X, np.tile(_take_features(desc), (X.shape[0], 1))])
+    x = _take_features(desc)
+    if tuple(names) != DESCRIPTORS:
+        cols = [DESCRIPTORS.index(n) for n in names]
+        X, x = X[:, cols], x[cols]
+    return np.hstack([X, np.tile(x, (X.shape[0], 1))])
 
 
 def _take_features(desc: EffortDescriptors) -> FloatArray:
@@ -303,6 +337,10 @@ class EffortRegressor(RegressorMixin, BaseEstimator):
     reference_sd_ : ndarray of shape (4,)
         SD over the training takes (``groups``; all rows as one take without them: then the SD
         over frames) of each factor's take-level prediction; the knob unit is half of it.
+    features_ : tuple of str
+        Only on a model read by :meth:`from_dict`: the descriptors it was trained on (a model
+        stored before this engine added descriptors reads the ones it knew; a fitted model
+        reads every one of :data:`~._descriptors.DESCRIPTORS`).
     """
 
     kind = "effort_ridge"
@@ -387,13 +425,16 @@ class EffortRegressor(RegressorMixin, BaseEstimator):
     def factor_frames(self, desc: EffortDescriptors) -> FloatArray:
         """Per-frame factor curves ``(T, 4)`` from descriptors."""
         _same_region(desc, self.region)
-        return self.predict(effort_features(desc))
+        return self.predict(effort_features(desc, self._feature_names()))
 
     def factor_values(self, desc: EffortDescriptors) -> FloatArray:
         """Take-level values ``(4,)``: ``tanh`` of the mean per-frame link."""
         check_is_fitted(self, "coef_")
         _same_region(desc, self.region)
-        return np.tanh(self._link(effort_features(desc)).mean(axis=0))
+        return np.tanh(self._link(effort_features(desc, self._feature_names())).mean(axis=0))
+
+    def _feature_names(self) -> tuple[str, ...]:
+        return tuple(getattr(self, "features_", DESCRIPTORS))
 
     def predict_frames(self, motion: Motion) -> FloatArray:
         """Per-frame factor curves ``(T, 4)`` of a take."""
@@ -415,7 +456,7 @@ class EffortRegressor(RegressorMixin, BaseEstimator):
                 "window": float(self.window),
             },
             "fitted": {
-                "features": list(DESCRIPTORS),
+                "features": list(self._feature_names()),
                 "mean": _floats(self.mean_),
                 "scale": _floats(self.scale_),
                 "coef": self.coef_.tolist(),
@@ -432,9 +473,11 @@ class EffortRegressor(RegressorMixin, BaseEstimator):
         try:
             model = cls(**data["params"])
             f = data["fitted"]
-            if list(f["features"]) != list(DESCRIPTORS):
+            names = tuple(str(n) for n in f["features"])
+            if not names or any(n not in DESCRIPTORS for n in names):
                 raise ValueError("the model was trained on other descriptors than this engine's")
-            D = 2 * len(DESCRIPTORS)
+            D = 2 * len(names)
+            model.features_ = names
             model.mean_ = _vector(f["mean"], "mean", D)
             model.scale_ = _vector(f["scale"], "scale", D)
             model.coef_ = np.asarray(f["coef"], dtype=np.float64).reshape(len(FACTORS), D)
