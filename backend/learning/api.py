@@ -22,9 +22,9 @@ from common.roles import RESEARCHER, has_role
 from motions.models import Take
 
 from . import effort_preview, services
-from .job_types import JOB_TYPES, describe_job_types, validate_params
+from .job_types import JOB_TYPES, JOB_TYPES_RESPONSE, describe_job_types, validate_params
 from .models import Job, TrainedModel
-from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer
+from .serializers import JobSerializer, JobSubmitSerializer, TrainedModelSerializer, take_names
 
 # Job types whose params and results map survey clips to their alphas (the clip take ids in
 # alpha order, the campaign they belong to): hidden from whoever is not a researcher or admin,
@@ -94,7 +94,14 @@ class JobViewSet(
         ]
     )
     def list(self, request: Request, *args: Any, **kwargs: Any) -> Response:
-        return super().list(request, *args, **kwargs)
+        """Jobs, newest first; each names its input takes (``inputs``: one query for the
+        whole page), its ``worker`` and its ``duration_s``."""
+        queryset = self.filter_queryset(self.get_queryset())
+        page = self.paginate_queryset(queryset)
+        jobs = list(page if page is not None else queryset)
+        context = {**self.get_serializer_context(), "take_names": take_names(jobs)}
+        data = JobSerializer(jobs, many=True, context=context).data
+        return self.get_paginated_response(data) if page is not None else Response(data)
 
     @extend_schema(
         request=JOB_SUBMIT_SCHEMA, responses={202: JobSerializer}, description=_job_types_doc()
@@ -135,9 +142,9 @@ class JobViewSet(
 
 
 class JobTypesView(APIView):
-    @extend_schema(responses={200: dict})
+    @extend_schema(responses={200: JOB_TYPES_RESPONSE})
     def get(self, request: Request) -> Response:
-        """The job types and their parameters."""
+        """The job types, their parameters, and per take parameter the takes it accepts."""
         return Response({"types": describe_job_types()})
 
 

@@ -176,13 +176,50 @@ def test_a_take_without_spine_data_explains_how_to_get_one(
         "() => window.__spine && window.__spine.state !== 'loading'", timeout=30000
     )
     assert page.evaluate("() => __spine.state") == "no-spine"
-    assert "No deformable spine yet" in page.inner_text("#viewer-message")
+    # Said across the page's width below the drawn take, not in a box over the stage.
+    assert "No deformable spine yet" in page.inner_text("#spine-explain")
+    assert page.locator("#viewer-message").is_hidden()
+    box = page.locator("#spine-explain").bounding_box()
+    assert box is not None and box["width"] > 0.9 * 1280 - 60
     href = page.get_attribute("#link-reconstruct", "href") or ""
     assert "type=spine_reconstruct" in href and f"take={take.pk}" in href
     # The CMU-named rig carries its own multi-joint spine: the view offers to use it.
     captured = page.get_attribute("#link-captured", "href") or ""
     assert "type=spine_exaggerate" in captured and f"take={take.pk}" in captured
     assert "c=0.5" in captured
+    assert page.js_errors == []
+
+
+def test_a_take_no_spine_job_can_use_says_what_a_spine_needs(
+    researcher_page, live_server, researcher
+):
+    """A skeleton of no known rig: no reconstruct or exaggerate link (both would be refused),
+    what a spine needs, and links to the takes that have one."""
+    from motionlab import synthetic
+    from motions import services
+    from motions.models import Take
+    from tests.jobs.spine_fixtures import make_deformable_take
+
+    with_spine = make_deformable_take(researcher)
+    take = services.create_take_from_motion(
+        motion=synthetic.phrase("walk", seconds=1.0),
+        meta=services.TakeMeta(name="synthetic humanoid"),
+        source=Take.Source.SYNTHETIC,
+    )
+    page = researcher_page
+    page.goto(f"{live_server.url}/spine/{take.pk}/")
+    page.wait_for_function(
+        "() => window.__spine && window.__spine.state !== 'loading'", timeout=30000
+    )
+    assert page.evaluate("() => __spine.state") == "no-spine"
+    text = page.inner_text("#spine-explain")
+    assert "No spine job can use this take" in text and "known rigs" in text
+    assert page.locator("#link-reconstruct").count() == 0
+    assert page.locator("#link-captured").count() == 0
+    links = page.eval_on_selector_all(
+        "a.spine-with-data", "as => as.map(a => a.getAttribute('href'))"
+    )
+    assert links == [f"/spine/{with_spine.pk}/"]
     assert page.js_errors == []
 
 
@@ -288,3 +325,32 @@ def test_the_spine_page_has_the_take_viewers_login_and_role_rules(client, django
     assert r.status_code == 200
     assert b"assets/spine.js" in r.content and b"assets/spine.css" in r.content
     assert client.get("/viewer/").status_code == 200  # same rule as the take viewer
+
+
+def test_spine_links_show_only_for_takes_a_spine_job_can_use(
+    researcher_page, live_server, researcher
+):
+    from motionlab import synthetic
+    from motions import services
+    from motions.models import Take
+    from tests.jobs.spine_fixtures import make_rigid_cmu_take
+
+    usable = make_rigid_cmu_take(researcher)
+    unknown_rig = services.create_take_from_motion(
+        motion=synthetic.phrase("walk", seconds=1.0),
+        meta=services.TakeMeta(name="synthetic humanoid"),
+        source=Take.Source.SYNTHETIC,
+    )
+    page = researcher_page
+    page.goto(f"{live_server.url}/takes/")
+    page.wait_for_selector(f'tr[data-take="{unknown_rig.pk}"]')
+    page.wait_for_selector(f'tr[data-take="{usable.pk}"] a.spine-link')
+    assert page.locator(f'tr[data-take="{unknown_rig.pk}"] a.spine-link').count() == 0
+    page.goto(f"{live_server.url}/viewer/?takes={usable.pk},{unknown_rig.pk}")
+    page.wait_for_function("() => window.__viewer && window.__viewer.ready === true", timeout=30000)
+    hrefs = page.eval_on_selector_all(
+        "#take-legend a.legend-spine:not(.legend-annotate)",
+        "as => as.map(a => a.getAttribute('href'))",
+    )
+    assert hrefs == [f"/spine/{usable.pk}/"]
+    assert page.js_errors == []

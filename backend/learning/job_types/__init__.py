@@ -11,14 +11,24 @@ from __future__ import annotations
 from typing import Any
 
 from django.db import models
+from drf_spectacular.utils import inline_serializer
 from rest_framework import serializers
 
+from motions.capabilities import CAPABILITIES
 from motions.models import Take
 
 from . import effort, intensity, interpolation, personality, spine, style, surveys
 from . import motions as motion_files
+from .fields import ALL_KINDS, TakeRef
 
-__all__ = ["FAMILIES", "JOB_TYPES", "describe_job_types", "validate_params"]
+__all__ = [
+    "FAMILIES",
+    "JOB_TYPES",
+    "JOB_TYPES_RESPONSE",
+    "describe_job_types",
+    "take_requirements",
+    "validate_params",
+]
 
 #: Each family module, in the order ``GET /api/job-types/`` lists their types.
 FAMILIES = (motion_files, intensity, style, interpolation, personality, surveys, spine, effort)
@@ -91,12 +101,31 @@ def _field_kind(field: serializers.Field) -> str:
     return "string"
 
 
+def take_requirements(field: serializers.Field) -> dict[str, list[str]] | None:
+    """What a take input (one take or a list) accepts, from the field that validates it:
+    ``{"kind": [take kinds], "requires": [capability names, all needed]}``; None if the field
+    is no take input."""
+    if isinstance(field, serializers.ManyRelatedField):
+        field = field.child_relation
+    elif isinstance(field, serializers.ListField):
+        field = field.child
+    if isinstance(field, TakeRef):
+        return field.requirements()
+    if isinstance(field, serializers.PrimaryKeyRelatedField) and _related_model(field) is Take:
+        return {"kind": list(ALL_KINDS), "requires": []}
+    return None
+
+
 def describe_job_types() -> list[dict[str, Any]]:
     """Each job type's parameters, derived from its serializer, for forms and integrators."""
     out = []
     for name, cls in JOB_TYPES.items():
         fields = []
+        inputs: dict[str, dict[str, list[str]]] = {}
         for fname, field in cls().fields.items():
+            needs = take_requirements(field)
+            if needs is not None:
+                inputs[fname] = needs
             entry: dict[str, Any] = {
                 "name": fname,
                 "kind": _field_kind(field),
@@ -116,6 +145,47 @@ def describe_job_types() -> list[dict[str, Any]]:
                 "title": getattr(cls, "title", name),
                 "description": doc,
                 "fields": fields,
+                # Per take parameter: the take kinds it accepts and the capabilities it needs
+                # (the take representation's ``capabilities``; see motions.capabilities).
+                "inputs": inputs,
             }
         )
     return out
+
+
+_TAKE_INPUT = inline_serializer(
+    "JobTypeTakeInput",
+    {
+        "kind": serializers.ListField(
+            child=serializers.ChoiceField(choices=ALL_KINDS), help_text="take kinds accepted"
+        ),
+        "requires": serializers.ListField(
+            child=serializers.ChoiceField(choices=list(CAPABILITIES)),
+            help_text="capabilities a take needs, all of them (a take's `capabilities`)",
+        ),
+    },
+)
+
+#: The schema of ``GET /api/job-types/`` (what :func:`describe_job_types` returns, wrapped).
+JOB_TYPES_RESPONSE = inline_serializer(
+    "JobTypes",
+    {
+        "types": serializers.ListField(
+            child=inline_serializer(
+                "JobType",
+                {
+                    "type": serializers.CharField(),
+                    "title": serializers.CharField(),
+                    "description": serializers.CharField(),
+                    "fields": serializers.ListField(child=serializers.DictField()),
+                    "inputs": serializers.DictField(
+                        child=_TAKE_INPUT,
+                        help_text="per take parameter (one take or a list): the takes it "
+                        "accepts; a take is eligible when its kind is listed and its "
+                        "capabilities hold every requirement",
+                    ),
+                },
+            )
+        )
+    },
+)

@@ -8,15 +8,46 @@ from rest_framework import serializers
 
 from common.fields import IdField
 from motionlab.signal.bands import band_count
+from motions.capabilities import CAPABILITIES, missing
 from motions.models import Take
 
 from ..limits import MAX_BAND_VALUES, MAX_DTW_CELLS, MAX_JOINTS
 from ..models import TrainedModel
 
+#: The take kinds, as ``inputs`` in ``GET /api/job-types/`` names them (also capabilities).
+ALL_KINDS = (str(Take.Kind.SKELETON), str(Take.Kind.MARKERS))
 
-class SkeletonTake(IdField):
+
+class TakeRef(IdField):
+    """A take input and what it must be: ``kinds`` (the take kinds it accepts) and
+    ``requires`` (capability names of :mod:`motions.capabilities`, all needed). The same
+    names describe the input in ``GET /api/job-types/`` (:meth:`requirements`) and refuse a
+    take here, with the check's own reason, so a picker and the validation cannot disagree."""
+
+    kinds: tuple[str, ...] = ALL_KINDS
+
+    def __init__(self, *, requires: tuple[str, ...] = (), **kwargs: Any) -> None:
+        unknown = [r for r in requires if r not in CAPABILITIES]
+        if unknown:
+            raise ValueError(f"unknown take requirements {unknown}; known: {list(CAPABILITIES)}")
+        self.requires = tuple(requires)
+        super().__init__(**kwargs)
+
+    def requirements(self) -> dict[str, list[str]]:
+        return {"kind": list(self.kinds), "requires": list(self.requires)}
+
+    def to_internal_value(self, data: Any) -> Any:
+        take = super().to_internal_value(data)
+        reason = missing(take, self.requires)
+        if reason is not None:
+            raise serializers.ValidationError(reason)
+        return take
+
+
+class SkeletonTake(TakeRef):
     """A take with joint rotations (not a markers-only C3D take)."""
 
+    kinds = (str(Take.Kind.SKELETON),)
     default_error_messages = {
         "does_not_exist": "take {pk_value} does not exist or holds markers only (no skeleton)",
         "incorrect_type": "expected a take id, got {data_type}",
@@ -48,11 +79,7 @@ class ModelRef(IdField):
         return super().fail(key, algorithm=self.algorithm, article=article, **kwargs)
 
 
-class TakeParam(serializers.Serializer):
-    take = IdField(queryset=Take.objects.all(), help_text="the take")
-
-
-class AnyTake(IdField):
+class AnyTake(TakeRef):
     """A take of either kind (skeleton or markers-only C3D)."""
 
     default_error_messages = {

@@ -14,10 +14,10 @@ from django.conf import settings
 from rest_framework import serializers
 
 from common.errors import ServiceError
-from common.fields import IdField
-from motions.models import Take
 from motions.services import TakeMeta
 from motions.storage import STAGED_UPLOAD
+
+from .fields import AnyTake
 
 
 class ImportParams(serializers.Serializer):
@@ -75,7 +75,7 @@ class ImportParams(serializers.Serializer):
 
 
 class TakeParam(serializers.Serializer):
-    take = IdField(queryset=Take.objects.all(), help_text="the take")
+    take = AnyTake(help_text="the take")
 
 
 class PositionsParams(TakeParam):

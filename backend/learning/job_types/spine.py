@@ -10,59 +10,12 @@ from typing import Any
 
 from rest_framework import serializers
 
-from motionlab.spine.markersets import detect_marker_set
-from motionlab.spine.pipeline import (
-    FILTERS,
-    VARIANTS,
-    algorithms,
-    bvh_spine_names,
-    learner_param_defaults,
-    maps_to_standard,
-)
-from motions import storage
+from motionlab.spine.pipeline import FILTERS, VARIANTS, algorithms, learner_param_defaults
+from motions.capabilities import spine_chain_of
 from motions.models import Take
-from motions.services import skeleton_from_row
 
 from ..limits import C_RANGE
 from .fields import AnyTake, ModelRef
-
-
-def _skeleton(take: Take) -> Any:
-    if take.skeleton is None:
-        raise ValueError(f"take {take.pk} has no skeleton")
-    return skeleton_from_row(take.skeleton)
-
-
-def _has_stored_spine(take: Take) -> bool:
-    return bool(take.data_path) and storage.exists(f"{take.data_path}/spine.npz")
-
-
-def spine_chain_of(take: Take) -> tuple[str, ...]:
-    """The control points a take's own data gives the spine learner; ValueError if none."""
-    if take.kind == Take.Kind.MARKERS:
-        labels = list(getattr(getattr(take, "markers", None), "labels", None) or [])
-        try:
-            return tuple(detect_marker_set(labels).chain_names)
-        except ValueError as exc:
-            raise ValueError(f"take {take.pk} has no usable trunk markers: {exc}") from exc
-    names = bvh_spine_names(_skeleton(take)) if take.skeleton else None
-    if not names or len(names) < 3:
-        raise ValueError(
-            f"take {take.pk} has no deformable spine in its data (needs C3D trunk markers or a "
-            "CMU / Character Creator BVH spine)"
-        )
-    return names
-
-
-def _check_maps_to_standard(take: Take) -> None:
-    if take.kind == Take.Kind.MARKERS:
-        spine_chain_of(take)  # the rigid body is fitted from the declared marker set
-        return
-    if not maps_to_standard(_skeleton(take)):
-        raise ValueError(
-            f"take {take.pk}'s skeleton does not map to the 17 standard joints (known rigs: "
-            "Bandai Namco, CMU, Character Creator, or the standard names)"
-        )
 
 
 def _check_c(value: float) -> float:
@@ -80,11 +33,11 @@ class SpineTrainParams(serializers.Serializer):
 
     title = "Train a deformable spine"
     takes = serializers.ListField(
-        child=AnyTake(), allow_empty=False,
+        child=AnyTake(requires=("captured_spine",)), allow_empty=False,
         help_text="training takes with a deformable spine (C3D trunk markers or CMU/CC BVH)",
     )  # fmt: skip
     test_takes = serializers.ListField(
-        child=AnyTake(), allow_empty=False,
+        child=AnyTake(requires=("captured_spine",)), allow_empty=False,
         help_text="held-out takes (ideally other subjects) for test_mse",
     )  # fmt: skip
     algorithm = serializers.ChoiceField(
@@ -198,20 +151,16 @@ class SpineReconstructParams(serializers.Serializer):
 
     title = "Reconstruct a deformable spine"
     model = ModelRef("spine", help_text="a model from spine_train")
-    take = AnyTake(help_text="a take whose skeleton maps to the 17 standard joints")
+    take = AnyTake(
+        requires=("standard_joints",),
+        help_text="a take whose skeleton maps to the 17 standard joints",
+    )
     filter = serializers.ChoiceField(
         choices=FILTERS,
         default="ukf",
         help_text="temporal filter: causal UKF, smoother, none",
     )
     rig = serializers.ChoiceField(choices=SPINE_RIGS, default="standard", help_text=SPINE_RIG_HELP)
-
-    def validate_take(self, take: Take) -> Take:
-        try:
-            _check_maps_to_standard(take)
-        except ValueError as exc:
-            raise serializers.ValidationError(str(exc)) from exc
-        return take
 
     def validate(self, attrs: dict[str, Any]) -> dict[str, Any]:
         if attrs.get("rig") == "source":
@@ -223,7 +172,10 @@ class SpineExaggerateParams(serializers.Serializer):
     """Squash and stretch (8.3): exaggerate (c > 0.5) or diminish (c < 0.5) a deformable spine."""
 
     title = "Exaggerate a deformable spine"
-    take = AnyTake(help_text="a deformable take, or a take with its own spine (C3D / CMU / CC)")
+    take = AnyTake(
+        requires=("deformable_spine",),
+        help_text="a deformable take, or a take with its own spine (C3D / CMU / CC)",
+    )
     c = serializers.FloatField(help_text="the knob: 0.5 neutral, above widens, below narrows")
     variant = serializers.ChoiceField(
         choices=VARIANTS, default="stable",
@@ -252,15 +204,6 @@ class SpineExaggerateParams(serializers.Serializer):
             else:
                 _check_own_rig(take)
         return attrs
-
-    def validate_take(self, take: Take) -> Take:
-        if _has_stored_spine(take):
-            return take
-        try:
-            spine_chain_of(take)
-        except ValueError as exc:
-            raise serializers.ValidationError(str(exc)) from exc
-        return take
 
 
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {

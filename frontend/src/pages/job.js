@@ -3,7 +3,7 @@ import { cancelJob, getJob, getJobPlots, getTake, listJobTypes, listModels, retr
 import { plotCard } from '../charts/PlotCard.js';
 import { badge, el } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
-import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
+import { columnFormat, formatClock, formatCount, formatFixed, formatFps, formatRange, repeatedParamKeys, sourceBadge, viewerUrl } from '../ui/format.js';
 import {
   canCancel,
   canRetry,
@@ -32,7 +32,7 @@ import { adaptJobPlots } from '../ui/jobPlots.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { paramsToQuery } from '../ui/params.js';
 import { canRunJobs, pageRoles } from '../ui/roles.js';
-import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, rangeRows, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
+import { bestOf, jitterColumns, learnerRows, metricTables, otherMetrics, RANGE_RESOLUTION, rangeRows, spineResultTake, spineViewUrl } from '../ui/spineJobs.js';
 
 /**
  * One job: header (type, state, progress; polled every second until it finishes), params,
@@ -88,8 +88,8 @@ function takeLink(id) {
   return el('a', { class: 'take-ref', href: viewerUrl([String(id)]), title: name ? `${name} — open in viewer` : 'Open in viewer' }, el('span', { class: 'take-ref-id', text: `#${id}` }), name ? ` ${name}` : '');
 }
 
-function numberCell(v) {
-  return el('td', { class: 'num', text: v === null || v === undefined ? '—' : formatNumber(v) });
+function numberCell(v, format = formatNumber) {
+  return el('td', { class: 'num', text: v === null || v === undefined ? '—' : format(v) });
 }
 
 function matrixTable(matrix, key, classes, siblings) {
@@ -99,6 +99,7 @@ function matrixTable(matrix, key, classes, siblings) {
   const flat = matrix.flat().filter((v) => Number.isFinite(v));
   const max = flat.length ? Math.max(...flat.map(Math.abs)) : 1;
   const confusion = /confusion/i.test(key);
+  const format = columnFormat(flat); // one precision for the whole matrix
   return el(
     'div',
     { class: 'matrix' },
@@ -118,7 +119,7 @@ function matrixTable(matrix, key, classes, siblings) {
               const shade = Number.isFinite(v) && max > 0 ? Math.abs(v) / max : 0;
               const diag = confusion && i === j;
               if (takeIds && Number.isFinite(v)) return el('td', { class: 'cell-take' }, takeLink(v));
-              return el('td', { class: diag ? 'is-diag' : '', style: `--shade:${shade.toFixed(3)}`, text: v === null ? '—' : formatNumber(v) });
+              return el('td', { class: diag ? 'is-diag' : '', style: `--shade:${shade.toFixed(3)}`, text: v === null ? '—' : format(v) });
             }),
           ),
         ),
@@ -131,14 +132,16 @@ function matrixTable(matrix, key, classes, siblings) {
 function recordsTable(records) {
   const keys = [...new Set(records.flatMap((r) => Object.keys(r)))];
   const shown = records.slice(0, 50);
+  // Each column at one precision (its largest value's), so 1e-15 beside 0.5 reads 0.
+  const formats = Object.fromEntries(keys.map((k) => [k, columnFormat(shown.map((r) => r[k]).filter((v) => typeof v === 'number'))]));
   return el(
     'div',
-    {},
+    { class: 'table-scroll' },
     el(
       'table',
-      { class: 'mini-table' },
-      el('thead', {}, el('tr', {}, keys.map((k) => el('th', { text: humanizeKey(k) })))),
-      el('tbody', {}, shown.map((r) => el('tr', {}, keys.map((k) => (typeof r[k] === 'number' ? numberCell(r[k]) : el('td', { class: 'cell-text', text: r[k] === undefined || r[k] === null ? '—' : String(r[k]) })))))),
+      { class: 'mini-table records-table' },
+      el('thead', {}, el('tr', {}, keys.map((k) => el('th', { scope: 'col', text: humanizeKey(k) })))),
+      el('tbody', {}, shown.map((r) => el('tr', {}, keys.map((k) => (typeof r[k] === 'number' ? numberCell(r[k], formats[k]) : el('td', { class: 'cell-text', text: r[k] === undefined || r[k] === null ? '—' : String(r[k]) })))))),
     ),
     records.length > shown.length ? el('div', { class: 'table-caption', text: `First ${shown.length} of ${formatCount(records.length)} rows` }) : null,
   );
@@ -231,6 +234,7 @@ function renderHeader() {
     ['Finished', job.finished_at ? formatDateTime(job.finished_at) : '—'],
     ['Run time', jobDuration(job) || '—'],
     ['Attempts', String(job.attempts ?? 0)],
+    ['Worker', job.worker || '—'],
   ];
   $('job-facts').replaceChildren(...facts.flatMap(([k, v]) => [el('div', { class: 'fact' }, el('dt', { text: k }), el('dd', {}, v))]));
 }
@@ -275,6 +279,8 @@ function renderResult() {
   // result.takes is shown on its own: generated takes below, per-take verdicts as a table.
   const verdicts = classificationRows(result);
   const skip = generatedTakeIds().length || verdicts.length ? ['takes'] : [];
+  // The params have their own block: a result key that only echoes one is left out.
+  skip.push(...repeatedParamKeys(result, ui.job.params));
   const spineTrain = ui.job.type === 'spine_train' && result.metrics && typeof result.metrics === 'object';
   if (spineTrain) skip.push('metrics');
   const spineTake = ui.job.state === 'succeeded' ? spineResultTake(ui.job) : null;
@@ -333,21 +339,24 @@ function classificationView(rows) {
 
 /** spine_exaggerate: input and output range of every segment's length ratio and angle. */
 function spineRangesView(rows) {
-  const span = (p, digits) => (p ? `${formatNumber(p[0], digits)} – ${formatNumber(p[1], digits)}` : '—');
-  const times = (g) => (g === null ? '—' : `${formatNumber(g, 3)}×`);
-  const timesRange = (p) => (p === null ? '—' : p[1] - p[0] < 5e-4 ? times(p[0]) : `${formatNumber(p[0], 3)}–${formatNumber(p[1], 3)}×`);
+  // Ratios to 0.001, angles to 0.1°: below that a value is 0 and a range has no width
+  // (rangeRows then gives no gain: '—'), so no 6.4e-15 or 2.76× of rounding noise.
+  const ratio = (p) => (p ? formatRange(p, RANGE_RESOLUTION.ratio) : '—');
+  const angle = (p) => (p ? formatRange(p, RANGE_RESOLUTION.degrees, '°') : '—');
+  const times = (g) => (g === null ? '—' : `${formatFixed(g, 0.01)}×`);
+  const timesRange = (p) => (p === null ? '—' : p[1] - p[0] < 5e-3 ? times(p[0]) : `${formatFixed(p[0], 0.01)}–${formatFixed(p[1], 0.01)}×`);
   const showAxes = rows.some((r) => r.axesGain !== null);
   return [
     el('h3', { class: 'result-subhead', text: 'Ranges per segment' }),
     flatTable(
       { class: 'mini-table ranges-table', id: 'ranges-table' },
-      ['Segment', 'Length ratio, input', 'result', 'wider', 'Angle °, input', 'result', 'wider', ...(showAxes ? ['per bend axis'] : [])].map((text, i) => el('th', { class: i ? 'num' : '', text })),
+      ['Segment', 'Length ratio, input', 'Length ratio, result', 'Length ratio, wider', 'Angle, input', 'Angle, result', 'Angle, wider', ...(showAxes ? ['Bend per axis, wider'] : [])].map((text, i) => el('th', { class: i ? 'num' : '', scope: 'col', text })),
       rows.map((r) =>
         el(
           'tr',
           { dataset: { segment: r.segment } },
           el('th', { class: 'segment-name' }, el('code', { text: r.segment })),
-          [span(r.ratioIn, 3), span(r.ratioOut, 3), times(r.ratioGain), span(r.angleIn, 3), span(r.angleOut, 3), times(r.angleGain), ...(showAxes ? [timesRange(r.axesGain)] : [])].map((text) => el('td', { class: 'num', text })),
+          [ratio(r.ratioIn), ratio(r.ratioOut), times(r.ratioGain), angle(r.angleIn), angle(r.angleOut), times(r.angleGain), ...(showAxes ? [timesRange(r.axesGain)] : [])].map((text) => el('td', { class: 'num', text })),
         ),
       ),
     ),

@@ -6,6 +6,7 @@ import { humanizeKey, jobPageUrl } from '../ui/jobs.js';
 import { apiFieldErrors, collectParams, initialJobType, initialRaw, menuJobTypes, parseField } from '../ui/params.js';
 import { canRunJobs, pageRoles } from '../ui/roles.js';
 import { createTakePicker } from '../ui/takePicker.js';
+import { inputNeeds } from '../ui/eligibility.js';
 
 /**
  * Job launcher: one form per job type from GET /api/job-types/, prefilled from the query
@@ -52,6 +53,8 @@ function fieldInput(field, raw) {
         value: Array.isArray(raw) ? raw : raw === '' || raw === undefined ? [] : [String(raw)],
         onChange: (ids) => setRaw(field.name, field.kind === 'takes' ? ids : ids[0] ?? ''),
         label: humanizeKey(field.name),
+        // What this input accepts (GET /api/job-types/ `inputs`): the picker greys the rest.
+        needs: inputNeeds(currentType(), field.name),
       });
       return picker.element;
     }

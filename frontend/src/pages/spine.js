@@ -11,7 +11,6 @@ import {
   clampKnob,
   debounce,
   deformableVersions,
-  hasCapturedSpine,
   isNeutral,
   KNOB,
   knobDirection,
@@ -19,7 +18,9 @@ import {
   knobPct,
   latestOnly,
   spineFrameAt,
+  noSpineAdvice,
   spinePositionsToViewer,
+  takesWithSpine,
   validateSpine,
   valueDomain,
   VARIANTS,
@@ -551,10 +552,13 @@ function exposeHooks() {
   };
 }
 
-async function loadSlot(id) {
-  const [take, frames] = await Promise.all([getTake(id), getFrames(id)]);
+async function loadSlot(id, known = null) {
+  const [take, frames] = await Promise.all([known ?? getTake(id), getFrames(id)]);
   return { id: String(id), take, frames };
 }
+
+/** The 404 the spine endpoint would give a take without spine data (not asked for). */
+const NO_SPINE_DATA = Object.assign(new Error('no spine data'), { status: 404 });
 
 function addSlot(slot, role) {
   slot.color = role === 'rigid' ? COLORS.rigid : COLORS.deformable;
@@ -585,20 +589,43 @@ function derivedList(list) {
   );
 }
 
+/**
+ * A take without spine data: the page says so across its whole width, below the drawn take
+ * (not in a box over the stage with the panel's space left empty): what a spine needs, the
+ * jobs that can make one from this take, its deformable versions, and takes that have one.
+ */
+function explain(title, lines) {
+  const box = $('spine-explain');
+  box.replaceChildren(
+    el('h2', { class: 'spine-explain-title', text: title }),
+    ...lines.filter(Boolean).map((line) => (line instanceof Node ? line : el('p', { text: line }))),
+  );
+  box.hidden = false;
+  $('viewer-message').hidden = true;
+  $('spine-page').classList.add('is-explaining');
+}
+
+function spineLinks(takes) {
+  return el(
+    'ul',
+    { class: 'spine-explain-list' },
+    takes.map((t) => el('li', {}, el('a', { class: 'spine-with-data', href: `/spine/${encodeURIComponent(t.id)}/`, text: `${t.name || `Take ${t.id}`} (#${t.id})` }))),
+  );
+}
+
 async function noSpine(take) {
   setState('no-spine');
   const name = take ? `${take.name || `Take ${ui.takeId}`} (#${ui.takeId})` : `Take #${ui.takeId}`;
-  const captured = hasCapturedSpine(take);
   // A take whose reconstruction exists has no spine itself, but its deformable takes do.
-  try {
-    const data = await listTakes({ derived_from: ui.takeId, page_size: 50 });
-    ui.derived = deformableVersions(data?.results, ui.takeId);
-  } catch {
-    ui.derived = [];
-  }
+  const [derived, others] = await Promise.allSettled([
+    listTakes({ derived_from: ui.takeId, page_size: 50 }),
+    listTakes({ page_size: 100, ordering: '-created_at' }),
+  ]);
+  ui.derived = derived.status === 'fulfilled' ? deformableVersions(derived.value?.results, ui.takeId) : [];
+  const withSpine = others.status === 'fulfilled' ? takesWithSpine(others.value?.results, ui.takeId).slice(0, 8) : [];
   if (ui.derived.length) {
-    showMessage('info', 'The spine is on its deformable version', [
-      el('div', {}, `${name} is the rigid take; its spine data lives on the take a spine job made from it.`),
+    explain('The spine is on its deformable version', [
+      el('p', {}, `${name} is the rigid take; its spine data lives on the take a spine job made from it.`),
       derivedList(ui.derived),
       el(
         'div',
@@ -610,19 +637,20 @@ async function noSpine(take) {
     ]);
     return;
   }
-  showMessage('info', 'No deformable spine yet', [
-    el('div', {}, `${name} has no spine data. Run `, el('code', { text: 'spine_reconstruct' }), ' on it with a trained spine model (', el('code', { text: 'spine_train' }), ') to add one.'),
-    captured ? el('div', {}, 'Its own data carries a spine (trunk markers or a multi-joint BVH spine): ', el('code', { text: 'spine_exaggerate' }), ' at c = 0.5 (neutral) makes a deformable take of that captured spine.') : null,
+  const advice = noSpineAdvice(take);
+  explain(advice.title, [
+    el('p', {}, `${name} has no spine data: the spine view draws a spine that `, el('code', { text: 'spine_reconstruct' }), ' or ', el('code', { text: 'spine_exaggerate' }), ' stored with a take.'),
+    ...advice.lines,
     el(
       'div',
       { class: 'message-actions' },
-      el('a', { class: 'btn btn-primary', id: 'link-reconstruct', href: newJobUrl('spine_reconstruct', ui.takeId), text: 'Run spine_reconstruct…' }),
-      ' ',
-      captured ? el('a', { class: 'btn', id: 'link-captured', href: `${newJobUrl('spine_exaggerate', ui.takeId)}&c=0.5`, text: 'Use its captured spine…' }) : null,
-      captured ? ' ' : null,
+      advice.reconstruct ? el('a', { class: 'btn btn-primary', id: 'link-reconstruct', href: newJobUrl('spine_reconstruct', ui.takeId), text: 'Run spine_reconstruct…' }) : null,
+      advice.captured ? el('a', { class: 'btn', id: 'link-captured', href: `${newJobUrl('spine_exaggerate', ui.takeId)}&c=0.5`, text: 'Use its captured spine…' }) : null,
+      advice.reconstruct || advice.captured ? null : el('a', { class: 'btn', id: 'link-takes', href: '/takes/', text: 'Browse the takes' }),
       el('a', { class: 'btn', href: viewerUrl([ui.takeId]), text: 'Open in the take viewer' }),
     ),
-  ].filter(Boolean));
+    withSpine.length ? el('div', { class: 'spine-explain-others' }, el('p', { text: 'Takes that have a spine to show:' }), spineLinks(withSpine)) : el('p', { class: 'muted', text: 'No take has spine data yet.' }),
+  ]);
 }
 
 async function main() {
@@ -657,7 +685,11 @@ async function main() {
     },
     () => {},
   );
-  const [spine, own] = await Promise.allSettled([getSpine(ui.takeId), loadSlot(ui.takeId)]);
+  // The take first: its capabilities say whether it has spine data, so a take without one
+  // is explained without asking the spine endpoint for a 404.
+  const record = await getTake(ui.takeId).catch(() => null);
+  const hasSpine = !Array.isArray(record?.capabilities) || record.capabilities.includes('spine_data');
+  const [spine, own] = await Promise.allSettled([hasSpine ? getSpine(ui.takeId) : Promise.reject(NO_SPINE_DATA), loadSlot(ui.takeId, record)]);
   if (own.status === 'fulfilled') ui.deformable = own.value;
 
   if (spine.status === 'rejected') {

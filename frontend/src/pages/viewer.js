@@ -23,6 +23,7 @@ import {
 import { gridLabel, unitNote } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 import { canAnnotate, canRunJobs, pageRoles } from '../ui/roles.js';
+import { spineViewUseful } from '../ui/spine.js';
 
 /**
  * Viewer page controller: reads ?takes=1,2 (and optional &layout=overlay), loads each
@@ -119,8 +120,9 @@ function renderLegend() {
           }),
           meta ? el('div', { class: 'legend-meta', text: meta }) : null,
           scaled ? el('div', { class: 'legend-meta legend-units', text: scaled }) : null,
-          el('a', { class: 'legend-spine', href: `/spine/${encodeURIComponent(id)}/`, title: 'Rigid vs deformable spine, length ratios, exaggeration knob (or how to reconstruct one)', text: 'Spine view →' }),
-          canAnnotate(pageRoles() ?? []) ? [' · ', el('a', { class: 'legend-spine legend-annotate', href: `/annotate/${encodeURIComponent(id)}/`, title: 'Annotate Effort on this take', text: 'Annotate →' })] : null,
+          // Only for a take a spine job can use (its capabilities, as the job form checks).
+          spineViewUseful(take) ? el('a', { class: 'legend-spine', href: `/spine/${encodeURIComponent(id)}/`, title: 'Rigid vs deformable spine, length ratios, exaggeration knob (or how to reconstruct one)', text: 'Spine view →' }) : null,
+          canAnnotate(pageRoles() ?? []) ? [spineViewUseful(take) ? ' · ' : null, el('a', { class: 'legend-spine legend-annotate', href: `/annotate/${encodeURIComponent(id)}/`, title: 'Annotate Effort on this take', text: 'Annotate →' })] : null,
         ),
       );
     }),

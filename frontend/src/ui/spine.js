@@ -1,6 +1,7 @@
 import { unitScale } from '../viewer/layout.js';
 import { frameAt } from '../viewer/timing.js';
 import { formatTick, niceDomain, niceTicks, safeDomain, SERIES_COLORS } from '../charts/plotData.js';
+import { spineJobCanUse } from './eligibility.js';
 
 /**
  * Pure helpers of the spine view (GET /api/takes/{id}/spine/): validating the payload,
@@ -374,11 +375,14 @@ function isDeformableTake(take) {
 }
 
 /**
- * Where the spine view leads somewhere: skeleton takes (spine_reconstruct maps them to the
- * 17 joints), deformable takes, and C3D captures with trunk markers. A marker-only C3D
- * without them can neither be reconstructed nor exaggerated.
+ * Where the spine view leads somewhere: takes a spine job can use (`spineJobCanUse`: ones
+ * that map to the 17 standard joints, for spine_reconstruct, and ones with a deformable spine,
+ * for spine_exaggerate). A skeleton of no known rig, or a C3D without trunk markers, gets none.
  */
 export function spineViewUseful(take) {
+  // The server's capabilities (the checks the spine jobs' validation runs) decide; the
+  // name heuristics only serve a take record from a server without them.
+  if (Array.isArray(take?.capabilities)) return spineJobCanUse(take);
   return take?.kind !== 'markers' || isDeformableTake(take) || hasCapturedSpine(take);
 }
 
@@ -395,4 +399,43 @@ export function deformableVersions(takes, takeId) {
       return sources.includes(id) || String(t.provenance?.rigid_take ?? '') === id;
     })
     .sort((a, b) => Number(b.id) - Number(a.id));
+}
+
+/**
+ * What the spine view says of a take that has no spine data (DOM-free): which spine jobs can
+ * use it, from its `capabilities` (the checks the jobs' validation runs; name heuristics only
+ * for a record without them).
+ * @returns {{title: string, reconstruct: boolean, captured: boolean, lines: string[]}}
+ */
+export function noSpineAdvice(take) {
+  const caps = Array.isArray(take?.capabilities) ? take.capabilities : null;
+  const captured = caps ? caps.includes('captured_spine') : hasCapturedSpine(take);
+  const reconstruct = caps ? caps.includes('standard_joints') : take?.kind !== 'markers' || captured;
+  const lines = [];
+  if (reconstruct) {
+    lines.push('spine_reconstruct can add one: it maps this take to the 17 standard joints and puts a learned deformable spine into it (it needs a spine model, which spine_train learns from takes whose own data carries a spine).');
+  }
+  if (captured) {
+    lines.push('Its own data carries a spine (trunk markers or a multi-joint BVH spine): spine_exaggerate at c = 0.5 (neutral) makes a deformable take of that captured spine.');
+  }
+  if (!reconstruct && !captured) {
+    lines.push(
+      take?.kind === 'markers'
+        ? 'No spine job can use it: a C3D capture needs trunk markers (C7, T10, …) for the rigid body and the spine.'
+        : 'No spine job can use it: its skeleton maps to none of the known rigs (Bandai Namco, CMU, Character Creator or the 17 standard names), so neither spine_reconstruct nor spine_exaggerate accepts it.',
+    );
+  }
+  return {
+    title: reconstruct || captured ? 'No deformable spine yet' : 'No spine job can use this take',
+    reconstruct,
+    captured,
+    lines,
+  };
+}
+
+/** Takes whose spine the view can show (a spine job made them), from a list of take records. */
+export function takesWithSpine(takes, exceptId = null) {
+  return (Array.isArray(takes) ? takes : []).filter(
+    (t) => String(t.id) !== String(exceptId) && (Array.isArray(t.capabilities) ? t.capabilities.includes('spine_data') : isDeformableTake(t)),
+  );
 }

@@ -95,6 +95,9 @@ export function spineResultTake(job) {
   return Number.isInteger(t) || (typeof t === 'string' && /^\d+$/.test(t)) ? String(t) : null;
 }
 
+/** Display precision of spine_exaggerate's ranges: length ratios (unitless) and angles (°). */
+export const RANGE_RESOLUTION = { ratio: 0.001, degrees: 0.1 };
+
 const pair = (v) => (Array.isArray(v) && v.length === 2 && v.every((x) => num(x) !== null) ? [v[0], v[1]] : null);
 const widthOf = (p) => (p ? p[1] - p[0] : null);
 
@@ -111,10 +114,12 @@ export function rangeRows(result) {
   const inp = r.input && typeof r.input === 'object' ? r.input : {};
   const names = Array.isArray(result.segments) ? result.segments : [];
   const deg = (p) => (p ? [(p[0] * 180) / Math.PI, (p[1] * 180) / Math.PI] : null);
-  const gain = (a, b) => {
+  // A range narrower than its quantity's display precision (RANGE_RESOLUTION) has no width
+  // to widen: its "gain" would be a ratio of rounding noise (3e-6 -> 2.76x).
+  const gain = (a, b, resolution) => {
     const wa = widthOf(a);
     const wb = widthOf(b);
-    return wa !== null && wb !== null && wa > 1e-12 ? wb / wa : null;
+    return wa !== null && wb !== null && wa >= resolution ? wb / wa : null;
   };
   const n = Math.max(r.length_ratios.length, r.angles.length);
   const rows = [];
@@ -126,16 +131,16 @@ export function rangeRows(result) {
     // Per bend axis (the segment frame's x, y, z): how much wider each axis's range became;
     // the bend angle above is their vector's length, which can fold (see spine_axis_angles).
     const axisGains = [0, 1, 2]
-      .map((k) => gain(pair(inp.axis_angles?.[i]?.[k]), pair(r.axis_angles?.[i]?.[k])))
+      .map((k) => gain(pair(inp.axis_angles?.[i]?.[k]), pair(r.axis_angles?.[i]?.[k]), (RANGE_RESOLUTION.degrees * Math.PI) / 180))
       .filter((g) => g !== null);
     rows.push({
       segment: typeof names[i] === 'string' && names[i] ? names[i] : `segment ${i + 1}`,
       ratioIn,
       ratioOut,
-      ratioGain: gain(ratioIn, ratioOut),
+      ratioGain: gain(ratioIn, ratioOut, RANGE_RESOLUTION.ratio),
       angleIn,
       angleOut,
-      angleGain: gain(angleIn, angleOut),
+      angleGain: gain(angleIn, angleOut, RANGE_RESOLUTION.degrees),
       axesGain: axisGains.length ? [Math.min(...axisGains), Math.max(...axisGains)] : null,
     });
   }

@@ -1,13 +1,17 @@
 import { getTake, listTakes } from '../api/index.js';
 import { badge, el } from './dom.js';
 import { sourceBadge } from './format.js';
+import { describeNeeds, rankTakes, takeEligibility } from './eligibility.js';
 
 /**
- * Search-as-you-type take picker (GET /api/takes/?search=&page_size=20&ordering=source,-created_at): one take, or several
- * with `multiple`. Selected takes are chips; the keyboard works (arrows, Enter, Escape).
+ * Search-as-you-type take picker (GET /api/takes/?search=&page_size=50), ranked by
+ * `rankTakes` (exact names, prefixes, source takes before generated ones): one take, or several
+ * with `multiple`. Selected takes are chips; the keyboard works (arrows, Enter, Escape). With
+ * `needs` (a job type's `inputs` entry) takes the input cannot use are listed last, greyed,
+ * with the reason, and cannot be chosen.
  * @returns {{element: HTMLElement, input: HTMLInputElement, getValue: () => string[], setValue: (ids: string[]) => void}}
  */
-export function createTakePicker({ id, multiple = false, value = [], onChange = () => {}, label = 'Search takes' } = {}) {
+export function createTakePicker({ id, multiple = false, value = [], onChange = () => {}, label = 'Search takes', needs = null } = {}) {
   let selected = value.map(String);
   const names = new Map(); // id -> take
   let results = [];
@@ -15,6 +19,9 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
   let open = false;
   let serial = 0;
   let debounce = null;
+  // Escape dismisses the list until the user types or asks for it again (ArrowDown): a
+  // search input clears itself on Escape, and that input event must not reopen it.
+  let dismissed = false;
 
   const chips = el('div', { class: 'picker-chips' });
   const listId = `${id}-results`;
@@ -31,15 +38,27 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
     'aria-label': label,
   });
   const list = el('ul', { class: 'picker-results', id: listId, role: 'listbox', hidden: true });
-  const element = el('div', { class: `take-picker${multiple ? ' is-multiple' : ''}` }, chips, el('div', { class: 'picker-box' }, input, list));
+  const needsText = describeNeeds(needs);
+  const element = el(
+    'div',
+    { class: `take-picker${multiple ? ' is-multiple' : ''}` },
+    chips,
+    el('div', { class: 'picker-box' }, input, list),
+    needsText ? el('div', { class: 'picker-needs', text: `Eligible takes: ${needsText}.` }) : null,
+  );
+  const usable = (t) => takeEligibility(t, needs).ok;
+  const firstUsable = () => results.findIndex(usable);
 
   function renderChips() {
     chips.replaceChildren(
       ...selected.map((tid) => {
         const t = names.get(tid);
+        // A take put here by the URL (a "Run again…" or a link) that this input cannot use
+        // says so before the submit refuses it.
+        const fit = t ? takeEligibility(t, needs) : { ok: true };
         return el(
           'span',
-          { class: 'chip', dataset: { take: tid } },
+          { class: `chip${fit.ok ? '' : ' is-ineligible'}`, dataset: { take: tid }, title: fit.ok ? null : `Take #${tid} ${fit.reason}` },
           el('span', { class: 'chip-id', text: `#${tid}` }),
           el('span', { class: 'chip-text', text: t ? t.name || `Take ${tid}` : t === null ? 'not found' : '…' }),
           el('button', { type: 'button', 'aria-label': `Remove take ${tid}`, text: '×', onclick: () => remove(tid) }),
@@ -81,6 +100,7 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
   }
 
   function choose(t) {
+    if (!usable(t)) return;
     const tid = String(t.id);
     names.set(tid, t);
     if (multiple) setValue(selected.includes(tid) ? selected.filter((x) => x !== tid) : [...selected, tid], true);
@@ -97,14 +117,17 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
       ...(results.length
         ? results.map((t, i) => {
             const tid = String(t.id);
-            const meta = [t.content, t.style, t.intensity].filter((v) => v !== null && v !== undefined && v !== '').join(' · ');
+            const fit = takeEligibility(t, needs);
+            const meta = fit.ok ? [t.content, t.style, t.intensity].filter((v) => v !== null && v !== undefined && v !== '').join(' · ') : `Not usable here: ${fit.reason}`;
             return el(
               'li',
               {
                 role: 'option',
                 id: `${listId}-${i}`,
-                class: `${i === active ? 'is-active' : ''}${selected.includes(tid) ? ' is-selected' : ''}`,
+                class: `${i === active ? 'is-active' : ''}${selected.includes(tid) ? ' is-selected' : ''}${fit.ok ? '' : ' is-ineligible'}`,
                 'aria-selected': String(selected.includes(tid)),
+                'aria-disabled': fit.ok ? null : 'true',
+                title: fit.ok ? null : `Take #${tid} ${fit.reason}`,
                 dataset: { take: tid },
                 onmousedown: (e) => e.preventDefault(),
                 onclick: () => choose(t),
@@ -125,10 +148,12 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
     input.dataset.state = 'loading';
     if (!results.length) renderResults();
     try {
-      // Captured takes first (the usual inputs; alphabetically captured, generated, synthetic), newest first within each.
-      const data = await listTakes({ search: input.value.trim(), page_size: 20, ordering: 'source,-created_at' });
+      // Newest first from the server; rankTakes puts exact and source takes first.
+      const query = input.value.trim();
+      const data = await listTakes({ search: query, page_size: 50, ordering: '-created_at' });
       if (mine !== serial) return;
-      results = Array.isArray(data.results) ? data.results : [];
+      results = rankTakes(Array.isArray(data.results) ? data.results : [], query, needs);
+      list.dataset.query = query; // what the shown results answer (tests wait on it)
       for (const t of results) if (selected.includes(String(t.id))) names.set(String(t.id), t);
       input.dataset.state = '';
     } catch {
@@ -136,7 +161,7 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
       results = [];
       input.dataset.state = 'error';
     }
-    active = results.length ? 0 : -1;
+    active = firstUsable();
     renderResults();
   }
 
@@ -156,9 +181,16 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
     input.setAttribute('aria-expanded', 'false');
   }
 
-  input.addEventListener('focus', openList);
-  input.addEventListener('blur', () => setTimeout(close, 120));
+  input.addEventListener('focus', () => {
+    if (!dismissed) openList();
+  });
+  input.addEventListener('blur', () => {
+    dismissed = false;
+    clearTimeout(debounce);
+    setTimeout(close, 120);
+  });
   input.addEventListener('input', () => {
+    dismissed = false;
     openList();
     clearTimeout(debounce);
     debounce = setTimeout(search, 220);
@@ -166,8 +198,20 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
   input.addEventListener('keydown', (e) => {
     if (e.key === 'ArrowDown' || e.key === 'ArrowUp') {
       e.preventDefault();
+      dismissed = false;
       openList();
-      if (results.length) active = (active + (e.key === 'ArrowDown' ? 1 : -1) + results.length) % results.length;
+      if (results.length) {
+        // Step over takes the input cannot use.
+        const step = e.key === 'ArrowDown' ? 1 : -1;
+        let next = active;
+        for (let k = 0; k < results.length; k += 1) {
+          next = (next + step + results.length) % results.length;
+          if (usable(results[next])) {
+            active = next;
+            break;
+          }
+        }
+      }
       renderResults();
       list.querySelector('.is-active')?.scrollIntoView({ block: 'nearest' });
     } else if (e.key === 'Enter') {
@@ -176,6 +220,15 @@ export function createTakePicker({ id, multiple = false, value = [], onChange = 
         choose(results[active]);
       }
     } else if (e.key === 'Escape') {
+      if (open) {
+        // One Escape closes the list; keep the typed text (the search input would clear it)
+        // and stop the key here so a dialog around the form does not also close.
+        e.preventDefault();
+        e.stopPropagation();
+      }
+      dismissed = true;
+      clearTimeout(debounce);
+      serial += 1; // a search in flight no longer re-renders into a closed list
       close();
     } else if (e.key === 'Backspace' && input.value === '' && selected.length) {
       remove(selected[selected.length - 1]);

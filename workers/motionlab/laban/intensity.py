@@ -82,10 +82,12 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import uniform_filter1d
+from scipy.sparse.csgraph import connected_components
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.manifold import LocallyLinearEmbedding
 from sklearn.model_selection import GroupKFold
+from sklearn.neighbors import kneighbors_graph
 
 from motionlab.kinematics import Motion
 from motionlab.laban.features import (
@@ -863,11 +865,55 @@ def lle_embedding(
     Z = X[index]
     std = Z.std(axis=0)
     Z = (Z - Z.mean(axis=0)) / np.where(std > 0, std, 1.0)
-    lle = LocallyLinearEmbedding(
-        n_neighbors=n_neighbors,
-        n_components=n_components,
-        random_state=random_state,
-        eigen_solver="dense",
-    )
-    Y = lle.fit_transform(Z)
-    return np.asarray(Y, dtype=np.float64), labels[index], index.astype(np.int64)
+    Y = _embed_by_component(Z, n_neighbors, n_components, random_state)
+    return Y, labels[index], index.astype(np.int64)
+
+
+def _embed_by_component(
+    Z: FloatArray, n_neighbors: int, n_components: int, random_state: int
+) -> FloatArray:
+    """LLE of each connected part of the ``n_neighbors`` graph, laid out side by side.
+
+    When the neighbourhood graph falls apart (two intensity classes whose frames are far
+    apart do), the indicator vector of each part lies in the null space of LLE's cost matrix,
+    and the bottom eigenvectors the embedding takes are those indicators: every frame of a
+    part lands on one point (all high frames on one spot). Each part is therefore embedded on
+    its own, scaled to unit spread, and placed beside the previous one along component 1 (the
+    parts have no geometry relative to each other in LLE, only the gap says they are apart).
+    """
+    graph = kneighbors_graph(Z, n_neighbors, include_self=False)
+    n_parts, part = connected_components(graph, directed=False)
+    Y = np.zeros((Z.shape[0], n_components), dtype=np.float64)
+    start = 0.0
+    for p in range(n_parts):
+        rows = np.flatnonzero(part == p)
+        Yp = _embed_part(Z[rows], n_neighbors, n_components, random_state)
+        spread = Yp.std(axis=0)
+        Yp = (Yp - Yp.mean(axis=0)) / np.where(spread > 1e-12, spread, 1.0)
+        lo = Yp[:, 0].min() if rows.size else 0.0
+        Yp[:, 0] += start - lo
+        start = Yp[:, 0].max() + 2.0  # a gap of two standard deviations between parts
+        Y[rows] = Yp
+    return Y
+
+
+def _embed_part(
+    Z: FloatArray, n_neighbors: int, n_components: int, random_state: int
+) -> FloatArray:
+    """One connected part: LLE when it has the points for it, else its principal axes."""
+    n = Z.shape[0]
+    k = min(n_neighbors, n - 1)
+    if k > n_components:
+        lle = LocallyLinearEmbedding(
+            n_neighbors=k, n_components=n_components, random_state=random_state,
+            eigen_solver="dense",
+        )  # fmt: skip
+        return np.asarray(lle.fit_transform(Z), dtype=np.float64)
+    # Too few frames for a local fit: their own principal axes (zeros for a single frame).
+    centred = Z - Z.mean(axis=0)
+    out = np.zeros((n, n_components), dtype=np.float64)
+    if n > 1:
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        m = min(n_components, vt.shape[0])
+        out[:, :m] = centred @ vt[:m].T
+    return out
