@@ -73,6 +73,7 @@ def jobs(limit: int = 20) -> dict[str, Any]:
             "started_at": j.started_at,
             "finished_at": j.finished_at,
             "attempts": j.attempts,
+            "worker": j.worker,
         }
 
     return {
@@ -123,7 +124,9 @@ def surveys() -> list[dict[str, Any]]:
 
 
 def agreement_overview(limit: int = 20) -> list[dict[str, Any]]:
-    """Takes with annotations from two or more experts, with their alpha per factor."""
+    """Takes with annotations from two or more experts: per factor Krippendorff's alpha,
+    Gwet's AC2 and rwg of the whole take, as the annotate page computes them
+    (``laban.selectors``: alpha turns paradoxical when ratings crowd one pole, AC2 does not)."""
     takes = (
         Take.objects.annotate(n=Count("annotations__annotator", distinct=True))
         .filter(n__gte=2)
@@ -139,9 +142,8 @@ def agreement_overview(limit: int = 20) -> list[dict[str, Any]]:
                 "name": take.name,
                 "annotators": len(report["annotators"]),
                 "alpha": {f: v["alpha"] for f, v in whole["factors"].items()},
-                # where alpha is undefined (every frame holds the same values), as the
-                # annotate page shows it
                 "rwg": {f: v["rwg"] for f, v in whole["factors"].items()},
+                "ac2": {f: v["ac2"] for f, v in whole["factors"].items()},
                 "disagreements": len(report["disagreements"]),
             }
         )

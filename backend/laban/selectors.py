@@ -14,6 +14,30 @@ reports ``rwg`` (James, Demaree and Wolf 1984): ``1 - s² / σ²``, the sample v
 annotators' mean values in the segment against the variance of ratings uniform on [-1, 1]
 (``σ² = 1/3``): 1 when they agree exactly, 0 as if they answered at random, below 0 worse.
 
+Alpha has a known paradox: when the ratings crowd one pole (three experts who all rate Space
+"Direct", 0.5 to 1.0), the expected disagreement it corrects for is computed from those same
+crowded ratings, so it is tiny, and alpha comes out near 0 or negative although the experts
+agree. Each factor therefore also reports Gwet's AC2 (Gwet 2008, "Computing inter-rater
+reliability and its variance in the presence of high agreement"; Handbook of Inter-Rater
+Reliability, 4th ed. 2014, ch. 3 and 5), whose chance agreement shrinks as the ratings
+concentrate instead of growing, so it stays high then. AC2 rates the values on the grid the
+annotation form offers (:data:`EFFORT_SCALE`: [-1, 1] in steps of 0.05, 41 ordered categories;
+other values go to the nearest point) with quadratic weights ``1 - ((a - b) / 2)²``: the same
+squared distance as alpha's interval metric, so the two differ only in their chance model
+(linear weights, ``1 - |a - b| / 2``, would charge every step of distance alike, where an
+interval reading charges a far miss more than in proportion). With the handbook's notation,
+over the units (frames) rated by anyone::
+
+    r*_ik = Σ_l w_kl r_il
+    p_a   = mean over units with r_i ≥ 2 of  Σ_k r_ik (r*_ik - 1) / (r_i (r_i - 1))
+    π_k   = mean over units of r_ik / r_i
+    p_e   = T_w / (q (q - 1)) · Σ_k π_k (1 - π_k),   T_w = Σ_kl w_kl
+    AC2   = (p_a - p_e) / (1 - p_e)
+
+The nominal state/drive gets AC1, the same formula with identity weights over the ten
+states and drives (``ac1`` beside ``alpha_nominal``). Unlike alpha, AC2 is defined in the
+single-target case too (one span per expert).
+
 A frame is flagged as a disagreement where at least two annotators rate it and either they
 name opposite poles (one at or below ``-POLE``, one at or above ``POLE``) or their sample
 variance exceeds ``DISAGREEMENT_VARIANCE`` (a frame-level ``rwg`` below 0.5).
@@ -34,6 +58,9 @@ from .models import FACTORS, EffortAnnotation, EffortSuggestion, Panel, StateDri
 UNIFORM_VARIANCE = 1.0 / 3.0  # variance of ratings uniform on [-1, 1]: rwg's null
 DISAGREEMENT_VARIANCE = UNIFORM_VARIANCE / 2  # frame-level rwg below 0.5
 POLE = 0.25  # a value at least this far from 0 names a pole
+#: The ordered categories Gwet's AC2 rates Effort values on: the annotation form's grid
+#: (its sliders step by 0.05 over [-1, 1]), module docstring.
+EFFORT_SCALE = np.round(np.linspace(-1.0, 1.0, 41), 10)
 
 
 def blind_take_ids() -> QuerySet[Any]:
@@ -91,6 +118,68 @@ def rwg(values: list[float]) -> float | None:
     if len(values) < 2:
         return None
     return float(1.0 - np.var(values, ddof=1) / UNIFORM_VARIANCE)
+
+
+def agreement_weights(
+    categories: np.ndarray, kind: Literal["quadratic", "linear", "identity"]
+) -> np.ndarray:
+    """Gwet's weights ``w_kl`` between ordered categories (values): 1 on the diagonal,
+    ``1 - (d/D)²`` (quadratic) or ``1 - d/D`` (linear) for a distance ``d`` on a scale of
+    range ``D``, or the identity matrix for nominal categories."""
+    x = np.asarray(categories, dtype=float)
+    if kind == "identity":
+        return np.eye(x.size)
+    distance = np.abs(x[:, None] - x[None, :]) / (x.max() - x.min())
+    if kind == "quadratic":
+        return 1.0 - distance**2
+    if kind == "linear":
+        return 1.0 - distance
+    raise ValueError(f"unknown weights {kind!r}; one of quadratic, linear, identity")
+
+
+def gwet_ac(
+    data: np.ndarray,
+    categories: np.ndarray,
+    weights: Literal["quadratic", "linear", "identity"] = "identity",
+) -> float | None:
+    """Gwet's AC1 (``identity`` weights) or AC2 (``quadratic``/``linear``) of ``data``,
+    (raters, units) with NaN missing, over ``categories`` (the scale's values; each rating
+    counts for the nearest). None without a unit that two raters rate (module docstring)."""
+    x = np.asarray(categories, dtype=float)
+    data = np.asarray(data, dtype=float)
+    if data.ndim != 2 or data.shape[0] < 2 or x.size < 2:
+        return None
+    rated = np.isfinite(data)
+    r_i = rated.sum(axis=0)
+    units = np.flatnonzero(r_i >= 1)
+    if not (r_i >= 2).any():
+        return None
+    raters, cols = np.nonzero(rated[:, units])
+    nearest = np.abs(data[raters, units[cols], None] - x[None, :]).argmin(axis=1)
+    counts = np.zeros((units.size, x.size))  # r_ik
+    np.add.at(counts, (cols, nearest), 1.0)
+    r = r_i[units].astype(float)
+    w = agreement_weights(x, weights)
+    weighted = counts @ w.T  # r*_ik
+    many = r >= 2
+    p_a = np.mean(
+        np.sum(counts[many] * (weighted[many] - 1.0), axis=1) / (r[many] * (r[many] - 1.0))
+    )
+    pi = np.mean(counts / r[:, None], axis=0)
+    p_e = w.sum() / (x.size * (x.size - 1)) * float(np.sum(pi * (1.0 - pi)))
+    if p_e >= 1.0:
+        return None
+    return float((p_a - p_e) / (1.0 - p_e))
+
+
+def gwet_ac2(data: np.ndarray) -> float | None:
+    """AC2 of Effort values in [-1, 1]: quadratic weights on :data:`EFFORT_SCALE`."""
+    return gwet_ac(data, EFFORT_SCALE, "quadratic")
+
+
+def gwet_ac1_states(data: np.ndarray) -> float | None:
+    """AC1 of state/drive codes (indices into ``StateDrive.values``)."""
+    return gwet_ac(data, np.arange(len(StateDrive.values), dtype=float), "identity")
 
 
 def fleiss_kappa(data: np.ndarray) -> float | None:
@@ -168,11 +257,13 @@ def take_agreement(
                 "annotators": len(per_annotator),
                 "alpha": krippendorff_alpha(data) if data.size else None,
                 "rwg": rwg(per_annotator),
+                "ac2": gwet_ac2(data) if data.size else None,
             }
         states = state_matrix[:, inside]
         entry["state_drive"] = {
             "fleiss_kappa": fleiss_kappa(states),
             "alpha_nominal": krippendorff_alpha(states, "nominal"),
+            "ac1": gwet_ac1_states(states) if states.size else None,
             "consensus": _mode(states),
         }
         segments.append(entry)

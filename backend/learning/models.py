@@ -27,6 +27,12 @@ class Job(models.Model):
     result = models.JSONField(default=dict, blank=True)
     attempts = models.PositiveIntegerField(default=0)
     celery_task_id = models.CharField(max_length=64, blank=True)
+    worker = models.CharField(
+        max_length=255,
+        blank=True,
+        help_text="The Celery worker (its node name, e.g. celery@host) that ran the latest "
+        "attempt; blank until a worker starts the job.",
+    )
     created_by = models.ForeignKey(
         settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
     )

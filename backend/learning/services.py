@@ -74,12 +74,14 @@ def submit_job(
     return job
 
 
-def start_job(job_id: int) -> Job | None:
-    """Mark a queued (or re-delivered running) job as running; None if it should not run."""
+def start_job(job_id: int, *, worker: str = "") -> Job | None:
+    """Mark a queued (or re-delivered running) job as running on ``worker`` (the Celery
+    node's name); None if it should not run."""
     now = timezone.now()
     updated = Job.objects.filter(pk=job_id, state__in=[Job.State.QUEUED, Job.State.RUNNING]).update(
         state=Job.State.RUNNING,
         started_at=now,
+        worker=worker[:255],  # the field's max_length
         message="started",
         error="",
         attempts=F("attempts") + 1,

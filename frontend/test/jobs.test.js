@@ -1,7 +1,7 @@
 import { afterEach, describe, expect, it, vi } from 'vitest';
 import { cancelJob, createJob, getJobPlots, listJobs, retryJob } from '../src/api/jobs.js';
 import { alphaScale, familyFromJob, nearestIndex, slotLabel } from '../src/ui/family.js';
-import { alphaLabel, classifyValue, formatNumber, formatProgress, formatSeconds, isActive, isFinished, jobDuration, matrixLabels, splitError, vectorLabels } from '../src/ui/jobs.js';
+import { alphaLabel, classifyValue, formatNumber, formatParamValue, formatProgress, formatSeconds, isActive, isFinished, jobDuration, jobInputs, matrixLabels, runTimeText, splitError, vectorLabels, workerText } from '../src/ui/jobs.js';
 
 afterEach(() => vi.unstubAllGlobals());
 
@@ -129,5 +129,82 @@ describe('result matrices name their rows and columns', () => {
     expect(vectorLabels(reg.residual_rms, 'residual_rms', reg)).toEqual(['UpperArm_L', 'UpperArm_R']);
     expect(vectorLabels([1, 2, 3], 'x', reg)).toBeNull();
     expect(vectorLabels([1, 2], 'x', null)).toBeNull();
+  });
+});
+
+describe('a jobs list row', () => {
+  const types = [
+    {
+      type: 'bands',
+      fields: [
+        { name: 'take', kind: 'take', required: true },
+        { name: 'joints', kind: 'strings', required: false, default: [] },
+        { name: 'levels', kind: 'number', required: false, default: 5 },
+        { name: 'force', kind: 'boolean', required: false, default: false },
+      ],
+    },
+    {
+      type: 'interpolate',
+      fields: [
+        { name: 'low_take', kind: 'take' },
+        { name: 'high_take', kind: 'take' },
+        { name: 'alphas', kind: 'numbers', default: [-2, -1.5, -1, -0.5, 0, 0.5, 1, 1.5, 2] },
+        { name: 'timing', kind: 'choice', default: 'blend' },
+      ],
+    },
+  ];
+
+  it('names its takes and the parameters that differ from the defaults', () => {
+    const job = { type: 'bands', params: { take: 7, joints: ['UpperArm_L', 'Hand_L'], levels: 5, force: false }, inputs: [{ param: 'take', take: 7, name: 'punch high' }] };
+    const got = jobInputs(job, types);
+    expect(got.text).toBe('punch high #7 · joints UpperArm_L, Hand_L');
+    expect(got.takes).toEqual([{ param: 'take', label: '', items: [{ take: '7', name: 'punch high' }], more: 0 }]);
+    expect(got.params).toEqual([{ key: 'joints', label: 'joints', text: 'UpperArm_L, Hand_L' }]);
+    // Five "Frequency bands of a take" rows no longer look alike: their takes differ.
+    const other = jobInputs({ ...job, params: { take: 8 }, inputs: [{ param: 'take', take: 8, name: 'punch low' }] }, types);
+    expect(other.text).toBe('punch low #8');
+  });
+
+  it('labels each take parameter and cuts long lists', () => {
+    const job = {
+      type: 'interpolate',
+      params: { low_take: 1, high_take: 2, alphas: [-1, 0.30000000000000004, 1, 1.5, 2], timing: 'high' },
+      inputs: [
+        { param: 'low_take', take: 1, name: 'walk low' },
+        { param: 'high_take', take: 2, name: null },
+      ],
+    };
+    expect(jobInputs(job, types).text).toBe('low take: walk low #1 · high take: deleted take #2 · alphas -1, 0.3, 1, 1.5 … (5) · timing high');
+    const many = { type: 'timenorm', params: { takes: [1, 2, 3, 4, 5] }, inputs: [1, 2, 3, 4, 5].map((t) => ({ param: 'takes', take: t, name: `t${t}` })) };
+    expect(jobInputs(many, []).text).toBe('takes: t1 #1, t2 #2, t3 #3 +2 more');
+  });
+
+  it('shows every non-take parameter when the type catalogue is not loaded', () => {
+    expect(jobInputs({ type: 'bands', params: { take: 3, levels: 5 }, inputs: [{ param: 'take', take: 3, name: 'a' }] }).text).toBe('a #3 · levels 5');
+    expect(jobInputs({ type: 'import', params: {} }).text).toBe('');
+    expect(jobInputs(null).text).toBe('');
+  });
+
+  it('keeps parameter values short', () => {
+    expect(formatParamValue(true)).toBe('yes');
+    expect(formatParamValue(0.1 + 0.2)).toBe('0.3');
+    expect(formatParamValue({ a: 1 })).toBe('{…}');
+    expect(formatParamValue('a very long parameter value indeed')).toBe('a very long parameter v…');
+  });
+
+  it('says how long it ran, or for how long it has been running', () => {
+    const now = Date.parse('2024-01-01T00:02:00Z');
+    expect(runTimeText({ state: 'succeeded', started_at: '2024-01-01T00:00:00Z', finished_at: '2024-01-01T00:01:15Z', duration_s: 75 }, now)).toBe('1m 15s');
+    expect(runTimeText({ state: 'running', started_at: '2024-01-01T00:01:48Z', duration_s: 3 }, now)).toBe('running for 12s');
+    expect(runTimeText({ state: 'running', duration_s: 4.2 }, now)).toBe('running for 4.2s');
+    expect(runTimeText({ state: 'queued' }, now)).toBe('queued');
+    expect(runTimeText({ state: 'cancelled', started_at: null }, now)).toBe('—');
+    expect(runTimeText({ state: 'failed', duration_s: 9 }, now)).toBe('9.0s');
+  });
+
+  it('names the worker that ran it', () => {
+    expect(workerText({ worker: 'celery@lab-2' })).toBe('on celery@lab-2');
+    expect(workerText({ worker: '' })).toBe('');
+    expect(workerText({})).toBe('');
   });
 });

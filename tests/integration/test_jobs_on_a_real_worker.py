@@ -56,6 +56,25 @@ def test_a_positions_job_succeeds_on_the_worker(client):
     assert job["result"]["take"] == take_id and job["result"]["bytes"] > 0
 
 
+def test_the_worker_that_ran_a_job_is_named_in_the_jobs_list(client):
+    import socket
+
+    data = mio.write_bvh(synthetic.phrase("wave", seconds=1.0)).encode()
+    take = client.post(
+        "/api/takes/", {"file": SimpleUploadedFile("wave.bvh", data)}, format="multipart"
+    ).json()
+    job_id = client.post(
+        "/api/jobs/", {"type": "positions", "params": {"take": take["id"], "force": True}}
+    ).json()["job"]
+    job = wait_for_job(client, job_id)
+    assert job["state"] == "succeeded", job
+    # The fixture's worker runs as --hostname=itest@%h: its node name, from the task request.
+    assert job["worker"] == f"itest@{socket.gethostname()}"
+    (row,) = [r for r in client.get("/api/jobs/").json()["results"] if r["id"] == job_id]
+    assert row["worker"] == job["worker"] and row["duration_s"] > 0
+    assert row["inputs"] == [{"param": "take", "take": take["id"], "name": take["name"]}]
+
+
 def test_a_failing_job_keeps_its_error_and_creates_nothing(client, settings):
     settings.SYNC_IMPORT_MAX_BYTES = 10
     response = client.post(

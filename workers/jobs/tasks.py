@@ -6,6 +6,7 @@ fix-up has set Django up (``config.celery_app`` discovers it).
 
 from __future__ import annotations
 
+from celery import Task
 from celery.exceptions import SoftTimeLimitExceeded
 
 from config.celery_app import app
@@ -16,9 +17,10 @@ from .context import JobContext
 from .handlers import HANDLERS
 
 
-@app.task(name=RUN_JOB, acks_late=True, reject_on_worker_lost=True)
-def run_job(job_id: int) -> None:
-    job = services.start_job(job_id)
+@app.task(bind=True, name=RUN_JOB, acks_late=True, reject_on_worker_lost=True)
+def run_job(self: Task, job_id: int) -> None:
+    # The worker's node name (celery@host); a direct call in-process has none.
+    job = services.start_job(job_id, worker=self.request.hostname or "")
     if job is None:
         return  # cancelled, finished or deleted before a worker got to it
 

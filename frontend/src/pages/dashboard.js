@@ -1,12 +1,12 @@
 import '../styles/dashboard.css';
 import { cancelJob, getDashboard, getMe, retryJob } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
-import { agreementFigure, agreementLegend } from '../ui/agreement.js';
-import { headlineMetrics, jobsPerDayPlot, motionTile, roleNotice, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
+import { agreementExplanation, agreementFigures, agreementLegend } from '../ui/agreement.js';
+import { agreementRowStats, headlineMetrics, jobsPerDayPlot, motionTile, roleNotice, storageSummary, surveyCompletion, takesBySourcePlot, workerStatus } from '../ui/dashboard.js';
 import { el } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
 import { formatCount } from '../ui/format.js';
-import { JOB_STATES, canCancel, canRetry, formatDateTime, formatNumber, formatProgress, formatRelative, humanizeKey, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
+import { JOB_STATES, canCancel, canRetry, formatDateTime, formatNumber, formatProgress, formatRelative, humanizeKey, jobDuration, jobPageUrl, splitError, typeTitle, workerText } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 
 /**
@@ -187,7 +187,7 @@ function renderLive(d) {
               el('div', { class: 'progress-cell' }, progressBar(job), el('span', { class: 'progress-pct', text: formatProgress(job.progress) })),
               job.message ? el('span', { class: 'job-message', title: job.message, text: job.message }) : null,
             ),
-            el('td', { class: 'num', text: jobDuration(job) || '—' }),
+            el('td', { class: 'num' }, jobDuration(job) || '—', workerText(job) ? el('span', { class: 'job-worker', text: workerText(job) }) : null),
             el('td', { class: 'col-actions' }, canCancel(job) ? actionButton(job, 'cancel') : null),
           ),
         )
@@ -268,9 +268,14 @@ function renderSurveys(d) {
 
 const FACTORS = ['space', 'weight', 'time', 'flow'];
 
-function alphaCell(alpha, rwg) {
-  const { text, level, title } = agreementFigure(alpha, rwg);
-  return el('td', { class: 'num' }, el('span', { class: `alpha alpha-${level}`, dataset: { level }, text, title }));
+/** α, AC2 and r_wg of one factor, stacked, each on the one colour scale (ui/agreement.js). */
+function agreementCell(row, factor, annotators) {
+  const figures = agreementFigures(agreementRowStats(row, factor), annotators);
+  return el(
+    'td',
+    { class: 'num col-agreement', dataset: { factor } },
+    el('div', { class: 'ag-stack' }, figures.map((f) => el('span', { class: `alpha alpha-${f.level}`, dataset: { level: f.level, stat: f.key }, title: f.title }, el('span', { class: 'alpha-label', text: f.label }), f.text))),
+  );
 }
 
 function renderAgreement(d) {
@@ -283,7 +288,7 @@ function renderAgreement(d) {
             { dataset: { take: String(r.take) } },
             el('td', { class: 'col-take' }, el('a', { href: `/annotate/${encodeURIComponent(r.take)}/`, text: r.name || `Take ${r.take}` }), el('span', { class: 'type-code', text: `#${r.take}` })),
             el('td', { class: 'num', text: formatCount(r.annotators ?? 0) }),
-            FACTORS.map((f) => alphaCell(r.alpha?.[f], r.rwg?.[f])),
+            FACTORS.map((f) => agreementCell(r, f, r.annotators)),
             el('td', { class: 'num', text: formatCount(r.disagreements ?? 0) }),
           ),
         )
@@ -353,7 +358,13 @@ if (typeof document !== 'undefined' && document.getElementById('tiles')) {
   window.__dashboard = ui;
   // The legend states the one agreement scale (src/ui/agreement.js), whatever the template says.
   const legend = document.querySelector('.alpha-legend');
-  if (legend) legend.replaceChildren(...agreementLegend('alpha', { ascending: true }).map((l) => el('span', { class: `alpha alpha-${l.level}`, text: l.text })));
+  if (legend) {
+    legend.replaceChildren(...agreementLegend({ ascending: true }).map((l) => el('span', { class: `alpha alpha-${l.level}`, title: l.title, text: l.text })));
+    legend.title = `One colour scale for α, AC2 and r_wg. ${agreementExplanation()}`;
+  }
+  // What each statistic means, once, under the agreement table.
+  const agreementWrap = $('agreement-table')?.closest('.table-wrap');
+  if (agreementWrap && !document.getElementById('agreement-explain')) agreementWrap.after(el('p', { class: 'muted small ag-explain', id: 'agreement-explain', text: agreementExplanation() }));
   render();
   load();
 }

@@ -3,13 +3,15 @@ import { cancelJob, listJobs, listJobTypes, retryJob } from '../api/index.js';
 import { el } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
 import { applyPage, mountPager, pageParam, pushQuery, readPage, writePage } from '../ui/pager.js';
-import { canCancel, canRetry, formatDateTime, formatProgress, formatRelative, isActive, jobDuration, jobPageUrl, splitError, typeTitle } from '../ui/jobs.js';
+import { canCancel, canRetry, formatDateTime, formatProgress, formatRelative, isActive, jobInputs, jobPageUrl, runTimeText, splitError, typeTitle, workerText } from '../ui/jobs.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { canRunJobs, pageRoles } from '../ui/roles.js';
 
 /**
  * Job list: GET /api/jobs/ with state/type/ordering filters and paging (all in the URL),
  * refreshed every 2 s while a job on the page is queued or running, with Cancel / Retry.
+ * Each row names what the job ran on (its takes by name and its key parameters), the
+ * worker that ran it and its run time.
  */
 
 const FILTERS = ['state', 'type', 'ordering'];
@@ -114,6 +116,19 @@ function actionButtons(job) {
   );
 }
 
+/** The takes (linked to the viewer) and key parameters a job ran on, under its type. */
+function inputsLine(job) {
+  const inputs = jobInputs(job, ui.types);
+  if (!inputs.text) return null;
+  const parts = [];
+  for (const g of inputs.takes) {
+    const links = g.items.flatMap((t, i) => [i ? ', ' : '', el('a', { class: 'job-input-take', href: `/viewer/?takes=${encodeURIComponent(t.take)}`, title: `take #${t.take}`, text: t.name ?? `deleted take #${t.take}` })]);
+    parts.push(el('span', { class: 'job-input', dataset: { param: g.param } }, g.label ? `${g.label}: ` : '', links, g.more ? ` +${g.more} more` : ''));
+  }
+  for (const p of inputs.params) parts.push(el('span', { class: 'job-input job-param', dataset: { param: p.key } }, `${p.label} `, el('b', { text: p.text })));
+  return el('span', { class: 'job-inputs', title: inputs.text }, parts.flatMap((x, i) => (i ? [' · ', x] : [x])));
+}
+
 function row(job) {
   const failed = job.state === 'failed';
   const message = failed ? splitError(job.error).headline || job.message : job.message;
@@ -121,7 +136,7 @@ function row(job) {
     'tr',
     { class: isActive(job.state) ? 'is-active' : '', dataset: { job: String(job.id), state: job.state } },
     el('td', { class: 'num col-id' }, el('a', { href: jobPageUrl(job.id), text: `#${job.id}` })),
-    el('td', { class: 'col-type' }, el('a', { href: jobPageUrl(job.id), text: typeTitle(job.type, ui.types) }), el('span', { class: 'type-code', text: job.type })),
+    el('td', { class: 'col-type' }, el('a', { href: jobPageUrl(job.id), text: typeTitle(job.type, ui.types) }), el('span', { class: 'type-code', text: job.type }), inputsLine(job)),
     el('td', {}, stateBadge(job.state)),
     el(
       'td',
@@ -130,7 +145,7 @@ function row(job) {
       message ? el('span', { class: `job-message${failed ? ' is-error' : ''}`, title: message, text: message }) : null,
     ),
     el('td', { title: formatDateTime(job.created_at) }, formatRelative(job.created_at), job.created_by ? el('span', { class: 'created-by', text: `by ${job.created_by}` }) : null),
-    el('td', { class: 'num', text: jobDuration(job) || '—' }),
+    el('td', { class: 'num col-runtime' }, el('span', { class: 'run-time', text: runTimeText(job) }), workerText(job) ? el('span', { class: 'job-worker', title: 'the Celery worker that ran it', text: workerText(job) }) : null),
     el('td', { class: 'num', text: String(job.attempts ?? 0) }),
     el('td', { class: 'col-actions' }, actionButtons(job)),
   );

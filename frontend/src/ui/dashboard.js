@@ -136,6 +136,18 @@ export function headlineMetrics(metrics, limit = 3) {
   return out.slice(0, limit);
 }
 
+/**
+ * One factor's statistics from a dashboard agreement row ({alpha: {space: …}, ac2: {…},
+ * rwg: {…}}) as ui/agreement.js reads them: {alpha, ac2, rwg}, null where missing.
+ */
+export function agreementRowStats(row, factor) {
+  const pick = (key) => {
+    const v = row?.[key]?.[factor];
+    return v === undefined ? null : v;
+  };
+  return { alpha: pick('alpha'), ac2: pick('ac2'), rwg: pick('rwg') };
+}
+
 /** Worker health for the badge: {ok, label, detail}. */
 export function workerStatus(workers) {
   const w = workers && typeof workers === 'object' ? workers : {};

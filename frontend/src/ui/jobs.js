@@ -293,3 +293,94 @@ export async function waitForJob(id, { getJob, onUpdate = () => {}, intervalMs =
     await sleep(Math.min(maxIntervalMs, intervalMs * 1.25 ** Math.max(0, polls - 10)));
   }
 }
+
+// ------------------------------------------------------------------ the jobs list's rows
+
+const TAKE_KINDS = new Set(['take', 'takes']);
+
+function sameValue(a, b) {
+  return JSON.stringify(a) === JSON.stringify(b);
+}
+
+function shortText(s, max = 24) {
+  const t = String(s);
+  return t.length > max ? `${t.slice(0, max - 1)}…` : t;
+}
+
+/** A parameter value in a few characters: numbers without float noise, lists cut at 4. */
+export function formatParamValue(v) {
+  if (typeof v === 'boolean') return v ? 'yes' : 'no';
+  if (typeof v === 'number') return formatNumber(v);
+  if (Array.isArray(v)) {
+    const head = v.slice(0, 4).map((x) => (typeof x === 'number' ? formatNumber(x) : shortText(typeof x === 'object' && x !== null ? '{…}' : x, 12)));
+    return `${head.join(', ')}${v.length > 4 ? ` … (${v.length})` : ''}`;
+  }
+  if (v !== null && typeof v === 'object') return '{…}';
+  return shortText(v);
+}
+
+/** "low_take" -> "low take", "take" -> "" (a job's one take needs no label). */
+function paramLabel(name) {
+  return name === 'take' ? '' : String(name).replace(/_/g, ' ');
+}
+
+/**
+ * What a job ran on, for its row: the takes it names by name (`job.inputs` from the API:
+ * [{param, take, name}], grouped per parameter, at most `maxTakes` names each) and its key
+ * parameters: those its type lists (GET /api/job-types/) that name no take and differ from
+ * the type's default, at most `maxParams`. Without the type catalogue every non-take
+ * parameter counts. Returns {takes: [{param, label, items: [{take, name}], more}],
+ * params: [{key, label, text}], text} with `text` the whole summary on one line.
+ */
+export function jobInputs(job, types = [], { maxTakes = 3, maxParams = 4 } = {}) {
+  const inputs = Array.isArray(job?.inputs) ? job.inputs : [];
+  const groups = new Map();
+  for (const i of inputs) {
+    if (!i || i.take === undefined || i.take === null) continue;
+    if (!groups.has(i.param)) groups.set(i.param, []);
+    groups.get(i.param).push({ take: String(i.take), name: i.name ? String(i.name) : null });
+  }
+  const takes = [...groups.entries()].map(([param, items]) => ({ param, label: paramLabel(param), items: items.slice(0, maxTakes), more: Math.max(0, items.length - maxTakes) }));
+  const fields = types.find((t) => t.type === job?.type)?.fields ?? null;
+  const params = job?.params && typeof job.params === 'object' && !Array.isArray(job.params) ? job.params : {};
+  const out = [];
+  for (const [key, value] of Object.entries(params)) {
+    if (groups.has(key) || value === null || value === undefined || value === '') continue;
+    const field = fields?.find((f) => f.name === key);
+    if (field && (TAKE_KINDS.has(field.kind) || ('default' in field && sameValue(field.default, value)))) continue;
+    if (!field && fields) continue; // not a parameter its type lists (internal, e.g. an upload)
+    out.push({ key, label: paramLabel(key) || key, text: formatParamValue(value) });
+  }
+  const shown = out.slice(0, maxParams);
+  const takeText = takes.map((g) => {
+    const names = g.items.map((t) => `${t.name ?? 'deleted take'} #${t.take}`).join(', ') + (g.more ? ` +${g.more} more` : '');
+    return g.label ? `${g.label}: ${names}` : names;
+  });
+  const paramText = shown.map((p) => `${p.label} ${p.text}`);
+  if (out.length > shown.length) paramText.push(`+${out.length - shown.length} more`);
+  return { takes, params: shown, text: [...takeText, ...paramText].join(' · ') };
+}
+
+/**
+ * A row's run time: started -> finished ("1m 15s"), "running for 12s" while it runs (from
+ * `started_at` to `now`, so the page's refresh moves it; the API's `duration_s` where the
+ * times are missing), "queued" before a worker starts it, '—' if it never ran.
+ */
+export function runTimeText(job, now = Date.now()) {
+  const started = toMs(job?.started_at);
+  if (job?.state === 'running') {
+    if (Number.isFinite(started)) return `running for ${formatSeconds(Math.max(0, (now - started) / 1000))}`;
+    return Number.isFinite(Number(job?.duration_s)) && job.duration_s !== null ? `running for ${formatSeconds(job.duration_s)}` : 'running';
+  }
+  if (job?.state === 'queued') return 'queued';
+  const d = jobDuration(job, now);
+  if (d && Number.isFinite(toMs(job?.finished_at))) return d;
+  if (job?.duration_s !== null && job?.duration_s !== undefined && Number.isFinite(Number(job.duration_s))) return formatSeconds(job.duration_s);
+  return '—';
+}
+
+/** "celery@lab-2" -> "on celery@lab-2"; '' when no worker has started the job. */
+export function workerText(job) {
+  const w = typeof job?.worker === 'string' ? job.worker.trim() : '';
+  return w ? `on ${w}` : '';
+}
