@@ -35,6 +35,7 @@ from .serializers import (
     PerformerSerializer,
     SegmentSerializer,
     SkeletonSerializer,
+    TakeBulkUpdateSerializer,
     TakeSerializer,
     TakeUpdateSerializer,
     TakeUploadSerializer,
@@ -90,6 +91,12 @@ def check_upload_size(request: Request) -> None:
         )
 
 
+#: The takes list's filters by value (``derived_from`` and ``search`` are documented apart).
+TAKE_FILTER_PARAMS = (
+    "content", "style", "intensity", "performer", "session", "source", "skeleton", "kind",
+)  # fmt: skip
+
+
 class TakeViewSet(viewsets.ModelViewSet):
     """Takes: captured, generated or synthetic motion clips."""
 
@@ -109,13 +116,18 @@ class TakeViewSet(viewsets.ModelViewSet):
     http_method_names = ["get", "post", "patch", "delete", "head", "options"]
 
     def get_queryset(self) -> Any:
+        if self.action == "bulk_update":  # the ids name the takes; query filters play no part
+            return self._visible(selectors.takes({}))
         qs = selectors.takes(self.request.query_params)
         if self.action == "frames":
             # The frame stream needs the take row only: no joins, no source-take prefetch.
-            qs = qs.select_related(None).prefetch_related(None)
+            return qs.select_related(None).prefetch_related(None)
+        return self._visible(qs)
+
+    def _visible(self, qs: Any) -> Any:
         # Survey clips stay blind: whoever is not a researcher may stream their frames (the
         # survey player does) but not read their names, alphas or provenance.
-        if self.action != "frames" and not has_role(self.request.user, RESEARCHER):
+        if not has_role(self.request.user, RESEARCHER):
             qs = qs.exclude(labels__has_key="survey")
         return qs
 
@@ -124,7 +136,7 @@ class TakeViewSet(viewsets.ModelViewSet):
             OpenApiParameter(
                 name, str, description=f"filter by {name}", enum=TAKE_CHOICE_FILTERS.get(name)
             )
-            for name in ("content", "style", "intensity", "performer", "source", "skeleton", "kind")
+            for name in TAKE_FILTER_PARAMS
         ]
         + [
             OpenApiParameter("derived_from", int, description="takes made from this take"),
@@ -210,6 +222,39 @@ class TakeViewSet(viewsets.ModelViewSet):
         form.is_valid(raise_exception=True)
         form.save()
         return Response(TakeSerializer(take).data)
+
+    @extend_schema(
+        request=TakeBulkUpdateSerializer,
+        responses={200: OpenApiResponse(description='{"updated": n, "takes": [take, ...]}')},
+        description="Set the same fields on many takes in one transaction: every id must name "
+        "a take you may edit and every field must pass PATCH's rules, else a 400 naming the "
+        "bad ids or field and nothing is written.",
+    )
+    @action(detail=False, methods=["post"], url_path="bulk-update")
+    def bulk_update(self, request: Request) -> Response:
+        form = TakeBulkUpdateSerializer(data=request.data)
+        form.is_valid(raise_exception=True)
+        takes = services.bulk_update_takes(
+            takes=self.get_queryset(),
+            ids=form.validated_data["ids"],
+            changes=form.validated_data["set"],
+        )
+        return Response({"updated": len(takes), "takes": TakeSerializer(takes, many=True).data})
+
+    @extend_schema(
+        parameters=[
+            OpenApiParameter(name, str, description=f"narrow by {name}, as the list does")
+            for name in (*TAKE_FILTER_PARAMS, "search", "derived_from")
+        ],
+        responses={200: OpenApiResponse(description="facet -> [{value|id,name, count}, ...]")},
+        description="Suggestions for every filter of the takes list from the whole database: "
+        '{"content": [{"value", "count"}], "style", "kind", "intensity", "source" likewise, '
+        '"performer" and "session": [{"id", "name", "count"}]}, most frequent first. Each '
+        "facet is narrowed by the list's other filters (not its own).",
+    )
+    @action(detail=False, methods=["get"])
+    def facets(self, request: Request) -> Response:
+        return Response(selectors.take_facets(request.query_params, visible=self._visible))
 
     def destroy(self, request: Request, *args: Any, **kwargs: Any) -> Response:
         services.delete_take(take=self.get_object(), user=request.user)

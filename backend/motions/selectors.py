@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from django.db.models import QuerySet
+from django.db.models import Count, QuerySet
 
 from common.errors import ServiceError
 from common.params import choice_param, int_param, is_integer, parse_int
@@ -57,6 +57,14 @@ def takes(params: Any) -> QuerySet[Take]:
             if is_integer(performer.strip())
             else qs.filter(performer__name=performer.strip())
         )
+    session = (params.get("session") or "").strip()
+    if session:
+        # A session by id (a number) or by name, as the performer filter reads a performer.
+        qs = (
+            qs.filter(session_id=parse_int("session", session))
+            if is_integer(session)
+            else qs.filter(session__name=session)
+        )
     skeleton = int_param(params, "skeleton")
     if skeleton is not None:
         qs = qs.filter(skeleton_id=skeleton)
@@ -68,6 +76,49 @@ def takes(params: Any) -> QuerySet[Take]:
     if search:
         qs = qs.filter(name__icontains=search)
     return qs
+
+
+#: The facets of the takes list: suggestions for each of its filters.
+FACET_VALUES = ("content", "style", "kind", "intensity", "source")  # {"value", "count"}
+FACET_LINKS = ("performer", "session")  # {"id", "name", "count"}
+FACET_LIMIT = 500  # values per facet, most frequent first
+
+
+def take_facets(params: Any, *, visible: Any = None) -> dict[str, list[dict[str, Any]]]:
+    """How many takes hold each value of each filter of the takes list, over the whole
+    database, narrowed by the list's filters in ``params`` (validated as the list does).
+
+    Each facet is counted with every filter but its own, so a box already set to
+    ``walk`` still suggests the other contents (with the counts they would give). One query
+    per facet, whatever the number of takes. ``visible`` narrows a queryset to the takes the
+    user may read (the list's rule for survey clips)."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    plain = {key: params.get(key) for key in params}
+    for name in (*FACET_VALUES, *FACET_LINKS):
+        qs = takes({k: v for k, v in plain.items() if k != name})
+        if visible is not None:
+            qs = visible(qs)
+        qs = qs.select_related(None).prefetch_related(None).order_by()
+        if name in FACET_VALUES:
+            rows = (
+                qs.exclude(**{name: ""})
+                .values(name)
+                .annotate(count=Count("id", distinct=True))
+                .order_by("-count", name)[:FACET_LIMIT]
+            )
+            out[name] = [{"value": r[name], "count": r["count"]} for r in rows]
+        else:
+            rows = (
+                qs.filter(**{f"{name}__isnull": False})
+                .values(f"{name}_id", f"{name}__name")
+                .annotate(count=Count("id", distinct=True))
+                .order_by("-count", f"{name}__name", f"{name}_id")[:FACET_LIMIT]
+            )
+            out[name] = [
+                {"id": r[f"{name}_id"], "name": r[f"{name}__name"], "count": r["count"]}
+                for r in rows
+            ]
+    return out
 
 
 #: Styles that mark a take as its movement's neutral rendition (``reference="neutral"``).

@@ -5,10 +5,12 @@ from typing import Any
 from django.db import transaction
 from rest_framework import serializers
 
+from common.params import MAX_ID
 from common.parsers import BoundedJSONField
 
+from .capabilities import capabilities_of
 from .models import CaptureSession, Performer, Segment, Skeleton, Take
-from .services import link_take
+from .services import BULK_UPDATE_MAX, link_take
 
 
 class PerformerSerializer(serializers.ModelSerializer):
@@ -53,6 +55,10 @@ class TakeSerializer(serializers.ModelSerializer):
     duration = serializers.FloatField(read_only=True)
     source_takes: serializers.Field = serializers.PrimaryKeyRelatedField(many=True, read_only=True)
     markers = serializers.SerializerMethodField()
+    capabilities = serializers.SerializerMethodField(
+        help_text="what the take's data can feed (motions.capabilities): a job type's take "
+        "input accepts it when its `inputs` requirements are all listed here"
+    )
 
     class Meta:
         model = Take
@@ -79,9 +85,16 @@ class TakeSerializer(serializers.ModelSerializer):
             "file_format",
             "original_filename",
             "markers",
+            "capabilities",
             "created_at",
         ]
         read_only_fields = fields
+
+    def get_capabilities(self, take: Take) -> list[str]:
+        # One memo per response: the takes of a page share a few skeletons (rig detection).
+        context = self.context
+        cache = context.setdefault("capabilities_cache", {}) if isinstance(context, dict) else None
+        return capabilities_of(take, cache)
 
     def get_joints(self, take: Take) -> list[str]:
         if take.skeleton is not None:
@@ -149,6 +162,33 @@ class TakeUpdateSerializer(serializers.ModelSerializer):
 
     def validate_labels(self, value: Any) -> dict[str, Any]:
         return labels_object(value)
+
+
+class TakeBulkUpdateSerializer(serializers.Serializer):
+    """POST /api/takes/bulk-update/: one set of edits for many takes, all or none.
+
+    ``set`` takes the fields of PATCH /api/takes/{id}/ under the same rules
+    (:class:`TakeUpdateSerializer`), except ``name``, which names one take."""
+
+    ids = serializers.ListField(
+        child=serializers.IntegerField(min_value=1, max_value=MAX_ID),
+        allow_empty=False,
+        max_length=BULK_UPDATE_MAX,
+        help_text=f"the takes to change (at most {BULK_UPDATE_MAX})",
+    )
+    set = serializers.DictField(help_text="fields to set on every take, as PATCH takes them")
+
+    def validate_set(self, value: dict[str, Any]) -> dict[str, Any]:
+        if not value:
+            raise serializers.ValidationError("name at least one field to set")
+        if "name" in value:
+            raise serializers.ValidationError(
+                {"name": ["a name is set one take at a time (PATCH /api/takes/{id}/)"]}
+            )
+        form = TakeUpdateSerializer(data=value, partial=True)
+        if not form.is_valid():
+            raise serializers.ValidationError(form.errors)
+        return dict(form.validated_data)
 
 
 class TakeUploadSerializer(serializers.Serializer):

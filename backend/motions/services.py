@@ -78,7 +78,9 @@ class TakeMeta:
     session: str | None = None
     content: str = ""
     style: str = ""
-    intensity: str = Take.Intensity.NEUTRAL
+    #: "" when nobody said: neutral, unless a Bandai Namco sidecar's style names one
+    #: (:data:`STYLE_INTENSITY`).
+    intensity: str = ""
     labels: dict[str, Any] = field(default_factory=dict)
 
     def validate(self) -> None:
@@ -94,7 +96,7 @@ class TakeMeta:
                 raise ServiceError.invalid_file(
                     f"{key} is longer than {most} characters", field=key
                 )
-        if self.intensity not in Take.Intensity.values:
+        if self.intensity and self.intensity not in Take.Intensity.values:
             allowed = ", ".join(Take.Intensity.values)
             raise ServiceError.invalid_file(
                 f"intensity must be one of {allowed}, not {self.intensity!r}", field="intensity"
@@ -212,8 +214,28 @@ def load_markers(take: Take) -> np.ndarray:
 # ---------------------------------------------------------------------------- parsing
 
 
+#: Styles of the Bandai Namco datasets that are intensity levels of one movement, as the
+#: datasets' notes put them (``../shared/data/bandai-namco-motiondataset-2``: "low- vs
+#: high-intensity takes of the same movement: active vs exhausted, with normal in between";
+#: dataset-1 holds ``active`` and ``normal`` too). Every other style (happy, proud, tired,
+#: elderly, ...) is a manner, not a level, and stays neutral.
+STYLE_INTENSITY = {
+    "active": Take.Intensity.HIGH,
+    "exhausted": Take.Intensity.LOW,
+    "normal": Take.Intensity.NEUTRAL,
+}
+
+
+def intensity_of_style(style: str) -> str | None:
+    """The intensity a Bandai Namco style stands for (:data:`STYLE_INTENSITY`), else None."""
+    return STYLE_INTENSITY.get(style.strip().lower())
+
+
 def _read_sidecar(path: Path) -> dict[str, Any]:
-    """The Bandai Namco layout: ``x.json`` beside ``x.bvh`` with label indices into cfg/*.txt."""
+    """The Bandai Namco layout: ``x.json`` beside ``x.bvh`` with label indices into cfg/*.txt.
+
+    Returns ``content`` and ``style`` when the file names them, and ``intensity`` when the
+    style is an intensity level (:data:`STYLE_INTENSITY`)."""
     sidecar = path.with_suffix(".json")
     if not sidecar.is_file():
         return {}
@@ -231,6 +253,9 @@ def _read_sidecar(path: Path) -> dict[str, Any]:
             value = _label_from_cfg(path, key, value)
         if isinstance(value, str) and value:
             out[key] = value
+    intensity = intensity_of_style(out.get("style", ""))
+    if intensity is not None:
+        out["intensity"] = intensity
     return out
 
 
@@ -384,7 +409,7 @@ def create_take_from_motion(
             joint_count=motion.n_joints,
             content=meta.content,
             style=meta.style,
-            intensity=meta.intensity,
+            intensity=meta.intensity or Take.Intensity.NEUTRAL,
             labels=meta.labels,
             source=source,
             provenance=provenance or {},
@@ -431,7 +456,7 @@ def create_take_from_markers(
             joint_count=positions.shape[1],
             content=meta.content,
             style=meta.style,
-            intensity=meta.intensity,
+            intensity=meta.intensity or Take.Intensity.NEUTRAL,
             labels=meta.labels,
             source=Take.Source.CAPTURED,
             file_format="c3d",
@@ -481,10 +506,19 @@ def import_motion_bytes(
     if not allow_duplicate:
         check_duplicate(digest, filename)
     kind, parsed = parse_motion_bytes(data, filename)
+    noted: dict[str, Any] = {}
     if sidecar_from is not None and kind == "bvh":
-        for key, value in _read_sidecar(sidecar_from).items():
-            if not getattr(meta, key):
-                setattr(meta, key, value)
+        sidecar = _read_sidecar(sidecar_from)
+        filled = [key for key in sidecar if not getattr(meta, key)]
+        for key in filled:
+            setattr(meta, key, sidecar[key])
+        if "intensity" in filled:
+            # Said in the take itself, so whoever trains on it sees where the level came from.
+            noted["intensity_from_style"] = {
+                "style": sidecar["style"],
+                "intensity": meta.intensity,
+                "rule": "Bandai Namco style (motions.services.STYLE_INTENSITY)",
+            }
     # The name columns hold 255 characters (SQLite would store more, PostgreSQL would refuse):
     # a longer file name is shortened, keeping its extension, rather than failing the import.
     original_filename = _fit_filename(Path(filename).name)
@@ -493,10 +527,11 @@ def import_motion_bytes(
         # BVH carries no unit; a body's size tells cm from m from mm (else the viewer says
         # "file units" and cannot scale the take beside a C3D capture in mm).
         unit = kinematics.infer_length_unit(parsed)
+        provenance = {"units": unit, "units_inferred": True} if unit else {}
         return create_take_from_motion(
             motion=parsed,
             meta=meta,
-            provenance={"units": unit, "units_inferred": True} if unit else None,
+            provenance={**provenance, **noted} or None,
             file_format="bvh",
             original_filename=original_filename,
             file_sha256=digest,
@@ -711,6 +746,41 @@ def export_csv(*, take: Take) -> Iterator[str]:
 
 
 # ---------------------------------------------------------------------------- other writes
+
+#: Takes one bulk edit may change (the takes list selects at most a few pages of them).
+BULK_UPDATE_MAX = 1000
+
+
+def bulk_update_takes(*, takes: Any, ids: list[int], changes: dict[str, Any]) -> list[Take]:
+    """Apply one set of validated edits (``TakeUpdateSerializer``'s fields but the name) to
+    every take of ``ids``, all or none: ``takes`` is the queryset the user may edit, and an
+    id outside it, or a performer id that names nobody, is a 400 naming it with nothing
+    written. Returns the takes in the order of ``ids``."""
+    wanted = list(dict.fromkeys(ids))
+    links = {k: changes[k] for k in ("performer", "session") if k in changes}
+    plain = {k: v for k, v in changes.items() if k not in links}
+    with transaction.atomic():
+        # Locked, so two bulk edits of overlapping selections apply one after the other.
+        rows = takes.select_related(None).prefetch_related(None).filter(pk__in=wanted)
+        found = {t.pk: t for t in rows.select_for_update()}
+        missing = [pk for pk in wanted if pk not in found]
+        if missing:
+            shown = ", ".join(str(pk) for pk in missing[:20])
+            more = f" and {len(missing) - 20} more" if len(missing) > 20 else ""
+            message = f"no take you may edit has id {shown}{more}; nothing was changed"
+            raise ServiceError(message, fields={"ids": [message], "missing": missing})
+        # Once for all: an unknown id is a 400 before any take changes; a new name is made.
+        performer = _performer(links["performer"]) if "performer" in links else None
+        for take in found.values():
+            if "performer" in links:
+                take.performer = performer
+            if "session" in links:
+                take.session = _session(links["session"], take.performer)
+            for key, value in plain.items():
+                setattr(take, key, value)
+            take.save(update_fields=[*plain, *links])
+    fresh = {t.pk: t for t in takes.filter(pk__in=wanted)}
+    return [fresh[pk] for pk in wanted if pk in fresh]
 
 
 def delete_take(*, take: Take, user: Any = None) -> None:

@@ -62,3 +62,29 @@ export function uploadTake(form, { onProgress, xhr: makeXhr = () => new XMLHttpR
     xhr.send(form);
   });
 }
+
+/** PATCH /api/takes/{id}/ with the fields to change; resolves the updated take. */
+export function updateTake(id, changes) {
+  return request(takeUrl(id), { method: 'PATCH', body: changes });
+}
+
+/** DELETE /api/takes/{id}/ (the take's rows and files); resolves null. */
+export function deleteTake(id) {
+  return request(takeUrl(id), { method: 'DELETE' });
+}
+
+/**
+ * POST /api/takes/bulk-update/: the same fields on many takes, all or none.
+ * @returns {Promise<{updated: number, takes: object[]}>}
+ */
+export function bulkUpdateTakes(ids, changes) {
+  return request(`${BASE}bulk-update/`, { method: 'POST', body: { ids: ids.map(Number), set: changes } });
+}
+
+/**
+ * GET /api/takes/facets/: every filter's values with their counts over the whole database,
+ * narrowed by the list's other filters (`params`, as listTakes takes them).
+ */
+export function getTakeFacets(params = {}, { signal } = {}) {
+  return request(`${BASE}facets/${toQuery(params)}`, { signal });
+}

@@ -1,13 +1,15 @@
 import '../styles/takes.css';
 import { getJob, getMe, listTakes, uploadTake } from '../api/index.js';
+import { bulkUpdateTakes, deleteTake, getTakeFacets, updateTake } from '../api/takes.js';
 import { badge, el, setChildren } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
 import { applyPage, clearPage, mountPager, pageParam, pushQuery, readPage, writePage } from '../ui/pager.js';
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
-import { canAnnotate, pageRoles } from '../ui/roles.js';
+import { canAnnotate, canUpload, pageRoles } from '../ui/roles.js';
 import { spineViewUseful } from '../ui/spine.js';
 import { checkUploadFile, describeLimits, formatBytes, nameFromFile, readLimits, uploadErrors, uploadOutcome } from '../ui/upload.js';
 import { jobPageUrl, takeExportUrl, waitForJob } from '../ui/jobs.js';
+import { anyFilter, BULK_FIELDS, bulkSummary, choiceLabel, deletePrompt, duplicateTakeId, EDIT_FIELDS, editChanges, editErrors, facetOptions, filtersFromQuery, formValues, queryFromFilters, TAKE_FILTERS } from '../ui/takeEdit.js';
 
 /**
  * Take list page: filterable, sortable, paged table from GET /api/takes/, with a
@@ -15,7 +17,9 @@ import { jobPageUrl, takeExportUrl, waitForJob } from '../ui/jobs.js';
  * in the URL so a view can be bookmarked and the back button works.
  */
 
-const FILTERS = ['content', 'style', 'intensity', 'source'];
+const FILTERS = TAKE_FILTERS;
+// Typed filters replace the history entry as they change (one entry per search, not per key).
+const TYPED = new Set(['search', 'content', 'style', 'performer', 'session']);
 
 const COLUMNS = [
   { key: 'name', label: 'Name', ordering: 'name' },
@@ -34,7 +38,7 @@ const annotateUrl = (id) => `/annotate/${encodeURIComponent(id)}/`;
 
 
 const ui = {
-  filters: { content: '', style: '', intensity: '', source: '' },
+  filters: filtersFromQuery(''),
   ordering: '',
   page: 1,
   pageSize: 0, // learnt from the first full page
@@ -45,10 +49,13 @@ const ui = {
   previous: null,
   results: [],
   selected: new Map(), // id -> name, kept across pages
-  seen: { content: new Set(), style: new Set() },
+  facets: null, // GET /api/takes/facets/ for the current filters: every filter's suggestions
   forAnnotate: false, // ?for=annotate (the nav's "Annotate"): names open the annotation page
   roles: pageRoles(), // from the template; null -> asked from /api/me/
-  upload: { busy: false, progress: 0, result: null, errors: {}, general: [] },
+  upload: { busy: false, progress: 0, result: null, errors: {}, general: [], duplicate: null },
+  edit: { ids: [], bulk: false, original: null, busy: false, errors: {} },
+  remove: { ids: [], names: [], busy: false, error: '' },
+  notice: '',
 };
 
 const $ = (id) => document.getElementById(id);
@@ -56,19 +63,43 @@ let requestSerial = 0;
 
 function readUrl() {
   const q = new URLSearchParams(window.location.search);
-  for (const f of FILTERS) ui.filters[f] = q.get(f) ?? '';
+  ui.filters = filtersFromQuery(q);
   ui.ordering = q.get('ordering') ?? '';
   ui.page = readPage(q);
   ui.forAnnotate = q.get('for') === 'annotate';
 }
 
-function writeUrl() {
-  const q = new URLSearchParams();
-  for (const f of FILTERS) if (ui.filters[f]) q.set(f, ui.filters[f]);
+function writeUrl({ replace = false } = {}) {
+  const q = queryFromFilters(ui.filters);
   if (ui.ordering) q.set('ordering', ui.ordering);
   writePage(q, ui.page);
   if (ui.forAnnotate) q.set('for', 'annotate');
-  pushQuery(q);
+  if (!replace) {
+    pushQuery(q);
+    return;
+  }
+  const text = q.toString();
+  window.history.replaceState(null, '', `${window.location.pathname}${text ? `?${text}` : ''}`);
+}
+
+let facetSerial = 0;
+let facetKey = null; // the filters the shown facets were counted for
+
+async function loadFacets({ force = false } = {}) {
+  const key = JSON.stringify(ui.filters);
+  if (!force && key === facetKey) return; // a new page or ordering: the same counts
+  facetKey = key;
+  const serial = ++facetSerial;
+  try {
+    const facets = await getTakeFacets(ui.filters);
+    if (serial !== facetSerial) return;
+    ui.facets = facets;
+  } catch {
+    if (serial !== facetSerial) return;
+    ui.facets = null; // suggestions only: the list itself says what went wrong
+    facetKey = null;
+  }
+  renderFilters();
 }
 
 function performerName(p) {
@@ -99,13 +130,11 @@ async function load() {
   ui.error = null;
   render();
   const params = { page: pageParam(ui.page), ordering: ui.ordering, ...ui.filters };
+  loadFacets();
   try {
     const data = await listTakes(params);
     if (serial !== requestSerial) return; // a newer request superseded this one
     applyPage(ui, data);
-    for (const t of ui.results) {
-      for (const k of ['content', 'style']) if (t[k] !== null && t[k] !== undefined && t[k] !== '') ui.seen[k].add(String(t[k]));
-    }
   } catch (err) {
     if (serial !== requestSerial) return;
     ui.error = err;
@@ -171,7 +200,7 @@ function renderBody() {
     return;
   }
   if (!ui.loading && ui.results.length === 0) {
-    const filtered = FILTERS.some((f) => ui.filters[f]);
+    const filtered = anyFilter(ui.filters);
     body.replaceChildren(el('tr', {}, el('td', { colspan: COLUMNS.length + 1, class: 'table-message', text: filtered ? 'No takes match these filters.' : 'No takes yet.' })));
     return;
   }
@@ -222,7 +251,150 @@ function rowActions(t, id) {
     // BVH re-imports to the same local rotations; marker-only takes export their positions as CSV.
     t.kind === 'markers' ? null : el('a', { class: 'export-link', href: takeExportUrl(id, 'bvh'), download: '', title: `Export ${label} as BVH`, text: 'BVH' }),
     el('a', { class: 'export-link', href: takeExportUrl(id, 'csv'), download: '', title: `Export the world positions of ${label} as CSV`, text: 'CSV' }),
+    // Researchers and admins only (the API refuses the others; they get no button at all).
+    canUpload(ui.roles ?? []) ? el('button', { type: 'button', class: 'btn btn-small action-edit', title: `Edit ${label}`, text: 'Edit', onclick: () => openEdit([id], t) }) : null,
+    canUpload(ui.roles ?? []) ? el('button', { type: 'button', class: 'btn btn-small btn-danger action-delete', title: `Delete ${label}`, text: 'Delete', onclick: () => openDelete([id], [label]) }) : null,
   ];
+}
+
+// ---- edit and delete ------------------------------------------------------------------
+
+function openEdit(ids, take = null) {
+  const dialog = $('edit-dialog');
+  if (!dialog) return;
+  const bulk = take === null;
+  ui.edit = { ids, bulk, original: take, busy: false, errors: {} };
+  const form = $('edit-form');
+  const values = bulk ? {} : formValues(take);
+  for (const f of EDIT_FIELDS) form.elements.namedItem(f).value = values[f] ?? '';
+  $('edit-name-field').hidden = bulk;
+  $('edit-intensity-keep').hidden = !bulk;
+  $('edit-title').textContent = bulk ? `Edit ${ids.length} selected take${ids.length === 1 ? '' : 's'}` : `Edit ${take.name || `take ${ids[0]}`}`;
+  $('edit-hint').textContent = bulk ? 'Fill in what to set on every selected take; blank fields stay as they are. All change, or none.' : 'A performer or session is a name (a new one is made) or a performer id; blank unlinks.';
+  renderEdit();
+  dialog.showModal();
+  form.elements.namedItem(bulk ? BULK_FIELDS[0] : 'name').focus();
+}
+
+function renderEdit() {
+  const form = $('edit-form');
+  if (!form) return;
+  const { errors, busy } = ui.edit;
+  for (const node of form.querySelectorAll('[data-errors]')) {
+    const msgs = errors[node.dataset.errors] ?? [];
+    setChildren(node, msgs.map((m) => el('li', { text: m })));
+    node.closest('.upload-field')?.classList.toggle('has-error', msgs.length > 0);
+  }
+  const box = $('edit-error');
+  box.hidden = !errors.general?.length;
+  box.textContent = (errors.general ?? []).join(' ');
+  $('edit-save').disabled = busy;
+}
+
+async function submitEdit(e) {
+  e.preventDefault();
+  const form = $('edit-form');
+  const edit = ui.edit;
+  if (edit.busy) return;
+  const values = Object.fromEntries(EDIT_FIELDS.map((f) => [f, form.elements.namedItem(f).value]));
+  const { changes, errors } = editChanges(values, { original: edit.bulk ? null : edit.original, bulk: edit.bulk });
+  edit.errors = errors;
+  if (Object.keys(errors).length || (!edit.bulk && !Object.keys(changes).length)) {
+    if (!Object.keys(errors).length) $('edit-dialog').close(); // nothing changed
+    renderEdit();
+    return;
+  }
+  edit.busy = true;
+  renderEdit();
+  try {
+    if (edit.bulk) {
+      const done = await bulkUpdateTakes(edit.ids, changes);
+      ui.notice = `Done: ${bulkSummary(done.updated, changes)}`;
+    } else {
+      const take = await updateTake(edit.ids[0], changes);
+      ui.notice = `Saved ${take.name || `take ${take.id}`}.`;
+      if (ui.selected.has(String(take.id))) ui.selected.set(String(take.id), take.name);
+    }
+    $('edit-dialog').close();
+    facetKey = null;
+    load();
+  } catch (err) {
+    edit.errors = editErrors(err);
+  } finally {
+    edit.busy = false;
+    renderEdit();
+    renderNotice();
+  }
+}
+
+function openDelete(ids, names) {
+  const dialog = $('delete-dialog');
+  if (!dialog) return;
+  ui.remove = { ids, names, busy: false, error: '' };
+  $('delete-title').textContent = ids.length === 1 ? 'Delete take' : `Delete ${ids.length} takes`;
+  $('delete-prompt').textContent = deletePrompt(names);
+  renderDelete();
+  dialog.showModal();
+  $('delete-cancel').focus();
+}
+
+function renderDelete() {
+  const box = $('delete-error');
+  if (!box) return;
+  box.hidden = !ui.remove.error;
+  box.textContent = ui.remove.error;
+  $('delete-confirm').disabled = ui.remove.busy;
+}
+
+async function submitDelete(e) {
+  e.preventDefault();
+  const r = ui.remove;
+  if (r.busy) return;
+  r.busy = true;
+  r.error = '';
+  renderDelete();
+  const done = [];
+  try {
+    for (const id of r.ids) {
+      await deleteTake(id);
+      done.push(id);
+      ui.selected.delete(String(id));
+    }
+    $('delete-dialog').close();
+    ui.notice = done.length === 1 ? `Deleted ${r.names[0]}.` : `Deleted ${done.length} takes.`;
+  } catch (err) {
+    const left = r.ids.length - done.length;
+    r.error = `${done.length ? `Deleted ${done.length}; ` : ''}${left} not deleted: ${describeError(err)}`;
+  } finally {
+    r.busy = false;
+    renderDelete();
+    renderNotice();
+    if (done.length) {
+      facetKey = null;
+      load();
+    }
+  }
+}
+
+function renderNotice() {
+  const box = $('takes-notice');
+  box.hidden = !ui.notice;
+  box.textContent = ui.notice;
+}
+
+function bindEdit() {
+  const form = $('edit-form');
+  if (!form) return;
+  form.addEventListener('submit', submitEdit);
+  $('edit-cancel').addEventListener('click', () => $('edit-dialog').close());
+  $('delete-form').addEventListener('submit', submitDelete);
+  $('delete-cancel').addEventListener('click', () => $('delete-dialog').close());
+  $('edit-selected').addEventListener('click', () => {
+    if (ui.selected.size) openEdit([...ui.selected.keys()]);
+  });
+  $('delete-selected').addEventListener('click', () => {
+    if (ui.selected.size) openDelete([...ui.selected.keys()], [...ui.selected.values()]);
+  });
 }
 
 // ---- upload ---------------------------------------------------------------------------
@@ -239,8 +411,20 @@ function renderUpload() {
     node.closest('.upload-field')?.classList.toggle('has-error', msgs.length > 0);
   }
   const box = $('upload-error');
-  box.hidden = u.general.length === 0;
-  setChildren(box, u.general.length === 1 ? u.general[0] : el('ul', {}, u.general.map((m) => el('li', { text: m }))));
+  box.hidden = u.general.length === 0 && !u.duplicate;
+  setChildren(
+    box,
+    u.general.length === 1 ? u.general[0] : el('ul', {}, u.general.map((m) => el('li', { text: m }))),
+    u.duplicate
+      ? el(
+          'div',
+          { class: 'upload-duplicate' },
+          el('a', { id: 'upload-duplicate-link', href: viewerUrl([u.duplicate]), text: `Open take #${u.duplicate}` }),
+          ' ',
+          el('button', { type: 'button', class: 'btn btn-small', id: 'upload-anyway', text: 'Upload anyway', onclick: () => submitUpload(null, { allowDuplicate: true }) }),
+        )
+      : null,
+  );
   const bar = $('upload-progress');
   bar.hidden = !u.busy;
   bar.value = u.progress;
@@ -295,13 +479,14 @@ async function followImportJob(job) {
   if (data?.state === 'succeeded' && ui.upload.result?.job === job) load();
 }
 
-async function submitUpload(e) {
-  e.preventDefault();
+async function submitUpload(e, { allowDuplicate = false } = {}) {
+  e?.preventDefault();
   const form = $('upload-form');
   const u = ui.upload;
   if (u.busy) return;
   u.errors = {};
   u.general = [];
+  u.duplicate = null;
   u.result = null;
   const file = form.elements.namedItem('file').files[0] ?? null;
   const problem = checkUploadFile(file, limits);
@@ -317,6 +502,7 @@ async function submitUpload(e) {
     const v = String(form.elements.namedItem(name)?.value ?? '').trim();
     if (v) data.append(name, v);
   }
+  if (allowDuplicate) data.append('allow_duplicate', 'true'); // said explicitly, by the button
   u.busy = true;
   u.progress = 0;
   $('upload-status').textContent = `Uploading ${file.name} (${formatBytes(file.size)})…`;
@@ -333,10 +519,14 @@ async function submitUpload(e) {
     $('upload-status').textContent = '';
     form.reset();
     form.elements.namedItem('name').placeholder = 'from the file name';
-    if (u.result.kind === 'take') load();
+    if (u.result.kind === 'take') {
+      facetKey = null; // a new take: new counts, perhaps a new content or performer
+      load();
+    }
     else if (u.result.job !== null) followImportJob(u.result.job);
   } catch (err) {
-    const { byField, general } = uploadErrors(err);
+    u.duplicate = duplicateTakeId(err);
+    const { byField, general } = u.duplicate ? { byField: {}, general: [err.message] } : uploadErrors(err);
     u.errors = byField;
     u.general = general;
     $('upload-status').textContent = '';
@@ -366,6 +556,7 @@ function bindUpload() {
     const problem = file ? checkUploadFile(file, limits) : null;
     ui.upload.errors = problem ? { file: [problem] } : {};
     ui.upload.general = [];
+    ui.upload.duplicate = null;
     const nameInput = form.elements.namedItem('name');
     if (file && !nameInput.value.trim()) nameInput.placeholder = nameFromFile(file.name);
     $('upload-status').textContent = file && !problem && file.size > limits.syncMaxBytes ? `${formatBytes(file.size)}: over ${formatBytes(limits.syncMaxBytes)}, so a background job imports it.` : '';
@@ -383,6 +574,12 @@ function renderSelection() {
   open.textContent = n ? `Open ${n} in viewer` : 'Open in viewer';
   $('selection-info').textContent = n ? [...ui.selected.values()].join(', ') : 'Select takes to compare them side by side.';
   $('clear-selection').hidden = n === 0;
+  for (const id of ['edit-selected', 'delete-selected']) {
+    const button = $(id);
+    if (button) button.hidden = n === 0;
+  }
+  const edit = $('edit-selected');
+  if (edit) edit.textContent = n ? `Edit ${n} selected…` : 'Edit selected…';
 }
 
 function renderFilters() {
@@ -391,9 +588,14 @@ function renderFilters() {
     const input = form.elements.namedItem(f);
     if (input && document.activeElement !== input) input.value = ui.filters[f];
   }
-  for (const k of ['content', 'style']) {
+  for (const k of ['content', 'style', 'performer', 'session']) {
     const list = $(`options-${k}`);
-    if (list) list.replaceChildren(...[...ui.seen[k]].sort().map((v) => el('option', { value: v })));
+    if (list) list.replaceChildren(...facetOptions(ui.facets, k).map((o) => el('option', { value: o.value, label: o.label })));
+  }
+  for (const k of ['intensity', 'source', 'kind']) {
+    for (const option of form.elements.namedItem(k)?.options ?? []) {
+      if (option.value) option.textContent = choiceLabel(ui.facets, k, option.value);
+    }
   }
 }
 
@@ -405,17 +607,21 @@ function render() {
   renderPager();
   renderSelection();
   $('takes-table').setAttribute('aria-busy', String(ui.loading));
+  renderNotice();
 }
 
 function bind() {
   const form = $('take-filters');
   let debounce = null;
+  let typed = false; // only typing since the last apply: replace the history entry
   const apply = () => {
     const before = JSON.stringify(ui.filters);
     for (const f of FILTERS) ui.filters[f] = (form.elements.namedItem(f)?.value ?? '').trim();
+    const replace = typed;
+    typed = false;
     if (JSON.stringify(ui.filters) === before) return;
     ui.page = 1;
-    writeUrl();
+    writeUrl({ replace });
     load();
   };
   form.addEventListener('submit', (e) => {
@@ -425,6 +631,7 @@ function bind() {
   });
   form.addEventListener('input', (e) => {
     clearTimeout(debounce);
+    typed = TYPED.has(e.target.name);
     debounce = setTimeout(apply, e.target.tagName === 'SELECT' ? 0 : 350);
   });
   $('reset-filters').addEventListener('click', () => {
@@ -458,6 +665,7 @@ function bind() {
 readUrl();
 bind();
 bindUpload();
+bindEdit();
 load();
 if (ui.roles === null) {
   // No roles in the page (a page cached from an old template): ask the API, as the other pages do.

@@ -5,10 +5,16 @@ that cannot be read and ends with a summary of what failed and why. Exit status 
 failed, so scripts notice. A file whose bytes a take already holds is skipped and listed with
 that take's id (``duplicate_take``; not a failure, so a folder imports again safely), unless
 ``--allow-duplicate``. ``--performer`` is an id (which must exist) or a name (made if new).
+
+Intensity: ``--intensity`` for every file when given; else a Bandai Namco sidecar whose style
+is an intensity level sets it (active -> high, exhausted -> low, normal -> neutral;
+``motions.services.STYLE_INTENSITY``), which the summary counts and the take's provenance
+records (``intensity_from_style``); every other take is neutral.
 """
 
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +36,11 @@ class Command(BaseCommand):
         )
         parser.add_argument("--session", help="capture session name for every imported take")
         parser.add_argument(
-            "--intensity", choices=Take.Intensity.values, default=Take.Intensity.NEUTRAL
+            "--intensity",
+            choices=Take.Intensity.values,
+            default="",
+            help="intensity of every imported take (default: from a Bandai Namco style "
+            "where it names one, else neutral)",
         )
         parser.add_argument(
             "--label", action="append", default=[], metavar="K=V", help="free label, repeatable"
@@ -62,6 +72,7 @@ class Command(BaseCommand):
         failed: list[tuple[Path, str]] = []
         duplicates: list[tuple[Path, services.DuplicateTake]] = []
         imported = 0
+        from_style: Counter[tuple[str, str]] = Counter()  # (style, intensity) -> takes
         bar = tqdm(files, unit="file", disable=opts["no_progress"], file=self.stderr)
         for path in bar:
             bar.set_postfix_str(path.name[-40:])
@@ -72,7 +83,7 @@ class Command(BaseCommand):
                 labels=dict(labels),
             )
             try:
-                services.import_motion_path(
+                take = services.import_motion_path(
                     path=path, meta=meta, allow_duplicate=opts["allow_duplicate"]
                 )
             except services.DuplicateTake as exc:
@@ -82,8 +93,19 @@ class Command(BaseCommand):
                 failed.append((path, str(exc)))
                 continue
             imported += 1
+            noted = take.provenance.get("intensity_from_style")
+            if noted:
+                from_style[(noted["style"], noted["intensity"])] += 1
         bar.close()
         self.stdout.write(f"Imported {imported} of {len(files)} file(s) from {root}.")
+        if from_style:
+            counts = ", ".join(
+                f"{n} {style} -> {level}" for (style, level), n in sorted(from_style.items())
+            )
+            self.stdout.write(
+                f"Intensity set from the Bandai Namco style for {sum(from_style.values())} "
+                f"take(s): {counts} (other styles: neutral; --intensity overrides)."
+            )
         if duplicates:
             self.stdout.write(
                 f"Skipped {len(duplicates)} duplicate(s) (duplicate_take; --allow-duplicate "
