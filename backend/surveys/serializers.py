@@ -6,7 +6,7 @@ from drf_spectacular.utils import extend_schema_field
 from rest_framework import serializers
 
 from common.fields import IdField
-from common.roles import RESEARCHER, has_role
+from common.roles import LABAN_EXPERT, RESEARCHER, has_role
 from laban.models import FACTORS
 from motions.models import Take
 
@@ -76,6 +76,10 @@ class CampaignSerializer(serializers.ModelSerializer):
     )
     segment_list = serializers.SerializerMethodField()
     questions = serializers.SerializerMethodField()
+    my_progress = serializers.SerializerMethodField(
+        help_text='The requesting Laban expert\'s own progress, {"answered", "total", "finished"}; '
+        "null for users who are not Laban experts"
+    )
 
     class Meta:
         model = Campaign
@@ -99,6 +103,7 @@ class CampaignSerializer(serializers.ModelSerializer):
             "questions",
             "created_at",
             "closed_at",
+            "my_progress",
         ]
         read_only_fields = ["id", "state", "job", "created_at", "closed_at"]
 
@@ -132,7 +137,31 @@ class CampaignSerializer(serializers.ModelSerializer):
         ]
 
     def get_questions(self, campaign: Campaign) -> int:
-        return campaign.questions.count()
+        annotated = getattr(campaign, "n_questions", None)  # CampaignViewSet's one query
+        return annotated if annotated is not None else campaign.questions.count()
+
+    @extend_schema_field(
+        {
+            "type": "object",
+            "nullable": True,
+            "properties": {
+                "answered": {"type": "integer"},
+                "total": {"type": "integer"},
+                "finished": {"type": "boolean"},
+            },
+        }
+    )
+    def get_my_progress(self, campaign: Campaign) -> dict[str, Any] | None:
+        request = self.context.get("request")
+        user = getattr(request, "user", None)
+        if user is None or not has_role(user, LABAN_EXPERT):
+            return None
+        answered = getattr(campaign, "my_answered", None)
+        if answered is None:
+            answered = Response.objects.filter(question__campaign=campaign, expert=user).count()
+        total = self.get_questions(campaign)
+        # Every question counts, attention checks too: the same numbers as ``next/`` sends.
+        return {"answered": answered, "total": total, "finished": total > 0 and answered >= total}
 
     #: What an expert taking the survey does not see: which takes (and frame ranges) the
     #: clips come from, and the job that made them, so the sources cannot be studied first.

@@ -637,6 +637,13 @@ def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[st
     else:
         generated_on_left = bool(stored_side)
     left, right = (gen, ctl) if generated_on_left else (ctl, gen)
+    return _shown(qid, left, right, factor, pole, len(answered), len(order))
+
+
+def _shown(
+    qid: int, left: int, right: int, factor: str, pole: str, answered: int, total: int
+) -> dict[str, Any]:
+    """A question as the player shows it: its two clips in screen order and the prompt."""
     return {
         "id": qid,
         "left": left,
@@ -644,10 +651,31 @@ def next_question(*, campaign: Campaign, expert: Any, ahead: int = 0) -> dict[st
         "prompt": prompt(factor, pole),
         "factor": factor,
         "pole": pole,
-        "answered": len(answered),
-        "total": len(order),
-        "remaining": len(pending),
+        "answered": answered,
+        "total": total,
+        "remaining": total - answered,
     }
+
+
+def preview_question(*, campaign: Campaign, user: Any, position: int = 0) -> dict[str, Any] | None:
+    """The question at ``position`` of ``user``'s order, exactly as an expert is shown it, with
+    nothing written: no serve, no response (a researcher previewing a campaign).
+
+    The order and sides are the ones :func:`next_question` would give this user (the same
+    seeds), so stepping through positions 0, 1, ... walks the sitting an expert would have.
+    A closed campaign can still be previewed; one still generating (or failed) cannot.
+    Returns ``None`` past the last question.
+    """
+    if campaign.state not in (Campaign.State.READY, Campaign.State.CLOSED):
+        _check_answerable(campaign)
+    order = _shuffled([qid for qid, _ in _fetch("order", [user.pk, campaign.pk])], campaign, user)
+    if not 0 <= position < len(order):
+        return None
+    qid = order[position]
+    factor, pole, gen, ctl, _stored = _fetch("question", [user.pk, qid, campaign.pk])[0]
+    left, right = (gen, ctl) if _side(qid, user) else (ctl, gen)
+    shown = _shown(qid, left, right, factor, pole, position, len(order))
+    return {**shown, "preview": True, "position": position}
 
 
 def record_response(*, campaign: Campaign, expert: Any, data: dict[str, Any]) -> Response:

@@ -115,6 +115,12 @@ def test_agreement_counts_only_the_items_more_than_one_expert_answered(campaign)
     data = np.array([[code[choice_of(e, i)] for i in SHARED] for e in ("a", "b")])
     reference = krippendorff.alpha(reliability_data=data, level_of_measurement="nominal")
     assert agreement["krippendorff_alpha"] == pytest.approx(reference, abs=1e-12)
+    # Gwet's AC1 by its definition for two raters who rated every item: observed agreement
+    # against (1 / (q - 1)) * sum_k pi_k (1 - pi_k), pi_k the share of ratings in category k.
+    observed = float(np.mean(data[0] == data[1]))
+    pi = np.array([np.mean(data == k) for k in (0.0, 1.0, 2.0)])
+    chance = float(np.sum(pi * (1 - pi)) / 2)
+    assert agreement["gwet_ac1"] == pytest.approx((observed - chance) / (1 - chance), abs=1e-12)
 
 
 def test_an_expert_who_shares_no_item_is_not_counted_in_agreement(campaign):
@@ -148,3 +154,39 @@ def test_the_analysis_endpoint_reports_the_same_figures(campaign, researcher):
     report = researcher.get(f"/api/surveys/{campaign.pk}/analysis/").json()
     assert (report["comparisons"], report["decided"], report["cannot_tell"]) == (38, 31, 7)
     assert (report["agreement"]["experts"], report["agreement"]["items"]) == (2, 11)
+
+
+def test_cannot_tell_answers_are_ties_in_the_strengths_not_dropped(campaign):
+    report = analyse(campaign)
+    strengths = report["strengths"]
+    assert strengths["model"] == "davidson"
+    # 38 comparison answers; item 15 (alpha 1.0 against the high control, alpha 1.0) compares
+    # a level with itself and is left out: 37, of which the 7 "cannot tell" are ties.
+    assert (strengths["comparisons"], strengths["ties"]) == (37, 7)
+    levels = {lv["alpha"]: lv for lv in strengths["levels"]}
+    control = levels[1.0]
+    assert control["ties"] == 7 and control["wins"] + control["losses"] == 30
+    assert sum(lv["ties"] for lv in strengths["levels"]) == 2 * 7  # a tie counts at both levels
+    chose_generated = sum(
+        choice_of(e, i) is True
+        for i in range(27)
+        if i != 15
+        for e in ("a", "b")
+        if (i in SHARED) or (e == "a" and i in ONLY_A) or (e == "b" and i in ONLY_B)
+    )
+    assert control["losses"] == chose_generated
+    assert strengths["tie_parameter"] > 0
+    lo, hi = strengths["tie_parameter_ci95"]
+    assert lo <= hi
+    assert strengths["experts"] == 2 and strengths["bootstrap_resamples"] > 0
+    assert report["bradley_terry"] == {f"{lv['alpha']:g}": lv["strength"] for lv in levels.values()}
+    assert sum(report["bradley_terry"].values()) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_the_analysis_reports_a_leave_one_expert_out_row_per_expert(campaign):
+    effects = analyse(campaign)["expert_effects"]
+    assert [r["expert"] for r in effects["rows"]] == ["a", "b"]
+    for row in effects["rows"]:
+        assert row["max_strength_shift"] >= 0 and row["strongest_alpha"] is not None
+        assert row["flagged"] == bool(row["changes"])
+    assert effects["flagged"] == [r["expert"] for r in effects["rows"] if r["flagged"]]

@@ -27,8 +27,11 @@ export function createSurvey(fields, { signal } = {}) {
 /**
  * The next unanswered question, or null when the expert is done (204).
  * `ahead` asks for the question after the next one (served too): prefetching.
+ * `preview` (researchers, admins): the question at `position` of the caller's order, exactly
+ * as an expert sees it, with nothing stored; null past the last one.
  */
-export function nextQuestion(id, { ahead = false, signal } = {}) {
+export function nextQuestion(id, { ahead = false, preview = false, position = 0, signal } = {}) {
+  if (preview) return request(`${surveyUrl(id)}next/${toQuery({ preview: 1, position: Math.max(0, Math.floor(Number(position) || 0)) })}`, { signal });
   return request(`${surveyUrl(id)}next/${ahead ? '?ahead=1' : ''}`, { signal });
 }
 
@@ -47,5 +50,5 @@ export function getSurveyAnalysis(id, { signal } = {}) {
 }
 
 export const surveyExportUrl = (id) => `${surveyUrl(id)}export/`;
-export const surveyPlayUrl = (id) => `/survey/${encodeURIComponent(id)}/`;
+export const surveyPlayUrl = (id, { preview = false } = {}) => `/survey/${encodeURIComponent(id)}/${preview ? '?preview=1' : ''}`;
 export const surveyAnalysisUrl = (id) => `/surveys/${encodeURIComponent(id)}/`;

@@ -1,8 +1,8 @@
 import '../styles/survey.css';
-import { getFrames, getSurvey, nextQuestion, postResponse } from '../api/index.js';
+import { getFrames, getMe, getSurvey, nextQuestion, postResponse } from '../api/index.js';
 import { el } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
-import { CLOSED_CODES, answerOutcome, choiceForKey, createLru, createResponseTimer, progressOf, promptText } from '../ui/survey.js';
+import { CLOSED_CODES, PREVIEW_NOTICE, answerOutcome, choiceForKey, createLru, createResponseTimer, isPreview, progressOf, promptText } from '../ui/survey.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 
 /**
@@ -13,6 +13,9 @@ import { MotionViewer } from '../viewer/MotionViewer.js';
  * answers with buttons or keys; the response time runs from when both motions started
  * playing. While a pair plays, the next question (?ahead=1) and its frames are prefetched,
  * so answering shows the next pair at once. The API resumes where the expert left off.
+ * Researchers (and admins with ?preview=1) get a preview: the same pairs and sides an expert
+ * would see, stepped through by position (GET next/?preview=1&position=N), with no answer sent
+ * and a banner saying so.
  */
 
 const FIGURE_COLOR = '#7fb6e8'; // one colour for both: colour must not hint at anything
@@ -31,6 +34,8 @@ const state = {
   shownAt: null,
   prefetch: null, // Promise<question|null>
   lastResponseMs: null,
+  preview: false,
+  position: 0, // preview: the position of the pair on screen in the caller's order
 };
 
 const $ = (id) => document.getElementById(id);
@@ -69,8 +74,14 @@ function setButtons(enabled) {
   for (const b of document.querySelectorAll('.sv-choice')) b.disabled = !enabled;
 }
 
+/** The pair after the one on screen (`offset` 1, for prefetching) or the next one (0). */
+function fetchNext(offset = 0) {
+  if (state.preview) return nextQuestion(state.id, { preview: true, position: state.position + offset });
+  return nextQuestion(state.id, { ahead: offset > 0 });
+}
+
 function prefetchNext() {
-  state.prefetch = nextQuestion(state.id, { ahead: true })
+  state.prefetch = fetchNext(1)
     .then((q) => {
       if (q) {
         framesOf(q.left).catch(() => {});
@@ -147,8 +158,11 @@ function finish() {
   viewer.pause();
   viewer.clearTakes();
   setButtons(false);
+  $('sv-message').hidden = true; // no "Loading…" left over the done card (a revisit)
   $('sv-prompt').textContent = 'Done';
-  $('sv-done-text').textContent = `You answered ${state.answered} of ${state.total} comparisons. Thank you — your answers are saved.`;
+  $('sv-done-text').textContent = state.preview
+    ? `You stepped through all ${state.total} comparisons. ${PREVIEW_NOTICE}: nothing was stored.`
+    : `You answered ${state.answered} of ${state.total} comparisons. Thank you — your answers are saved.`;
   $('sv-done').hidden = false;
   $('survey-page').classList.add('is-done');
   state.answered = Math.max(state.answered, state.total);
@@ -168,7 +182,7 @@ async function answer(choice) {
   const btn = document.querySelector(`.sv-choice[data-choice="${choice}"]`);
   btn?.classList.add('is-chosen');
   try {
-    await postResponse(state.id, body);
+    if (!state.preview) await postResponse(state.id, body);
   } catch (err) {
     const outcome = answerOutcome(err);
     if (outcome === 'closed') {
@@ -189,15 +203,16 @@ async function answer(choice) {
   setTimeout(() => btn?.classList.remove('is-chosen'), 160);
   state.lastResponseMs = responseMs;
   state.answered += 1;
-  $('sv-status').textContent = `Saved · ${(responseMs / 1000).toFixed(1)} s`;
+  if (state.preview) state.position += 1;
+  $('sv-status').textContent = state.preview ? `Not recorded (preview) · ${(responseMs / 1000).toFixed(1)} s` : `Saved · ${(responseMs / 1000).toFixed(1)} s`;
   $('sv-note').value = '';
   $('sv-new-quality').checked = false;
   let next = state.prefetch ? await state.prefetch : undefined;
   state.prefetch = null;
   try {
     // A prefetched pair may be shown: if the campaign closes meanwhile, its answer is refused.
-    if (next === undefined || (next && next.id === q.id)) next = await nextQuestion(state.id);
-    else if (next === null) next = await nextQuestion(state.id); // confirm the end
+    if (next === undefined || (next && next.id === q.id)) next = await fetchNext();
+    else if (next === null) next = await fetchNext(); // confirm the end
   } catch (err) {
     state.busy = false;
     if (CLOSED_CODES.includes(err?.code)) closed(err, true);
@@ -257,6 +272,9 @@ function exposeHooks() {
     get closed() {
       return Boolean(state.closed);
     },
+    get preview() {
+      return state.preview;
+    },
     get lastResponseMs() {
       return state.lastResponseMs;
     },
@@ -283,6 +301,15 @@ async function main() {
   viewer = new MotionViewer($('sv-stage'), { view: 'front', layout: 'pair' });
   bindInput();
   try {
+    state.preview = isPreview((await getMe()).roles ?? [], window.location.search);
+  } catch {
+    state.preview = false; // the questions' own 403 explains a missing role below
+  }
+  if (state.preview) {
+    $('sv-prompt').before(el('div', { class: 'notice sv-preview', id: 'sv-preview', role: 'status', text: `${PREVIEW_NOTICE}. You see the pairs exactly as an expert does; nothing you choose is stored or counted.` }));
+    document.body.dataset.surveyPreview = 'true';
+  }
+  try {
     state.survey = await getSurvey(state.id);
     $('sv-name').textContent = state.survey.name || `Survey ${state.id}`;
     document.title = `${state.survey.name || 'Survey'} · Expressive Motion Studio`;
@@ -292,12 +319,12 @@ async function main() {
   }
   let q;
   try {
-    q = await nextQuestion(state.id);
+    q = await fetchNext();
   } catch (err) {
     const lines = [describeError(err)];
     if (err?.code === 'campaign_closed') lines.push('The campaign is closed: it takes no more answers.');
     else if (err?.status === 409) lines.push('The campaign is not ready yet: its pairs are still being generated.');
-    if (err?.status === 403) lines.push('Answering surveys needs the Laban expert role.');
+    if (err?.status === 403) lines.push('Answering surveys needs the Laban expert role (researchers and admins may preview it: add ?preview=1).');
     $('sv-prompt').textContent = 'Survey unavailable';
     showMessage('error', 'The survey cannot be answered now', lines);
     state.error = describeError(err);

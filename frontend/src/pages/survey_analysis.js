@@ -1,7 +1,7 @@
 import '../styles/survey_analysis.css';
 import { closeSurvey, getMe, getSurvey, getSurveyAnalysis, surveyExportUrl, surveyPlayUrl } from '../api/index.js';
 import { plotCard } from '../charts/PlotCard.js';
-import { bradleyTerryPlot, formatMaybe, formatP, psychometricRows, ratePlot } from '../ui/analysis.js';
+import { bradleyTerryPlot, expertEffectRows, formatAlpha, formatFixed, formatInterval, formatMaybe, formatP, intervalBar, intervalDomain, psychometricRows, ratePlot, strengthRows, tieSentence } from '../ui/analysis.js';
 import { AGREEMENT_SCALES, agreementLevel } from '../ui/agreement.js';
 import { el } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
@@ -12,7 +12,9 @@ import { formatNumber } from '../ui/jobs.js';
 /**
  * Survey analysis (/surveys/<id>/): generated-motion choice rate vs α per control with 95 %
  * CIs and the fitted logistic curve, Bradley-Terry strengths per α, the psychometric fit
- * table, per-expert quality checks, agreement, the rates table and a CSV export.
+ * table, per-expert quality checks, agreement, the rates table and a CSV export; the
+ * strengths with ties (Davidson) and their intervals as numbers and bars, and the per-expert
+ * effect (leave one expert out).
  */
 
 const state = { id: null, survey: null, analysis: null, ready: false, plotsRendered: 0, error: null };
@@ -48,6 +50,7 @@ function render() {
     stat('comparisons', String(a.comparisons ?? 0), a.decided !== undefined ? `${a.decided} decided · ${a.cannot_tell ?? 0} cannot tell` : 'pairs answered'),
     stat('experts', String(a.experts?.length ?? 0)),
     stat('Krippendorff α', formatMaybe(ag.krippendorff_alpha, 3), `${ag.experts ?? 0} experts · ${ag.items ?? 0} items`),
+    stat('tie parameter ν', a.strengths ? formatFixed(a.strengths.tie_parameter, 2) : '—', a.strengths ? `${a.strengths.ties} ties in ${a.strengths.comparisons} comparisons` : 'no strengths yet'),
     stat('new quality reports', String(a.new_quality_reports ?? 0), '“another Effort quality appears”'),
   );
 
@@ -76,7 +79,8 @@ function render() {
 
   $('agreement').replaceChildren(
     el('div', { class: 'ag-big' }, el('span', { class: 'ag-value', dataset: { level: agreementLevel(ag.krippendorff_alpha) }, text: formatMaybe(ag.krippendorff_alpha, 3) }), el('span', { class: 'muted', text: ' Krippendorff’s α (nominal)' })),
-    el('p', { class: 'muted small', text: `${ag.experts ?? 0} experts over ${ag.items ?? 0} items answered by more than one expert. α ≥ ${AGREEMENT_SCALES.alpha.high} is reliable, ${AGREEMENT_SCALES.alpha.mid}–${AGREEMENT_SCALES.alpha.high} tentative.` }),
+    el('div', { class: 'ag-big ag-second', id: 'agreement-ac1' }, el('span', { class: 'ag-value', dataset: { level: agreementLevel(ag.gwet_ac1) }, text: formatMaybe(ag.gwet_ac1, 3) }), el('span', { class: 'muted', text: ' Gwet’s AC1' })),
+    el('p', { class: 'muted small', text: `${ag.experts ?? 0} experts over ${ag.items ?? 0} items answered by more than one expert. α and AC1 share one scale: ≥ ${AGREEMENT_SCALES.alpha.high} reliable, ${AGREEMENT_SCALES.alpha.mid}–${AGREEMENT_SCALES.alpha.high} tentative. α turns small or negative when nearly every answer picks one side even though the experts agree; AC1 stays meaningful then.` }),
   );
 
   const experts = a.experts ?? [];
@@ -99,6 +103,9 @@ function render() {
       : el('p', { class: 'muted', text: 'No responses yet.' }),
   );
 
+  renderStrengths(a.strengths);
+  renderEffects(a.expert_effects);
+
   const rates = [...(a.rates ?? [])].sort((p, q) => String(p.control).localeCompare(String(q.control)) || p.alpha - q.alpha);
   $('rates').replaceChildren(
     rates.length
@@ -114,6 +121,73 @@ function render() {
     $('crumb-name').textContent = s.name || `Survey ${state.id}`;
     renderInfo(s);
   }
+}
+
+/** A panel the template has no room for, made once, placed before `beforeId`'s panel. */
+function panel(id, title, beforeId) {
+  let node = $(id);
+  if (!node) {
+    node = el('section', { class: 'panel', id }, el('h2', { text: title }), el('div', { class: 'panel-body' }));
+    $(beforeId).before(node);
+  }
+  return node.querySelector('.panel-body');
+}
+
+function intervalCell(row, domain) {
+  const bar = intervalBar(row.strength, row.interval, domain);
+  return el(
+    'div',
+    { class: 'ci-bar', role: 'img', 'aria-label': `strength ${formatFixed(row.strength)}, interval ${formatInterval(row.interval)}` },
+    el('span', { class: 'ci-zero', style: `left:${bar.zero}%` }),
+    bar.left === null ? null : el('span', { class: 'ci-range', style: `left:${bar.left}%;width:${bar.width}%` }),
+    el('span', { class: 'ci-mark', style: `left:${bar.mark}%` }),
+  );
+}
+
+function renderStrengths(strengths) {
+  const body = panel('strengths-panel', 'Strengths per α (Bradley-Terry with ties)', 'experts-panel');
+  const rows = strengthRows(strengths);
+  if (!rows.length) {
+    body.replaceChildren(el('p', { class: 'muted', text: 'No strengths yet: they need comparisons between two or more α levels.' }));
+    return;
+  }
+  const domain = intervalDomain(rows);
+  const boot = rows.some((r) => r.method === 'bootstrap');
+  body.replaceChildren(
+    el('p', { class: 'tie-line', id: 'tie-parameter', text: tieSentence(strengths) }),
+    table(
+      ['α', 'Strength', boot ? '95 % CI (bootstrap over experts)' : '95 % CI (observed information)', 'Interval', 'Wins', 'Ties', 'Losses'],
+      rows.map((r) => [formatAlpha(r.alpha), formatFixed(r.strength), formatInterval(r.interval), intervalCell(r, domain), String(r.wins), String(r.ties), String(r.losses)]),
+      { numeric: [0, 1, 2, 4, 5, 6] },
+    ),
+    el('p', {
+      class: 'muted small',
+      text:
+        'Strength: log-strength of Davidson’s (1970) Bradley-Terry model with ties, centred on 0 — a difference of 1 between two α levels multiplies the odds of choosing the higher by e ≈ 2.7. “Cannot tell” answers count as ties, not dropped. ' +
+        (boot
+          ? `Intervals: percentile bootstrap over experts (${strengths.bootstrap_resamples} resamples of whole experts, fixed seed), so one expert’s habits widen them; the bar marks the estimate, the line 0.`
+          : 'Intervals: observed information of the likelihood (one expert, so no bootstrap over experts); the bar marks the estimate, the line 0.'),
+    }),
+  );
+}
+
+function renderEffects(effects) {
+  const body = panel('effects-panel', 'Per-expert effect (leave one expert out)', 'rates-panel');
+  const { controls, rows } = expertEffectRows(effects);
+  if (!rows.length) {
+    body.replaceChildren(el('p', { class: 'muted', text: effects?.note ? `No per-expert effect: it ${effects.note}.` : 'No per-expert effect yet.' }));
+    return;
+  }
+  const flagged = rows.filter((r) => r.flagged).length;
+  body.replaceChildren(
+    el('p', { class: flagged ? 'warn' : 'muted', id: 'effects-summary', text: flagged ? `${flagged} expert${flagged === 1 ? '' : 's'} change${flagged === 1 ? 's' : ''} a conclusion when left out.` : 'Leaving out any one expert changes no conclusion.' }),
+    table(
+      ['Expert', 'Comparisons', 'Largest strength shift', 'Strongest α without', ...controls.map((c) => `Slope shift · ${c} control`), 'Conclusion changes'],
+      rows.map((r) => [r.expert, String(r.comparisons), r.shift, r.strongest, ...r.slopes, r.flagged ? el('span', { class: 'warn', text: r.changes }) : r.changes]),
+      { numeric: [1] },
+    ),
+    el('p', { class: 'muted small', text: 'Each row refits the strengths and the psychometric slopes without that expert: the shift is the refit minus the fit with everyone (log-strength units; slope per unit α, with the trend its 95 % interval supports). A flagged expert alone decides the strongest α or a slope’s direction.' }),
+  );
 }
 
 function renderInfo(s) {
@@ -171,6 +245,10 @@ async function main() {
     $('play-link').hidden = false;
   }
   offerClose(roles);
+  if (roles.some((r) => r === 'researcher' || r === 'admin') && ['ready', 'closed'].includes(state.survey?.state)) {
+    const preview = el('a', { class: 'btn', id: 'preview-link', href: surveyPlayUrl(state.id, { preview: true }), title: 'Step through the pairs as an expert sees them; nothing is recorded', text: 'Preview' });
+    $('play-link').after(preview);
+  }
   if (analysis.status === 'rejected') {
     state.error = describeError(analysis.reason);
     const box = $('analysis-error');

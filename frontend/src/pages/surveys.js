@@ -6,6 +6,7 @@ import { FACTORS, capitalize, polesFor } from '../ui/effort.js';
 import { progressBar, stateBadge } from '../ui/jobWidgets.js';
 import { formatDateTime, formatRelative, jobPageUrl } from '../ui/jobs.js';
 import { parseNumbers } from '../ui/params.js';
+import { expertRowStatus } from '../ui/survey.js';
 import { campaignPayload, errorSummary } from '../ui/surveyForm.js';
 import { createTakePicker } from '../ui/takePicker.js';
 
@@ -52,8 +53,15 @@ function renderList() {
   body.replaceChildren(
     ...state.surveys.map((s) => {
       const links = [];
-      if (isExpert() && s.state === 'ready') links.push(el('a', { class: 'btn btn-small btn-primary', href: surveyPlayUrl(s.id), text: 'Answer' }));
+      // An expert's own progress (my_progress): how far they are, and an action only while
+      // there is something left to answer.
+      if (isExpert() && s.my_progress) {
+        const status = expertRowStatus(s);
+        links.push(el('span', { class: `sv-my-progress${status.finished ? ' is-finished' : ''}`, dataset: { progress: status.finished ? 'finished' : s.state }, text: status.text }));
+        if (status.action) links.push(el('a', { class: 'btn btn-small btn-primary', href: surveyPlayUrl(s.id), text: status.action === 'continue' ? 'Continue' : 'Start' }));
+      }
       if (isResearcher()) links.push(el('a', { class: 'btn btn-small', href: surveyAnalysisUrl(s.id), text: 'Analysis' }));
+      if (isResearcher() && (s.state === 'ready' || s.state === 'closed')) links.push(el('a', { class: 'btn btn-small', href: surveyPlayUrl(s.id, { preview: true }), title: 'Step through the pairs as an expert sees them; nothing is recorded', text: 'Preview' }));
       if (s.state === 'generating' && s.job) links.push(el('a', { class: 'btn btn-small', href: jobPageUrl(s.job), text: `Job #${s.job}` }));
       return el(
         'tr',

@@ -129,3 +129,130 @@ export function formatMaybe(v, digits = 3) {
   const n = Number(v);
   return v === null || v === undefined || !Number.isFinite(n) ? '—' : n.toFixed(digits);
 }
+
+/** A number to `digits` places without "-0.00" noise; "—" for missing. */
+export function formatFixed(v, digits = 2) {
+  const n = Number(v);
+  if (v === null || v === undefined || !Number.isFinite(n)) return '—';
+  const text = n.toFixed(digits);
+  return /^-0\.?0*$/.test(text) ? text.slice(1) : text;
+}
+
+/** "+0.12" / "−0.30" / "0.00": a shift, signed. */
+export function formatShift(v, digits = 2) {
+  const text = formatFixed(v, digits);
+  if (text === '—' || Number(text) === 0) return text;
+  return Number(text) > 0 ? `+${text}` : `−${text.slice(1)}`;
+}
+
+/** "[−0.41, 0.77]" for a 95 % interval, "—" when there is none. */
+export function formatInterval(ci, digits = 2) {
+  if (!Array.isArray(ci) || ci.length !== 2 || !ci.every((v) => v !== null && Number.isFinite(Number(v)))) return '—';
+  return `[${formatShift(ci[0], digits).replace(/^\+/, '')}, ${formatShift(ci[1], digits).replace(/^\+/, '')}]`;
+}
+
+/** α as the tables write it: "2", "0.5", "−1". */
+export function formatAlpha(a) {
+  const n = Number(a);
+  if (!Number.isFinite(n)) return '—';
+  const text = String(Math.round(n * 1000) / 1000);
+  return text.startsWith('-') ? `−${text.slice(1)}` : text;
+}
+
+/**
+ * Rows of the strengths table from the API's `strengths` (Davidson fit): α ascending, each
+ * with its strength, the interval drawn (the bootstrap over experts when there is one, else
+ * the observed-information interval, `method` saying which) and its win / tie / loss counts.
+ */
+export function strengthRows(strengths) {
+  const levels = Array.isArray(strengths?.levels) ? strengths.levels : [];
+  return levels
+    .filter((l) => Number.isFinite(Number(l.alpha)) && Number.isFinite(Number(l.strength)))
+    .map((l) => {
+      const boot = Array.isArray(l.ci95) ? l.ci95.map(Number) : null;
+      const wald = Array.isArray(l.wald_ci95) ? l.wald_ci95.map(Number) : null;
+      return {
+        alpha: Number(l.alpha),
+        strength: Number(l.strength),
+        interval: boot ?? wald,
+        method: boot ? 'bootstrap' : wald ? 'wald' : null,
+        ci95: boot,
+        wald_ci95: wald,
+        wins: Number(l.wins) || 0,
+        ties: Number(l.ties) || 0,
+        losses: Number(l.losses) || 0,
+      };
+    })
+    .sort((p, q) => p.alpha - q.alpha);
+}
+
+/** One scale for every interval bar of a table: [min, max] over strengths and bounds, 0 inside. */
+export function intervalDomain(rows) {
+  const values = [0];
+  for (const r of rows) {
+    values.push(r.strength);
+    if (r.interval) values.push(...r.interval.filter(Number.isFinite));
+  }
+  let lo = Math.min(...values);
+  let hi = Math.max(...values);
+  if (hi - lo < 1e-9) {
+    lo -= 1;
+    hi += 1;
+  }
+  const pad = (hi - lo) * 0.04;
+  return [lo - pad, hi + pad];
+}
+
+/**
+ * Where an interval bar's parts go, in percent of its width: the interval (`left`, `width`),
+ * the estimate (`mark`) and zero (`zero`), all clamped to [0, 100].
+ */
+export function intervalBar(point, interval, [lo, hi]) {
+  const at = (v) => Math.min(100, Math.max(0, ((Number(v) - lo) / (hi - lo)) * 100));
+  const bar = { mark: at(point), zero: at(0), left: null, width: null };
+  if (Array.isArray(interval) && interval.every(Number.isFinite)) {
+    bar.left = at(Math.min(...interval));
+    bar.width = Math.max(at(Math.max(...interval)) - bar.left, 0.5);
+  }
+  return bar;
+}
+
+/** The tie parameter in words: for two equal levels, P(cannot tell) / P(either choice). */
+export function tieSentence(strengths) {
+  const nu = Number(strengths?.tie_parameter);
+  if (!strengths || !Number.isFinite(nu)) return '';
+  const ties = Number(strengths.ties) || 0;
+  const n = Number(strengths.comparisons) || 0;
+  if (ties === 0) return `No “cannot tell” answers among ${n} comparisons: ν = 0, plain Bradley-Terry.`;
+  return `ν = ${formatFixed(nu, 2)}: between two equally strong α levels, “cannot tell” is ${formatFixed(nu, 2)}× as likely as either choice (${ties} of ${n} comparisons were ties).`;
+}
+
+const TREND_WORD = { increasing: 'rises', decreasing: 'falls', flat: 'flat' };
+
+/**
+ * Rows of the per-expert effect table (leave one expert out), experts whose removal changes
+ * a conclusion first.
+ */
+export function expertEffectRows(effects) {
+  const rows = Array.isArray(effects?.rows) ? effects.rows : [];
+  const controls = [...new Set(rows.flatMap((r) => Object.keys(r.slopes ?? {})))].sort((a, b) => ['high', 'low'].indexOf(a) - ['high', 'low'].indexOf(b));
+  return {
+    controls,
+    rows: [...rows]
+      .sort((p, q) => Number(Boolean(q.flagged)) - Number(Boolean(p.flagged)) || String(p.expert).localeCompare(String(q.expert)))
+      .map((r) => ({
+        expert: String(r.expert),
+        comparisons: Number(r.comparisons) || 0,
+        shift: r.max_strength_shift === null || r.max_strength_shift === undefined ? '—' : `${formatFixed(r.max_strength_shift, 2)} at α ${formatAlpha(r.max_shift_alpha)}`,
+        strongest: r.strongest_alpha === null || r.strongest_alpha === undefined ? '—' : formatAlpha(r.strongest_alpha),
+        slopes: controls.map((c) => {
+          const s = r.slopes?.[c];
+          if (!s || s.slope === null || s.slope === undefined) return '—';
+          const trend = TREND_WORD[s.trend] ? ` (${TREND_WORD[s.trend]})` : '';
+          return `${formatShift(s.shift, 2)}${trend}`;
+        }),
+        flagged: Boolean(r.flagged),
+        changes: Array.isArray(r.changes) && r.changes.length ? r.changes.join('; ') : 'none',
+      })),
+  };
+}

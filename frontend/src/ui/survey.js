@@ -100,3 +100,38 @@ export function createLru(limit = 6) {
     },
   };
 }
+
+/** The banner a previewing researcher sees: nothing they answer is stored. */
+export const PREVIEW_NOTICE = 'Preview — answers are not recorded';
+
+/**
+ * Whether the player runs as a preview: asked for (`?preview=1`), or the user cannot answer
+ * (a researcher who is not a Laban expert; admins answer unless they ask for a preview).
+ * @param {string[]} roles the user's roles (GET /api/me/)
+ * @param {string} search window.location.search
+ */
+export function isPreview(roles = [], search = '') {
+  const asked = ['1', 'true'].includes(new URLSearchParams(search).get('preview') ?? '');
+  const set = new Set(roles);
+  if (set.has('researcher') || set.has('admin')) return asked || !(set.has('laban_expert') || set.has('admin'));
+  return false;
+}
+
+/**
+ * What the surveys list tells a Laban expert about a campaign, from its `my_progress`:
+ * `{ text, action }` where action is 'start' | 'continue' | null (nothing to answer).
+ * - ready, part answered: "10 / 34 answered" + Continue; none answered: "0 / 34 answered" + Start;
+ * - finished: "Finished · 34 / 34", no action (also once closed);
+ * - closed: "Closed" (with the answers given, if any), no action;
+ * - generating / failed: the state, no action.
+ */
+export function expertRowStatus(survey) {
+  const p = survey?.my_progress;
+  const answered = Number(p?.answered) || 0;
+  const total = Number(p?.total) || Number(survey?.questions) || 0;
+  const counts = `${answered} / ${total}`;
+  if (p?.finished) return { text: `Finished · ${counts}`, action: null, finished: true };
+  if (survey?.state === 'closed') return { text: answered ? `Closed · ${counts} answered` : 'Closed', action: null, finished: false };
+  if (survey?.state !== 'ready') return { text: survey?.state === 'failed' ? 'Failed' : 'Not ready yet', action: null, finished: false };
+  return { text: `${counts} answered`, action: answered > 0 ? 'continue' : 'start', finished: false };
+}
