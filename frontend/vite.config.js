@@ -3,7 +3,7 @@ import { defineConfig } from 'vite';
 
 // One entry per page. Django serves frontend/dist under /static/, and the templates
 // reference fixed names (assets/viewer.js, assets/viewer.css), so no content hashes.
-const pages = ['viewer', 'spine', 'takes', 'jobs', 'job', 'job_new', 'annotate', 'survey', 'surveys', 'survey_analysis', 'dashboard'];
+const pages = ['viewer', 'spine', 'takes', 'jobs', 'job', 'job_new', 'annotate', 'survey', 'surveys', 'survey_analysis', 'dashboard', 'work'];
 
 export default defineConfig({
   base: '/static/',

@@ -62,6 +62,7 @@ DATABASE_MODULES = {
     "test_error_paths",
     "test_import_command",
     "test_jobs_api",
+    "test_jobs_list",
     "test_laban_import",
     "test_laban_panels",
     "test_laban_segments",
@@ -70,7 +71,9 @@ DATABASE_MODULES = {
     "test_survey_analysis",
     "test_survey_safety",
     "test_surveys",
+    "test_survey_preview",
     "test_takes_api",
+    "test_takes_bulk_and_facets",
 }
 # Handler tests (tests/jobs) carry the mark one by one where they test database behaviour.
 

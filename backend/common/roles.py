@@ -105,3 +105,15 @@ class AdminRoleBackend:
 
     def has_module_perms(self, user_obj: Any, app_label: str) -> bool:
         return ADMIN in role_names(user_obj)
+
+
+def users_with_role(role: str) -> list[dict[str, str]]:
+    """Active users holding ``role`` through its group (username and full name), by username;
+    superusers are admins but sit on no panel unless they are in the group too."""
+    users = (
+        get_user_model()
+        .objects.filter(is_active=True, groups__name=role)
+        .order_by("username")
+        .distinct()
+    )
+    return [{"username": u.username, "name": u.get_full_name()} for u in users]

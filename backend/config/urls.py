@@ -9,7 +9,13 @@ from rest_framework.routers import DefaultRouter
 
 from common.api import Healthz, Me, ObtainToken, OfflineRedoc, Readyz
 from common.throttling import throttle_login
-from laban.api import EffortAnnotationViewSet, PanelViewSet, TakeAgreementView, TakeEffortView
+from laban.api import (
+    EffortAnnotationViewSet,
+    ExpertsView,
+    PanelViewSet,
+    TakeAgreementView,
+    TakeEffortView,
+)
 from learning.api import JobTypesView, JobViewSet, TakeEffortPreviewView, TrainedModelViewSet
 from motions.api import (
     CaptureSessionViewSet,
@@ -55,6 +61,7 @@ api: list = [
     api_path("auth/token", ObtainToken.as_view(), name="api-token"),
     api_path("me", Me.as_view(), name="api-me"),
     api_path("job-types", JobTypesView.as_view(), name="api-job-types"),
+    api_path("experts", ExpertsView.as_view(), name="api-experts"),
     api_path("dashboard", DashboardView.as_view(), name="api-dashboard"),
     api_path(f"{TAKE}/agreement", TakeAgreementView.as_view(), name="take-agreement"),
     api_path(f"{TAKE}/effort", TakeEffortView.as_view(), name="take-effort"),
@@ -89,6 +96,7 @@ urlpatterns = [
     path("surveys/<int:pk>/", pages.survey_analysis, name="survey-analysis"),
     path("survey/<int:pk>/", pages.survey, name="survey"),
     path("dashboard/", pages.dashboard, name="dashboard"),
+    path("work/", pages.work, name="work"),
 ]
 
 handler404 = "pages.views.not_found"

@@ -18,7 +18,7 @@ from rest_framework.views import APIView
 from common.errors import ServiceError
 from common.params import choice_param, int_param
 from common.parsers import BoundedJSONParser
-from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
+from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role, users_with_role
 from motions.models import Take
 
 from . import selectors, services
@@ -158,6 +158,22 @@ class EffortAnnotationViewSet(viewsets.ModelViewSet):
         )
 
 
+class ExpertsView(APIView):
+    """The Laban experts a researcher may put on a panel (usernames), for the panel form."""
+
+    read_roles = (RESEARCHER, ADMIN)
+
+    @extend_schema(
+        responses=inline_serializer(
+            "Expert",
+            {"username": serializers.CharField(), "name": serializers.CharField()},
+            many=True,
+        )
+    )
+    def get(self, request: Request) -> Response:
+        return Response(users_with_role(LABAN_EXPERT))
+
+
 class PanelViewSet(viewsets.ModelViewSet):
     """Panels of experts assigned to takes (blind while open).
 
@@ -194,7 +210,7 @@ class PanelViewSet(viewsets.ModelViewSet):
     @extend_schema(request=None)
     @action(detail=True, methods=["post"])
     def close(self, request: Request, pk: str | None = None) -> Response:
-        panel = services.close_panel(panel=self.get_object())
+        panel = services.close_panel(panel=self.get_object(), user=request.user)
         return Response(self.get_serializer(panel).data)
 
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 from typing import Any
 
 from django.contrib.auth import get_user_model
+from django.db.models import Count
 from rest_framework import serializers
 
 from common.fields import IdField
@@ -92,14 +93,57 @@ class AnnotationImportRowSerializer(_EffortValuesSerializer):
         ]
 
 
+PROGRESS_KEY = "_panel_progress"
+
+
+def panel_progress(panel_ids: list[int]) -> dict[tuple[int, int], tuple[set[int], int]]:
+    """(panel, expert) -> (the takes they annotated under the panel, their annotations), in
+    one aggregate query for any number of panels."""
+    rows = (
+        EffortAnnotation.objects.filter(panel__in=panel_ids)
+        .values("panel", "annotator", "take")
+        .annotate(n=Count("id"))
+        .order_by()
+    )
+    out: dict[tuple[int, int], tuple[set[int], int]] = {}
+    for row in rows:
+        takes, n = out.get((row["panel"], row["annotator"]), (set(), 0))
+        takes.add(row["take"])
+        out[(row["panel"], row["annotator"])] = (takes, n + row["n"])
+    return out
+
+
+class PanelListSerializer(serializers.ListSerializer):
+    """A page of panels counts its experts' progress in one query, not one per panel."""
+
+    def to_representation(self, data: Any) -> list[Any]:
+        items = list(data.all() if hasattr(data, "all") else data)
+        context: dict[str, Any] = self.context  # type: ignore[assignment]  # the view's dict
+        context[PROGRESS_KEY] = panel_progress([p.pk for p in items])
+        return super().to_representation(items)
+
+
 class PanelSerializer(serializers.ModelSerializer):
     """A panel; while it is open, a reader who is not a researcher or admin sees only
     themselves among its experts (``expert_count`` gives the size), so the panel stays blind."""
 
     experts = serializers.SlugRelatedField(  # type: ignore[var-annotated]
-        slug_field="username", many=True, queryset=get_user_model().objects.all()
+        slug_field="username",
+        many=True,
+        allow_empty=False,
+        queryset=get_user_model().objects.all(),
+        error_messages={"empty": "a panel needs at least one Laban expert to annotate"},
     )
     expert_count = serializers.SerializerMethodField()
+    take_list = serializers.SerializerMethodField(help_text="the panel's takes: id and name")
+    progress = serializers.SerializerMethodField(
+        help_text="per expert (while the panel is open, experts see only their own row): "
+        "the panel's takes they annotated under it (`takes`, ids), their number "
+        "(`annotated_takes`) and the number of annotations (`annotations`)"
+    )
+    created_by = serializers.SlugRelatedField(  # type: ignore[var-annotated]
+        slug_field="username", read_only=True
+    )
 
     class Meta:
         model = Panel
@@ -109,14 +153,43 @@ class PanelSerializer(serializers.ModelSerializer):
             "takes",
             "experts",
             "expert_count",
+            "take_list",
+            "progress",
             "is_open",
+            "created_by",
             "created_at",
             "closed_at",
         ]
-        read_only_fields = ["id", "is_open", "created_at", "closed_at"]
+        read_only_fields = ["id", "is_open", "created_by", "created_at", "closed_at"]
+        extra_kwargs = {
+            "takes": {
+                "allow_empty": False,
+                "error_messages": {"empty": "a panel needs at least one take to annotate"},
+            }
+        }
+        list_serializer_class = PanelListSerializer
 
     def get_expert_count(self, panel: Panel) -> int:
         return len(panel.experts.all())
+
+    def get_take_list(self, panel: Panel) -> list[dict[str, Any]]:
+        return [{"id": t.pk, "name": t.name} for t in sorted(panel.takes.all(), key=lambda t: t.pk)]
+
+    def get_progress(self, panel: Panel) -> list[dict[str, Any]]:
+        known = self.context.get(PROGRESS_KEY)
+        counts = known if known is not None else panel_progress([panel.pk])
+        rows = []
+        for expert in panel.experts.all():
+            takes, annotations = counts.get((panel.pk, expert.pk), ((), 0))
+            rows.append(
+                {
+                    "expert": expert.username,
+                    "takes": sorted(takes),
+                    "annotated_takes": len(takes),
+                    "annotations": annotations,
+                }
+            )
+        return rows
 
     def validate_experts(self, value: list[Any]) -> list[Any]:
         """Only Laban experts annotate, so only they sit on a panel."""
@@ -134,6 +207,7 @@ class PanelSerializer(serializers.ModelSerializer):
         if instance.is_open and not has_role(user, RESEARCHER):
             name = getattr(user, "username", None)
             data["experts"] = [e for e in data["experts"] if e == name]
+            data["progress"] = [row for row in data["progress"] if row["expert"] == name]
         return data
 
 

@@ -237,9 +237,29 @@ def create_panel(*, name: str, takes: list[Take], experts: list[Any], user: Any)
     return panel
 
 
+def check_panel_owner(panel: Panel, user: Any, action: str) -> None:
+    """Only the researcher who made a panel (or an admin) changes, closes or deletes it:
+    another researcher's panel is theirs to run (403 ``not_panel_owner``). A panel with no
+    maker on record (made by a script, or its maker's account was deleted) is any
+    researcher's to run."""
+    if panel.created_by_id is None or ADMIN in role_names(user):
+        return
+    if user is not None and panel.created_by_id == user.pk:
+        return
+    owner = panel.created_by.username if panel.created_by else "another researcher"
+    raise ServiceError(
+        f"panel {panel.name!r} (id {panel.pk}) belongs to {owner}: only they or an admin may "
+        f"{action} it",
+        code="not_panel_owner",
+        status_code=403,
+        fields={"panel": [panel.pk]},
+    )
+
+
 def update_panel(*, panel: Panel, user: Any, data: dict[str, Any]) -> Panel:
     """Rename a panel or change its takes and experts; a closed one only an admin may change
     (409 otherwise): its experts and takes bound the results that were frozen with it."""
+    check_panel_owner(panel, user, "change")
     with transaction.atomic():
         # Read again under a row lock: a close that lands after the view loaded the panel
         # must not be overridden.
@@ -259,6 +279,7 @@ def update_panel(*, panel: Panel, user: Any, data: dict[str, Any]) -> Panel:
 def delete_panel(*, panel: Panel, user: Any) -> None:
     """Delete a panel (its annotations stay, without it); a closed one only an admin may
     delete (409 otherwise), since its annotations would no longer be frozen."""
+    check_panel_owner(panel, user, "delete")
     with transaction.atomic():
         panel = Panel.objects.select_for_update().get(pk=panel.pk)
         if not panel.is_open and ADMIN not in role_names(user):
@@ -266,13 +287,17 @@ def delete_panel(*, panel: Panel, user: Any) -> None:
         panel.delete()
 
 
-def close_panel(*, panel: Panel) -> Panel:
+def close_panel(*, panel: Panel, user: Any = None) -> Panel:
     """Closing twice keeps the first close time (it bounds the frozen annotations).
+
+    With ``user``, only the panel's maker or an admin may close it (:func:`check_panel_owner`).
 
     The row lock waits for the annotation writes under way on the panel (they share-lock
     it), and the close time is taken once it is held: every annotation stored under the
     panel was created before ``closed_at``.
     """
+    if user is not None:
+        check_panel_owner(panel, user, "close")
     with transaction.atomic():
         locked = Panel.objects.select_for_update().get(pk=panel.pk)
         if locked.is_open:

@@ -58,8 +58,10 @@ surveys = _page("pages/surveys.html")
 # Each page is given to the roles whose API calls it makes (a viewer on the analysis page
 # met a 403 from /analysis/ under a page that looked broken): the others get the role page.
 survey_analysis = _page("pages/survey_analysis.html", roles=(RESEARCHER, ADMIN))
-survey = _page("pages/survey.html", roles=(LABAN_EXPERT, ADMIN))
+survey = _page("pages/survey.html", roles=(LABAN_EXPERT, RESEARCHER, ADMIN))
 dashboard = _page("pages/dashboard.html", roles=(RESEARCHER, ADMIN))
+# My work: an expert's panels and surveys with their own progress; a researcher's panels.
+work = _page("pages/work.html", roles=(LABAN_EXPERT, RESEARCHER, ADMIN))
 
 
 def home(request: HttpRequest) -> HttpResponse:

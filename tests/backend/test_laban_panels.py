@@ -66,7 +66,8 @@ def test_a_closed_panel_leaves_other_annotations_and_later_panels_writable(take,
 
 
 def test_closing_twice_keeps_the_first_close_time(take, researcher):
-    panel = open_panel(researcher, take, [])
+    make_user("laban_expert", "ann")
+    panel = open_panel(researcher, take, ["ann"])
     first = researcher.post(f"/api/panels/{panel}/close/").json()["closed_at"]
     assert researcher.post(f"/api/panels/{panel}/close/").json()["closed_at"] == first
 
@@ -89,7 +90,8 @@ def test_experts_see_only_their_panels_and_no_other_member_while_open(take, rese
 
 
 def test_viewers_see_no_panel(take, researcher, client_for):
-    open_panel(researcher, take, [])
+    make_user("laban_expert", "ann")
+    open_panel(researcher, take, ["ann"])
     assert client_for("viewer").get("/api/panels/").json()["results"] == []
 
 
@@ -148,3 +150,99 @@ def test_a_take_whose_closed_panel_made_nothing_on_it_can_still_be_deleted(take,
     assert other.post("/api/annotations/", span(take, weight=0.3)).status_code == 201
     assert ann.get("/api/annotations/").status_code == 200
     assert researcher.delete(f"/api/takes/{take.pk}/").status_code == 204
+
+
+def second_take(take: Take) -> Take:
+    from motionlab import synthetic
+    from motions import services as motion_services
+
+    return motion_services.create_take_from_motion(
+        motion=synthetic.phrase("wave", seconds=2.0),
+        meta=motion_services.TakeMeta(name="synthetic wave"),
+        source=Take.Source.SYNTHETIC,
+    )
+
+
+def test_progress_counts_each_expert_s_annotated_takes_under_the_panel(take, researcher):
+    ann, bob = expert_client("ann"), expert_client("bob")
+    other = second_take(take)
+    response = researcher.post(
+        "/api/panels/", {"name": "study", "takes": [take.pk, other.pk], "experts": ["ann", "bob"]}
+    )
+    panel = response.json()["id"]
+    assert ann.post("/api/annotations/", span(take, space=0.5)).status_code == 201
+    assert ann.post("/api/annotations/", {**span(take, time=0.2), "start_frame": 10,
+                                          "end_frame": 20}).status_code == 201  # fmt: skip
+    assert bob.post("/api/annotations/", span(other, weight=-0.4)).status_code == 201
+
+    body = researcher.get(f"/api/panels/{panel}/").json()
+    assert body["take_list"] == [
+        {"id": take.pk, "name": take.name},
+        {"id": other.pk, "name": other.name},
+    ]
+    rows = {r["expert"]: r for r in body["progress"]}
+    assert rows["ann"] == {"expert": "ann", "takes": [take.pk], "annotated_takes": 1,
+                           "annotations": 2}  # fmt: skip
+    assert rows["bob"]["takes"] == [other.pk] and rows["bob"]["annotations"] == 1
+    assert body["created_by"] == "user-researcher"
+    # Blind while open: an expert sees their own row only, and all of them once it closes.
+    mine = ann.get(f"/api/panels/{panel}/").json()["progress"]
+    assert [r["expert"] for r in mine] == ["ann"]
+    researcher.post(f"/api/panels/{panel}/close/")
+    assert len(ann.get(f"/api/panels/{panel}/").json()["progress"]) == 2
+
+
+def test_a_page_of_panels_counts_progress_in_a_bounded_number_of_queries(
+    take, researcher, django_assert_max_num_queries
+):
+    expert_client("ann")
+    for i in range(6):
+        open_panel(researcher, take, ["ann"], name=f"p{i}")
+    with django_assert_max_num_queries(12):
+        listed = researcher.get("/api/panels/").json()["results"]
+    assert len(listed) == 6 and all(p["progress"][0]["expert"] == "ann" for p in listed)
+
+
+def test_a_panel_needs_experts_and_takes_and_nothing_is_written(take, researcher):
+    from laban.models import Panel
+
+    make_user("laban_expert", "ann")
+    no_experts = researcher.post("/api/panels/", {"name": "x", "takes": [take.pk], "experts": []})
+    error = assert_error_shape(no_experts, 400)
+    assert "at least one Laban expert" in error["fields"]["experts"][0]
+    no_takes = researcher.post("/api/panels/", {"name": "x", "takes": [], "experts": ["ann"]})
+    assert "at least one take" in assert_error_shape(no_takes, 400)["fields"]["takes"][0]
+    unknown = researcher.post(
+        "/api/panels/", {"name": "x", "takes": [take.pk], "experts": ["nobody"]}
+    )
+    assert_error_shape(unknown, 400)
+    assert not Panel.objects.exists()
+
+
+def test_only_the_panel_s_maker_or_an_admin_changes_closes_or_deletes_it(take, researcher, users):
+    from laban.models import Panel
+
+    make_user("laban_expert", "ann")
+    panel = open_panel(researcher, take, ["ann"])
+    colleague = client_of(make_user("researcher", "colleague"))
+    error = assert_error_shape(colleague.delete(f"/api/panels/{panel}/"), 403, "not_panel_owner")
+    assert "user-researcher" in error["message"]
+    assert_error_shape(colleague.patch(f"/api/panels/{panel}/", {"name": "mine"}), 403)
+    assert_error_shape(colleague.post(f"/api/panels/{panel}/close/"), 403, "not_panel_owner")
+    assert Panel.objects.get(pk=panel).is_open and Panel.objects.get(pk=panel).name == "p1"
+    assert_error_shape(expert_client("eve").delete(f"/api/panels/{panel}/"), 403)
+    assert (
+        client_of(users["admin"]).patch(f"/api/panels/{panel}/", {"name": "a"}).status_code == 200
+    )
+    assert researcher.delete(f"/api/panels/{panel}/").status_code == 204
+    assert not Panel.objects.exists()
+
+
+def test_researchers_list_the_laban_experts_for_the_panel_form(researcher, client_for):
+    make_user("laban_expert", "ann")
+    make_user("laban_expert", "bob")
+    make_user("viewer", "vic")
+    listed = [e["username"] for e in researcher.get("/api/experts/").json()]
+    assert listed == sorted(listed) and {"ann", "bob"} <= set(listed) and "vic" not in listed
+    assert_error_shape(client_for("laban_expert").get("/api/experts/"), 403)
+    assert_error_shape(client_for("viewer").get("/api/experts/"), 403)

@@ -31,6 +31,8 @@ RESTRICTED_READS = {
     "/api/surveys/1/analysis/": {"researcher", "admin"},
     "/api/surveys/1/export/": {"researcher", "admin"},
     "/api/dashboard/": {"researcher", "admin"},
+    # who may sit on a panel: for the researchers who make panels
+    "/api/experts/": {"researcher", "admin"},
     # the knobs' live preview computes an edit: for whoever may run the job that makes it
     "/api/takes/1/effort/preview/": {"researcher", "admin"},
 }
@@ -42,7 +44,7 @@ WRITES = {
         r"/api/surveys/1/responses/",
     ),
     "researcher": (
-        r"/api/takes/(1/)?",
+        r"/api/takes/(1/|bulk-update/)?",
         r"/api/jobs/(1/(cancel|retry)/)?",
         r"/api/performers/(1/)?",
         r"/api/sessions/(1/)?",

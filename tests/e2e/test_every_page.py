@@ -22,8 +22,9 @@ ROLES = ("viewer", "laban_expert", "researcher", "admin")
 # Pages of some roles only; the others get the "your role cannot" page (403), checked too.
 ONLY = {
     "/dashboard/": {"researcher", "admin"},
+    "/work/": {"laban_expert", "researcher", "admin"},  # My work: panels and surveys
     "/surveys/{campaign}/": {"researcher", "admin"},  # the analysis
-    "/survey/{campaign}/": {"laban_expert", "admin"},  # the pairwise player
+    "/survey/{campaign}/": {"laban_expert", "researcher", "admin"},  # player (researchers: preview)
 }
 # Known 4xx a page asks for and handles, left for later work: the spine page of a rigid take
 # asks for its spine first and, on the 404, lists the deformable takes made from it (issue
@@ -107,6 +108,7 @@ def pages(ids: dict[str, int]) -> list[str]:
         "/surveys/{campaign}/",
         "/survey/{campaign}/",
         "/dashboard/",
+        "/work/",
     ]
 
 
@@ -141,6 +143,15 @@ def test_no_page_in_any_role_is_stuck_loading_erring_or_overflowing(
             user.save()
         users[role] = user
     ids = small_database(users["researcher"])
+    # My work then lists a panel for the expert and for the researcher who made it.
+    from laban import services as laban_services
+
+    laban_services.create_panel(
+        name="walk panel",
+        takes=list(Take.objects.filter(pk__in=[ids["low"], ids["high"]])),
+        experts=[users["laban_expert"]],
+        user=users["researcher"],
+    )
     problems: list[str] = []
     for role, user in users.items():
         client = Client()
@@ -175,7 +186,12 @@ def test_no_page_in_any_role_is_stuck_loading_erring_or_overflowing(
                 if status is None or status >= 400:
                     problems.append(f"{where}: status {status}")
                     continue
-                page.wait_for_timeout(300)  # a last render after the final response
+                # A last render after the final response; on a loaded machine it can take a
+                # moment, so "stuck" means still loading 3 s after the network went idle.
+                for _ in range(10):
+                    page.wait_for_timeout(300)
+                    if not visible_loading(page):
+                        break
                 for text in visible_loading(page):
                     problems.append(f"{where}: visible {text!r} after the network is idle")
                 problems += [f"{where}: {e}" for e in errors]

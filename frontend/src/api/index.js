@@ -29,6 +29,7 @@ export {
   surveyExportUrl,
   surveyPlayUrl,
 } from './surveys.js';
+export { closePanel, createPanel, deletePanel, listExperts } from './panels.js';
 export { getDashboard } from './dashboard.js';
 export { getSpine } from './spine.js';
 export { getEffortPreview, getEffortSuggestions } from './effort.js';

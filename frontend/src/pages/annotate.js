@@ -48,6 +48,7 @@ import { describeError } from '../ui/errors.js';
 import { formatClock, formatCount, formatFps } from '../ui/format.js';
 import { IDLE, checkTypedSpan, markReducer } from '../ui/marking.js';
 import { panelName } from '../ui/panels.js';
+import { panelContext } from '../ui/work.js';
 import { splitPlan } from '../ui/timeline.js';
 import { bindTransport, guardSpaceKeyup, handleTransportKey, isTyping } from '../ui/transport.js';
 import { mountViewControls } from '../ui/viewControls.js';
@@ -212,6 +213,7 @@ class AnnotatePage {
     // Without the panels the page cannot tell frozen annotations; the server still refuses them.
     if (panels.status === 'fulfilled') s.panels = panels.value;
     refreshLock(s);
+    this.renderPanelStrip();
     this.$('mark-buttons').hidden = !s.canAnnotate || Boolean(s.lock.blocked);
     this.bindIo();
     if (problems.length) showMessage(this.$('an-message'), 'error', 'Some data could not be loaded', problems);
@@ -768,7 +770,23 @@ class AnnotatePage {
     this.renderEditor();
   }
 
+  /** The expert's open panel on this take: their progress on it and the next take left. */
+  renderPanelStrip() {
+    const s = this.state;
+    const strip = this.$('an-panel-strip');
+    if (!strip) return;
+    const ctx = s.me?.username ? panelContext({ panels: s.panels ?? [], takeId: s.takeId, username: s.me.username, annotations: s.annotations }) : null;
+    strip.hidden = !ctx;
+    if (!ctx) return;
+    strip.replaceChildren(
+      el('span', { text: `Panel “${ctx.panel.name}”: ${ctx.annotated} of ${ctx.total} take${ctx.total === 1 ? '' : 's'} annotated` }),
+      ctx.next ? el('a', { href: `/annotate/${ctx.next.id}/`, dataset: { next: String(ctx.next.id) }, text: `Next: ${ctx.next.name} →` }) : el('span', { class: 'an-panel-done', text: 'All done ✓' }),
+      el('a', { href: '/work/', text: 'My work' }),
+    );
+  }
+
   renderAll() {
+    this.renderPanelStrip();
     this.renderTimeline();
     this.renderEditor();
     this.renderSegments();
