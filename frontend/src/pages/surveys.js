@@ -166,8 +166,10 @@ function renderSegmentsTable() {
 
 function buildForm() {
   const name = el('input', { type: 'text', id: 'f-name', placeholder: 'e.g. Weight · strong, pilot panel', maxlength: '200' });
-  const low = createTakePicker({ id: 'f-low_take', label: 'Low take' });
-  const high = createTakePicker({ id: 'f-high_take', label: 'High take' });
+  // A campaign interpolates joint rotations: skeleton takes only (the API refuses the rest).
+  const needs = { kind: ['skeleton'], requires: [] };
+  const low = createTakePicker({ id: 'f-low_take', label: 'Low take', needs });
+  const high = createTakePicker({ id: 'f-high_take', label: 'High take', needs });
   const alphas = el('input', { type: 'text', id: 'f-alphas', value: DEFAULT_ALPHAS });
   const alphaPreview = el('span', { class: 'field-preview' });
   const updateAlphas = () => {
