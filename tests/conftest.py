@@ -61,6 +61,7 @@ DATABASE_MODULES = {
     "test_demo_setup",
     "test_error_paths",
     "test_import_command",
+    "test_import_leniency",
     "test_jobs_api",
     "test_jobs_list",
     "test_laban_import",

@@ -273,14 +273,19 @@ def _label_from_cfg(path: Path, key: str, index: int) -> str | None:
 MAX_BVH_JOINTS = 1000
 
 
-def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
-    """Parse an uploaded file by its extension; a ServiceError says why one cannot be read."""
+def parse_motion_bytes(
+    data: bytes, filename: str, *, warnings: list[str] | None = None
+) -> tuple[str, Any]:
+    """Parse an uploaded file by its extension; a ServiceError says why one cannot be read.
+
+    What the reader accepted leniently (a vendor quirk) is appended to ``warnings``, one
+    sentence each, when a list is passed."""
     ext = Path(filename).suffix.lower()
     if not data:
         raise ServiceError.invalid_file("the file is empty")
     try:
         if ext in BVH_EXTENSIONS:
-            motion = mio.read_bvh(data)
+            motion = mio.read_bvh(data, warnings=warnings)
             if motion.n_joints > MAX_BVH_JOINTS:
                 raise ServiceError.invalid_file(
                     f"{filename}: {motion.n_joints} joints; a skeleton may have at most "
@@ -289,7 +294,10 @@ def parse_motion_bytes(data: bytes, filename: str) -> tuple[str, Any]:
                 )
             return "bvh", motion
         if ext in C3D_EXTENSIONS:
-            return "c3d", mio.read_c3d_bytes(data)
+            markers = mio.read_c3d_bytes(data)
+            if warnings is not None:
+                warnings.extend(markers.warnings)
+            return "c3d", markers
     except ServiceError:
         raise
     except (ValueError, UnicodeDecodeError) as exc:
@@ -437,6 +445,7 @@ def create_take_from_markers(
     original_filename: str = "",
     file_sha256: str = "",
     created_by: Any = None,
+    provenance: dict[str, Any] | None = None,
 ) -> Take:
     meta.validate()
     positions = np.asarray(markers.positions, dtype=np.float64)
@@ -459,6 +468,7 @@ def create_take_from_markers(
             intensity=meta.intensity or Take.Intensity.NEUTRAL,
             labels=meta.labels,
             source=Take.Source.CAPTURED,
+            provenance=provenance or {},
             file_format="c3d",
             original_filename=original_filename,
             file_sha256=file_sha256,
@@ -505,8 +515,12 @@ def import_motion_bytes(
     digest = hashlib.sha256(data).hexdigest()
     if not allow_duplicate:
         check_duplicate(digest, filename)
-    kind, parsed = parse_motion_bytes(data, filename)
+    import_warnings: list[str] = []
+    kind, parsed = parse_motion_bytes(data, filename, warnings=import_warnings)
     noted: dict[str, Any] = {}
+    if import_warnings:
+        # Said in the take itself (and so in the upload response), as the peer readers warn.
+        noted["import_warnings"] = import_warnings
     if sidecar_from is not None and kind == "bvh":
         sidecar = _read_sidecar(sidecar_from)
         filled = [key for key in sidecar if not getattr(meta, key)]
@@ -543,6 +557,7 @@ def import_motion_bytes(
         original_filename=original_filename,
         file_sha256=digest,
         created_by=created_by,
+        provenance=noted or None,
     )
 
 

@@ -440,10 +440,71 @@ def test_it_rejects_a_channel_listed_twice() -> None:
     )
 
 
-def test_it_rejects_a_frames_count_larger_or_smaller_than_the_rows_present() -> None:
+def test_it_rejects_a_frames_count_larger_than_the_rows_present() -> None:
     rejects(GOOD.replace("Frames: 3", "Frames: 5"), "'Frames: 5' but only 3", "truncated")
-    rejects(GOOD.replace("Frames: 3", "Frames: 2"), "line 21", "more frame rows")
     rejects(GOOD.replace("Frames: 3", "Frames: 999999999999"), "only 3")
+
+
+ROW_READERS = ["compiled", "pandas", "loadtxt", "numpy", "slow"]
+
+
+def use_row_reader(monkeypatch: pytest.MonkeyPatch, reader: str) -> None:
+    """Send parse_bvh_bytes through one of its row readers (a small chunk size makes the
+    pandas and numpy readers, which only serve multi-chunk files, take part)."""
+    if reader == "compiled":
+        compiled_reader()
+        return
+    monkeypatch.setattr(bvh_module, "_compiled_reader", lambda: None)
+    if reader in ("pandas", "numpy"):
+        monkeypatch.setattr(bvh_module, "_CHUNK_BYTES", 150)
+    if reader == "numpy":
+        monkeypatch.setattr(bvh_module, "_pandas_reader", lambda: None)
+    if reader == "slow":
+        monkeypatch.setattr(bvh_module, "_fast_chunks", lambda data, start, n: None)
+
+
+def with_extra_rows(text: str, extra: int) -> str:
+    """``text`` (ending in a row and a newline) with its last ``extra`` rows repeated,
+    ``Frames:`` left as it was, and trailing whitespace-only lines."""
+    rows = text.rstrip("\n").split("\n")
+    return text + "\n".join(rows[-extra:]) + "\n  \n\t\n\n"
+
+
+@pytest.mark.parametrize("reader", ROW_READERS)
+def test_more_rows_than_declared_reads_the_declared_count_with_a_warning(
+    monkeypatch: pytest.MonkeyPatch, reader: str
+) -> None:
+    original = write_bvh(read_bvh(bvh_text(TWO_JOINTS, two_joint_rows(12, seed=4))))
+    reference = read_bvh(original)  # read before the reader is switched
+    use_row_reader(monkeypatch, reader)
+    for extra, expected in [
+        (1, "the file holds 13 frame rows but declares Frames: 12; read the declared 12 "
+            "(a known exporter off-by-one)"),
+        (5, "the file holds 17 frame rows but declares Frames: 12; read the declared 12; "
+            "the 5 rows after them were not read"),
+    ]:  # fmt: skip
+        found: list[str] = []
+        motion = parse_bvh_bytes(with_extra_rows(original, extra).encode(), warnings=found)
+        assert found == [expected]
+        assert motion.n_frames == 12
+        assert np.array_equal(motion.rotations, reference.rotations)  # bit for bit
+        assert np.array_equal(motion.translations, reference.translations)
+        again: list[str] = []
+        read_bvh(with_extra_rows(original, extra), warnings=again)  # text, as an upload
+        assert again == [expected]
+    # Whitespace-only lines after the declared rows are not rows: no warning.
+    quiet: list[str] = []
+    motion = parse_bvh_bytes((original + "   \n\t\n\r\n\n").encode(), warnings=quiet)
+    assert quiet == []
+    assert np.array_equal(motion.rotations, reference.rotations)
+    # Fewer rows than declared stays an error, and so does a broken extra row.
+    rejects(original.replace("Frames: 12", "Frames: 13"), "'Frames: 13' but only 12")
+    rejects(original + "1 2 3\n", "line", "frame row 13", "3 values", "expected 9")
+
+
+def test_a_caller_that_passes_no_list_still_reads_extra_rows() -> None:
+    text = with_extra_rows(GOOD, 1)
+    assert read_bvh(text).n_frames == 3
 
 
 def test_it_rejects_an_empty_hierarchy() -> None:

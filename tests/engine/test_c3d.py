@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import struct
 from functools import cache
 from pathlib import Path
 
@@ -210,3 +211,59 @@ def test_vertical_axis_agrees_with_the_manifests_on_every_real_capture(
     anonymous = [f"m{i}" for i in range(data.n_markers)]
     assert vertical_axis(data.labels, data.positions) == expected
     assert vertical_axis(anonymous, data.positions) == expected
+
+
+def with_first_frame_zero(good: bytes) -> bytes:
+    """The header's first-frame word (bytes 7-8, little-endian as ezc3d writes) set to 0."""
+    assert struct.unpack_from("<H", good, 6)[0] == 1
+    return good[:6] + struct.pack("<H", 0) + good[8:]
+
+
+def test_a_header_whose_first_frame_is_0_reads_as_ezc3d_reads_it_with_a_warning(
+    tmp_path: Path,
+) -> None:
+    good_path = tmp_path / "good.c3d"
+    write_synthetic_c3d(good_path)
+    quirky = with_first_frame_zero(good_path.read_bytes())
+    path = tmp_path / "first0.c3d"
+    path.write_bytes(quirky)
+    independent = ezc3d.c3d(str(path))
+    expected_shape = np.asarray(independent["data"]["points"]).shape  # (4, M, T)
+    reference = read_c3d(good_path)
+    for data in (read_c3d(path), read_c3d_bytes(quirky)):
+        assert (data.n_frames, data.n_markers) == (expected_shape[2], expected_shape[1]) == (5, 2)
+        assert data.first_frame == 1
+        assert_allclose(data.positions, reference.positions)
+        assert len(data.warnings) == 1
+        assert "first frame as 0" in data.warnings[0] and "ezc3d" in data.warnings[0]
+    assert reference.warnings == ()
+    # A last frame before the first stays an error.
+    backwards = quirky[:6] + struct.pack("<HH", 7, 3) + quirky[10:]
+    with pytest.raises(ValueError, match="last frame is before the first"):
+        read_c3d_bytes(backwards)
+
+
+def write_analog_only_c3d(path: Path) -> None:
+    """A C3D written by ezc3d with two analog channels (1 kHz) and no 3D points."""
+    c3d = ezc3d.c3d()
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [100]
+    c3d["parameters"]["ANALOG"]["RATE"]["value"] = [1000]
+    c3d["parameters"]["ANALOG"]["LABELS"]["value"] = ("Fz1", "Fz2")
+    c3d["data"]["points"] = np.zeros((4, 0, 30))
+    c3d["data"]["analogs"] = np.random.default_rng(2).normal(size=(1, 2, 300))
+    c3d.write(str(path))
+
+
+def test_a_c3d_without_3d_points_is_refused_in_words(tmp_path: Path) -> None:
+    path = tmp_path / "analogs.c3d"
+    write_analog_only_c3d(path)
+    assert np.asarray(ezc3d.c3d(str(path))["data"]["points"]).shape[1] == 0  # as intended
+    expected = "this C3D has no 3D points (analog channels only): nothing to import as markers"
+    for read in (
+        lambda: read_c3d(path),
+        lambda: read_c3d(path, isolated=False),
+        lambda: read_c3d_bytes(path.read_bytes()),
+    ):
+        with pytest.raises(ValueError) as info:
+            read()
+        assert str(info.value) == expected

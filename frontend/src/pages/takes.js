@@ -7,7 +7,7 @@ import { applyPage, clearPage, mountPager, pageParam, pushQuery, readPage, write
 import { formatClock, formatCount, formatFps, sourceBadge, viewerUrl } from '../ui/format.js';
 import { canAnnotate, canUpload, pageRoles } from '../ui/roles.js';
 import { spineViewUseful } from '../ui/spine.js';
-import { checkUploadFile, describeLimits, formatBytes, nameFromFile, readLimits, uploadErrors, uploadOutcome } from '../ui/upload.js';
+import { checkUploadFile, describeLimits, formatBytes, importWarningText, nameFromFile, readLimits, uploadErrors, uploadOutcome } from '../ui/upload.js';
 import { jobPageUrl, takeExportUrl, waitForJob } from '../ui/jobs.js';
 import { anyFilter, BULK_FIELDS, bulkSummary, choiceLabel, deletePrompt, duplicateTakeId, EDIT_FIELDS, editChanges, editErrors, facetOptions, filtersFromQuery, formValues, queryFromFilters, TAKE_FILTERS } from '../ui/takeEdit.js';
 
@@ -442,6 +442,7 @@ function renderUpload() {
       ' ',
       el('a', { class: 'btn btn-small', id: 'upload-open', href: viewerUrl([id]), text: 'Open in viewer' }),
       canAnnotate(ui.roles ?? []) ? [' ', el('a', { class: 'btn btn-small', href: annotateUrl(id), text: 'Annotate' })] : null,
+      importWarningText(take) ? el('div', { class: 'upload-warning', id: 'upload-warning', text: importWarningText(take) }) : null,
     );
   } else {
     const job = u.result.job;

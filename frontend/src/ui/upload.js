@@ -78,6 +78,22 @@ export function uploadOutcome(status, body) {
 }
 
 /**
+ * What the import read leniently (e.g. a BVH with one frame row more than it declares), from
+ * the take's provenance.import_warnings: [] when there is nothing to say.
+ */
+export function importWarnings(take) {
+  const list = take?.provenance?.import_warnings;
+  return Array.isArray(list) ? list.filter((w) => typeof w === 'string' && w.trim() !== '') : [];
+}
+
+/** The upload result's line for those warnings, or null: "Imported with a warning: …". */
+export function importWarningText(take) {
+  const list = importWarnings(take);
+  if (!list.length) return null;
+  return `Imported with ${list.length === 1 ? 'a warning' : `${list.length} warnings`}: ${list.join('; ')}`;
+}
+
+/**
  * An ApiError from the upload -> messages per form field and general ones. A 413 (the body
  * is over the limit) and a 415 (file type) belong to the file field even without `fields`.
  */

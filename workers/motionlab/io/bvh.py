@@ -14,9 +14,11 @@ Conventions:
   which is exact.
 * Position channels *replace* the joint's offset in the translation (the usual BVH reading); a
   joint with only some position channels keeps the offset in the other components.
-* ``Frames:`` must equal the number of frame rows exactly. Fewer rows means a truncated file;
-  more rows means a wrong header or two takes pasted together. Both are errors, because
-  silently dropping or inventing frames would hide a broken upload.
+* ``Frames:`` is the take's length. Fewer rows means a truncated file, an error (inventing
+  frames would hide a broken upload). More rows is a known exporter off-by-one that Blender,
+  assimp and three.js read: the declared count is read, and a sentence saying so is appended
+  to the caller's ``warnings`` list (the extra rows must still be valid rows). Lines holding
+  only whitespace are not rows.
 
 Every problem raises ``ValueError`` with the line number, so a user can fix the file; a
 half-valid ``Motion`` is never returned.
@@ -75,32 +77,38 @@ _WRITE_CHUNK_ROWS = 2000
 # ------------------------------------------------------------------------------------ input
 
 
-def read_bvh(source: str | os.PathLike[str] | bytes | bytearray | memoryview) -> Motion:
+def read_bvh(
+    source: str | os.PathLike[str] | bytes | bytearray | memoryview,
+    *,
+    warnings: list[str] | None = None,
+) -> Motion:
     """Read a BVH take from a path, from BVH text, or from the file's bytes.
 
     A ``str`` is taken as BVH text when it contains a line break or starts with ``HIERARCHY``
     (so an upload can be passed as text), otherwise as a path. A missing path raises
-    ``FileNotFoundError``; anything wrong with the content raises ``ValueError``.
+    ``FileNotFoundError``; anything wrong with the content raises ``ValueError``. What was
+    read leniently (more frame rows than ``Frames:`` declares) is said, one sentence per
+    finding, in ``warnings`` when a list is passed.
     """
     if isinstance(source, bytes | bytearray | memoryview):
-        return parse_bvh_bytes(bytes(source))
+        return parse_bvh_bytes(bytes(source), warnings=warnings)
     if isinstance(source, str):
         stripped = source.lstrip()
         if "\n" in source or "\r" in source or stripped.startswith("HIERARCHY") or not stripped:
-            return parse_bvh_text(source)
-        return parse_bvh_bytes(Path(source).read_bytes())
+            return parse_bvh_text(source, warnings=warnings)
+        return parse_bvh_bytes(Path(source).read_bytes(), warnings=warnings)
     if isinstance(source, os.PathLike):
-        return parse_bvh_bytes(Path(source).read_bytes())
+        return parse_bvh_bytes(Path(source).read_bytes(), warnings=warnings)
     raise TypeError(f"read_bvh takes a path, BVH text or bytes; got {type(source).__name__}")
 
 
-def parse_bvh_text(text: str) -> Motion:
+def parse_bvh_text(text: str, *, warnings: list[str] | None = None) -> Motion:
     """Parse BVH text already in memory (e.g. a decoded upload)."""
-    return parse_bvh_bytes(text.encode("utf-8", errors="surrogatepass"))
+    return parse_bvh_bytes(text.encode("utf-8", errors="surrogatepass"), warnings=warnings)
 
 
-def parse_bvh_bytes(data: bytes) -> Motion:
-    """Parse the bytes of a BVH file; the core of :func:`read_bvh`."""
+def parse_bvh_bytes(data: bytes, *, warnings: list[str] | None = None) -> Motion:
+    """Parse the bytes of a BVH file; the core of :func:`read_bvh` (``warnings`` as there)."""
     if not data[:4096].strip() and not data.strip():  # the prefix check avoids copying
         raise ValueError("the BVH input is empty; expected text starting with HIERARCHY")
     if b"\x00" in data:
@@ -130,9 +138,11 @@ def parse_bvh_bytes(data: bytes) -> Motion:
     n_channels = sum(len(c) for c in skeleton.channels)
     if n_channels == 0:
         raise ValueError("the hierarchy declares no CHANNELS, so the MOTION rows carry nothing")
-    rotations, translations = _frames_to_local(
+    rotations, translations, rows = _frames_to_local(
         data, data_start, frames, n_channels, data_line, skeleton
     )
+    if rows > frames and warnings is not None:
+        warnings.append(_extra_rows_warning(rows, frames))
     return Motion(
         skeleton=skeleton, frame_time=frame_time, rotations=rotations, translations=translations
     )
@@ -388,18 +398,50 @@ def _parse_motion_header(data: bytes, pos: int, motion_line: int) -> tuple[int, 
 # ----------------------------------------------------------------------------- frame values
 
 
+def _extra_rows_warning(rows: int, frames: int) -> str:
+    extra = rows - frames
+    why = (
+        " (a known exporter off-by-one)"
+        if extra == 1
+        else f"; the {extra} rows after them were not read"
+    )
+    return (
+        f"the file holds {rows} frame rows but declares Frames: {frames}; "
+        f"read the declared {frames}{why}"
+    )
+
+
+def _first_rows(chunks: list[FloatArray], frames: int) -> list[FloatArray]:
+    """The chunks cut to their first ``frames`` rows in all (views, no copies)."""
+    out: list[FloatArray] = []
+    left = frames
+    for c in chunks:
+        if left <= 0:
+            break
+        out.append(c[:left])
+        left -= out[-1].shape[0]
+    return out
+
+
 def _frames_to_local(
     data: bytes, start: int, frames: int, n_channels: int, first_line: int, skeleton: Skeleton
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, int]:
     """Parse the rows from ``data[start:]`` and convert them to local rotations/translations.
+
+    Returns them and the number of frame rows the file holds: more than ``frames`` means the
+    first ``frames`` were read (the caller says so); fewer raises.
 
     Rows are parsed in chunks of a few MB and converted in blocks of a few thousand frames, on
     a thread per core (the C tokenizer and numpy release the GIL). Small pieces keep every
     temporary in cache; converting a 100,000-frame take in one piece was several times slower.
     """
     chunks = _fast_chunks(data, start, n_channels)
-    if chunks is None or sum(c.shape[0] for c in chunks) != frames:
-        chunks = [_checked_values(data[start:], frames, n_channels, first_line, skeleton)]
+    rows = -1 if chunks is None else sum(c.shape[0] for c in chunks)
+    if chunks is None or rows < frames:
+        values, rows = _checked_values(data[start:], frames, n_channels, first_line, skeleton)
+        chunks = [values]
+    elif rows > frames:
+        chunks = _first_rows(chunks, frames)
     J = skeleton.n_joints
     lay = _layout(skeleton)
     rotations = np.empty((frames, J, 4))
@@ -417,7 +459,7 @@ def _frames_to_local(
         _convert_into(skeleton, lay, values, rotations[at : at + n], translations[at : at + n])
 
     _run(convert, tasks)
-    return rotations, translations
+    return rotations, translations, rows
 
 
 def _workers(n_tasks: int) -> int:
@@ -552,8 +594,12 @@ def _channel_label(skeleton: Skeleton, column: int) -> str:
 
 def _checked_values(
     block: bytes, frames: int, n_channels: int, first_line: int, skeleton: Skeleton
-) -> FloatArray:
-    """Line-by-line parse that raises the precise error the fast path could not name."""
+) -> tuple[FloatArray, int]:
+    """Line-by-line parse that raises the precise error the fast path could not name.
+
+    Returns the first ``frames`` rows and the number of rows present; rows beyond the
+    declared count are checked like the others (a broken one is an error) but not kept.
+    """
     # Never trust Frames: for the allocation: a corrupt count must not exhaust memory.
     out = np.empty((min(frames, block.count(b"\n") + 1), n_channels))
     row = 0
@@ -562,11 +608,6 @@ def _checked_values(
         toks = raw.split()
         if not toks:
             continue
-        if row >= frames:
-            raise ValueError(
-                f"line {line}: more frame rows than 'Frames: {frames}' declares; fix the Frames "
-                "count or remove the extra rows"
-            )
         if len(toks) != n_channels:
             raise ValueError(
                 f"line {line}: frame row {row + 1} has {len(toks)} values; expected "
@@ -585,14 +626,15 @@ def _checked_values(
                     f"line {line}: frame row {row + 1}, value {c + 1} "
                     f"({_channel_label(skeleton, c)}) is {tok[:40]!r}, not a finite number"
                 )
-            out[row, c] = v
+            if row < frames:
+                out[row, c] = v
         row += 1
     if row < frames:
         raise ValueError(
             f"'Frames: {frames}' but only {row} frame rows follow (line {first_line} onwards); "
             "the file is probably truncated"
         )
-    return out
+    return out, row
 
 
 # --------------------------------------------------------------------- channels <-> motion

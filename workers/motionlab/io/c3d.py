@@ -9,6 +9,10 @@ The header is checked here before ``ezc3d`` sees the file: ezc3d raises assorted
 on bad input, and a user deserves "not a C3D file" rather than a traceback. Any remaining failure
 inside ezc3d is turned into ``ValueError``.
 
+Where ezc3d and BTK accept a common vendor quirk, so does this reader, and it says so in
+``MarkerData.warnings`` (one sentence each): a header whose first frame is 0 (C3D numbers
+frames from 1; ezc3d then reads the frames from 1, as here).
+
 ezc3d is C++ and a fuzzer found files that pass every header check yet crash it (SIGSEGV). So
 by default the file is read in a child process (``isolated=True``): a crash there becomes a
 ``ValueError`` here instead of taking the web server or worker down with it. It costs a process
@@ -23,7 +27,7 @@ import struct
 import subprocess
 import sys
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +53,7 @@ class MarkerData:
     ``labels`` drop a ``Subject:`` prefix when that keeps them unique (Vicon writes
     ``"Nick01:LFHD"``); ``raw_labels`` are exactly as stored. ``first_frame`` is the 1-based
     frame number of row 0, as the C3D header and capture software number frames.
+    ``warnings`` say what was read leniently (a vendor quirk the peer readers accept).
     """
 
     labels: tuple[str, ...]
@@ -60,6 +65,7 @@ class MarkerData:
     analog_labels: tuple[str, ...] = ()
     analog_rate: float = 0.0
     analogs: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    warnings: tuple[str, ...] = ()
 
     @property
     def n_frames(self) -> int:
@@ -84,11 +90,14 @@ class MarkerData:
         raise ValueError(f"no marker labelled {label!r}; labels are {list(self.labels)}")
 
 
-def validate_c3d_header(data: bytes, size: int | None = None) -> None:
+def validate_c3d_header(
+    data: bytes, size: int | None = None, *, warnings: list[str] | None = None
+) -> None:
     """Raise ``ValueError`` unless ``data`` (the file's first bytes) starts like a C3D file.
 
     ``data`` must cover the header block and the parameter-section start it points to;
-    ``size`` is the whole file's length when ``data`` is only its beginning.
+    ``size`` is the whole file's length when ``data`` is only its beginning. A quirk that is
+    accepted is said in ``warnings`` when a list is passed.
     """
     total = len(data) if size is None else size
     if total < 2 * _BLOCK:
@@ -119,9 +128,18 @@ def validate_c3d_header(data: bytes, size: int | None = None) -> None:
     endian = _PROCESSORS[processor]
     points, analog_per_frame, first, last = struct.unpack_from(endian + "4H", data, 2)
     data_block = struct.unpack_from(endian + "H", data, 16)[0]
-    if first == 0 or last + 1 < first:
+    if first == 0:
+        # A common vendor quirk; ezc3d and BTK read such a file from frame 1, and so do we.
+        first = 1
+        if warnings is not None:
+            warnings.append(
+                "the C3D header gives the first frame as 0, but C3D numbers frames from 1; "
+                "read it as starting at frame 1 (as ezc3d and BTK do)"
+            )
+    if last + 1 < first:
         raise ValueError(
-            f"corrupt C3D header: frames run from {first} to {last}; the first frame is 1-based"
+            f"corrupt C3D header: frames run from {first} to {last}; the last frame is before "
+            "the first"
         )
     if data_block < param_block + 1 or (data_block - 1) * _BLOCK > total:
         raise ValueError(
@@ -154,17 +172,23 @@ def read_c3d(path: str | os.PathLike[str], *, isolated: bool = True) -> MarkerDa
     with p.open("rb") as fh:
         head = fh.read(256 * _BLOCK)  # the parameter pointer is one byte: block <= 255
         size = os.fstat(fh.fileno()).st_size
-    validate_c3d_header(head, size)
-    return _read_isolated(p) if isolated else _read_validated(p)
+    found: list[str] = []
+    validate_c3d_header(head, size, warnings=found)
+    return _with_warnings(_read_isolated(p) if isolated else _read_validated(p), found)
 
 
 def read_c3d_bytes(data: bytes, *, isolated: bool = True) -> MarkerData:
     """Read a C3D file held in memory (e.g. an upload); ezc3d needs a path, so via a temp file."""
-    validate_c3d_header(data)
+    found: list[str] = []
+    validate_c3d_header(data, warnings=found)
     with tempfile.TemporaryDirectory(prefix="motionlab-c3d-") as tmp:
         path = Path(tmp) / "upload.c3d"
         path.write_bytes(data)
-        return _read_isolated(path) if isolated else _read_validated(path)
+        return _with_warnings(_read_isolated(path) if isolated else _read_validated(path), found)
+
+
+def _with_warnings(markers: MarkerData, found: list[str]) -> MarkerData:
+    return replace(markers, warnings=(*markers.warnings, *found)) if found else markers
 
 
 _CHILD_MEMORY_LIMIT = 8 * 1024**3  # a hostile file must not exhaust the machine either
@@ -299,7 +323,15 @@ def _to_marker_data(c3d: Any) -> MarkerData:
     params = c3d["parameters"]
     header = c3d["header"]
     points = np.asarray(c3d["data"]["points"], dtype=np.float64)  # (4, M, T)
-    n_markers = points.shape[1]
+    n_markers = points.shape[1] if points.ndim == 3 else 0
+    if n_markers == 0:
+        analog_shape = np.asarray(c3d["data"]["analogs"]).shape
+        only = (
+            "analog channels only"
+            if len(analog_shape) == 3 and analog_shape[1] > 0
+            else "and no analog channels either"
+        )
+        raise ValueError(f"this C3D has no 3D points ({only}): nothing to import as markers")
     xyz = np.ascontiguousarray(points[:3].transpose(2, 1, 0))  # (T, M, 3)
     residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
     gap = ~np.isfinite(xyz).all(axis=-1) | np.all(xyz == 0.0, axis=-1)
