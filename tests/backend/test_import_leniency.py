@@ -127,3 +127,23 @@ def test_a_c3d_with_analog_channels_only_is_a_400_in_words_with_nothing_written(
     assert "reshape" not in error["message"]
     assert not Take.objects.exists()
     no_new_files()
+
+
+def test_a_large_upload_imported_by_a_job_reports_the_warning_in_its_result(researcher, settings):
+    """Over the synchronous limit the upload is staged and a job imports it: the job's result
+    says the same words the take stores (the upload page shows them when the job ends)."""
+    from jobs.tasks import run_job
+    from learning.models import Job
+
+    settings.SYNC_IMPORT_MAX_BYTES = 100
+    response = upload(researcher, with_extra_row(walk_bvh()).encode(), "offbyone.bvh")
+    assert response.status_code == 202, response.json()
+    run_job(response.json()["job"])
+    job = Job.objects.get(pk=response.json()["job"])
+    assert job.state == "succeeded", job.error
+    take = Take.objects.get(pk=job.result["takes"][0])
+    assert (
+        take.provenance["import_warnings"]
+        and job.result["warnings"] == (take.provenance["import_warnings"])
+    )
+    assert "declares Frames" in job.result["warnings"][0]

@@ -62,7 +62,7 @@ def test_a_researcher_uploads_a_bvh_sees_field_errors_and_gets_a_link_to_the_tak
     bad = tmp_path / "notes.txt"
     bad.write_text("hello")
     page.set_input_files("#up-file", str(bad))
-    assert "is not a .bvh or .c3d file" in page.inner_text('[data-errors="file"]')
+    assert "is not a .bvh, .c3d, .trc or .amc file" in page.inner_text('[data-errors="file"]')
     # The API's field errors land next to their field.
     broken = tmp_path / "broken.bvh"
     broken.write_text("HIERARCHY\nROOT Hips\n{\n")

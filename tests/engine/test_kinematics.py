@@ -488,6 +488,11 @@ def test_the_length_unit_of_a_body_is_told_by_its_height() -> None:
     assert kin.infer_length_unit(_scaled(m, 10.0)) == "mm"
     assert kin.infer_length_unit(_scaled(m, 0.16)) is None  # 27 units: no metric unit
     assert kin.infer_length_unit(_scaled(m, 3.0)) is None  # a 5 m "person"
+    # ASF/AMC takes may be in inches (CMU's); a BVH of that size names no unit.
+    inches = _scaled(m, 1 / 2.54)
+    assert kin.infer_length_unit(inches) is None
+    assert kin.infer_length_unit(inches, ranges=kin.AMC_HEIGHT_RANGES) == "in"
+    assert kin.infer_length_unit(m, ranges=kin.AMC_HEIGHT_RANGES) == "cm"
 
 
 @pytest.mark.data

@@ -37,7 +37,8 @@ def handle_import(job: Job, ctx: JobContext) -> dict[str, Any]:
         finally:
             storage.delete(staged)
         Take.objects.filter(pk=take.pk).update(source_job=job)
-        return {"takes": [take.pk], "imported": 1, "failed": []}
+        warnings = list((take.provenance or {}).get("import_warnings", []))
+        return {"takes": [take.pk], "imported": 1, "failed": [], "warnings": warnings}
     report = motion_services.import_folder(
         root=Path(params["path"]),
         meta=motion_services.TakeMeta(**meta_fields),

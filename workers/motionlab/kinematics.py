@@ -756,14 +756,25 @@ HUMAN_HEIGHT_RANGES: dict[str, tuple[float, float]] = {
 }
 
 
-def infer_length_unit(motion: Motion, max_frames: int = 240) -> str | None:
+#: ASF/AMC takes may also be in inches: CMU's ASF files scale lengths by ``:units length
+#: 0.45`` from inches, so the reader's lengths are inches (a person 35-89 in tall; from 90
+#: up, centimetres).
+AMC_HEIGHT_RANGES: dict[str, tuple[float, float]] = {**HUMAN_HEIGHT_RANGES, "in": (35.0, 89.9)}
+
+
+def infer_length_unit(
+    motion: Motion,
+    max_frames: int = 240,
+    ranges: dict[str, tuple[float, float]] = HUMAN_HEIGHT_RANGES,
+) -> str | None:
     """The length unit of a humanoid take, from its size, or ``None`` when its size says none.
 
     BVH has no unit field. A person spans 0.9-2.5 m from feet to head; the take's height is
     the 95th percentile over frames of its vertical (Y) extent, joints and End Sites, so a
     crouch or a lying pose does not decide alone. Heights outside every range in
-    :data:`HUMAN_HEIGHT_RANGES` (CMU's cgspeed BVH conversions stand about 27 units tall, a
-    non-metric scale) give ``None``, as do rigs of fewer than 10 joints (not a body).
+    ``ranges`` (default :data:`HUMAN_HEIGHT_RANGES`; CMU's cgspeed BVH conversions stand
+    about 27 units tall, a non-metric scale) give ``None``, as do rigs of fewer than 10 joints
+    (not a body).
     """
     if motion.n_joints < 10 or motion.n_frames < 1:
         return None
@@ -775,7 +786,7 @@ def infer_length_unit(motion: Motion, max_frames: int = 240) -> str | None:
     )
     y = motion_world_positions(sub, include_end_sites=True)[..., 1]
     height = float(np.percentile(np.ptp(y, axis=1), 95))
-    for unit, (lo, hi) in HUMAN_HEIGHT_RANGES.items():
+    for unit, (lo, hi) in ranges.items():
         if lo <= height <= hi:
             return unit
     return None

@@ -5,7 +5,7 @@ import { apiFieldErrors } from './params.js';
  * states), the checks made before sending, and what a 201 / 202 / error answer means.
  */
 
-export const UPLOAD_FIELDS = ['file', 'name', 'performer', 'session', 'content', 'style', 'intensity'];
+export const UPLOAD_FIELDS = ['file', 'asf', 'name', 'performer', 'session', 'content', 'style', 'intensity'];
 export const DEFAULT_LIMITS = Object.freeze({ maxBytes: 200 * 1024 * 1024, syncMaxBytes: 16 * 1024 * 1024, extensions: ['.bvh', '.c3d'] });
 
 /** 1536 -> "1.5 KB", 200 * 2^20 -> "200 MB" (binary units, as the settings are written). */
@@ -45,19 +45,39 @@ function extensionOf(name) {
   return dot > 0 || (dot === 0 && s.length > 1) ? s.slice(dot).toLowerCase() : '';
 }
 
-/** "BVH or C3D, up to 200 MB; files over 16 MB are imported by a background job." */
-export function describeLimits(limits) {
-  const types = limits.extensions.map((e) => e.slice(1).toUpperCase()).join(' or ');
-  return `${types}, up to ${formatBytes(limits.maxBytes)}; files over ${formatBytes(limits.syncMaxBytes)} are imported by a background job.`;
+/** ['.bvh', '.c3d'] -> "BVH or C3D"; three or more: "BVH, C3D, TRC or AMC (with its ASF)". */
+export function describeTypes(extensions) {
+  const names = extensions.map((e) => (e === '.amc' ? 'AMC (with its ASF)' : e.slice(1).toUpperCase()));
+  return names.length > 2 ? `${names.slice(0, -1).join(', ')} or ${names[names.length - 1]}` : names.join(' or ');
 }
 
-/** A chosen file ({name, size}) -> an error message, or null when it may be sent. */
-export function checkUploadFile(file, limits = DEFAULT_LIMITS) {
-  if (!file) return `Choose a ${limits.extensions.map((e) => e.slice(1).toUpperCase()).join(' or ')} file.`;
+/** "BVH or C3D, up to 200 MB; files over 16 MB are imported by a background job." */
+export function describeLimits(limits) {
+  const later = limits.extensions.includes('.amc') ? ' (an AMC with its ASF is always imported at once)' : '';
+  return `${describeTypes(limits.extensions)}, up to ${formatBytes(limits.maxBytes)}; files over ${formatBytes(limits.syncMaxBytes)} are imported by a background job${later}.`;
+}
+
+/** ".bvh, .c3d or .trc": a list in words. */
+function orList(items) {
+  return items.length > 1 ? `${items.slice(0, -1).join(', ')} or ${items.at(-1)}` : String(items[0] ?? '');
+}
+
+/**
+ * A chosen file ({name, size}) -> an error message, or null when it may be sent. An .amc (CMU
+ * motion) is sent with its skeleton, the .asf chosen as `asf` (the API's `asf` field).
+ */
+export function checkUploadFile(file, limits = DEFAULT_LIMITS, { asf = null } = {}) {
+  if (!file) return `Choose a ${orList(limits.extensions.map((e) => e.slice(1).toUpperCase()))} file.`;
   const ext = extensionOf(file.name);
-  if (!limits.extensions.includes(ext)) return `${file.name} is not a ${limits.extensions.join(' or ')} file.`;
+  if (ext === '.asf' && limits.extensions.includes('.amc')) return `${file.name} is a skeleton without motion: choose its .amc as the file and the .asf as its skeleton.`;
+  if (!limits.extensions.includes(ext)) return `${file.name} is not a ${orList(limits.extensions)} file.`;
   if (!(file.size > 0)) return `${file.name} is empty.`;
   if (file.size > limits.maxBytes) return `${file.name} is ${formatBytes(file.size)}; the limit is ${formatBytes(limits.maxBytes)}.`;
+  if (ext === '.amc') {
+    if (!asf) return `${file.name} holds motion only: choose its skeleton (.asf) too.`;
+    if (extensionOf(asf.name) !== '.asf') return `${asf.name} is not an .asf file; an .amc's skeleton is its .asf.`;
+    if (!(asf.size > 0)) return `${asf.name} is empty.`;
+  }
   return null;
 }
 

@@ -11,7 +11,12 @@ inside ezc3d is turned into ``ValueError``.
 
 Where ezc3d and BTK accept a common vendor quirk, so does this reader, and it says so in
 ``MarkerData.warnings`` (one sentence each): a header whose first frame is 0 (C3D numbers
-frames from 1; ezc3d then reads the frames from 1, as here).
+frames from 1; ezc3d then reads the frames from 1, as here); a header whose frame count
+disagrees with the parameters and the data section (Optotrak writes a wrong last frame: the
+count is derived as ezc3d and BTK derive it, :func:`motionlab.io._c3draw.frame_count`); a
+parameter section longer than the block count it declares (BTK reads on). MIPS (SGI,
+big-endian) files, which ezc3d does not read, are read by the project's own IEEE reader
+(:mod:`motionlab.io._c3draw`).
 
 ezc3d is C++ and a fuzzer found files that pass every header check yet crash it (SIGSEGV). So
 by default the file is read in a child process (``isolated=True``): a crash there becomes a
@@ -23,7 +28,6 @@ from __future__ import annotations
 
 import os
 import resource
-import struct
 import subprocess
 import sys
 import tempfile
@@ -33,6 +37,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from motionlab.io import _c3draw
 
 __all__ = ["MarkerData", "read_c3d", "read_c3d_bytes", "validate_c3d_header"]
 
@@ -125,41 +131,36 @@ def validate_c3d_header(
             f"corrupt C3D file: processor type byte is {processor}, expected 84, 85 or 86 "
             "(Intel, DEC, MIPS)"
         )
-    endian = _PROCESSORS[processor]
-    points, analog_per_frame, first, last = struct.unpack_from(endian + "4H", data, 2)
-    data_block = struct.unpack_from(endian + "H", data, 16)[0]
-    if first == 0:
-        # A common vendor quirk; ezc3d and BTK read such a file from frame 1, and so do we.
-        first = 1
-        if warnings is not None:
-            warnings.append(
-                "the C3D header gives the first frame as 0, but C3D numbers frames from 1; "
-                "read it as starting at frame 1 (as ezc3d and BTK do)"
-            )
-    if last + 1 < first:
-        raise ValueError(
-            f"corrupt C3D header: frames run from {first} to {last}; the last frame is before "
-            "the first"
+    header = _c3draw.read_header(data, _PROCESSORS[processor], processor)
+    # A common vendor quirk; ezc3d and BTK read such a file from frame 1, and so do we.
+    if header.first == 0 and warnings is not None:
+        warnings.append(
+            "the C3D header gives the first frame as 0, but C3D numbers frames from 1; "
+            "read it as starting at frame 1 (as ezc3d and BTK do)"
         )
+    first = header.first or 1
+    if header.last + 1 < first:
+        raise ValueError(
+            f"corrupt C3D header: frames run from {first} to {header.last}; the last frame is "
+            "before the first"
+        )
+    data_block = header.data_block
     if data_block < param_block + 1 or (data_block - 1) * _BLOCK > total:
         raise ValueError(
             f"corrupt C3D header: point data is said to start at block {data_block}, outside "
             f"the {total}-byte file or before the parameters"
         )
-    if processor == 85:
-        scale_is_float = True  # DEC floats differ from IEEE; skip the size check below
-    else:
-        scale = struct.unpack_from(endian + "f", data, 12)[0]
-        scale_is_float = not scale >= 0  # negative (or NaN) scale: 4-byte float samples
-        bytes_per = 4 if scale_is_float else 2
-        per_frame = (4 * points + analog_per_frame) * bytes_per
-        needed = (data_block - 1) * _BLOCK + (last - first + 1) * per_frame
-        # The header counts frames in 16 bits, so long takes may under-report, never over.
-        if needed > total:
-            raise ValueError(
-                f"truncated C3D file: the header promises {last - first + 1} frames "
-                f"({needed} bytes) but the file has {total} bytes"
-            )
+    try:
+        params: _c3draw.Parameters | None = _c3draw.parse_parameters(data, header)
+    except ValueError:
+        if processor == 86:  # read by the project's own reader: its parameters must parse
+            raise
+        params = None  # ezc3d reads parameters more ways than this parser; let it try
+    count = _c3draw.frame_count(header, params, total)
+    if warnings is not None:
+        warnings.extend(params.warnings if params is not None else [])
+        if count.warning:
+            warnings.append(count.warning)
 
 
 def read_c3d(path: str | os.PathLike[str], *, isolated: bool = True) -> MarkerData:
@@ -174,6 +175,8 @@ def read_c3d(path: str | os.PathLike[str], *, isolated: bool = True) -> MarkerDa
         size = os.fstat(fh.fileno()).st_size
     found: list[str] = []
     validate_c3d_header(head, size, warnings=found)
+    if _is_mips(head):
+        return _with_warnings(_read_mips(p.read_bytes()), found)
     return _with_warnings(_read_isolated(p) if isolated else _read_validated(p), found)
 
 
@@ -181,10 +184,26 @@ def read_c3d_bytes(data: bytes, *, isolated: bool = True) -> MarkerData:
     """Read a C3D file held in memory (e.g. an upload); ezc3d needs a path, so via a temp file."""
     found: list[str] = []
     validate_c3d_header(data, warnings=found)
+    if _is_mips(data):
+        return _with_warnings(_read_mips(data), found)
     with tempfile.TemporaryDirectory(prefix="motionlab-c3d-") as tmp:
         path = Path(tmp) / "upload.c3d"
         path.write_bytes(data)
         return _with_warnings(_read_isolated(path) if isolated else _read_validated(path), found)
+
+
+def _is_mips(data: bytes) -> bool:
+    """Processor type 3 (SGI/MIPS: big-endian IEEE), once the header has been validated."""
+    return data[(data[0] - 1) * _BLOCK + 3] == 86
+
+
+def _read_mips(data: bytes) -> MarkerData:
+    """ezc3d does not read MIPS files; the project's own IEEE reader does (pure numpy, so no
+    child process is needed). The caller has validated the header."""
+    header = _c3draw.read_header(data, ">", 86)
+    fields = _c3draw.read_ieee(data, header)
+    raw = fields.pop("raw_labels")
+    return MarkerData(labels=_short_labels(raw), raw_labels=raw, **fields)
 
 
 def _with_warnings(markers: MarkerData, found: list[str]) -> MarkerData:
@@ -284,11 +303,27 @@ def _read_validated(path: Path) -> MarkerData:
     try:
         c3d = ezc3d.c3d(str(path), extract_forceplat_data=False)
     except Exception as exc:  # ezc3d raises RuntimeError, IndexError, ... on bad content
-        raise ValueError(f"corrupt C3D file: ezc3d could not read it ({exc})") from None
+        raise ValueError(f"corrupt C3D file: {_in_words(exc)}") from None
     try:
         return _to_marker_data(c3d)
     except (KeyError, IndexError, TypeError) as exc:
         raise ValueError(f"corrupt C3D file: missing or malformed parameter ({exc})") from None
+
+
+#: ezc3d messages that speak C++ or of its own API rather than of the file.
+_INTERNAL_WORDS = ("::", "std", "iostream", "bad_alloc", "ignore this error", "method is trying")
+
+
+def _in_words(exc: BaseException) -> str:
+    """What ezc3d's refusal says, when it says it of the file; else a plain sentence."""
+    text = str(exc).strip()
+    if isinstance(exc, MemoryError) or "bad_alloc" in text:
+        return "its counts ask for more memory than any capture needs"
+    if "not standard" in text:
+        return "its parameter section is not laid out as the C3D standard says"
+    if not text or any(word in text for word in _INTERNAL_WORDS) or len(text) > 200:
+        return "its parameter section or data could not be read"
+    return f"the C3D reader could not read it ({text})"
 
 
 def _param(params: dict[str, Any], group: str, name: str, default: Any = None) -> Any:
@@ -299,19 +334,7 @@ def _param(params: dict[str, Any], group: str, name: str, default: Any = None) -
 
 
 def _labels(params: dict[str, Any], group: str, count: int) -> tuple[str, ...]:
-    """LABELS, then LABELS2, LABELS3... (files with more than 255 points split them)."""
-    out: list[str] = []
-    names = ["LABELS"] + [f"LABELS{k}" for k in range(2, 100)]
-    for name in names:
-        if len(out) >= count:
-            break
-        value = _param(params, group, name)
-        if value is None:
-            break
-        out.extend(str(v).strip() for v in value)
-    out = out[:count]
-    out += [f"{group.lower()}_{k}" for k in range(len(out), count)]  # unlabelled channels
-    return tuple(out)
+    return _c3draw.labels(lambda name: _param(params, group, name), group, count)
 
 
 def _short_labels(raw: tuple[str, ...]) -> tuple[str, ...]:
@@ -326,18 +349,11 @@ def _to_marker_data(c3d: Any) -> MarkerData:
     n_markers = points.shape[1] if points.ndim == 3 else 0
     if n_markers == 0:
         analog_shape = np.asarray(c3d["data"]["analogs"]).shape
-        only = (
-            "analog channels only"
-            if len(analog_shape) == 3 and analog_shape[1] > 0
-            else "and no analog channels either"
-        )
-        raise ValueError(f"this C3D has no 3D points ({only}): nothing to import as markers")
+        raise _c3draw.no_points_error(len(analog_shape) == 3 and analog_shape[1] > 0)
     xyz = np.ascontiguousarray(points[:3].transpose(2, 1, 0))  # (T, M, 3)
     residuals = np.asarray(c3d["data"]["meta_points"]["residuals"], dtype=np.float64)
-    gap = ~np.isfinite(xyz).all(axis=-1) | np.all(xyz == 0.0, axis=-1)
-    if residuals.size == xyz.shape[0] * n_markers:
-        gap |= residuals.reshape(n_markers, -1).T < 0
-    xyz[gap] = np.nan
+    per_point = residuals.reshape(n_markers, -1).T if residuals.size == xyz[..., 0].size else None
+    xyz[_c3draw.gap_mask(xyz, per_point)] = np.nan
     rate = float(header["points"]["frame_rate"])
     if not (np.isfinite(rate) and rate > 0):
         raise ValueError(f"corrupt C3D file: point rate is {rate}, expected a positive number")

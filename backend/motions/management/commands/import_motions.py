@@ -1,7 +1,9 @@
 """``manage.py import_motions DIR [--performer P] [--label K=V ...]``
 
-Imports every BVH and C3D file under DIR (recursively) with a progress bar, skips the files
-that cannot be read and ends with a summary of what failed and why. Exit status 1 when any file
+Imports every BVH, C3D, TRC and AMC file under DIR (recursively; an AMC with the ASF beside
+it, ``motions.services.asf_for``: ``01_02.amc`` with ``01.asf``) with a progress bar, skips the
+files that cannot be read and ends with a summary: per file, imported, imported with warnings
+(which: what was read leniently) or refused (why), then the totals. Exit status 1 when any file
 failed, so scripts notice. A file whose bytes a take already holds is skipped and listed with
 that take's id (``duplicate_take``; not a failure, so a folder imports again safely), unless
 ``--allow-duplicate``. ``--performer`` is an id (which must exist) or a name (made if new).
@@ -27,7 +29,10 @@ from motions.models import Take
 
 
 class Command(BaseCommand):
-    help = "Import BVH and C3D files from a folder (recursively) into the motion database."
+    help = (
+        "Import BVH, C3D, TRC and ASF/AMC files from a folder (recursively) into the motion "
+        "database."
+    )
 
     def add_arguments(self, parser: Any) -> None:
         parser.add_argument("folder", help="folder (or single file) to import")
@@ -64,7 +69,7 @@ class Command(BaseCommand):
             labels[key.strip()] = value.strip()
         files = services.motion_files(root)
         if not files:
-            raise CommandError(f"no .bvh or .c3d files under {root}")
+            raise CommandError(f"no .bvh, .c3d, .trc or .amc files under {root}")
         try:
             services.find_performer(opts.get("performer"))
         except ServiceError as exc:
@@ -72,6 +77,7 @@ class Command(BaseCommand):
         failed: list[tuple[Path, str]] = []
         duplicates: list[tuple[Path, services.DuplicateTake]] = []
         imported = 0
+        outcomes: list[str] = []  # one line per file, in the order they were read
         from_style: Counter[tuple[str, str]] = Counter()  # (style, intensity) -> takes
         bar = tqdm(files, unit="file", disable=opts["no_progress"], file=self.stderr)
         for path in bar:
@@ -88,16 +94,30 @@ class Command(BaseCommand):
                 )
             except services.DuplicateTake as exc:
                 duplicates.append((path, exc))
+                outcomes.append(f"  duplicate   {path}: same bytes as take {exc.take_id}")
                 continue
             except (ServiceError, OSError) as exc:
                 failed.append((path, str(exc)))
+                outcomes.append(f"  refused     {path}: {exc}")
                 continue
             imported += 1
+            warned = take.provenance.get("import_warnings") or []
+            if warned:
+                outcomes.append(f"  warnings    {path} (take {take.pk}): {'; '.join(warned)}")
+            else:
+                outcomes.append(f"  imported    {path} (take {take.pk})")
             noted = take.provenance.get("intensity_from_style")
             if noted:
                 from_style[(noted["style"], noted["intensity"])] += 1
         bar.close()
-        self.stdout.write(f"Imported {imported} of {len(files)} file(s) from {root}.")
+        self.stdout.write("Per file (imported; warnings: imported with warnings; refused: why):")
+        for line in outcomes:
+            self.stdout.write(line)
+        with_warnings = sum(1 for line in outcomes if line.startswith("  warnings"))
+        self.stdout.write(
+            f"Imported {imported} of {len(files)} file(s) from {root}"
+            + (f", {with_warnings} with warnings." if with_warnings else ".")
+        )
         if from_style:
             counts = ", ".join(
                 f"{n} {style} -> {level}" for (style, level), n in sorted(from_style.items())
@@ -114,7 +134,7 @@ class Command(BaseCommand):
             for path, dup in duplicates:
                 self.stdout.write(f"  {path}: same bytes as take {dup.take_id}")
         if failed:
-            self.stdout.write(self.style.WARNING(f"{len(failed)} file(s) failed:"))
-            for path, reason in failed:
-                self.stdout.write(f"  {path}: {reason}")
+            self.stdout.write(
+                self.style.WARNING(f"{len(failed)} file(s) failed (refused above, with why).")
+            )
             raise SystemExit(1)
