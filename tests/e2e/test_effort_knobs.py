@@ -22,11 +22,12 @@ FACTORS = ("space", "weight", "time", "flow")
 
 # The joints as drawn: the translation of every instance matrix of the first take's joint mesh
 # (what the GPU is given for the current frame), in world units.
+# The shown frame's points in world space: what the shaded body (the default drawing) and
+# the stick figure are both drawn from.
 DRAWN_JOINTS = """(i) => {
   const a = window.__viewer.viewer.actors[i];
-  const m = a.joints.instanceMatrix.array;
   const out = [];
-  for (let p = 0; p < a.points; p++) out.push([m[p * 16 + 12], m[p * 16 + 13], m[p * 16 + 14]]);
+  for (let p = 0; p < a.points; p++) { const v = a.worldPoint(p); out.push([v.x, v.y, v.z]); }
   return {frame: a.frame, points: out};
 }"""
 

@@ -94,6 +94,14 @@ def test_the_spine_view_draws_both_takes_charts_and_previews_the_knob(
         " rigid: __spine.rigidTake, charts: __spine.charts, curves: __spine.curves})"
     )
     assert state["state"] == "ready", state
+    # The shaded body is the default; the toggle and the B key give the stick figure.
+    assert page.evaluate("() => __spine.drawing") == "body"
+    assert page.is_checked("#spine-body")
+    page.keyboard.press("b")
+    assert page.evaluate("() => __spine.drawing") == "stick"
+    assert not page.is_checked("#spine-body")
+    page.click("#spine-body")
+    assert page.evaluate("() => __spine.drawing") == "body"
     segments = state["segments"]
     assert len(segments) >= 2, segments
     # One line per segment in the length-ratio chart (and in the angle chart).

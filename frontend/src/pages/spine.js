@@ -27,6 +27,7 @@ import {
 } from '../ui/spine.js';
 import { gridLabel, unitNote } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
+import { handleViewKey, mountBodyToggle } from '../ui/viewControls.js';
 import { SpineOverlay } from '../viewer/SpineOverlay.js';
 
 /**
@@ -270,6 +271,7 @@ function renderKnob() {
 function exportLinks(id, take, prefix = 'export') {
   const links = [];
   if (take?.kind !== 'markers') links.push(el('a', { class: 'export-link', id: `${prefix}-bvh`, href: takeExportUrl(id, 'bvh'), download: '', text: 'BVH' }));
+  if (take?.kind !== 'markers') links.push(el('a', { class: 'export-link', id: `${prefix}-glb`, href: takeExportUrl(id, 'glb'), download: '', title: 'glTF (.glb) with a body mesh', text: 'glTF' }));
   links.push(el('a', { class: 'export-link', id: `${prefix}-csv`, href: takeExportUrl(id, 'csv'), download: '', text: 'CSV' }));
   return el('span', { class: 'export-links' }, 'Export ', links);
 }
@@ -469,8 +471,10 @@ function bindControls() {
     const typing = isTyping(t);
     // Arrow keys on the knob move the knob, not the timeline.
     if (typing || viewer.actors.length === 0 || (t instanceof HTMLInputElement && t.id === 'knob-slider' && e.key.startsWith('Arrow'))) return;
-    handleTransportKey(viewer, e);
+    if (!handleViewKey(viewer, e)) handleTransportKey(viewer, e); // B: body / stick figure
   });
+  // The body toggle, as on the viewer page, before the camera button.
+  mountBodyToggle(viewer, $('btn-camera').parentElement, { before: $('btn-camera'), idPrefix: 'spine' });
   guardSpaceKeyup();
 }
 
@@ -488,6 +492,9 @@ function exposeHooks() {
     },
     get take() {
       return ui.takeId;
+    },
+    get drawing() {
+      return viewer?.drawing ?? null;
     },
     get rigidTake() {
       return ui.rigid?.id ?? null;

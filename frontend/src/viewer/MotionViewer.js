@@ -1,9 +1,10 @@
 import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildGrid, majorEveryFor } from './grid.js';
-import { VIEW_DIRECTIONS, arrange, framingPose, niceStep, placeLabels, sceneUnits, screenRight, unitFit } from './layout.js';
+import { VIEW_DIRECTIONS, arrange, bodyBox, framingMode, framingPose, niceStep, placeLabels, sceneUnits, screenRight, unitFit } from './layout.js';
 import { SkeletonActor } from './SkeletonActor.js';
-import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './timing.js';
+import { TakeOverlays } from './TakeOverlays.js';
+import { advance, compareDuration, frameAt, referenceTrack, takeDuration, takeTime, timeOfFrame } from './timing.js';
 
 /**
  * MotionViewer owns the renderer, scene, camera, orbit controls, the playback clock and the
@@ -14,6 +15,34 @@ import { advance, frameAt, referenceTrack, takeDuration, timeOfFrame } from './t
 export const TAKE_COLORS = ['#4cc2ff', '#ffa94d', '#69db7c', '#f783ac', '#b197fc', '#ffe066', '#63e6be', '#ff8787'];
 
 const BACKGROUND = '#16191f';
+/** localStorage key of the body / stick figure choice (shared by every page with a viewer). */
+export const DRAWING_KEY = 'ems.viewer.drawing';
+
+/**
+ * Whether WebGL runs on a software rasteriser (SwiftShader, llvmpipe: headless browsers, VMs
+ * without a GPU). There multisampling doubles the cost of every frame, so it is left off.
+ */
+export function softwareRenderer() {
+  try {
+    const canvas = document.createElement('canvas');
+    const gl = canvas.getContext('webgl2') || canvas.getContext('webgl');
+    if (!gl) return false;
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    const name = String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+    gl.getExtension('WEBGL_lose_context')?.loseContext();
+    return /swiftshader|llvmpipe|softpipe|software/i.test(name);
+  } catch {
+    return false;
+  }
+}
+
+function storedDrawing() {
+  try {
+    return globalThis.localStorage?.getItem(DRAWING_KEY) === 'stick' ? 'stick' : 'body';
+  } catch {
+    return 'body';
+  }
+}
 const PICK_RADIUS_PX = 14;
 const CLICK_SLOP_PX = 5;
 
@@ -24,8 +53,12 @@ export class MotionViewer {
    *   the camera direction frameCamera uses; `layout`: see setLayout (the survey uses a
    *   front view of a mirrored pair, so Left and Right are framed identically)
    */
-  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1, labels = true, view = 'three-quarter', layout = 'side' } = {}) {
+  constructor(container, { background = BACKGROUND, pixelRatio = globalThis.devicePixelRatio || 1, labels = true, view = 'three-quarter', layout = 'side', drawing = storedDrawing() } = {}) {
     this.container = container;
+    // 'body' (shaded body) or 'stick' for every take; see setDrawing.
+    this.drawing = drawing === 'stick' ? 'stick' : 'body';
+    // The ground shadow is the floor darkened: an opaque colour, so overlaps never stack.
+    this.shadowColor = new THREE.Color(background).lerp(new THREE.Color(0x000000), 0.5);
     // Pixels of the viewport covered by overlays (a legend, a panel): frameCamera centres
     // the takes in the rest. See setInsets().
     this.insets = { left: 0, right: 0, top: 0, bottom: 0 };
@@ -40,6 +73,8 @@ export class MotionViewer {
     this.playing = false;
     this.followRoot = false;
     this.picked = null;
+    // Analysis overlays (see setOverlays); trails follow the picked joint, else hands and feet.
+    this.overlays = { trails: false, trailSeconds: 1, axes: false, contacts: false };
     this.gridInfo = { cell: 1, units: 'm' };
     this.unitFit = { scales: [], fitted: [], reference: null };
     this._lastTick = null;
@@ -53,7 +88,8 @@ export class MotionViewer {
     this.renderCount = 0;
 
     // preserveDrawingBuffer keeps the last frame readable for screenshots and readPixels.
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.software = softwareRenderer();
+    this.renderer = new THREE.WebGLRenderer({ antialias: !this.software, preserveDrawingBuffer: true });
     this.renderer.setPixelRatio(Math.min(pixelRatio, 2));
     this.renderer.outputColorSpace = THREE.SRGBColorSpace;
     this.renderer.domElement.className = 'mv-canvas';
@@ -62,6 +98,7 @@ export class MotionViewer {
 
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(background);
+    this.background = new THREE.Color(background);
     this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 1000);
     this.camera.position.set(1.5, 1.6, 5);
 
@@ -91,6 +128,14 @@ export class MotionViewer {
     this.labelLayer = document.createElement('div');
     this.labelLayer.className = 'mv-labels';
     container.appendChild(this.labelLayer);
+    // Says which takes are drawn as stick figures although the body was asked for.
+    this.noteLayer = document.createElement('div');
+    this.noteLayer.className = 'mv-note';
+    this.noteLayer.setAttribute('role', 'status');
+    this.noteLayer.hidden = true;
+    // Styled here: every page that mounts a viewer shows it, whatever its stylesheet.
+    this.noteLayer.style.cssText = 'position:absolute;left:50%;bottom:10px;transform:translateX(-50%);max-width:80%;padding:4px 10px;border-radius:4px;background:rgba(120,53,15,0.88);color:#fff7ed;font:12px/1.35 system-ui,sans-serif;pointer-events:none;z-index:3';
+    container.appendChild(this.noteLayer);
 
     this.raycaster = new THREE.Raycaster();
     this._pointerDown = null;
@@ -135,7 +180,8 @@ export class MotionViewer {
    */
   addTake(frames, info = {}) {
     const color = info.color ?? TAKE_COLORS[this.actors.length % TAKE_COLORS.length];
-    const actor = new SkeletonActor(frames, { color, info: { ...info, color } });
+    const actor = new SkeletonActor(frames, { color, info: { ...info, color }, drawing: this.drawing, shadowColor: this.shadowColor });
+    actor.timing = { offset: 0, rate: 1 };
     actor.label = this._makeLabel(actor);
     this.actors.push(actor);
     this.scene.add(actor.group);
@@ -195,9 +241,10 @@ export class MotionViewer {
     const old = this.actors[index];
     if (!old) return null;
     const merged = { ...old.info, ...info, color: old.info.color };
-    const actor = new SkeletonActor(frames, { color: merged.color, info: merged });
+    const actor = new SkeletonActor(frames, { color: merged.color, info: merged, drawing: this.drawing, shadowColor: this.shadowColor });
     actor.hidden = Boolean(old.hidden);
     actor.group.visible = !actor.hidden;
+    actor.timing = { ...(old.timing ?? { offset: 0, rate: 1 }) };
     if (this.picked?.take === index && actor.points !== old.points) this.setPicked(null);
     old.label?.remove();
     old.dispose();
@@ -271,8 +318,62 @@ export class MotionViewer {
     this.unitFit = fit;
   }
 
+  /**
+   * Draw every take as a shaded body ('body') or a stick figure ('stick'); remembered in
+   * localStorage for the next page. A take whose rig has no body stays a stick figure and the
+   * note over the stage names it.
+   */
+  setDrawing(mode) {
+    this.drawing = mode === 'stick' ? 'stick' : 'body';
+    try {
+      globalThis.localStorage?.setItem(DRAWING_KEY, this.drawing);
+    } catch {
+      // Storage refused (private mode): the choice lasts for this page.
+    }
+    for (const a of this.actors) a.setDrawing(this.drawing);
+    this._updateNote();
+    this._applyTime(true);
+    this.render();
+    this._emit('state', this.state());
+  }
+
+  /**
+   * Switch overlays on or off: {trails, trailSeconds (the last N s), axes (of the picked
+   * joint), contacts (a ring under each planted foot)}.
+   */
+  setOverlays(options = {}) {
+    const o = { ...this.overlays, ...options };
+    o.trails = Boolean(o.trails);
+    o.axes = Boolean(o.axes);
+    o.contacts = Boolean(o.contacts);
+    o.trailSeconds = Math.min(Math.max(Number(o.trailSeconds) || 1, 0.1), 10);
+    this.overlays = o;
+    this._updateOverlays();
+    this.render();
+    this._emit('state', this.state());
+  }
+
+  _updateOverlays() {
+    const o = this.overlays;
+    const any = o.trails || o.axes || o.contacts;
+    this.actors.forEach((a, t) => {
+      if (a.hidden || (!any && !a.overlays)) return;
+      if (!a.overlays) a.overlays = new TakeOverlays(a, { background: this.background });
+      const mine = this.picked && this.picked.take === t ? this.picked.point : null;
+      const trailJoints = mine !== null ? [mine] : this.picked ? [] : TakeOverlays.effectors(a);
+      a.overlays.update(o, trailJoints, mine);
+    });
+  }
+
+  _updateNote() {
+    const stick = this.drawing === 'body' ? this.visibleActors.filter((a) => a.drawn === 'stick' && a.bodyNote) : [];
+    this.noteLayer.hidden = stick.length === 0;
+    this.noteLayer.textContent = stick.map((a) => `${a.info.name ?? 'take'} — ${a.bodyNote}`).join(' · ');
+  }
+
   _relayout() {
     this._fitUnits();
+    this._updateNote();
     const shown = this.visibleActors;
     // Side by side, the gaps are kept on screen (the camera's right), so walkers coming towards
     // a three-quarter camera do not cross into the next lane.
@@ -346,22 +447,46 @@ export class MotionViewer {
     this.controls.maxDistance = Math.max(height * 200, span * 4);
   }
 
-  /** Point the camera at the whole arrangement from a front three-quarter view. */
-  frameCamera() {
-    if (this.actors.length === 0) return;
-    const box = this.sceneBounds();
-    const pose = framingPose(
-      { min: box.min.toArray(), max: box.max.toArray() },
-      { height: this._characterHeight(), fov: this.camera.fov, aspect: this.camera.aspect, direction: this.viewDirection, symmetricX: this.layout === 'pair' },
-    );
+  /**
+   * Point the camera at the takes from the view direction. `mode`: 'all' frames every take
+   * over its whole motion (and stops following); 'body' frames the bodies as they stand now,
+   * close, and follows their mean root, so a walk stays large on screen; 'auto' (the default)
+   * is 'body' for takes that travel far (walks; see framingMode) and 'all' otherwise.
+   * @returns {'all'|'body'} the framing used
+   */
+  frameCamera({ mode = this.framingChoice ?? 'auto' } = {}) {
+    // An explicit choice (the A / F keys) stays until the next one: relayouts keep it.
+    if (mode === 'all' || mode === 'body') this.framingChoice = mode;
+    if (this.actors.length === 0) return 'all';
+    const whole = this.sceneBounds();
+    const height = this._characterHeight();
+    const wholeBox = { min: whole.min.toArray(), max: whole.max.toArray() };
+    const used = mode === 'body' || mode === 'all' ? mode : framingMode(wholeBox, height, this.layout);
+    let box = wholeBox;
+    if (used === 'body') {
+      const now = bodyBox(
+        this.visibleActors.map((a) => ({ positions: a.positions, frame: Math.max(a.frame, 0), points: a.points, skip: a.hiddenPoints, offset: a.offset.toArray() })),
+        height,
+      );
+      if (now) box = now;
+    }
+    const pose = framingPose(box, { height, fov: this.camera.fov, aspect: this.camera.aspect, direction: this.viewDirection, symmetricX: this.layout === 'pair' });
     const target = new THREE.Vector3(...pose.target);
     this.controls.target.copy(target);
     this.camera.position.set(...pose.position);
     this.camera.lookAt(target);
     this.controls.update();
+    this.framingUsed = used;
+    const follow = used === 'body';
+    if (follow !== this.followRoot) {
+      this.followRoot = follow;
+      this._emit('state', this.state());
+    }
     this._followLast = null;
+    if (follow) this._follow(false);
     this._needsRender = true;
     this._emit('camera', null);
+    return used;
   }
 
   // ---- playback -----------------------------------------------------------------------
@@ -393,10 +518,42 @@ export class MotionViewer {
     this._emit('state', this.state());
   }
 
-  /** Loop length in seconds: the longest take. */
-  get duration() {
+  /**
+   * Compare: take `index` starts `offset` seconds later on the common clock (negative:
+   * earlier) and plays at `rate` times its speed; the loop grows to the latest end.
+   */
+  setTiming(index, { offset, rate } = {}) {
+    const a = this.actors[index];
+    if (!a) return;
+    const next = { ...a.timing };
+    if (offset !== undefined && Number.isFinite(Number(offset))) next.offset = Math.min(Math.max(Number(offset), -3600), 3600);
+    if (rate !== undefined && Number(rate) > 0) next.rate = Math.min(Math.max(Number(rate), 0.1), 10);
+    a.timing = next;
+    a.frame = -1;
+    this._applyTime(true);
+    this.render();
+    this._emit('state', this.state());
+  }
+
+  /** Whether some visible take is offset or rescaled in time. */
+  get comparing() {
+    return this.visibleActors.some((a) => a.timing && (a.timing.offset !== 0 || a.timing.rate !== 1));
+  }
+
+  /** Frame count and rate of the common clock: the reference take's, or for compare the
+   *  reference's rate over the compare loop. */
+  get _clock() {
     const ref = this.reference;
-    return ref ? takeDuration(ref.frames, ref.fps) : 0;
+    if (!ref) return null;
+    if (!this.comparing) return { frames: ref.frames, fps: ref.fps };
+    const d = compareDuration(this.visibleActors.map((a) => ({ frames: a.frames, fps: a.fps, ...a.timing })));
+    return { frames: Math.max(Math.round(d * ref.fps), 1), fps: ref.fps };
+  }
+
+  /** Loop length in seconds: the longest take (with compare offsets, the latest end). */
+  get duration() {
+    const c = this._clock;
+    return c ? takeDuration(c.frames, c.fps) : 0;
   }
 
   get fps() {
@@ -405,18 +562,23 @@ export class MotionViewer {
 
   /** Number of frames of the reference (longest) take; the scrubber's range. */
   get frameCount() {
-    return this.reference?.frames ?? 0;
+    return this._clock?.frames ?? 0;
   }
 
   /** Frame of the reference take at the current time. */
   get frame() {
-    const ref = this.reference;
-    return ref ? frameAt(this.time, ref.frames, ref.fps) : 0;
+    const c = this._clock;
+    return c ? frameAt(this.time, c.frames, c.fps) : 0;
   }
 
   get _lastFrameTime() {
-    const ref = this.reference;
-    return ref ? timeOfFrame(Math.max(ref.frames - 1, 0), ref.fps) : 0;
+    const c = this._clock;
+    return c ? timeOfFrame(Math.max(c.frames - 1, 0), c.fps) : 0;
+  }
+
+  /** Frame a take shows at the current time (its offset and rate applied). */
+  frameOf(actor) {
+    return frameAt(takeTime(this.time, actor.timing), actor.frames, actor.fps);
   }
 
   play() {
@@ -457,7 +619,7 @@ export class MotionViewer {
 
   /** Jump to a frame of the reference take. */
   setFrame(n) {
-    const ref = this.reference;
+    const ref = this._clock;
     if (!ref) return;
     const f = Math.min(Math.max(Math.round(Number(n) || 0), 0), ref.frames - 1);
     this.time = timeOfFrame(f, ref.fps);
@@ -466,7 +628,7 @@ export class MotionViewer {
   }
 
   step(delta) {
-    const ref = this.reference;
+    const ref = this._clock;
     if (!ref) return;
     this.pause();
     let f = this.frame + delta;
@@ -494,6 +656,9 @@ export class MotionViewer {
       loop: this.loop,
       layout: this.layout,
       followRoot: this.followRoot,
+      drawing: this.drawing,
+      overlays: { ...this.overlays },
+      timing: this.actors.map((a) => ({ ...a.timing })),
     };
   }
 
@@ -501,7 +666,7 @@ export class MotionViewer {
     let changed = false;
     for (const a of this.actors) {
       if (a.hidden) continue;
-      if (a.showFrame(frameAt(this.time, a.frames, a.fps))) changed = true;
+      if (a.showFrame(this.frameOf(a))) changed = true;
     }
     const frame = this.frame;
     if (changed || force || frame !== this._lastFrame) {
@@ -509,6 +674,7 @@ export class MotionViewer {
       this._needsRender = true;
       if (this.followRoot) this._follow(false);
       this._updateMarker();
+      this._updateOverlays();
       this._emit('frame', { frame, time: this.time, frames: this.actors.map((a) => a.frame) });
       return true;
     }
@@ -595,13 +761,13 @@ export class MotionViewer {
     );
     this.camera.updateMatrixWorld();
     this.raycaster.setFromCamera(ndc, this.camera);
+    // The joint spheres' matrices are current only while the stick figure is drawn.
     const hits = this.raycaster.intersectObjects(
-      this.visibleActors.map((a) => a.joints),
+      this.visibleActors.filter((a) => a.drawn === 'stick').map((a) => a.joints),
       false,
     );
     const hit = hits.find((h) => h.instanceId !== undefined);
     if (hit) return this._pickResult(this.actors.indexOf(hit.object.userData.actor), hit.instanceId);
-
     let best = null;
     const v = new THREE.Vector3();
     const px = clientX - rect.left;
@@ -618,7 +784,14 @@ export class MotionViewer {
         if (d <= PICK_RADIUS_PX && (!best || d < best.d)) best = { d, t, p };
       }
     });
-    return best ? this._pickResult(best.t, best.p) : null;
+    if (best) return this._pickResult(best.t, best.p);
+    // Else a click on a body part picks the nearer joint of the bone under it.
+    const bodies = this.visibleActors.filter((a) => a.drawn === 'body');
+    const onBody = this.raycaster.intersectObjects(bodies.flatMap((a) => a.body.pickables()), false).find((h) => h.instanceId !== undefined);
+    if (!onBody) return null;
+    const a = bodies.find((b) => b.body.pickables().includes(onBody.object));
+    const joint = a.body.jointAt(onBody.object, onBody.instanceId, onBody.point.clone().sub(a.offset), a.positions, a.frame, a.points);
+    return joint === null ? null : this._pickResult(this.actors.indexOf(a), joint);
   }
 
   _pickResult(t, p) {
@@ -639,6 +812,7 @@ export class MotionViewer {
   setPicked(picked) {
     this.picked = picked;
     this._updateMarker();
+    this._updateOverlays();
     this.render();
     this._emit('pick', picked ? this.describePicked() : null);
   }
@@ -764,6 +938,7 @@ export class MotionViewer {
     this.marker.geometry.dispose();
     this.marker.material.dispose();
     this.labelLayer.remove();
+    this.noteLayer.remove();
     this.renderer.dispose();
     this.renderer.domElement.remove();
     this.listeners.clear();

@@ -1,10 +1,16 @@
 import * as THREE from 'three';
+import { BodyMesh } from './BodyMesh.js';
 import { computeBounds, sampleFrames, skeletonLinks, unitScale } from './layout.js';
 
 /**
- * One take in the scene: two InstancedMeshes (joints, bones) whose instance matrices are
- * rewritten only when the shown frame changes, so take length never affects frame cost.
+ * One take in the scene, drawn as a shaded body (BodyMesh) or as a stick figure (two
+ * InstancedMeshes, joints and bones); instance matrices are rewritten only when the shown
+ * frame changes, so take length never affects frame cost. A rig the body cannot be built
+ * for is drawn as the stick figure, and `bodyNote` says why.
  */
+
+/** The drawings a take can have. */
+export const DRAWINGS = ['body', 'stick'];
 
 const UP = new THREE.Vector3(0, 1, 0);
 
@@ -40,9 +46,9 @@ export function toViewerSpace(frames, scale = unitScale(frames.units) ?? 1) {
 export class SkeletonActor {
   /**
    * @param {object} frames parsed EMSF data (see api/frames.js)
-   * @param {{color: THREE.ColorRepresentation, info?: object}} options
+   * @param {{color: THREE.ColorRepresentation, info?: object, drawing?: 'body'|'stick', shadowColor?: THREE.ColorRepresentation}} options
    */
-  constructor(frames, { color, info = {} }) {
+  constructor(frames, { color, info = {}, drawing = 'body', shadowColor = 0x0b0d11 }) {
     this.info = info;
     this.names = frames.names;
     this.parents = frames.parents;
@@ -75,6 +81,8 @@ export class SkeletonActor {
 
     this.group = new THREE.Group();
     this.group.name = `take:${info.name ?? ''}`;
+    // Overlays added to the group (a SpineOverlay) find their take through it.
+    this.group.userData.actor = this;
 
     const [jointGeometry, boneGeometry, shadowGeometry] = this._geometries();
     this.jointMaterial = new THREE.MeshStandardMaterial({
@@ -100,6 +108,10 @@ export class SkeletonActor {
     this.shadow.renderOrder = -1;
 
     this.group.add(this.joints, this.boneMesh, this.shadow);
+    this._shadowColor = shadowColor;
+    this._buildBody();
+    this.drawing = 'stick';
+    this.setDrawing(drawing);
 
     this._m = new THREE.Matrix4();
     this._a = new THREE.Vector3();
@@ -108,6 +120,35 @@ export class SkeletonActor {
     this._q = new THREE.Quaternion();
     this._s = new THREE.Vector3();
     this._floor = 0;
+  }
+
+  _buildBody() {
+    this.body?.dispose();
+    // A few hundred frames measure the bone lengths well enough (medians).
+    const samples = this._samples.length > 240 ? sampleFrames(this.frames, 240) : this._samples;
+    this.body = new BodyMesh(
+      { names: this.names, parents: this.parents, bones: this.bones, positions: this.positions, points: this.points, samples, height: this.bounds.height, hidden: this.hiddenPoints },
+      { color: this.color, shadowColor: this._shadowColor },
+    );
+    /** Why the take is drawn as a stick figure although the body was asked for (else null). */
+    // Marker data has no rig to map: points are what it is, no note needed.
+    this.bodyNote = this.bones.length ? this.body.note : null;
+    this.group.add(this.body.group);
+  }
+
+  /**
+   * 'body' (the default; falls back to the stick figure when the rig cannot be mapped) or
+   * 'stick'. `drawn` says what is on screen.
+   */
+  setDrawing(mode) {
+    this.drawing = mode === 'stick' ? 'stick' : 'body';
+    this.drawn = this.drawing === 'body' && this.body.ok ? 'body' : 'stick';
+    const body = this.drawn === 'body';
+    this.body.setVisible(body);
+    this.joints.visible = !body;
+    this.boneMesh.visible = !body;
+    this.shadow.visible = !body;
+    this.frame = -1;
   }
 
   /** Joint, bone and shadow geometry sized by the body height (radii set here). */
@@ -145,6 +186,11 @@ export class SkeletonActor {
       mesh.geometry.dispose();
       mesh.geometry = geometry;
     }
+    this._buildBody();
+    this.setDrawing(this.drawing);
+    // Overlays are sized by the height: the viewer builds them again when next needed.
+    this.overlays?.dispose();
+    this.overlays = null;
     this._lastRoot = null;
     this.frame = -1;
     return true;
@@ -243,6 +289,13 @@ export class SkeletonActor {
       if (sy > y1) y1 = sy;
     }
     if (!(x1 >= x0)) return null;
+    if (this.drawn === 'body') {
+      // The body's head rises above the highest joint: keep labels off it too.
+      this.headWorld(v).sub(this.offset);
+      v.y += this.bounds.height * 0.12;
+      v.add(this.offset).project(camera);
+      if (v.z > -1 && v.z < 1) y0 = Math.min(y0, ((1 - v.y) / 2) * height);
+    }
     const pad = 3;
     return { x0: x0 - pad, y0: y0 - pad, x1: x1 + pad, y1: y1 + pad };
   }
@@ -252,6 +305,16 @@ export class SkeletonActor {
     const f = Math.min(Math.max(frame, 0), Math.max(this.frames - 1, 0));
     if (f === this.frame || this.frames === 0) return false;
     this.frame = f;
+    if (this.drawn === 'body') {
+      this.body.setFloor(this._floor - this.offset.y + this.bounds.height * 0.001);
+      this.body.update(this.positions, f, this.points);
+      return true;
+    }
+    this._showStick(f);
+    return true;
+  }
+
+  _showStick(f) {
     const m = this._m;
     const a = this._a;
     const b = this._b;
@@ -292,16 +355,18 @@ export class SkeletonActor {
     this._rootLocal(f, a);
     this.shadow.visible = isFiniteVec(a);
     if (this.shadow.visible) this.shadow.position.set(a.x, this._floor - this.offset.y + this.bounds.height * 0.001, a.z);
-    return true;
   }
 
   setHighlight(on) {
     this.jointMaterial.emissive.set(on ? this.color : 0x000000);
     this.jointMaterial.emissiveIntensity = on ? 0.25 : 0;
+    this.body.setHighlight(on, this.color);
   }
 
   dispose() {
     this.group.removeFromParent();
+    this.body.dispose();
+    this.overlays?.dispose();
     this.joints.geometry.dispose();
     this.boneMesh.geometry.dispose();
     this.shadow.geometry.dispose();

@@ -132,6 +132,10 @@ export class SpineOverlay {
     });
     this.tube.count = piece;
     this.knots.count = knot;
+    // Shown over a take drawn as a body, the spine bends its torso (the main chain, from the
+    // pelvis up); the last visible overlay shown wins (a preview over the neutral spine).
+    const actor = this.group.parent?.userData?.actor;
+    if (this.group.visible && actor?.drawn === 'body' && this.curves[0]) actor.body.bendTorso(this.curves[0]);
     this.points.instanceMatrix.needsUpdate = true;
     this.tube.instanceMatrix.needsUpdate = true;
     this.knots.instanceMatrix.needsUpdate = true;

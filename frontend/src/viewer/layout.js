@@ -265,6 +265,51 @@ export function framingPose(box, { height, fov, aspect, direction = VIEW_DIRECTI
 }
 
 /**
+ * How to frame takes by default: 'body' (close on the bodies, following them) when the
+ * motion travels far beside the body's size, so a walk is not drawn tiny across its whole
+ * path; else 'all'. A mirrored pair (the survey) is always framed whole and symmetric.
+ * @param {{min: number[], max: number[]}} box every visible take over its whole motion
+ * @param {number} height tallest standing height
+ */
+export function framingMode(box, height, layout = 'side') {
+  if (layout === 'pair' || !(height > 0)) return 'all';
+  const travel = Math.max(box.max[0] - box.min[0], box.max[2] - box.min[2]);
+  return travel > 2.2 * height ? 'body' : 'all';
+}
+
+/**
+ * World box of the bodies as they stand at their shown frames, padded to a standing body
+ * (a crouch is framed like a stand, arms may swing out): what 'body' framing fits.
+ * @param {{positions: Float32Array, frame: number, points: number, skip?: boolean[], offset: number[]}[]} takes
+ * @param {number} height tallest standing height
+ * @returns {{min: number[], max: number[]}|null} null when no point is present
+ */
+export function bodyBox(takes, height) {
+  const min = [Infinity, Infinity, Infinity];
+  const max = [-Infinity, -Infinity, -Infinity];
+  for (const t of takes) {
+    const base = t.frame * t.points * 3;
+    for (let p = 0; p < t.points; p += 1) {
+      if (t.skip && t.skip[p]) continue;
+      for (let k = 0; k < 3; k += 1) {
+        const v = t.positions[base + p * 3 + k] + t.offset[k];
+        if (!Number.isFinite(v)) continue;
+        if (v < min[k]) min[k] = v;
+        if (v > max[k]) max[k] = v;
+      }
+    }
+  }
+  if (!(max[0] >= min[0])) return null;
+  const pad = 0.25 * height;
+  for (const k of [0, 2]) {
+    min[k] -= pad;
+    max[k] += pad;
+  }
+  max[1] = Math.max(max[1], min[1] + height);
+  return { min, max };
+}
+
+/**
  * Screen placement of take labels. Each wants to sit centred above its anchor (`x`, and `y`
  * = the label's bottom edge, in px), entirely inside the viewport, and clear of the labels
  * placed before it: it goes above the one it would cover if there is room, else beside it

@@ -54,3 +54,50 @@ export function advance(time, delta, duration, lastFrameTime, loop) {
   if (next < 0) return { time: 0, ended: false };
   return { time: next, ended: false };
 }
+
+/**
+ * Compare: a take's own clock at global time `time` when it starts `offset` seconds later
+ * (negative: earlier) and plays at `rate` times its speed. Pure mapping; frameAt clamps it.
+ */
+export function takeTime(time, { offset = 0, rate = 1 } = {}) {
+  const r = rate > 0 ? rate : 1;
+  return (time - (Number(offset) || 0)) * r;
+}
+
+/** Global time at which a take's own time `local` is shown (takeTime's inverse). */
+export function globalTime(local, { offset = 0, rate = 1 } = {}) {
+  const r = rate > 0 ? rate : 1;
+  return local / r + (Number(offset) || 0);
+}
+
+/**
+ * Loop length for takes with offsets and rates: the latest end of any take on the global
+ * clock (a take shifted to start later lengthens the loop).
+ * @param {{frames: number, fps: number, offset?: number, rate?: number}[]} tracks
+ */
+export function compareDuration(tracks) {
+  let d = 0;
+  for (const t of tracks) d = Math.max(d, globalTime(takeDuration(t.frames, t.fps), t));
+  return d;
+}
+
+/** Offsets and rates from the URL (`offsets=0,0.5&rates=1,1.2`): one entry per take. */
+export function parseTiming(offsets, rates, count) {
+  const list = (text) => String(text ?? '').split(',').map((v) => Number(v.trim()));
+  const o = list(offsets);
+  const r = list(rates);
+  return Array.from({ length: count }, (_, i) => ({
+    offset: Number.isFinite(o[i]) ? Math.min(Math.max(o[i], -3600), 3600) : 0,
+    rate: Number.isFinite(r[i]) && r[i] > 0 ? Math.min(Math.max(r[i], 0.1), 10) : 1,
+  }));
+}
+
+/** The URL's text for offsets and rates, or null when every take is at 0 and 1. */
+export function formatTiming(timing) {
+  const round = (v) => String(Number(v.toFixed(3)));
+  if (timing.every((t) => t.offset === 0 && t.rate === 1)) return { offsets: null, rates: null };
+  return {
+    offsets: timing.some((t) => t.offset !== 0) ? timing.map((t) => round(t.offset)).join(',') : null,
+    rates: timing.some((t) => t.rate !== 1) ? timing.map((t) => round(t.rate)).join(',') : null,
+  };
+}
