@@ -19,9 +19,10 @@ from common.errors import ServiceError
 from common.params import choice_param, int_param
 from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role, users_with_role
+from common.uploads import SizeCheckedUploads
 from motions.models import Take
 
-from . import selectors, services
+from . import eaf, selectors, services
 from .models import BodyRegion, EffortAnnotation, EffortSuggestion, Panel
 from .serializers import AnnotationImportSerializer, EffortAnnotationSerializer, PanelSerializer
 
@@ -279,3 +280,77 @@ class TakeEffortView(APIView):
         return Response(
             {"take": take.pk, "suggestions": EffortSuggestionSerializer(rows, many=True).data}
         )
+
+
+class TakeAnnotationsEafView(SizeCheckedUploads, APIView):
+    """A take's annotations as ELAN's EAF 3.0 (``GET``), and an EAF file imported into the take
+    (``POST`` multipart ``file``) under the rules of ``POST /api/annotations/import/``: an
+    expert imports only their own tiers, a researcher a study's file credited to the experts
+    its tiers name, annotations already stored are skipped and reported; all or nothing."""
+
+    parser_classes = [MultiPartParser]
+    write_roles = (LABAN_EXPERT, RESEARCHER, ADMIN)
+
+    def upload_limit(self, request: Any) -> int | None:
+        return eaf.MAX_EAF_BYTES + 64 * 1024  # the file and its multipart envelope
+
+    @extend_schema(
+        parameters=[OpenApiParameter("id", int, OpenApiParameter.PATH)],
+        responses={(200, "application/xml"): OpenApiTypes.STR},
+    )
+    def get(self, request: Request, pk: int) -> HttpResponse:
+        take = get_object_or_404(Take, pk=pk)
+        rows = (
+            selectors.visible_annotations(request.user)
+            .filter(take=take)
+            .select_related("annotator")
+        )
+        body = eaf.export_eaf(take=take, annotations=rows, media=eaf_media(request, take))
+        response = HttpResponse(body, content_type="application/xml; charset=utf-8")
+        response["Content-Disposition"] = f'attachment; filename="annotations-take-{take.pk}.eaf"'
+        return response
+
+    @extend_schema(
+        parameters=[OpenApiParameter("id", int, OpenApiParameter.PATH)],
+        request={
+            "multipart/form-data": inline_serializer("EafImport", {"file": serializers.FileField()})
+        },
+        responses={201: OpenApiTypes.OBJECT},
+    )
+    def post(self, request: Request, pk: int) -> Response:
+        take = get_object_or_404(Take, pk=pk)
+        form: Any = request.data
+        upload = form.get("file")
+        if upload is None or not hasattr(upload, "read"):
+            raise ServiceError(
+                "send the EAF file as multipart field 'file'", fields={"file": ["required"]}
+            )
+        rows, names = eaf.parse_eaf(upload.read(), take=take)
+        skipped: list[int] = []
+        created = services.import_annotations(
+            annotator=request.user, rows=rows, skipped=skipped, row_names=names
+        )
+        return Response(
+            {
+                "imported": len(created),
+                "ids": [a.pk for a in created],
+                "duplicates": skipped,
+                "duplicate_tiers": sorted({names[i - 1] for i in skipped}),
+            },
+            status=status.HTTP_201_CREATED,
+        )
+
+
+def eaf_media(request: Request, take: Take) -> eaf.Media | None:
+    """The take's reference video as the EAF links it (its URL on this server), if any."""
+    video = getattr(take, "video", None)
+    if video is None:
+        return None
+    # ELAN's TIME_ORIGIN is the media time at annotation time 0: the video's offset (a rate
+    # other than 1 has no EAF field; ELAN users stretch the media themselves).
+    return eaf.Media(
+        url=request.build_absolute_uri(f"/api/takes/{take.pk}/video/file/"),
+        mime_type=video.mime_type,
+        relative_url=video.original_name,
+        time_origin_ms=max(round(video.offset_s * 1000), 0),
+    )

@@ -377,47 +377,56 @@ def parse_import(text: str, fmt: str) -> list[dict[str, Any]]:
         for row in reader:
             rows.append({k: csvsafe.read_cell(v) for k, v in row.items()})
             lines.append(reader.line_num)  # the file line the row ends on (header is line 1)
-    names = _state_drive_names()
     out = []
     for i, (row, line) in enumerate(zip(rows, lines, strict=True), start=1):
         where = _row_label(i, line)
         if not isinstance(row, dict):
             raise ServiceError(f"{where} is not an object", fields={"row": [i]})
-        # An empty cell (CSV) or null (JSON) means "not given": the field's default applies.
-        given = {
-            key: row[key]
-            for key in AnnotationImportRowSerializer.Meta.fields
-            if row.get(key) not in (None, "")
-        }
-        state = given.get("state_drive")
-        if state is not None:
-            code = names.get(str(state).strip().lower())
-            if code is None:
-                valid = ", ".join(StateDrive.values)
-                raise ServiceError(
-                    f"{where}: state_drive: unknown state or drive {state!r}; valid values are "
-                    f"{valid} (any case; names such as 'Dream' or 'Dream state' also work), "
-                    "or empty for none",
-                    fields={"row": [i], "state_drive": [f"unknown value {state!r}"]},
-                )
-            given["state_drive"] = code
-        form = AnnotationImportRowSerializer(data=given)
-        if not form.is_valid():
-            field, problems = next(iter(form.errors.items()))
-            problem = str(problems[0]) if isinstance(problems, list) and problems else str(problems)
-            raise ServiceError(
-                f"{where}: {field}: {problem}", fields={"row": [i], str(field): [problem]}
-            )
-        out.append({**form.validated_data, "_row": where})
+        out.append(validated_row(row, number=i, where=where))
     return out
 
 
-def _credit(importer: Any, rows: list[dict[str, Any]]) -> list[Any]:
+def validated_row(row: Mapping[str, Any], *, number: int, where: str) -> dict[str, Any]:
+    """One imported annotation checked as the API checks it (CSV, JSON and EAF alike): a
+    ServiceError names ``where`` (the row as the file's reader counts it) and the field."""
+    i = number
+    # An empty cell (CSV) or null (JSON) means "not given": the field's default applies.
+    given = {
+        key: row[key]
+        for key in AnnotationImportRowSerializer.Meta.fields
+        if row.get(key) not in (None, "")
+    }
+    state = given.get("state_drive")
+    if state is not None:
+        code = _state_drive_names().get(str(state).strip().lower())
+        if code is None:
+            valid = ", ".join(StateDrive.values)
+            raise ServiceError(
+                f"{where}: state_drive: unknown state or drive {state!r}; valid values are "
+                f"{valid} (any case; names such as 'Dream' or 'Dream state' also work), "
+                "or empty for none",
+                fields={"row": [i], "state_drive": [f"unknown value {state!r}"]},
+            )
+        given["state_drive"] = code
+    form = AnnotationImportRowSerializer(data=given)
+    if not form.is_valid():
+        field, problems = next(iter(form.errors.items()))
+        problem = str(problems[0]) if isinstance(problems, list) and problems else str(problems)
+        raise ServiceError(
+            f"{where}: {field}: {problem}", fields={"row": [i], str(field): [problem]}
+        )
+    return {**form.validated_data, "_row": where}
+
+
+def _credit(
+    importer: Any, rows: list[dict[str, Any]], row_names: list[str] | None = None
+) -> list[Any]:
     """Who each row is credited to, or a refusal naming every row that cannot be credited.
 
     A row without an ``annotator`` (or naming the importer) is the importer's. Naming someone
     else needs a researcher or admin importing a study's data, and that user must exist with
-    the laban_expert role; an expert may import only their own annotations.
+    the laban_expert role; an expert may import only their own annotations. ``row_names``
+    (one per row, e.g. an EAF tier) names the rows in the refusal instead of their numbers.
     """
     may_credit_others = has_role(importer, RESEARCHER)  # admin holds every role
     named = {str(r.get("annotator") or "").strip() for r in rows} - {"", importer.username}
@@ -442,7 +451,15 @@ def _credit(importer: Any, rows: list[dict[str, Any]]) -> list[Any]:
             problems.setdefault(problem, []).append(i)
         credited.append(user)
     if problems:
-        parts = [f"{what}: {_numbers(numbers)}" for what, numbers in problems.items()]
+        if row_names is None:
+            parts = [f"{what}: {_numbers(numbers)}" for what, numbers in problems.items()]
+            counted = " (rows are counted without the CSV header)"
+        else:
+            parts = [
+                f"{what}: {', '.join(dict.fromkeys(row_names[n - 1] for n in numbers))}"
+                for what, numbers in problems.items()
+            ]
+            counted = ""
         if may_credit_others:
             advice = "nothing was imported"
         else:
@@ -453,7 +470,7 @@ def _credit(importer: Any, rows: list[dict[str, Any]]) -> list[Any]:
         raise ServiceError(
             "the file credits annotations to someone who cannot receive them; "
             + "; ".join(parts)
-            + f" (rows are counted without the CSV header); {advice}",
+            + f"{counted}; {advice}",
             code="permission_denied" if not may_credit_others else "invalid",
             status_code=403 if not may_credit_others else 400,
             fields={"row": sorted(n for ns in problems.values() for n in ns)},
@@ -478,7 +495,11 @@ def _same_as_stored(owner: Any, take: Take, data: dict[str, Any], new: list[int]
 
 
 def import_annotations(
-    *, annotator: Any, rows: list[dict[str, Any]], skipped: list[int] | None = None
+    *,
+    annotator: Any,
+    rows: list[dict[str, Any]],
+    skipped: list[int] | None = None,
+    row_names: list[str] | None = None,
 ) -> list[EffortAnnotation]:
     """All rows or none: one bad row (range, value, annotator) rejects the whole file.
 
@@ -486,7 +507,7 @@ def import_annotations(
     row identical to an annotation its annotator already has on the take (the same file
     imported again) is not stored twice: its number goes to ``skipped``.
     """
-    credited = _credit(annotator, rows)
+    credited = _credit(annotator, rows, row_names)
     # An id no column can hold names no take (and would overflow the query): "no such take".
     ids = {r["take"] for r in rows if isinstance(r.get("take"), int) and 0 <= r["take"] <= MAX_ID}
     takes = {t.pk: t for t in Take.objects.filter(pk__in=ids)}

@@ -172,6 +172,37 @@ class MarkerData(models.Model):
         return f"markers of {self.take}"
 
 
+class TakeVideo(models.Model):
+    """A take's reference video (MP4 or WebM), stored beside its frame arrays.
+
+    ``offset_s`` and ``rate`` map take time to video time: frame ``f`` shows at video time
+    ``offset_s + rate * f / fps``; the expert nudges both until the figure and the footage agree.
+    """
+
+    take = models.OneToOneField(Take, on_delete=models.CASCADE, related_name="video")
+    file_name = models.CharField(max_length=255, help_text="Media name, in the take's folder")
+    original_name = models.CharField(max_length=255, blank=True)
+    mime_type = models.CharField(max_length=32)
+    codec = models.CharField(max_length=32, help_text="The video track's codec (avc1, vp09, ...)")
+    size = models.BigIntegerField()
+    duration_s = models.FloatField(null=True, blank=True)
+    offset_s = models.FloatField(default=0.0)
+    rate = models.FloatField(default=1.0)
+    uploaded_by = models.ForeignKey(
+        settings.AUTH_USER_MODEL, null=True, blank=True, on_delete=models.SET_NULL, related_name="+"
+    )
+    created_at = models.DateTimeField(auto_now_add=True)
+    updated_at = models.DateTimeField(auto_now=True)
+
+    class Meta:
+        constraints = [
+            models.CheckConstraint(condition=models.Q(rate__gt=0), name="take_video_rate_positive"),
+        ]
+
+    def __str__(self) -> str:
+        return f"video of {self.take}"
+
+
 class Segment(models.Model):
     """A named frame range of a take: a phrase component or an annotated span."""
 

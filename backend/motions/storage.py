@@ -275,6 +275,40 @@ def stream(relpath: Name, chunk_size: int = CHUNK_BYTES) -> tuple[_Chunks, int]:
         return _Chunks(chunks, handle.close, name), size
 
 
+def _limited(read: Callable[[int], bytes], length: int, chunk_size: int) -> Iterator[bytes]:
+    """Chunks from ``read(n)`` until ``length`` bytes came (or the source ends)."""
+    left = length
+    while left > 0:
+        data = read(min(chunk_size, left))
+        if not data:
+            return
+        left -= len(data)
+        yield data
+
+
+def stream_range(relpath: Name, start: int, length: int, chunk_size: int = CHUNK_BYTES) -> _Chunks:
+    """``length`` bytes of a media file from byte ``start``, as chunks (an HTTP range request:
+    a seek on the filesystem, one ranged GET on S3); FileNotFoundError if absent."""
+    name = media_name(relpath)
+    if is_local():
+        fh = open(media_path(name), "rb")  # noqa: SIM115  # closed by the chunks
+        fh.seek(start)
+        return _Chunks(_limited(fh.read, length, chunk_size), fh.close, name)
+    with _remote("read", name):
+        handle = backend().open(name, "rb")
+        obj = getattr(handle, "obj", None)
+        if obj is not None and hasattr(obj, "get"):
+            body = obj.get(Range=f"bytes={start}-{start + length - 1}")["Body"]
+
+            def close() -> None:
+                body.close()
+                handle.close()
+
+            return _Chunks(body.iter_chunks(chunk_size), close, name)
+        handle.seek(start)
+        return _Chunks(_limited(handle.read, length, chunk_size), handle.close, name)
+
+
 def exists(relpath: Name) -> bool:
     name = media_name(relpath)
     if is_local():

@@ -42,6 +42,8 @@ WRITES = {
         r"/api/annotations/(1/|import/)?",
         r"/api/segments/(1/)?",
         r"/api/surveys/1/responses/",
+        r"/api/takes/1/annotations/eaf/",  # their own ELAN tiers (issue 21)
+        r"/api/takes/1/video/",  # the reference video they annotate beside
     ),
     "researcher": (
         r"/api/takes/(1/|bulk-update/)?",
@@ -52,6 +54,8 @@ WRITES = {
         r"/api/panels/(1/(close/)?)?",
         r"/api/annotations/import/",  # a study's data, credited to the annotators it names
         r"/api/surveys/(1/close/)?",
+        r"/api/takes/1/annotations/eaf/",
+        r"/api/takes/1/video/",
     ),
 }
 UNSAFE = ("post", "put", "patch", "delete")

@@ -83,6 +83,18 @@ export function importAnnotations(file, { signal } = {}) {
   return request('/api/annotations/import/', { method: 'POST', body: form, signal });
 }
 
+/** The take's annotations as ELAN EAF 3.0 (GET), the same URL a .eaf file is imported to (POST). */
+export function annotationEafUrl(take) {
+  return `/api/takes/${idPart(take, 'take')}/annotations/eaf/`;
+}
+
+/** POST an ELAN .eaf file into a take -> {imported, ids, duplicates, duplicate_tiers}. */
+export function importEaf(take, file, { signal } = {}) {
+  const form = new FormData();
+  form.append('file', file, file.name);
+  return request(annotationEafUrl(take), { method: 'POST', body: form, signal });
+}
+
 export function getAgreement(take, { body_region: region = 'whole_body' } = {}, { signal } = {}) {
   return request(`/api/takes/${idPart(take, 'take')}/agreement/${toQuery({ body_region: region })}`, { signal });
 }

@@ -1,6 +1,5 @@
 import '../styles/annotate.css';
 import {
-  annotationExportUrl,
   createAnnotation,
   createSegment,
   deleteAnnotation,
@@ -10,23 +9,27 @@ import {
   getFrames,
   getMe,
   getTake,
-  importAnnotations,
+  getTakeVideo,
   listAnnotations,
   listPanels,
   listSegments,
   updateAnnotation,
   updateSegment,
+  updateTakeVideo,
+  uploadTakeVideo,
 } from '../api/index.js';
 import { renderAgreement } from '../ui/annotate/agreementTable.js';
 import { buildEditor, editorView, renderEditor, renderEditorFocus } from '../ui/annotate/form.js';
-import { downloadExport, exportFileName, importSummary, isPlainClick } from '../ui/annotate/io.js';
+import { downloadExport, exportFileName, exportUrl, importFile, importSummary, isPlainClick } from '../ui/annotate/io.js';
 import { isDeleteShortcut, keyCommand } from '../ui/annotate/keyboard.js';
 import { liveModel, timelineModel } from '../ui/annotate/lanes.js';
 import {
+  EDITABLE_FIELDS,
   createBody,
   draftFromAnnotation,
   editable,
   initialState,
+  isOwn,
   lockNotice,
   newDraft,
   patchFor,
@@ -39,11 +42,15 @@ import {
   spanErrorFor,
 } from '../ui/annotate/model.js';
 import { markStatusBox, showMessage, undoToast } from '../ui/annotate/notices.js';
+import { curveData, curvesLane } from '../ui/annotate/curves.js';
 import { copyPlan, copySummary, newestSuggestion } from '../ui/annotate/suggestion.js';
 import { renderSegments, renderSplitHint, splitNames } from '../ui/annotate/segments.js';
+import { History, changedFields, stepAction } from '../ui/annotate/history.js';
 import { bindTimeline, movePlayhead, renderTimeline } from '../ui/annotate/timeline.js';
+import { CODEC_NAMES, VideoLink, hasFootage, nudgeSync, renderVideoPanel } from '../ui/annotate/video.js';
+import { ZOOM_STEP, clampView, dragEdge, followFrame, fullView, loopJump, neighbourAnnotation, zoomView } from '../ui/annotate/view.js';
 import { el } from '../ui/dom.js';
-import { BODY_REGIONS, nudgeValue } from '../ui/effort.js';
+import { BODY_REGIONS, nudgeValue, regionLabel } from '../ui/effort.js';
 import { describeError } from '../ui/errors.js';
 import { formatClock, formatCount, formatFps } from '../ui/format.js';
 import { IDLE, checkTypedSpan, markReducer } from '../ui/marking.js';
@@ -74,6 +81,10 @@ class AnnotatePage {
     this.agreementSerial = 0;
     this.status = markStatusBox(this.$('mark-status'), () => this.state.mark);
     this.undo = undoToast();
+    this.history = new History();
+    this.undoing = false;
+    this.videoLink = null;
+    this.videoSave = null;
   }
 
   $(id) {
@@ -107,11 +118,20 @@ class AnnotatePage {
     this.renderEditor();
     this.bindKeys();
     bindTimeline(this.$('timeline'), this.timelineHandlers());
-    viewer.on('frame', () => {
+    viewer.on('frame', ({ frame }) => {
+      const jump = viewer.playing ? loopJump(this.state.loop, frame) : null;
+      if (jump !== null) {
+        viewer.setFrame(jump);
+        return;
+      }
       this.renderTransport();
       this.updatePlayhead();
+      this.syncVideo();
     });
-    viewer.on('state', () => this.renderTransport());
+    viewer.on('state', () => {
+      this.renderTransport();
+      this.syncVideo();
+    });
 
     let take;
     let frames;
@@ -123,7 +143,8 @@ class AnnotatePage {
       return;
     }
     this.showTake(take, frames);
-    await Promise.all([this.loadAnnotations(), this.loadSuggestions()]);
+    await Promise.all([this.loadAnnotations(), this.loadSuggestions(), this.loadVideo()]);
+    this.renderVideo();
     this.renderAll();
     this.renderTransport();
     s.ready = true;
@@ -195,6 +216,7 @@ class AnnotatePage {
     );
     this.viewer.addTake(frames, { name });
     this.viewer.setFrame(0);
+    this.chooseCurves(s.curveChoice, { render: false });
   }
 
   /** Roles, annotations, segments and panels; what fails is listed, the rest still shows. */
@@ -242,6 +264,17 @@ class AnnotatePage {
       },
       save: () => page.save(),
       remove: () => page.removeSelected(),
+      undo: () => page.undoLast(),
+      redo: () => page.redoLast(),
+      /** The timeline's window of frames {start, end} (the whole take when not zoomed). */
+      get view() {
+        const s = page.state;
+        return s.view ?? fullView(s.frameCount);
+      },
+      setView: (start, end) => page.setView({ start, end }),
+      get history() {
+        return { undo: page.history.undoLabel, redo: page.history.redoLabel };
+      },
       /** The newest whole-body machine suggestion shown in the lane (null when none). */
       get suggestion() {
         return newestSuggestion(page.state.suggestions);
@@ -251,6 +284,8 @@ class AnnotatePage {
       select: (id) => page.select(id),
       state: page.state,
       viewer: () => page.viewer,
+      /** The reference video element (null when the take has none). */
+      video: () => page.videoLink?.video ?? null,
     };
   }
 
@@ -338,11 +373,13 @@ class AnnotatePage {
       if (d.id === null) {
         saved = await createAnnotation(createBody(s.takeId, d, segmentFor(s.segments, d.start_frame, d.end_frame)?.id));
         s.annotations.push(saved);
+        this.history.push({ label: `create ${spanLabel(saved)}`, steps: [{ kind: 'annotation', before: null, after: saved }] });
       } else {
         const original = s.annotations.find((a) => a.id === d.id);
         const patch = patchFor(original, d);
         saved = Object.keys(patch).length ? await updateAnnotation(d.id, patch) : original;
         s.annotations = replaceById(s.annotations, saved);
+        if (saved !== original) this.history.push({ label: `edit ${spanLabel(saved)}`, steps: [{ kind: 'annotation', before: original, after: saved }] });
       }
       s.saving = false;
       this.open(saved);
@@ -369,7 +406,9 @@ class AnnotatePage {
       s.draft = null;
       s.saving = false;
       this.renderAll();
-      this.undo.show(`Deleted ${spanLabel(a)}`, () => this.undoDelete(a));
+      this.history.push({ label: `delete ${spanLabel(a)}`, steps: [{ kind: 'annotation', before: a, after: null }] });
+      const entry = this.history.done.at(-1);
+      this.undo.show(`Deleted ${spanLabel(a)}`, () => this.undoDelete(entry));
       this.loadAgreement();
       return true;
     } catch (err) {
@@ -378,19 +417,100 @@ class AnnotatePage {
     }
   }
 
-  /** Undo re-creates a deleted annotation with the same values. */
-  async undoDelete(a) {
+  /**
+   * The toast's Undo: re-creates the deleted annotation with the same values, as Ctrl+Z does
+   * while the deletion is the newest edit (after newer edits Ctrl+Z undoes those first).
+   */
+  async undoDelete(entry) {
+    if (this.history.done.at(-1) !== entry) {
+      this.status.flash('Newer edits came after the deletion: press Ctrl+Z to undo them in turn.');
+      return false;
+    }
+    const ok = await this.undoLast();
+    if (ok) this.status.flash('Annotation restored');
+    return ok;
+  }
+
+  // ---- undo / redo ------------------------------------------------------------------------------
+
+  /** Carries one history step out through the API and into the page's lists; the new record. */
+  async applyStep(step) {
     const s = this.state;
+    const action = stepAction(step);
+    const list = step.kind === 'annotation' ? 'annotations' : 'segments';
+    if (action === 'delete') {
+      await (step.kind === 'annotation' ? deleteAnnotation(step.before.id) : deleteSegment(step.before.id));
+      s[list] = s[list].filter((x) => x.id !== step.before.id);
+      if (step.kind === 'annotation' && s.selectedId === step.before.id) {
+        s.selectedId = null;
+        s.draft = null;
+      }
+      if (step.kind === 'segment' && s.selectedSegment === step.before.id) s.selectedSegment = null;
+      return null;
+    }
+    let saved;
+    if (action === 'create') {
+      const rec = step.after;
+      saved =
+        step.kind === 'annotation'
+          ? await createAnnotation(createBody(s.takeId, rec, rec.segment && s.segments.some((x) => x.id === rec.segment) ? rec.segment : null))
+          : await createSegment({ take: Number(s.takeId), name: rec.name, start_frame: rec.start_frame, end_frame: rec.end_frame, ...(rec.notes ? { notes: rec.notes } : {}) });
+      s[list].push(saved);
+      this.history.remap(step.kind, rec.id, saved.id);
+    } else {
+      const fields = step.kind === 'annotation' ? [...EDITABLE_FIELDS, 'segment'] : ['name', 'start_frame', 'end_frame'];
+      const patch = changedFields(step, fields);
+      saved = step.kind === 'annotation' ? await updateAnnotation(step.after.id, patch) : await updateSegment(step.after.id, patch);
+      s[list] = replaceById(s[list], saved);
+    }
+    if (step.kind === 'annotation' && (s.selectedId === saved.id || action === 'create')) this.open(saved);
+    return saved;
+  }
+
+  /** Ctrl+Z: the newest edit of the session undone (a refused step leaves it in place). */
+  async undoLast() {
+    return this.travel('undo');
+  }
+
+  async redoLast() {
+    return this.travel('redo');
+  }
+
+  async travel(direction) {
+    const s = this.state;
+    if (this.undoing || (!s.canAnnotate && !s.canSegment)) return false;
+    const plan = direction === 'undo' ? this.history.peekUndo() : this.history.peekRedo();
+    if (!plan) {
+      this.status.flash(direction === 'undo' ? 'Nothing to undo' : 'Nothing to redo');
+      return false;
+    }
+    this.undoing = true;
+    this.undo.hide();
+    let applied = 0;
     try {
-      const restored = await createAnnotation(createBody(s.takeId, a, a.segment));
-      s.annotations.push(restored);
-      this.open(restored);
+      for (let i = 0; i < plan.steps.length; i += 1) {
+        // Read each step afresh: a step that re-creates a record remaps the ids the later
+        // steps name (a segment deleted, then the annotations relinked to it).
+        const steps = (direction === 'undo' ? this.history.peekUndo() : this.history.peekRedo()).steps;
+        await this.applyStep(steps[i]);
+        applied += 1;
+      }
+      if (direction === 'undo') this.history.commitUndo(plan.entry);
+      else this.history.commitRedo(plan.entry);
       s.error = null;
-      this.renderAll();
-      this.status.flash('Annotation restored');
-      this.loadAgreement();
+      this.status.flash(`${direction === 'undo' ? 'Undone' : 'Redone'}: ${plan.entry.label}`);
+      return true;
     } catch (err) {
-      this.writeFailed(err, 'Undo failed: ');
+      // What went through stays done; the history keeps only the rest (see commitPart).
+      this.history.commitPart(plan.entry, applied, direction);
+      const part = applied ? ` (${applied} of ${plan.steps.length} steps went through)` : '';
+      this.writeFailed(err, `${direction === 'undo' ? 'Undo' : 'Redo'} failed${part}: `);
+      return false;
+    } finally {
+      this.undoing = false;
+      refreshLock(s);
+      this.renderAll();
+      this.loadAgreement();
     }
   }
 
@@ -468,6 +588,10 @@ class AnnotatePage {
       frameCount: () => s.frameCount,
       canAnnotate: () => s.canAnnotate,
       ready: () => Boolean(s.frames),
+      view: () => s.view ?? fullView(s.frameCount),
+      setView: (view) => this.setView(view),
+      edgeMove: (target, boundary) => this.edgeMove(target, boundary),
+      edgeEnd: (target) => this.edgeEnd(target),
       selectAnnotation: (id) => this.select(id),
       selectSegment: (id) => this.goToSegment(s.segments.find((x) => x.id === id) ?? { id }),
       seek: (frame, { pause = false } = {}) => {
@@ -491,6 +615,227 @@ class AnnotatePage {
         this.dispatchMark({ type: 'dragEnd' });
       },
     };
+  }
+
+  // ---- view, edges and loop -----------------------------------------------------------------------
+
+  /** The timeline's window (clamped to the take); the whole take is stored as null. */
+  setView(view) {
+    const s = this.state;
+    const v = clampView(view, s.frameCount);
+    s.view = v.start <= 0 && v.end >= s.frameCount ? null : v;
+    this.renderTimeline();
+  }
+
+  /** + / - / \\ and the zoom buttons: zoom about the playhead (when in view), or show all. */
+  zoomStep(dir) {
+    const s = this.state;
+    const view = s.view ?? fullView(s.frameCount);
+    if (dir === 0) return this.setView(fullView(s.frameCount));
+    const f = this.viewer.frame + 0.5;
+    const anchor = f >= view.start && f <= view.end ? f : (view.start + view.end) / 2;
+    return this.setView(zoomView(view, s.frameCount, dir > 0 ? ZOOM_STEP : 1 / ZOOM_STEP, anchor));
+  }
+
+  /** The record an edge drag moves, if the signed-in user may change it. */
+  edgeRecord(target) {
+    const s = this.state;
+    if (target.kind === 'annotation') {
+      const a = s.annotations.find((x) => x.id === target.id);
+      return editable(s, a) ? a : null;
+    }
+    return s.canSegment ? (s.segments.find((x) => x.id === target.id) ?? null) : null;
+  }
+
+  edgeMove(target, boundary) {
+    const s = this.state;
+    const rec = this.edgeRecord(target);
+    if (!rec) return;
+    const span = dragEdge(rec, target.edge, boundary, s.frameCount);
+    s.edgeDrag = { kind: target.kind, id: rec.id, edge: target.edge, span };
+    this.viewer.pause();
+    this.viewer.setFrame(target.edge === 'start' ? span.start_frame : span.end_frame - 1);
+    this.status.flash(`${target.kind === 'annotation' ? 'Annotation' : 'Segment'} ${span.start_frame}–${span.end_frame}`);
+    this.renderTimeline();
+  }
+
+  /** The dragged edge lands: one PATCH, one history entry (Ctrl+Z puts it back). */
+  async edgeEnd(target) {
+    const s = this.state;
+    const drag = s.edgeDrag;
+    s.edgeDrag = null;
+    const rec = this.edgeRecord(target);
+    if (!drag || !rec || (drag.span.start_frame === rec.start_frame && drag.span.end_frame === rec.end_frame)) {
+      this.renderTimeline();
+      return null;
+    }
+    const patch = { start_frame: drag.span.start_frame, end_frame: drag.span.end_frame };
+    try {
+      let after;
+      if (target.kind === 'annotation') {
+        after = await updateAnnotation(rec.id, patch);
+        s.annotations = replaceById(s.annotations, after);
+        if (s.selectedId === rec.id || s.draft?.id === rec.id) this.open(after);
+        this.history.push({ label: `move ${target.edge} of ${spanLabel(rec)}`, steps: [{ kind: 'annotation', before: rec, after }] });
+      } else {
+        after = await updateSegment(rec.id, patch);
+        s.segments = replaceById(s.segments, after);
+        this.history.push({ label: `move ${target.edge} of segment “${rec.name}”`, steps: [{ kind: 'segment', before: rec, after }] });
+      }
+      this.status.flash(`Moved the ${target.edge} to frame ${target.edge === 'start' ? after.start_frame : after.end_frame}`);
+      this.renderAll();
+      this.loadAgreement();
+      return after;
+    } catch (err) {
+      this.renderTimeline();
+      this.writeFailed(err, 'Moving the edge failed: ');
+      return null;
+    }
+  }
+
+  /** The span L loops: the draft's, the selected annotation's, else the selected segment's. */
+  loopSpan() {
+    const s = this.state;
+    const a = s.draft ?? selectedAnnotation(s);
+    if (a) return { start: a.start_frame, end: a.end_frame };
+    const seg = s.segments.find((x) => x.id === s.selectedSegment);
+    return seg ? { start: seg.start_frame, end: seg.end_frame } : null;
+  }
+
+  toggleLoop() {
+    const s = this.state;
+    if (s.loop) {
+      s.loop = null;
+      this.viewer.setLoop(false);
+      this.status.flash('Loop off');
+    } else {
+      const span = this.loopSpan();
+      if (!span) {
+        this.status.flash('Select an annotation or a segment (or mark a span) to loop over it.');
+        return null;
+      }
+      s.loop = span;
+      // The viewer's own loop too, so a loop that ends with the take wraps instead of stopping.
+      this.viewer.setLoop(true);
+      this.viewer.setFrame(span.start);
+      this.viewer.play();
+    }
+    this.renderTimeline();
+    return s.loop;
+  }
+
+  /** , and . : the previous / next annotation's start, selected and brought into view. */
+  goToNeighbour(dir) {
+    const s = this.state;
+    const a = neighbourAnnotation(s.annotations, this.viewer.frame, dir);
+    if (!a) {
+      this.status.flash(dir > 0 ? 'No annotation after this frame' : 'No annotation before this frame');
+      return null;
+    }
+    this.viewer.pause();
+    this.viewer.setFrame(a.start_frame);
+    const view = s.view ?? fullView(s.frameCount);
+    const span = view.end - view.start;
+    if (a.start_frame < view.start || a.start_frame >= view.end) this.setView({ start: a.start_frame - 0.1 * span, end: a.start_frame + 0.9 * span });
+    this.select(a.id);
+    return a;
+  }
+
+  /** The curves lane's region or joint: its speed and acceleration, computed once a choice. */
+  chooseCurves(choice, { render = true } = {}) {
+    const s = this.state;
+    if (!s.frames) return null;
+    s.curveChoice = choice;
+    s.curveData = curveData(s.frames, choice, regionLabel);
+    if (render) this.renderTimeline();
+    return s.curveData;
+  }
+
+  // ---- reference video ---------------------------------------------------------------------------
+
+  /** The take's video metadata; a failure is said in the panel, the page works without it. */
+  async loadVideo() {
+    const s = this.state;
+    try {
+      s.video = await getTakeVideo(s.takeId);
+    } catch (err) {
+      s.video = null;
+      s.videoStatus = `The video could not be loaded: ${describeError(err)}`;
+    }
+  }
+
+  renderVideo() {
+    const s = this.state;
+    const root = this.$('video-panel');
+    if (!root) return;
+    const player = renderVideoPanel(root, { video: s.video, canUpload: s.canAnnotate || s.canSegment, status: s.videoStatus }, s.fps, {
+      upload: (file) => this.uploadVideo(file),
+      nudge: (step) => this.changeSync(nudgeSync(s.video, step, s.fps)),
+      setRate: (rate) => this.changeSync(nudgeSync({ ...s.video, rate }, {}, s.fps)),
+    });
+    if (this.videoLink && this.videoLink.video !== player) {
+      this.videoLink.dispose();
+      this.videoLink = null;
+    }
+    if (player && !this.videoLink) {
+      this.videoLink = new VideoLink(player, {
+        fps: s.fps,
+        frameCount: s.frameCount,
+        sync: s.video,
+        onScrub: (frame) => {
+          this.viewer.pause();
+          this.viewer.setFrame(frame);
+        },
+        onPlay: () => this.viewer.play(),
+        onPause: () => this.viewer.pause(),
+      });
+      player.addEventListener('loadedmetadata', () => this.syncVideo());
+    }
+    this.videoLink?.setSync(s.video);
+    this.syncVideo();
+  }
+
+  /** The video follows the 3D view's frame (the other way round is the link's onScrub). */
+  syncVideo() {
+    const link = this.videoLink;
+    if (!link || !this.viewer) return;
+    const inside = link.followViewer(this.viewer.frame, this.viewer.playing, this.viewer.speed ?? 1);
+    const none = this.$('video-nofootage');
+    if (none) none.hidden = inside && hasFootage(this.viewer.frame, this.state.fps, this.state.video, link.video.duration);
+  }
+
+  async uploadVideo(file) {
+    const s = this.state;
+    s.videoStatus = `Uploading ${file.name} (${(file.size / 1e6).toFixed(1)} MB)…`;
+    this.renderVideo();
+    try {
+      s.video = await uploadTakeVideo(s.takeId, file);
+      s.videoStatus = `Attached ${file.name}: ${CODEC_NAMES[s.video.codec] ?? s.video.codec}; offset ${s.video.offset_s} s, rate ${s.video.rate}.`;
+    } catch (err) {
+      s.videoStatus = `Upload refused: ${describeError(err)}`;
+    }
+    this.renderVideo();
+  }
+
+  /** A nudge shows at once and is saved shortly after (one PATCH for a run of clicks). */
+  changeSync(sync) {
+    const s = this.state;
+    if (!s.video) return;
+    s.video = { ...s.video, ...sync };
+    s.videoStatus = 'Saving the sync…';
+    this.renderVideo();
+    clearTimeout(this.videoSave);
+    this.videoSave = setTimeout(async () => {
+      try {
+        const saved = await updateTakeVideo(s.takeId, { offset_s: s.video.offset_s, rate: s.video.rate });
+        s.video = { ...s.video, offset_s: saved.offset_s, rate: saved.rate };
+        s.videoStatus = 'Sync saved.';
+      } catch (err) {
+        s.videoStatus = `The sync was not saved: ${describeError(err)}`;
+      }
+      const status = this.$('video-status');
+      if (status) status.textContent = s.videoStatus;
+    }, 350);
   }
 
   // ---- segments ----------------------------------------------------------------------------------
@@ -523,19 +868,28 @@ class AnnotatePage {
       return;
     }
     const nameInput = this.$('seg-name');
+    const steps = [];
     try {
-      for (const p of plan.patch) s.segments = replaceById(s.segments, await updateSegment(p.id, { end_frame: p.end_frame }));
+      for (const p of plan.patch) {
+        const before = s.segments.find((x) => x.id === p.id);
+        const after = await updateSegment(p.id, { end_frame: p.end_frame });
+        s.segments = replaceById(s.segments, after);
+        steps.push({ kind: 'segment', before, after });
+      }
       const names = splitNames(plan, s.segments, nameInput.value.trim());
       for (const [i, c] of plan.create.entries()) {
         const created = await createSegment({ take: Number(s.takeId), name: names[i], ...c });
         s.segments.push(created);
         s.selectedSegment = created.id;
+        steps.push({ kind: 'segment', before: null, after: created });
       }
       nameInput.value = '';
       this.segStatus(`Split at frame ${frame}.`);
     } catch (err) {
       this.segStatus(describeError(err));
     }
+    // What went through is one edit: Ctrl+Z undoes the whole split.
+    this.history.push({ label: `split at frame ${frame}`, steps });
     this.segmentsChanged();
   }
 
@@ -543,7 +897,9 @@ class AnnotatePage {
     const clean = name.trim();
     if (!clean || clean === seg.name) return;
     try {
-      this.state.segments = replaceById(this.state.segments, await updateSegment(seg.id, { name: clean }));
+      const after = await updateSegment(seg.id, { name: clean });
+      this.state.segments = replaceById(this.state.segments, after);
+      this.history.push({ label: `rename segment to “${clean}”`, steps: [{ kind: 'segment', before: seg, after }] });
       this.segStatus(`Renamed to “${clean}”.`);
     } catch (err) {
       this.segStatus(describeError(err));
@@ -556,6 +912,12 @@ class AnnotatePage {
     try {
       await deleteSegment(seg.id);
       s.segments = s.segments.filter((x) => x.id !== seg.id);
+      // The server unlinks the segment's annotations; the user's own are relinked by an undo
+      // (after the segment is re-created: undo runs the steps newest first).
+      const unlinked = s.annotations.filter((a) => a.segment === seg.id && isOwn(s, a));
+      s.annotations = s.annotations.map((a) => (a.segment === seg.id ? { ...a, segment: null } : a));
+      const relinks = unlinked.map((a) => ({ kind: 'annotation', before: a, after: { ...a, segment: null } }));
+      this.history.push({ label: `delete segment “${seg.name}”`, steps: [...relinks, { kind: 'segment', before: seg, after: null }] });
       if (s.selectedSegment === seg.id) s.selectedSegment = null;
       this.segStatus(`Deleted “${seg.name}”.`);
     } catch (err) {
@@ -592,9 +954,9 @@ class AnnotatePage {
   bindIo() {
     const s = this.state;
     const status = this.$('io-status');
-    for (const format of ['csv', 'json']) {
+    for (const format of ['csv', 'json', 'eaf']) {
       const link = this.$(`export-${format}`);
-      link.href = annotationExportUrl(s.takeId, format);
+      link.href = exportUrl(s.takeId, format);
       link.download = exportFileName(s.takeId, format);
       link.addEventListener('click', async (e) => {
         if (!isPlainClick(e)) return;
@@ -612,7 +974,7 @@ class AnnotatePage {
       if (!file) return;
       status.textContent = `Importing ${file.name}…`;
       try {
-        const res = await importAnnotations(file);
+        const res = await importFile(s.takeId, file);
         status.textContent = importSummary(res, file.name);
         s.annotations = await listAnnotations(s.takeId);
         refreshLock(s);
@@ -682,6 +1044,24 @@ class AnnotatePage {
         case 'delete':
           this.removeSelected();
           break;
+        case 'undo':
+          this.undoLast();
+          break;
+        case 'redo':
+          this.redoLast();
+          break;
+        case 'zoom':
+          this.zoomStep(cmd.dir);
+          break;
+        case 'neighbour':
+          this.goToNeighbour(cmd.dir);
+          break;
+        case 'loop':
+          this.toggleLoop();
+          break;
+        case 'help':
+          this.showKeys();
+          break;
         case 'factor':
           s.activeFactor = cmd.factor;
           if (cmd.focus) this.editor[cmd.factor].input.focus();
@@ -726,6 +1106,9 @@ class AnnotatePage {
     renderTimeline(this.$('timeline'), timelineModel(s, this.viewer?.frame ?? 0), {
       canAnnotate: s.canAnnotate,
       note: lockNotice(s),
+      onZoom: (dir) => this.zoomStep(dir),
+      onCurveChoice: (choice) => this.chooseCurves(choice),
+      onLoop: () => this.toggleLoop(),
       onCopySuggestion: () => this.copySuggestion(),
       onMarkRegion: (region) => {
         s.region = region;
@@ -741,8 +1124,33 @@ class AnnotatePage {
     const s = this.state;
     if (!this.viewer) return;
     const frame = this.viewer.frame;
+    // While it plays, the zoomed view pages along so the playhead never leaves the screen.
+    if (s.view && this.viewer.playing && !s.edgeDrag) {
+      const next = followFrame(s.view, s.frameCount, frame);
+      if (next !== s.view) {
+        s.view = next;
+        this.renderTimeline();
+        return;
+      }
+    }
+    const now = this.$('tl-curves-now');
+    if (now && s.curveData) {
+      const c = curvesLane(s.curveData, s.view ?? fullView(s.frameCount), frame);
+      now.textContent = `at the playhead: ${c.speed.now} · ${c.accel.now}`;
+    }
     const live = s.mark.phase === 'started' ? liveModel(s, frame) : undefined;
-    if (!movePlayhead(this.$('timeline'), frame, s.frameCount, live)) this.renderTimeline();
+    if (!movePlayhead(this.$('timeline'), frame, s.view ?? fullView(s.frameCount), live)) this.renderTimeline();
+  }
+
+  /** ? : the keyboard map, opened and brought into view. */
+  showKeys() {
+    const panel = this.$('keys-panel');
+    if (!panel) return;
+    panel.open = !panel.open || this.doc.activeElement !== panel.querySelector('summary');
+    if (panel.open) {
+      panel.scrollIntoView({ block: 'nearest' });
+      panel.querySelector('summary')?.focus();
+    }
   }
 
   renderEditor() {

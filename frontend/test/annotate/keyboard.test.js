@@ -62,3 +62,25 @@ describe('annotate keys', () => {
     expect(del('Delete', { tagName: 'BUTTON' })).toBe(true); // a selected timeline block
   });
 });
+
+describe('studio keys (issue 21)', () => {
+  it('undoes with Ctrl+Z and redoes with Ctrl+Shift+Z or Ctrl+Y, but not while typing', () => {
+    expect(keyCommand(key('z', { ctrlKey: true }), ctx())).toEqual({ type: 'undo', prevent: true });
+    expect(keyCommand(key('Z', { ctrlKey: true, shiftKey: true }), ctx())).toEqual({ type: 'redo', prevent: true });
+    expect(keyCommand(key('z', { metaKey: true, shiftKey: true }), ctx())).toEqual({ type: 'redo', prevent: true });
+    expect(keyCommand(key('y', { ctrlKey: true }), ctx())).toEqual({ type: 'redo', prevent: true });
+    expect(keyCommand(key('z', { ctrlKey: true }), ctx({ typing: true, inEditor: true }))).toBeNull();
+    expect(keyCommand(key('c', { ctrlKey: true }), ctx())).toBeNull();
+  });
+  it('zooms with + - and \\, steps between annotations with , and ., loops with L, maps keys on ?', () => {
+    expect(keyCommand(key('+'), ctx())).toMatchObject({ type: 'zoom', dir: 1 });
+    expect(keyCommand(key('='), ctx())).toMatchObject({ type: 'zoom', dir: 1 });
+    expect(keyCommand(key('-'), ctx())).toMatchObject({ type: 'zoom', dir: -1 });
+    expect(keyCommand(key('\\'), ctx())).toMatchObject({ type: 'zoom', dir: 0 });
+    expect(keyCommand(key('.'), ctx())).toMatchObject({ type: 'neighbour', dir: 1 });
+    expect(keyCommand(key(','), ctx())).toMatchObject({ type: 'neighbour', dir: -1 });
+    expect(keyCommand(key('l'), ctx())).toMatchObject({ type: 'loop' });
+    expect(keyCommand(key('?', { shiftKey: true }), ctx())).toMatchObject({ type: 'help' });
+    for (const k of ['+', '-', '.', ',', 'l', '?']) expect(keyCommand(key(k), ctx({ typing: true }))).toBeNull();
+  });
+});

@@ -35,8 +35,32 @@ export function keyCommand(e, ctx) {
   if (ctx.typing) {
     return key === 'Enter' && (e.ctrlKey || e.metaKey) && ctx.inEditor ? { type: 'save', prevent: true } : null;
   }
-  if (e.ctrlKey || e.metaKey) return null;
+  if (e.ctrlKey || e.metaKey) {
+    // Ctrl+Z / Ctrl+Shift+Z (and Ctrl+Y) undo and redo the session's edits; in a text field
+    // (handled above) they stay the field's own.
+    const k = key.toLowerCase();
+    if (k === 'z') return { type: e.shiftKey ? 'redo' : 'undo', prevent: true };
+    if (k === 'y' && !e.shiftKey) return { type: 'redo', prevent: true };
+    return null;
+  }
   switch (key) {
+    case '+':
+    case '=':
+      return { type: 'zoom', dir: 1, prevent: true };
+    case '-':
+    case '_':
+      return { type: 'zoom', dir: -1, prevent: true };
+    case '\\':
+      return { type: 'zoom', dir: 0, prevent: true };
+    case '.':
+      return { type: 'neighbour', dir: 1, prevent: true };
+    case ',':
+      return { type: 'neighbour', dir: -1, prevent: true };
+    case 'l':
+    case 'L':
+      return { type: 'loop', prevent: true };
+    case '?':
+      return { type: 'help', prevent: true };
     case ' ':
       return { type: 'transport', prevent: true };
     case '[':

@@ -42,6 +42,18 @@ export function initialState() {
     error: null,
     ready: false,
     loadError: null,
+    // The timeline's window {start, end} of frames (null: the whole take), a loop over
+    // {start, end} while it plays, and an edge being dragged {kind, id, edge, span}.
+    view: null,
+    loop: null,
+    edgeDrag: null,
+    // The motion curves lane: which region ('region:<key>') or joint ('joint:<index>') it
+    // draws, and its computed curves (ui/annotate/curves.js curveData).
+    curveChoice: 'region:whole_body',
+    curveData: null,
+    // The take's reference video (GET /api/takes/{id}/video/; null: none) and the panel's line.
+    video: null,
+    videoStatus: '',
   };
 }
 

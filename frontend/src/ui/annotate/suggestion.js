@@ -153,8 +153,12 @@ export function curvePath(curve, step, frameCount) {
  * @returns {{id, label, model, summary, viewBox, zeroY, curves: [{key, label, color, d}],
  *   legend: [{key, label, color}], title}|null}
  */
-export function suggestionLane(s, frameCount, colors = {}) {
+export function suggestionLane(s, frameCount, colors = {}, view = null) {
   if (!s) return null;
+  // The curves are drawn over the whole take; a zoomed timeline shows the view's part of them.
+  const n = frameCount > 0 ? frameCount : 1;
+  const x0 = view ? (Math.max(view.start, 0) / n) * VIEW_W : 0;
+  const x1 = view ? (Math.min(view.end, n) / n) * VIEW_W : VIEW_W;
   const k = stepOf(s);
   const curves = FACTORS.map((f) => ({ key: f.key, label: f.label, color: colors[f.key] ?? '#667085', d: curvePath(s.curves?.[f.key], k, frameCount) }));
   const values = s.values ?? {};
@@ -164,7 +168,7 @@ export function suggestionLane(s, frameCount, colors = {}) {
     label: suggestionLabel(s),
     model: modelName(s),
     summary: whole ? `whole take: ${whole}` : '',
-    viewBox: `0 0 ${VIEW_W} ${VIEW_H}`,
+    viewBox: `${x0.toFixed(3)} 0 ${Math.max(x1 - x0, 1e-3).toFixed(3)} ${VIEW_H}`,
     zeroY: valueToY(0),
     curves: curves.filter((c) => c.d),
     legend: FACTORS.map((f) => ({ key: f.key, label: f.label, color: colors[f.key] ?? '#667085' })),
