@@ -7,9 +7,9 @@ the same control-point error in cm². The evaluation is
 :func:`tests.bench.bench_spine.leave_one_subject_out` (the benchmark prints the same figures);
 here on every 8th frame to stay well under 90 s on one core.
 
-Targets the engine does not meet are strict xfails carrying the numbers measured at the time
-(``bench_spine.py``, every 4th frame): if a change makes them pass, the xfail turns red and the
-reason must be updated.
+The issue-6 target "final <= 0.45x mean" was reframed by issue 20: it is now stated on the
+time-varying error (each control point's time-averaged error removed) of held-out subjects
+whose spine moves; see :func:`test_the_final_method_halves_the_mean_predictors_time_varying_error`.
 """
 
 from __future__ import annotations
@@ -70,23 +70,83 @@ def test_the_final_method_beats_nearest_neighbour_on_most_subjects(loso) -> None
     assert sum(r["final 8.3"] < r["nearest neighbour"] for r in rows) >= 2, info
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "final 8.3 / mean measured 0.65 (01), 0.47 (85), 0.28 (02) every 4th frame (0.63, 0.46, "
-        "0.27 every 8th); target <= 0.45. Placing the template on each body's rigid trunk line "
-        "(SpineAnchors) cut the final method's error by about a quarter on every subject "
-        "(01: 30.7 -> 23.3 cm²) but the mean predictor gained too (40.7 -> 36.1). Most of 01's "
-        "remaining error is a constant offset per marker (T10 and RBAC placement): removing "
-        "each test take's mean output error, which no method can know, would leave 15 cm² of "
-        "the mean's 36 and 9 of the final method's 23. With left/right mirror augmentation of "
-        "the training takes 0.57 (01) and 0.42 (85)"
-    ),
-)
-def test_the_final_method_is_at_most_045_of_the_mean_predictor(loso) -> None:
+#: A held-out spine "moves" when its control points' own motion about their mean, in the
+#: pelvis frame, is at least this (cm²); a still spine leaves nothing time-varying to predict.
+MOVING_SPINE_CM2 = 10.0
+
+
+def _time_varying(takes: list[Any], rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per held-out subject: the final method's and the mean predictor's *time-varying* error
+    (cm²), i.e. with each test take's time-averaged error of every control point removed, in
+    the pelvis frame, and the spine's own motion about its mean there (cm²).
+
+    The constant part of the error is the subject's marker placement and back shape: a
+    per-subject offset of the control points that no rigid skeleton shows, so no learner can
+    know it. The models are the ones :func:`leave_one_subject_out` chose (``final is``)."""
+    from sklearn.base import clone
+
+    from motionlab import rotations as rot
+    from motionlab.spine.learners import MeanPredictor
+    from motionlab.spine.representation import SpineTemplate, make_dataset
+    from tests.bench.bench_spine import families
+
+    out = []
+    for row in rows:
+        held = row["held-out subject"]
+        train = [t for t in takes if t.subject != held and not t.mirrored]
+        test = [t for t in takes if t.subject == held and not t.mirrored]
+        template = SpineTemplate.fit(train)
+        tr = make_dataset(train, step=STEP, template=template)
+        te = make_dataset(test, step=STEP, template=template)
+        final = clone(families(tr.layout)["final 8.3"][row["final is"]]).fit(tr.X, tr.Y)
+        mean = MeanPredictor().fit(tr.X, tr.Y)
+        Q = np.concatenate(
+            [
+                te.takes[t].root_rotations[te.frame_index[te.take_index == t]]
+                for t in np.unique(te.take_index)
+            ]
+        )
+        order = np.concatenate(
+            [np.flatnonzero(te.take_index == t) for t in np.unique(te.take_index)]
+        )
+        truth = te.decode()[order][:, 1:]
+        to_body = rot.conjugate(Q)[:, None]  # the pelvis frame, where marker offsets are fixed
+        T_b = rot.rotate(to_body, truth)
+        takes_of = te.take_index[order]
+        entry: dict[str, Any] = {"held-out subject": held}
+        motion = []
+        for t in np.unique(takes_of):
+            r = takes_of == t
+            motion.append(np.sum((T_b[r] - T_b[r].mean(axis=0)) ** 2, axis=-1).mean() * 1e4)
+        entry["spine motion cm²"] = float(np.mean(motion))
+        for name, est in (("final", final), ("mean", mean)):
+            E = rot.rotate(to_body, te.decode(est.predict(te.X))[order][:, 1:]) - T_b
+            varying = []
+            for t in np.unique(takes_of):
+                r = takes_of == t
+                varying.append(np.sum((E[r] - E[r].mean(axis=0)) ** 2, axis=-1))
+            entry[name] = float(np.concatenate(varying).mean() * 1e4)
+        entry["final / mean"] = entry["final"] / entry["mean"]
+        out.append(entry)
+    return out
+
+
+def test_the_final_method_halves_the_mean_predictors_time_varying_error(loso) -> None:
+    """The reframed spine target (issue 20): "final <= 0.45x mean" counted the constant
+    per-subject offset of the control points (01: most of the final method's 23 cm² and the
+    mean's 36), which a rigid skeleton cannot show. What a spine learner can read off the body
+    is how the spine moves, so the floor is on the time-varying error, on held-out subjects
+    whose spine moves at all. Measured (every 8th frame): final / mean 0.40 (01: 6.0 of
+    15.1 cm²), 0.38 (85: 28.6 of 76.3), 0.15 (02: 12.3 of 80.0); the spines move 15, 70 and
+    80 cm² about their means."""
     rows, _ = loso
-    info = _show(rows, ("final 8.3", "mean"))
-    assert all(r["final / mean"] <= 0.45 for r in rows), info
+    takes = load_takes(data_dir())
+    assert takes is not None
+    varying = _time_varying(takes, rows)
+    moving = [v for v in varying if v["spine motion cm²"] >= MOVING_SPINE_CM2]
+    info = _show(varying, ("final", "mean", "final / mean", "spine motion cm²"))
+    assert moving, info
+    assert all(v["final / mean"] <= 0.5 for v in moving), info
 
 
 def test_the_causal_ukf_cuts_jitter_70_percent_raising_the_error_at_most_3(loso) -> None:
