@@ -14,6 +14,7 @@ from laban.api import (
     ExpertsView,
     PanelViewSet,
     TakeAgreementView,
+    TakeAnnotationsEafView,
     TakeEffortView,
 )
 from learning.api import JobTypesView, JobViewSet, TakeEffortPreviewView, TrainedModelViewSet
@@ -24,7 +25,9 @@ from motions.api import (
     SkeletonViewSet,
     TakeViewSet,
 )
+from motions.views_gaps import TakeGapsView
 from motions.views_spine import TakeSpineView
+from motions.views_video import TakeVideoFileView, TakeVideoView
 from pages import views as pages
 from surveys.api import CampaignViewSet
 
@@ -65,8 +68,12 @@ api: list = [
     api_path("dashboard", DashboardView.as_view(), name="api-dashboard"),
     api_path(f"{TAKE}/agreement", TakeAgreementView.as_view(), name="take-agreement"),
     api_path(f"{TAKE}/effort", TakeEffortView.as_view(), name="take-effort"),
+    api_path(f"{TAKE}/annotations/eaf", TakeAnnotationsEafView.as_view(), name="take-eaf"),
     api_path(f"{TAKE}/effort/preview", TakeEffortPreviewView.as_view(), name="take-effort-preview"),
     api_path(f"{TAKE}/spine", TakeSpineView.as_view(), name="take-spine"),
+    api_path(f"{TAKE}/gaps", TakeGapsView.as_view(), name="take-gaps"),
+    api_path(f"{TAKE}/video", TakeVideoView.as_view(), name="take-video"),
+    api_path(f"{TAKE}/video/file", TakeVideoFileView.as_view(), name="take-video-file"),
     api_path("schema", SpectacularAPIView.as_view(), name="api-schema"),
     # The split view's initialiser is a script file of its own, not an inline script.
     api_path("docs", SpectacularSwaggerSplitView.as_view(url_name="api-schema"), name="api-docs"),

@@ -21,11 +21,13 @@ from rest_framework.request import Request
 from rest_framework.response import Response
 
 from common.errors import PayloadTooLarge, ServiceError
-from common.params import int_param
+from common.params import int_param, parse_int
 from common.parsers import BoundedJSONParser
 from common.roles import ADMIN, LABAN_EXPERT, RESEARCHER, has_role
+from common.uploads import SizeCheckedUploads
 from learning import services as job_services
 from learning.serializers import JobSerializer
+from motionlab.io.gltf import GLB_CONTENT_TYPE
 
 from . import selectors, services, storage
 from .models import CaptureSession, Performer, Segment, Skeleton, Take
@@ -79,26 +81,40 @@ def attachment(filename: str) -> str:
     return header
 
 
-def check_upload_size(request: Request) -> None:
-    """Refuse an oversized body from its Content-Length, before Django reads it."""
-    try:
-        length = int(request.META.get("CONTENT_LENGTH") or 0)
-    except ValueError:
-        length = 0
-    if length > settings.MAX_UPLOAD_BYTES:
-        raise PayloadTooLarge(
-            f"the upload is {length} bytes; the limit is {settings.MAX_UPLOAD_BYTES} bytes"
-        )
-
-
 #: The takes list's filters by value (``derived_from`` and ``search`` are documented apart).
 TAKE_FILTER_PARAMS = (
     "content", "style", "intensity", "performer", "session", "source", "skeleton", "kind",
 )  # fmt: skip
 
 
-class TakeViewSet(viewsets.ModelViewSet):
+#: Takes one multi-take glTF export may hold (each is read whole into memory).
+EXPORT_MANY_MAX = 20
+
+
+def parse_ids(raw: str | None) -> list[int]:
+    """``"1,2,3"`` as distinct ids in their order; a 400 naming ``ids`` otherwise."""
+    parts = [p.strip() for p in (raw or "").split(",") if p.strip()]
+    if not parts:
+        message = "ids is required: take ids separated by commas, e.g. ids=1,2"
+        raise ServiceError(message, fields={"ids": [message]})
+    ids = list(dict.fromkeys(parse_int("ids", p, minimum=1) for p in parts))
+    if len(ids) > EXPORT_MANY_MAX:
+        message = f"at most {EXPORT_MANY_MAX} takes go into one file; got {len(ids)}"
+        raise ServiceError(message, fields={"ids": [message]})
+    return ids
+
+
+def glb_response(data: bytes, filename: str) -> HttpResponse:
+    response = HttpResponse(data, content_type=GLB_CONTENT_TYPE)
+    response["Content-Disposition"] = attachment(filename)
+    return response
+
+
+class TakeViewSet(SizeCheckedUploads, viewsets.ModelViewSet):
     """Takes: captured, generated or synthetic motion clips."""
+
+    def upload_limit(self, request: Any) -> int | None:
+        return int(settings.MAX_UPLOAD_BYTES) if self.action == "create" else None
 
     serializer_class = TakeSerializer
     parser_classes = [MultiPartParser, FormParser, BoundedJSONParser]
@@ -151,11 +167,11 @@ class TakeViewSet(viewsets.ModelViewSet):
         responses={201: TakeSerializer, 202: OpenApiResponse(description='{"job": id}')},
     )
     def create(self, request: Request, *args: Any, **kwargs: Any) -> Response:
-        check_upload_size(request)
         form = TakeUploadSerializer(data=request.data)
         form.is_valid(raise_exception=True)
         data = dict(form.validated_data)
         upload = data.pop("file")
+        asf_upload = data.pop("asf", None)
         allow_duplicate = bool(data.pop("allow_duplicate", False))
         if upload.size > settings.MAX_UPLOAD_BYTES:
             raise PayloadTooLarge(
@@ -164,14 +180,24 @@ class TakeViewSet(viewsets.ModelViewSet):
         ext = "." + upload.name.rsplit(".", 1)[-1].lower() if "." in upload.name else ""
         if ext not in settings.ALLOWED_UPLOAD_EXTENSIONS:
             raise ServiceError(
-                f"unsupported file type {ext or '(none)'}; upload .bvh or .c3d",
+                f"unsupported file type {ext or '(none)'}; upload .bvh, .c3d, .trc, or .amc "
+                "with its .asf in the asf field",
                 code="unsupported_file_type",
-                fields={"file": ["must be a .bvh or .c3d file"]},
+                fields={"file": ["must be a .bvh, .c3d, .trc or .amc file"]},
                 status_code=415,
             )
         meta = services.TakeMeta(**{k: v for k, v in data.items() if v not in (None, "")})
         meta.validate()
-        if upload.size > settings.SYNC_IMPORT_MAX_BYTES:
+        asf = self._asf(asf_upload)
+        if upload.size > settings.SYNC_IMPORT_MAX_BYTES and ext == ".amc":
+            # An AMC is parsed with its ASF in the request; a large one would hold a web
+            # worker for a minute, and the import job takes one staged file.
+            raise PayloadTooLarge(
+                f"the AMC is {upload.size} bytes; AMC uploads are imported in the request, up "
+                f"to {settings.SYNC_IMPORT_MAX_BYTES} bytes: import larger ones with "
+                "`manage.py import_motions`, which pairs each .amc with its .asf"
+            )
+        if upload.size > settings.SYNC_IMPORT_MAX_BYTES and asf is None:
             if not allow_duplicate:  # say so now, not in a job that fails later
                 digest = hashlib.sha256()
                 for chunk in upload.chunks():
@@ -184,8 +210,29 @@ class TakeViewSet(viewsets.ModelViewSet):
             meta=meta,
             created_by=request.user,
             allow_duplicate=allow_duplicate,
+            asf=asf,
         )
         return Response(TakeSerializer(take).data, status=status.HTTP_201_CREATED)
+
+    @staticmethod
+    def _asf(asf_upload: Any) -> tuple[bytes, str] | None:
+        """The ASF skeleton beside an AMC upload, checked before it is read (the service says
+        when it comes with a file that is not an AMC)."""
+        if asf_upload is None:
+            return None
+        name = str(asf_upload.name)
+        if not name.lower().endswith(".asf"):
+            raise ServiceError(
+                f"{name} is not an .asf file; the asf field takes the AMC's skeleton (.asf)",
+                code="invalid",
+                fields={"asf": ["must be an .asf file"]},
+            )
+        if asf_upload.size > settings.MAX_ASF_BYTES:
+            raise PayloadTooLarge(
+                f"the ASF is {asf_upload.size} bytes; the limit is {settings.MAX_ASF_BYTES} "
+                "bytes (a skeleton file is a few kilobytes)"
+            )
+        return asf_upload.read(), name
 
     def _import_later(
         self, request: Request, upload: Any, meta: services.TakeMeta, allow_duplicate: bool
@@ -287,8 +334,15 @@ class TakeViewSet(viewsets.ModelViewSet):
         return response
 
     @extend_schema(
-        parameters=[OpenApiParameter("format", str, enum=["bvh", "csv"])],
-        responses={(200, "text/plain"): OpenApiTypes.STR},
+        parameters=[OpenApiParameter("format", str, enum=["bvh", "csv", "glb", "c3d"])],
+        responses={
+            (200, "text/plain"): OpenApiTypes.STR,
+            (200, "text/csv"): OpenApiTypes.STR,
+            (200, GLB_CONTENT_TYPE): OpenApiTypes.BINARY,
+        },
+        description="The take as BVH, as CSV world positions, or as binary glTF 2.0 (glb: the "
+        "rig as a skin, a procedural body mesh and the motion as an animation, in metres, Y "
+        "up, at the take's rate). A marker-only take has csv only: bvh and glb are a 400.",
     )
     @action(detail=True, methods=["get"])
     def export(self, request: Request, pk: str | None = None) -> Any:
@@ -301,7 +355,9 @@ class TakeViewSet(viewsets.ModelViewSet):
     def _export(self, take: Take, fmt: str) -> Any:
         stem = take.name.translate(BIDI_CONTROLS).replace('"', "").replace("/", "_")
         # A take named after its file ("walk.bvh") downloads as walk.bvh, not walk.bvh.bvh.
-        stem = re.sub(r"\.(bvh|c3d|csv)$", "", stem, flags=re.IGNORECASE) or f"take-{take.pk}"
+        stem = (
+            re.sub(r"\.(bvh|c3d|csv|trc|amc)$", "", stem, flags=re.IGNORECASE) or f"take-{take.pk}"
+        )
         if fmt == "bvh":
             if take.kind != Take.Kind.SKELETON:
                 raise ServiceError("this take holds markers only; export it as csv", code="invalid")
@@ -316,9 +372,55 @@ class TakeViewSet(viewsets.ModelViewSet):
             )
             streaming["Content-Disposition"] = attachment(f"{stem}.csv")
             return streaming
+        if fmt == "glb":
+            return glb_response(services.export_glb(takes=[take]), f"{stem}.glb")
+        if fmt == "c3d":
+            c3d = HttpResponse(
+                services.export_c3d(take=take), content_type="application/octet-stream"
+            )
+            c3d["Content-Disposition"] = attachment(f"{stem}.c3d")
+            return c3d
         raise ServiceError(
-            "format must be bvh or csv", code="invalid", fields={"format": ["bvh or csv"]}
+            "format must be bvh, csv, glb or c3d",
+            code="invalid",
+            fields={"format": ["bvh, csv, glb or c3d"]},
         )
+
+    @extend_schema(
+        operation_id="api_takes_export_many",
+        parameters=[
+            OpenApiParameter("ids", str, required=True, description="take ids, e.g. 1,2,3"),
+            OpenApiParameter("format", str, enum=["glb"]),
+        ],
+        responses={(200, GLB_CONTENT_TYPE): OpenApiTypes.BINARY},
+        description="Several takes on one rig in one binary glTF 2.0 file, each take a "
+        f"separate animation (at most {EXPORT_MANY_MAX} takes). Takes on different rigs or "
+        "in different length units, or a marker-only take, are a 400; an id you may not see "
+        "is a 404.",
+    )
+    @action(detail=False, methods=["get"], url_path="export", url_name="export-many")
+    def export_many(self, request: Request) -> Any:
+        fmt = request.query_params.get("format", "glb")
+        if fmt != "glb":
+            raise ServiceError(
+                "several takes export as glb only", fields={"format": ["glb for several takes"]}
+            )
+        ids = parse_ids(request.query_params.get("ids"))
+        found = {t.pk: t for t in self._visible(selectors.takes({})).filter(pk__in=ids)}
+        missing = [pk for pk in ids if pk not in found]
+        if missing:
+            raise ServiceError(
+                f"no take you may see has id {', '.join(map(str, missing))}",
+                code="not_found",
+                fields={"ids": missing},
+                status_code=404,
+            )
+        shown = "-".join(map(str, ids[:5])) + (f"-and-{len(ids) - 5}-more" if len(ids) > 5 else "")
+        try:
+            data = services.export_glb(takes=[found[pk] for pk in ids])
+        except storage.StorageError as exc:
+            raise services.StorageUnavailable.for_read(exc) from exc
+        return glb_response(data, f"takes-{shown}.glb")
 
 
 class PerformerViewSet(viewsets.ModelViewSet):

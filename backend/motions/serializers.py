@@ -193,6 +193,10 @@ class TakeBulkUpdateSerializer(serializers.Serializer):
 
 class TakeUploadSerializer(serializers.Serializer):
     file = serializers.FileField()
+    asf = serializers.FileField(
+        required=False,
+        help_text="the skeleton (.asf) of an .amc motion file sent as file (CMU ASF/AMC)",
+    )
     name = serializers.CharField(required=False, allow_blank=True, max_length=255)
     performer = serializers.CharField(
         required=False, allow_blank=True, max_length=200, help_text=PERFORMER_HELP

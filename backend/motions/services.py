@@ -15,7 +15,7 @@ import io
 import json
 import logging
 import re
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,6 +30,8 @@ from common.errors import ServiceError
 from common.roles import ADMIN, RESEARCHER, has_role, role_names
 from motionlab import io as mio
 from motionlab import kinematics
+from motionlab.io import asfamc as asfamc_io
+from motionlab.io import trc as trc_io
 from motionlab.spine.markersets import vertical_axis
 
 from . import frames, storage
@@ -40,6 +42,10 @@ log = logging.getLogger(__name__)
 
 BVH_EXTENSIONS = (".bvh",)
 C3D_EXTENSIONS = (".c3d",)
+TRC_EXTENSIONS = (".trc",)
+#: An AMC (motion) is read with its ASF (skeleton): two files, one take.
+AMC_EXTENSIONS = (".amc",)
+ASF_EXTENSIONS = (".asf",)
 
 
 class StorageUnavailable(ServiceError):
@@ -273,16 +279,36 @@ def _label_from_cfg(path: Path, key: str, index: int) -> str | None:
 MAX_BVH_JOINTS = 1000
 
 
+#: Said on every ASF/AMC take: the format stores no frame rate.
+AMC_RATE_WARNING = "the AMC has no frame rate; read at 120 Hz (the CMU database's rate)"
+
+
 def parse_motion_bytes(
-    data: bytes, filename: str, *, warnings: list[str] | None = None
+    data: bytes,
+    filename: str,
+    *,
+    warnings: list[str] | None = None,
+    asf: tuple[bytes, str] | None = None,
 ) -> tuple[str, Any]:
     """Parse an uploaded file by its extension; a ServiceError says why one cannot be read.
 
+    An ``.amc`` needs its skeleton: ``asf`` is the ``.asf`` file's bytes and name.
     What the reader accepted leniently (a vendor quirk) is appended to ``warnings``, one
     sentence each, when a list is passed."""
     ext = Path(filename).suffix.lower()
     if not data:
         raise ServiceError.invalid_file("the file is empty")
+    if ext in ASF_EXTENSIONS:
+        raise ServiceError.invalid_file(
+            f"{filename}: an .asf holds a skeleton without motion; upload its .amc as the file "
+            "and the .asf beside it (the asf field)"
+        )
+    if asf is not None and ext not in AMC_EXTENSIONS:
+        raise ServiceError.invalid_file(
+            f"{asf[1]}: a skeleton (the asf field) goes with an .amc motion file only, and "
+            f"{filename} is not one",
+            field="asf",
+        )
     try:
         if ext in BVH_EXTENSIONS:
             motion = mio.read_bvh(data, warnings=warnings)
@@ -298,12 +324,35 @@ def parse_motion_bytes(
             if warnings is not None:
                 warnings.extend(markers.warnings)
             return "c3d", markers
+        if ext in TRC_EXTENSIONS:
+            return "trc", trc_io.parse_trc_bytes(data, warnings=warnings)
+        if ext in AMC_EXTENSIONS:
+            if asf is None or not asf[0]:
+                raise ServiceError.invalid_file(
+                    f"{filename}: an .amc holds motion only; send its skeleton, the .asf file, "
+                    "with it (the asf field)",
+                    field="asf",
+                )
+            if Path(asf[1]).suffix.lower() not in ASF_EXTENSIONS:
+                raise ServiceError.invalid_file(
+                    f"{asf[1]}: the skeleton of an .amc must be an .asf file", field="asf"
+                )
+            try:
+                motion = asfamc_io.parse_asf_amc(
+                    asf[0], data, asf_name=Path(asf[1]).name, amc_name=Path(filename).name
+                )
+            except ValueError as exc:  # the reader names the file (the ASF's or the AMC's)
+                raise ServiceError.invalid_file(str(exc)) from exc
+            if warnings is not None:
+                warnings.append(AMC_RATE_WARNING)
+            return "amc", motion
     except ServiceError:
         raise
     except (ValueError, UnicodeDecodeError) as exc:
         raise ServiceError.invalid_file(f"{filename}: {exc}") from exc
     raise ServiceError.invalid_file(
-        f"{filename}: unsupported file type {ext or '(none)'}; use .bvh or .c3d"
+        f"{filename}: unsupported file type {ext or '(none)'}; use .bvh, .c3d, .trc or "
+        ".amc with its .asf"
     )
 
 
@@ -446,11 +495,15 @@ def create_take_from_markers(
     file_sha256: str = "",
     created_by: Any = None,
     provenance: dict[str, Any] | None = None,
+    source: str = Take.Source.CAPTURED,
+    source_takes: list[Take] | None = None,
+    source_job: Any = None,
+    file_format: str = "c3d",
 ) -> Take:
     meta.validate()
     positions = np.asarray(markers.positions, dtype=np.float64)
     if positions.ndim != 3 or positions.shape[0] < 1:
-        raise ServiceError.invalid_file("the C3D file holds no marker frames")
+        raise ServiceError.invalid_file(f"the {file_format.upper()} file holds no marker frames")
     gap_fraction = float(np.isnan(positions[..., 0]).mean()) if positions.size else 0.0
 
     def create(take_dir: str, nbytes: int) -> Take:
@@ -467,9 +520,10 @@ def create_take_from_markers(
             style=meta.style,
             intensity=meta.intensity or Take.Intensity.NEUTRAL,
             labels=meta.labels,
-            source=Take.Source.CAPTURED,
+            source=source,
             provenance=provenance or {},
-            file_format="c3d",
+            source_job=source_job,
+            file_format=file_format,
             original_filename=original_filename,
             file_sha256=file_sha256,
             data_path=take_dir,
@@ -484,6 +538,8 @@ def create_take_from_markers(
             marker_count=positions.shape[1],
             gap_fraction=gap_fraction,
         )
+        if source_takes:
+            take.source_takes.set(source_takes)
         return take
 
     take = _store_then_create({"markers": positions}, create)
@@ -507,16 +563,18 @@ def import_motion_bytes(
     sidecar_from: Path | None = None,
     created_by: Any = None,
     allow_duplicate: bool = False,
+    asf: tuple[bytes, str] | None = None,
+    warnings: Sequence[str] = (),
 ) -> Take:
-    """Parse and store one BVH or C3D file. Raises ServiceError for a file that is not valid,
-    and 409 ``duplicate_take`` for bytes already stored as a take (:func:`check_duplicate`)
-    unless ``allow_duplicate``."""
+    """Parse and store one BVH, C3D or TRC file, or an AMC with its ASF (``asf``: bytes and
+    name). Raises ServiceError for a file that is not valid, and 409 ``duplicate_take`` for
+    bytes already stored as a take (:func:`check_duplicate`) unless ``allow_duplicate``."""
     meta.validate()
-    digest = hashlib.sha256(data).hexdigest()
+    digest = upload_digest(data, asf)
     if not allow_duplicate:
         check_duplicate(digest, filename)
-    import_warnings: list[str] = []
-    kind, parsed = parse_motion_bytes(data, filename, warnings=import_warnings)
+    import_warnings: list[str] = list(warnings)  # the caller's (how the files were paired)
+    kind, parsed = parse_motion_bytes(data, filename, warnings=import_warnings, asf=asf)
     noted: dict[str, Any] = {}
     if import_warnings:
         # Said in the take itself (and so in the upload response), as the peer readers warn.
@@ -537,16 +595,19 @@ def import_motion_bytes(
     # a longer file name is shortened, keeping its extension, rather than failing the import.
     original_filename = _fit_filename(Path(filename).name)
     meta.name = (meta.name or Path(original_filename).stem)[:_NAME_MAX]
-    if kind == "bvh":
+    if kind in ("bvh", "amc"):
         # BVH carries no unit; a body's size tells cm from m from mm (else the viewer says
         # "file units" and cannot scale the take beside a C3D capture in mm).
-        unit = kinematics.infer_length_unit(parsed)
-        provenance = {"units": unit, "units_inferred": True} if unit else {}
+        ranges = kinematics.AMC_HEIGHT_RANGES if kind == "amc" else kinematics.HUMAN_HEIGHT_RANGES
+        unit = kinematics.infer_length_unit(parsed, ranges=ranges)
+        provenance: dict[str, Any] = {"units": unit, "units_inferred": True} if unit else {}
+        if asf is not None:
+            provenance["skeleton_file"] = _fit_filename(Path(asf[1]).name)
         return create_take_from_motion(
             motion=parsed,
             meta=meta,
             provenance={**provenance, **noted} or None,
-            file_format="bvh",
+            file_format=kind,
             original_filename=original_filename,
             file_sha256=digest,
             created_by=created_by,
@@ -558,7 +619,16 @@ def import_motion_bytes(
         file_sha256=digest,
         created_by=created_by,
         provenance=noted or None,
+        file_format=kind,
     )
+
+
+def upload_digest(data: bytes, asf: tuple[bytes, str] | None = None) -> str:
+    """The sha256 a take keeps of its source: the file's bytes (an AMC's with its ASF's)."""
+    digest = hashlib.sha256(data)
+    if asf is not None:
+        digest.update(b"\0asf\0" + asf[0])
+    return digest.hexdigest()
 
 
 class DuplicateTake(ServiceError):
@@ -601,6 +671,21 @@ def _fit_filename(name: str) -> str:
 def import_motion_path(
     *, path: Path, meta: TakeMeta, created_by: Any = None, allow_duplicate: bool = False
 ) -> Take:
+    asf = None
+    paired: list[str] = []
+    if path.suffix.lower() in AMC_EXTENSIONS:
+        skeleton, by_name = asf_for(path)
+        if skeleton is None:
+            raise ServiceError.invalid_file(
+                f"{path.name}: no .asf skeleton beside it (looked for {path.stem}.asf, the "
+                "part of the name before '_' (CMU: 01_02.amc -> 01.asf), or a folder's only .asf)"
+            )
+        if not by_name:
+            paired.append(
+                f"no .asf is named like {path.name}; paired it with {skeleton.name}, the only "
+                ".asf in its folder"
+            )
+        asf = (skeleton.read_bytes(), skeleton.name)
     return import_motion_bytes(
         data=path.read_bytes(),
         filename=path.name,
@@ -608,7 +693,40 @@ def import_motion_path(
         sidecar_from=path,
         created_by=created_by,
         allow_duplicate=allow_duplicate,
+        asf=asf,
+        warnings=paired,
     )
+
+
+def asf_for(amc: Path) -> tuple[Path | None, bool]:
+    """The ASF of an AMC in a folder and whether its name matched: same stem, else the stem
+    before ``_`` (CMU's ``01_02.amc`` with ``01.asf``), else the folder's only ``.asf``
+    (matched by name: False, and the import says so)."""
+    by_stem = _asfs_in(amc.parent)
+    for stem in (amc.stem.lower(), amc.stem.lower().split("_", 1)[0]):
+        if stem in by_stem:
+            return by_stem[stem], True
+    return (next(iter(by_stem.values())), False) if len(by_stem) == 1 else (None, False)
+
+
+def _asfs_in(folder: Path) -> dict[str, Path]:
+    """The ``.asf`` files of a folder by lower-case stem, listed once per folder state (a
+    CMU subject folder holds one ASF and dozens of AMCs)."""
+    try:
+        stamp = folder.stat().st_mtime_ns
+    except OSError:
+        return {}
+    cached = _ASF_LISTINGS.get(folder)
+    if cached is None or cached[0] != stamp:
+        asfs = [p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in ASF_EXTENSIONS]
+        cached = (stamp, {p.stem.lower(): p for p in sorted(asfs)})
+        if len(_ASF_LISTINGS) > 256:
+            _ASF_LISTINGS.clear()
+        _ASF_LISTINGS[folder] = cached
+    return cached[1]
+
+
+_ASF_LISTINGS: dict[Path, tuple[int, dict[str, Path]]] = {}
 
 
 # ---------------------------------------------------------------------------- frames
@@ -741,6 +859,62 @@ def ensure_frames(
 
 def export_bvh(*, take: Take) -> str:
     return mio.write_bvh(load_motion(take))
+
+
+def export_c3d(*, take: Take) -> bytes:
+    """A marker take (raw or cleaned) as a C3D file: its labels, rate, units and values."""
+    from motionlab.markers.c3d_export import c3d_bytes
+
+    if take.kind != Take.Kind.MARKERS:
+        message = f"take {take.pk} holds joint rotations, not markers: export it as bvh"
+        raise ServiceError(message, fields={"format": [message]})
+    info = take.markers
+    positions = load_markers(take)
+    markers = mio.MarkerData(
+        labels=tuple(info.labels), rate=float(info.rate), units=info.units or "mm",
+        positions=positions, first_frame=1,
+    )  # fmt: skip
+    try:
+        return c3d_bytes(markers)
+    except ValueError as exc:
+        raise ServiceError(str(exc), fields={"format": [str(exc)]}) from exc
+
+
+def export_glb(*, takes: list[Take]) -> bytes:
+    """Binary glTF 2.0 of ``takes``, one animation each on one skin, in metres, Y up.
+
+    A marker-only take, takes on different rigs or in different length units are a 400
+    naming them. A take of unknown unit is scaled to a person's height and the file says so
+    in ``asset.extras`` (see :func:`motionlab.io.gltf.metres_per_unit`).
+    """
+    from motionlab.io import gltf
+
+    markers = [t.pk for t in takes if t.kind != Take.Kind.SKELETON or t.skeleton_id is None]
+    if markers:
+        shown = ", ".join(str(pk) for pk in markers)
+        message = f"take {shown} holds markers only; glTF needs a skeleton: export it as csv"
+        raise ServiceError(message, fields={"format": [message]})
+    units = {str(t.provenance.get("units") or "unknown") for t in takes}
+    if len(units) > 1:
+        message = f"the takes are in different length units ({', '.join(sorted(units))})"
+        raise ServiceError(message, fields={"ids": [message]})
+    unit = units.pop()
+    motions = [load_motion(t) for t in takes]
+    scale, fitted = gltf.metres_per_unit(motions[0], unit)
+    extras = {
+        "units": unit,
+        "metres_per_unit": scale,
+        "size": f"fitted to {gltf.FITTED_HEIGHT_M} m (units unknown)" if fitted else "measured",
+        "takes": [{"id": t.pk, "name": t.name, "source": t.source} for t in takes],
+    }
+    try:
+        return gltf.write_glb(
+            [(t.name, m) for t, m in zip(takes, motions, strict=True)],
+            metres_per_unit=scale,
+            extras=extras,
+        )
+    except gltf.RigMismatch as exc:  # anything else is the server's fault, not the request's
+        raise ServiceError(str(exc), fields={"ids": [str(exc)]}) from exc
 
 
 def export_csv(*, take: Take) -> Iterator[str]:
@@ -918,10 +1092,11 @@ def delete_segment(*, segment: Segment, user: Any) -> None:
 
 
 def motion_files(root: Path) -> list[Path]:
-    """BVH and C3D files under ``root`` (or ``root`` itself), sorted, extensions case-blind."""
+    """BVH, C3D, TRC and AMC files under ``root`` (or ``root`` itself), sorted, extensions
+    case-blind (an AMC's ASF is found beside it: :func:`asf_for`)."""
     if root.is_file():
         return [root]
-    exts = BVH_EXTENSIONS + C3D_EXTENSIONS
+    exts = BVH_EXTENSIONS + C3D_EXTENSIONS + TRC_EXTENSIONS + AMC_EXTENSIONS
     return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in exts)
 
 
@@ -935,7 +1110,8 @@ def import_folder(
 ) -> dict[str, Any]:
     """Import every motion file under ``root``; a bad file is reported and skipped, and so
     is a file whose bytes a take already holds (``duplicates``: file and take id), unless
-    ``allow_duplicate``.
+    ``allow_duplicate``. ``warnings`` lists the files imported with warnings (file, take id
+    and what was read leniently).
 
     Each file is its own transaction, so one failure never undoes the others.
     """
@@ -943,6 +1119,7 @@ def import_folder(
     imported: list[int] = []
     failed: list[dict[str, str]] = []
     duplicates: list[dict[str, Any]] = []
+    warned: list[dict[str, Any]] = []
     for i, path in enumerate(files):
         if progress is not None:
             progress(i / max(len(files), 1), f"importing {path.name} ({i + 1}/{len(files)})")
@@ -958,10 +1135,15 @@ def import_folder(
             failed.append({"file": str(path), "error": str(exc)})
             continue
         imported.append(take.pk)
+        if take.provenance.get("import_warnings"):
+            warned.append(
+                {"file": str(path), "take": take.pk, "warnings": take.provenance["import_warnings"]}
+            )
     return {
         "takes": imported,
         "imported": len(imported),
         "failed": failed,
         "duplicates": duplicates,
+        "warnings": warned,
         "files": len(files),
     }

@@ -11,6 +11,7 @@ import argparse
 import datetime as dt
 import os
 import platform
+import re
 import subprocess
 import sys
 import time
@@ -49,6 +50,23 @@ def machine() -> list[str]:
     ]
 
 
+_RAN = re.compile(r"^_(bench_\w+\.py) ran in [^\n]*_$", re.MULTILINE)
+
+
+def previous_sections(text: str) -> tuple[dict[str, str], list[str]]:
+    """The sections of an earlier BENCHMARKS.md by script (each ends with its "ran in" line)
+    and its header's bullet lines."""
+    first = text.find("\n### ")
+    head = text if first < 0 else text[:first]
+    header = [line for line in head.splitlines() if line.startswith("- ")]
+    out: dict[str, str] = {}
+    start = 0 if first < 0 else first + 1
+    for m in _RAN.finditer(text):
+        out[m.group(1)] = text[start : m.end()].strip("\n") + "\n"
+        start = m.end() + 1
+    return out, header
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--output", default=str(REPO / "BENCHMARKS.md"))
@@ -57,8 +75,9 @@ def main() -> int:
     scripts = sorted(HERE.glob("bench_*.py"))
     if args.only:
         scripts = [s for s in scripts if any(o in s.stem for o in args.only)]
-    sections = []
+    sections: list[tuple[str, str]] = []
     failed = []
+    now = f"{dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC"
     for script in scripts:
         print(f"running {script.name} ...", file=sys.stderr, flush=True)
         t0 = time.perf_counter()
@@ -75,11 +94,26 @@ def main() -> int:
             },
         )
         took = time.perf_counter() - t0
+        stamp = f"_{script.name} ran in {took:.0f} s" + (f" on {now}._" if args.only else "._")
         if proc.returncode != 0:
             failed.append(script.name)
-            sections.append(f"### {script.name}: FAILED\n\n```\n{proc.stderr[-3000:]}\n```\n")
+            body = f"### {script.name}: FAILED\n\n```\n{proc.stderr[-3000:]}\n```"
         else:
-            sections.append(proc.stdout.rstrip() + f"\n\n_{script.name} ran in {took:.0f} s._\n")
+            body = proc.stdout.rstrip()
+        sections.append((script.name, f"{body}\n\n{stamp}\n"))
+    header = machine()
+    output = Path(args.output)
+    if args.only and output.exists():
+        # A partial run replaces its own sections and keeps the others as they were measured
+        # (each says when); the header keeps the full run's machine and adds this one's.
+        kept, old_header = previous_sections(output.read_text())
+        fresh = dict(sections)
+        merged = {**kept, **fresh}
+        order = [s.name for s in sorted(HERE.glob("bench_*.py"))]
+        sections = [(n, merged[n]) for n in order if n in merged]
+        names = ", ".join(fresh)
+        header = [*old_header, f"- partial run ({names}) at {now}; load average at start: "
+                  f"{header[-1].rsplit(' ', 1)[-1]}"]  # fmt: skip
     text = "\n".join(
         [
             "# Benchmarks",
@@ -87,9 +121,9 @@ def main() -> int:
             "Written by `make bench` (tests/bench/run_all.py); every peer was measured in the same",
             "run on the same machine. Targets are the issues' acceptance numbers.",
             "",
-            *machine(),
+            *header,
             "",
-            *sections,
+            *(body for _, body in sections),
         ]
     )
     Path(args.output).write_text(text)

@@ -14,7 +14,17 @@ from typing import Any
 
 from learning.models import Job
 
-from . import effort, intensity, interpolation, motions, personality, spine, style, surveys
+from . import (
+    effort,
+    intensity,
+    interpolation,
+    markers,
+    motions,
+    personality,
+    spine,
+    style,
+    surveys,
+)
 from .context import JobContext
 
 Handler = Callable[[Job, JobContext], dict[str, Any]]
@@ -28,4 +38,5 @@ HANDLERS: dict[str, Handler] = {
     **surveys.HANDLERS,
     **spine.HANDLERS,
     **effort.HANDLERS,
+    **markers.HANDLERS,
 }

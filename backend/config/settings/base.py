@@ -196,7 +196,11 @@ MEDIA_URL = "/media/"
 # files above SYNC_IMPORT_MAX_BYTES are imported by a job (202) rather than in the request.
 MAX_UPLOAD_BYTES = env.int("EMS_MAX_UPLOAD_BYTES", default=200 * 1024 * 1024)
 SYNC_IMPORT_MAX_BYTES = env.int("EMS_SYNC_IMPORT_MAX_BYTES", default=16 * 1024 * 1024)
-ALLOWED_UPLOAD_EXTENSIONS = (".bvh", ".c3d")
+# The ASF skeleton uploaded beside an AMC (CMU's are about 10 kB).
+MAX_ASF_BYTES = env.int("EMS_MAX_ASF_BYTES", default=1024 * 1024)
+ALLOWED_UPLOAD_EXTENSIONS = (".bvh", ".c3d", ".trc", ".amc")  # an .amc comes with its .asf
+# A take's reference video (POST /api/takes/{id}/video/): MP4 or WebM up to this size.
+VIDEO_MAX_BYTES = env.int("EMS_VIDEO_MAX_BYTES", default=2 * 1024 * 1024 * 1024)
 FILE_UPLOAD_MAX_MEMORY_SIZE = 4 * 1024 * 1024
 DATA_UPLOAD_MAX_MEMORY_SIZE = 4 * 1024 * 1024
 

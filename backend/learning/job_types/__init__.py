@@ -17,7 +17,7 @@ from rest_framework import serializers
 from motions.capabilities import CAPABILITIES
 from motions.models import Take
 
-from . import effort, intensity, interpolation, personality, spine, style, surveys
+from . import effort, intensity, interpolation, markers, personality, spine, style, surveys
 from . import motions as motion_files
 from .fields import ALL_KINDS, TakeRef
 
@@ -31,7 +31,17 @@ __all__ = [
 ]
 
 #: Each family module, in the order ``GET /api/job-types/`` lists their types.
-FAMILIES = (motion_files, intensity, style, interpolation, personality, surveys, spine, effort)
+FAMILIES = (
+    motion_files,
+    intensity,
+    style,
+    interpolation,
+    personality,
+    surveys,
+    spine,
+    effort,
+    markers,
+)
 
 JOB_TYPES: dict[str, type[serializers.Serializer]] = {
     name: params for family in FAMILIES for name, params in family.JOB_TYPES.items()

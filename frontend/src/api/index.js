@@ -1,8 +1,9 @@
 export { ApiError, apiErrorFromBody, getCookie, request, toQuery } from './http.js';
 export { FramesFormatError, encodeFrames, parseFrames } from './frames.js';
-export { getFrames, getTake, listTakes, uploadTake } from './takes.js';
+export { getFrames, getTake, getTakeGaps, listTakes, uploadTake } from './takes.js';
 export { cancelJob, createJob, getJob, getJobPlots, listJobs, listJobTypes, listModels, retryJob } from './jobs.js';
 export {
+  annotationEafUrl,
   annotationExportUrl,
   createAnnotation,
   createSegment,
@@ -11,12 +12,14 @@ export {
   getAgreement,
   getMe,
   importAnnotations,
+  importEaf,
   listAnnotations,
   listPanels,
   listSegments,
   updateAnnotation,
   updateSegment,
 } from './annotations.js';
+export { deleteTakeVideo, getTakeVideo, updateTakeVideo, uploadTakeVideo } from './video.js';
 export {
   closeSurvey,
   createSurvey,

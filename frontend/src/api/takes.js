@@ -23,6 +23,14 @@ export function listTakes(params = {}, { signal } = {}) {
   return request(`${BASE}${toQuery(params)}`, { signal });
 }
 
+/**
+ * Several skeleton takes of one rig as one binary glTF, each take an animation
+ * (`GET /api/takes/export/?ids=…&format=glb`). @returns {Promise<ArrayBuffer>}
+ */
+export function exportTakesGlb(ids, { signal } = {}) {
+  return request(`${BASE}export/${toQuery({ ids: ids.map(String).join(','), format: 'glb' })}`, { as: 'arrayBuffer', signal });
+}
+
 /** Fetches the binary EMSF frames of a take and parses them (see frames.js). */
 export async function getFrames(id, { signal } = {}) {
   const buffer = await request(`${takeUrl(id)}frames/`, { as: 'arrayBuffer', signal });
@@ -87,4 +95,12 @@ export function bulkUpdateTakes(ids, changes) {
  */
 export function getTakeFacets(params = {}, { signal } = {}) {
   return request(`${BASE}facets/${toQuery(params)}`, { signal });
+}
+
+/**
+ * GET /api/takes/{id}/gaps/: a marker take's gaps per marker (start, length in frames and
+ * seconds, edge) and the fraction missing; a 400 for a skeleton take.
+ */
+export function getTakeGaps(id, { signal } = {}) {
+  return request(`${takeUrl(id)}gaps/`, { signal });
 }

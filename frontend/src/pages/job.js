@@ -375,6 +375,7 @@ function spineLinkBox(take) {
     el('a', { class: 'btn btn-primary', id: 'open-spine', href: spineViewUrl(take), text: 'Open spine view' }),
     // rig: "source" exists for export to an animation package: offer it where the take appears.
     t && !t.error && t.kind === 'markers' ? null : el('a', { class: 'btn', id: 'spine-export-bvh', href: takeExportUrl(take, 'bvh'), download: '', text: 'Export BVH' }),
+    t && !t.error && t.kind === 'markers' ? null : el('a', { class: 'btn', id: 'spine-export-glb', href: takeExportUrl(take, 'glb'), download: '', text: 'Download glTF' }),
     el('a', { class: 'btn', id: 'spine-export-csv', href: takeExportUrl(take, 'csv'), download: '', text: 'Export CSV' }),
     el('span', { class: 'muted' }, ` rigid vs deformable, spine curve, length ratios and the exaggeration knob for take #${take}${name ? ` ${name}` : ''}`),
   );
@@ -502,7 +503,7 @@ function renderTakes() {
               el('td', {}, badge(sourceBadge(t.source)) ?? el('span', { class: 'muted', text: t.source || 'captured' })),
               el('td', {}, provenanceView(t.provenance)),
               el('td', { class: 'num', text: len }),
-              el('td', { class: 'col-actions' }, el('div', { class: 'row-actions' }, el('a', { class: 'btn btn-small', href: viewerUrl([id]), text: 'Open in viewer' }), el('a', { class: 'btn btn-small', href: takeExportUrl(id, 'bvh'), download: '', text: 'Export BVH' }))),
+              el('td', { class: 'col-actions' }, el('div', { class: 'row-actions' }, el('a', { class: 'btn btn-small', href: viewerUrl([id]), text: 'Open in viewer' }), el('a', { class: 'btn btn-small', href: takeExportUrl(id, 'bvh'), download: '', text: 'Export BVH' }), el('a', { class: 'btn btn-small', href: takeExportUrl(id, 'glb'), download: '', text: 'Download glTF' }))),
             );
           }),
         ),

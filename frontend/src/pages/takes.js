@@ -1,6 +1,6 @@
 import '../styles/takes.css';
 import { getJob, getMe, listTakes, uploadTake } from '../api/index.js';
-import { bulkUpdateTakes, deleteTake, getTakeFacets, updateTake } from '../api/takes.js';
+import { bulkUpdateTakes, deleteTake, exportTakesGlb, getTakeFacets, updateTake } from '../api/takes.js';
 import { badge, el, setChildren } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
 import { applyPage, clearPage, mountPager, pageParam, pushQuery, readPage, writePage } from '../ui/pager.js';
@@ -250,7 +250,11 @@ function rowActions(t, id) {
     canAnnotate(ui.roles ?? []) ? el('a', { class: 'btn btn-small action-annotate', href: annotateUrl(id), title: `Annotate Effort on ${label}`, text: 'Annotate' }) : null,
     // BVH re-imports to the same local rotations; marker-only takes export their positions as CSV.
     t.kind === 'markers' ? null : el('a', { class: 'export-link', href: takeExportUrl(id, 'bvh'), download: '', title: `Export ${label} as BVH`, text: 'BVH' }),
+    // glTF (.glb): skinned body and animation in metres, for Blender, game engines and web viewers.
+    t.kind === 'markers' ? null : el('a', { class: 'export-link export-glb', href: takeExportUrl(id, 'glb'), download: '', title: `Download ${label} as glTF (.glb) with a body mesh`, text: 'glTF' }),
     el('a', { class: 'export-link', href: takeExportUrl(id, 'csv'), download: '', title: `Export the world positions of ${label} as CSV`, text: 'CSV' }),
+    // Marker takes (a cleaned take included) go back out as C3D for Nexus, Mokka or OpenSim.
+    t.kind === 'markers' ? el('a', { class: 'export-link export-c3d', href: takeExportUrl(id, 'c3d'), download: '', title: `Export ${label} as C3D`, text: 'C3D' }) : null,
     // Researchers and admins only (the API refuses the others; they get no button at all).
     canUpload(ui.roles ?? []) ? el('button', { type: 'button', class: 'btn btn-small action-edit', title: `Edit ${label}`, text: 'Edit', onclick: () => openEdit([id], t) }) : null,
     canUpload(ui.roles ?? []) ? el('button', { type: 'button', class: 'btn btn-small btn-danger action-delete', title: `Delete ${label}`, text: 'Delete', onclick: () => openDelete([id], [label]) }) : null,
@@ -376,6 +380,31 @@ async function submitDelete(e) {
   }
 }
 
+/** The selected takes as one .glb (a refusal, such as takes of different rigs, is shown). */
+async function downloadSelectedGlb() {
+  const ids = [...ui.selected.keys()];
+  if (!ids.length) return;
+  const button = $('export-selected');
+  button.disabled = true;
+  ui.notice = `Exporting ${ids.length === 1 ? 'the take' : `${ids.length} takes`} as glTF…`;
+  renderNotice();
+  try {
+    const bytes = await exportTakesGlb(ids);
+    const url = URL.createObjectURL(new Blob([bytes], { type: 'model/gltf-binary' }));
+    const a = el('a', { href: url, download: ids.length === 1 ? `take-${ids[0]}.glb` : `takes-${ids.join('-')}.glb` });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+    ui.notice = '';
+  } catch (err) {
+    ui.notice = `Could not export glTF: ${describeError(err)}`;
+  } finally {
+    button.disabled = false;
+    renderNotice();
+  }
+}
+
 function renderNotice() {
   const box = $('takes-notice');
   box.hidden = !ui.notice;
@@ -448,12 +477,15 @@ function renderUpload() {
     const job = u.result.job;
     const state = u.result.state;
     const taken = u.result.take;
+    // A background import's warnings come in its result (the same words the take stores).
+    const jobWarning = importWarningText({ provenance: { import_warnings: u.result.warnings ?? [] } });
     setChildren(
       result,
       el('strong', { text: 'Large file: the server imports it in a background job. ' }),
       el('a', { id: 'upload-job', href: jobPageUrl(job), text: `Job #${job}` }),
       el('span', { class: 'muted', text: state ? ` · ${state}` : ' · queued' }),
       taken ? [' ', el('a', { class: 'btn btn-small', id: 'upload-open', href: viewerUrl([taken]), text: `Open take #${taken} in viewer` })] : null,
+      jobWarning ? el('div', { class: 'upload-warning', id: 'upload-warning', text: jobWarning }) : null,
     );
   }
 }
@@ -465,6 +497,7 @@ async function followImportJob(job) {
     ui.upload.result = { ...ui.upload.result, state: data.state };
     const ids = Array.isArray(data.result?.takes) ? data.result.takes : [];
     if (data.state === 'succeeded' && ids.length) ui.upload.result.take = String(ids[0]);
+    if (data.state === 'succeeded' && Array.isArray(data.result?.warnings)) ui.upload.result.warnings = data.result.warnings;
     renderUpload();
   };
   let data = null;
@@ -490,7 +523,8 @@ async function submitUpload(e, { allowDuplicate = false } = {}) {
   u.duplicate = null;
   u.result = null;
   const file = form.elements.namedItem('file').files[0] ?? null;
-  const problem = checkUploadFile(file, limits);
+  const asf = form.elements.namedItem('asf')?.files[0] ?? null;
+  const problem = checkUploadFile(file, limits, { asf });
   if (problem) {
     u.errors.file = [problem];
     renderUpload();
@@ -499,6 +533,7 @@ async function submitUpload(e, { allowDuplicate = false } = {}) {
   }
   const data = new FormData();
   data.append('file', file);
+  if (asf && /\.amc$/i.test(file.name)) data.append('asf', asf);
   for (const name of ['name', 'performer', 'session', 'content', 'style', 'intensity']) {
     const v = String(form.elements.namedItem(name)?.value ?? '').trim();
     if (v) data.append(name, v);
@@ -519,6 +554,7 @@ async function submitUpload(e, { allowDuplicate = false } = {}) {
     u.result = uploadOutcome(status, body);
     $('upload-status').textContent = '';
     form.reset();
+    showAsfField(form);
     form.elements.namedItem('name').placeholder = 'from the file name';
     if (u.result.kind === 'take') {
       facetKey = null; // a new take: new counts, perhaps a new content or performer
@@ -552,9 +588,11 @@ function bindUpload() {
     if (!panel.hidden) form.elements.namedItem('file').focus();
   });
   const fileInput = form.elements.namedItem('file');
-  fileInput.addEventListener('change', () => {
+  const asfInput = form.elements.namedItem('asf');
+  const checkChosen = () => {
     const file = fileInput.files[0] ?? null;
-    const problem = file ? checkUploadFile(file, limits) : null;
+    showAsfField(form);
+    const problem = file ? checkUploadFile(file, limits, { asf: asfInput?.files[0] ?? null }) : null;
     ui.upload.errors = problem ? { file: [problem] } : {};
     ui.upload.general = [];
     ui.upload.duplicate = null;
@@ -562,8 +600,18 @@ function bindUpload() {
     if (file && !nameInput.value.trim()) nameInput.placeholder = nameFromFile(file.name);
     $('upload-status').textContent = file && !problem && file.size > limits.syncMaxBytes ? `${formatBytes(file.size)}: over ${formatBytes(limits.syncMaxBytes)}, so a background job imports it.` : '';
     renderUpload();
-  });
+  };
+  fileInput.addEventListener('change', checkChosen);
+  asfInput?.addEventListener('change', checkChosen);
   form.addEventListener('submit', submitUpload);
+}
+
+/** The .asf field shows only while an .amc is chosen (its skeleton comes in a second file). */
+function showAsfField(form) {
+  const field = $('up-asf-field');
+  if (!field) return;
+  const file = form.elements.namedItem('file').files[0] ?? null;
+  field.hidden = !(file && /\.amc$/i.test(file.name));
 }
 
 let renderPager = () => {};
@@ -575,6 +623,9 @@ function renderSelection() {
   open.textContent = n ? `Open ${n} in viewer` : 'Open in viewer';
   $('selection-info').textContent = n ? [...ui.selected.values()].join(', ') : 'Select takes to compare them side by side.';
   $('clear-selection').hidden = n === 0;
+  const glb = $('export-selected');
+  glb.hidden = n === 0;
+  glb.textContent = n > 1 ? `Download ${n} as glTF` : 'Download glTF';
   for (const id of ['edit-selected', 'delete-selected']) {
     const button = $(id);
     if (button) button.hidden = n === 0;
@@ -657,6 +708,7 @@ function bind() {
     ui.selected.clear();
     render();
   });
+  $('export-selected').addEventListener('click', downloadSelectedGlb);
   window.addEventListener('popstate', () => {
     readUrl();
     load();

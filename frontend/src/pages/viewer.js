@@ -1,5 +1,7 @@
 import '../styles/viewer.css';
-import { createJob, getEffortPreview, getFrames, getJob, getTake } from '../api/index.js';
+import '../styles/plots.css';
+import { createJob, getEffortPreview, getFrames, getJob, getTake, getTakeGaps } from '../api/index.js';
+import { gapStrip, gapSummary, stripRowHeight } from '../ui/gapStrip.js';
 import { badge, el } from '../ui/dom.js';
 import { describeError } from '../ui/errors.js';
 import { bindTransport, guardSpaceKeyup, handleTransportKey, isTyping } from '../ui/transport.js';
@@ -24,6 +26,9 @@ import { gridLabel, unitNote } from '../viewer/layout.js';
 import { MotionViewer } from '../viewer/MotionViewer.js';
 import { canAnnotate, canRunJobs, pageRoles } from '../ui/roles.js';
 import { spineViewUseful } from '../ui/spine.js';
+import { handleViewKey, mountBodyToggle } from '../ui/viewControls.js';
+import { mountViewerTools } from '../ui/viewerTools.js';
+import { mountViewerVideo } from '../ui/viewerVideo.js';
 
 /**
  * Viewer page controller: reads ?takes=1,2 (and optional &layout=overlay), loads each
@@ -62,6 +67,40 @@ const ui = {
 const knobs = { loop: null, refs: null, slot: null, original: null, following: null };
 
 const $ = (id) => document.getElementById(id);
+
+// Gap reports of the marker takes shown, by take id (fetched once, drawn in the legend).
+const gapReports = new Map();
+
+async function loadGaps() {
+  const markerTakes = ui.takes.filter((t) => t.take?.kind === 'markers' && !gapReports.has(t.id));
+  await Promise.allSettled(
+    markerTakes.map(async (t) => {
+      try {
+        gapReports.set(t.id, await getTakeGaps(t.id));
+      } catch (err) {
+        gapReports.set(t.id, { error: describeError(err) });
+      }
+    }),
+  );
+  if (markerTakes.length) renderLegend();
+}
+
+function gapsEntry(id) {
+  const report = gapReports.get(id);
+  if (!report) return null;
+  if (report.error) return el('div', { class: 'legend-meta legend-gaps', text: `Gaps: ${report.error}` });
+  return el(
+    'div',
+    { class: 'legend-gaps', dataset: { gapsOf: id } },
+    el('div', { class: 'legend-meta', text: `Gaps: ${gapSummary(report)}` }),
+    report.markers.some((m) => m.gap_count > 0)
+      ? [
+          gapStrip(report, { width: 300, rowHeight: stripRowHeight(report.markers.length) }),
+          el('div', { class: 'gap-strip-axis' }, el('span', { text: '0 s' }), el('span', { text: `${formatClock(report.frame_count / report.rate, 1)} · one row per marker` })),
+        ]
+      : null,
+  );
+}
 
 async function loadTake(id) {
   const [take, frames] = await Promise.all([getTake(id), getFrames(id)]);
@@ -120,6 +159,7 @@ function renderLegend() {
           }),
           meta ? el('div', { class: 'legend-meta', text: meta }) : null,
           scaled ? el('div', { class: 'legend-meta legend-units', text: scaled }) : null,
+          take.kind === 'markers' ? gapsEntry(id) : null,
           // Only for a take a spine job can use (its capabilities, as the job form checks).
           spineViewUseful(take) ? el('a', { class: 'legend-spine', href: `/spine/${encodeURIComponent(id)}/`, title: 'Rigid vs deformable spine, length ratios, exaggeration knob (or how to reconstruct one)', text: 'Spine view →' }) : null,
           canAnnotate(pageRoles() ?? []) ? [spineViewUseful(take) ? ' · ' : null, el('a', { class: 'legend-spine legend-annotate', href: `/annotate/${encodeURIComponent(id)}/`, title: 'Annotate Effort on this take', text: 'Annotate →' })] : null,
@@ -445,6 +485,7 @@ async function runFamily(viewer, jobId, params) {
   } else {
     hideMessage();
   }
+  window.__viewerTools = mountViewerTools(viewer, $('viewer-page'), { params, compare: false });
   viewer.setFrame(0);
   viewer.render();
   ui.ready = ui.errors.length === 0 && ui.takes.length > 0;
@@ -661,6 +702,8 @@ function bindControls(viewer) {
   bindTransport(viewer);
   $('overlay').addEventListener('change', (e) => viewer.setLayout(e.target.checked ? 'overlay' : 'side'));
   $('follow').addEventListener('change', (e) => viewer.setFollowRoot(e.target.checked));
+  mountBodyToggle(viewer, $('btn-camera').parentElement, { before: $('btn-camera') });
+  $('btn-camera').title = 'Frame the takes (A: frame all, F: follow the body)';
 
   window.addEventListener('keydown', (e) => {
     if (e.defaultPrevented || e.altKey || e.ctrlKey || e.metaKey) return;
@@ -668,6 +711,7 @@ function bindControls(viewer) {
     // Arrow keys (and Home/End) on a focused Effort knob move the knob, not the clock.
     if (e.target instanceof HTMLInputElement && e.target.classList.contains('effort-knob') && /^(Arrow|Home|End|Page)/.test(e.key)) return;
     if (handleTransportKey(viewer, e)) return;
+    if (handleViewKey(viewer, e)) return;
     if (e.key === 'Escape') viewer.setPicked(null);
   });
   guardSpaceKeyup();
@@ -764,6 +808,7 @@ async function main() {
   viewer.frameCamera();
   syncFromViewer(viewer);
   updateHud(viewer);
+  loadGaps();
 
   if (ui.errors.length) {
     showMessage(
@@ -775,6 +820,9 @@ async function main() {
     hideMessage();
   }
 
+  if (ui.takes.length) window.__viewerTools = mountViewerTools(viewer, $('viewer-page'), { params, compare: ui.takes.length > 1 });
+  // The reference video of the first take that has one, beside the 3D view (issue 21).
+  if (ui.takes.length) ui.video = mountViewerVideo(viewer, $('viewer-video'), ui.takes);
   viewer.setFrame(0);
   viewer.render();
   // Ready means every requested take is loaded and drawn; a failure leaves it false.
